@@ -1,0 +1,243 @@
+//! Command-line parsing with one-line errors that name the flag.
+
+use std::path::PathBuf;
+
+use nvmc_core::DepthPrecision;
+use nvmc_scene::camera::CameraKind;
+
+pub const USAGE: &str = "usage:
+  nvmc render [--race FILE] [--camera top|chase|photographer|observer|driver] [--time SECONDS]
+              [--size WxH] [--msaa 1|4] [--depth 24|32f] [--reversed-z on|off] [--edges on|off]
+              [--out FILE.png] [--explain]
+  nvmc play   [--race FILE] [--msaa 1|4] [--frames N --screenshot FILE.png]
+
+race files: ours (.ron, .json) or the book's (.js); without --race the built-in default race";
+
+/// A bad command line: the message names the flag and what was wrong.
+#[derive(Debug, PartialEq)]
+pub struct UsageError(pub String);
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderArgs {
+    pub race: Option<PathBuf>,
+    pub camera: CameraKind,
+    pub time: f32,
+    pub width: u32,
+    pub height: u32,
+    pub msaa: u32,
+    pub depth: DepthPrecision,
+    pub reversed_z: bool,
+    pub edges: bool,
+    pub out: PathBuf,
+    pub explain: bool,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlayArgs {
+    pub race: Option<PathBuf>,
+    pub msaa: u32,
+    pub frames: Option<u64>,
+    pub screenshot: Option<PathBuf>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    Render(RenderArgs),
+    Play(PlayArgs),
+    Help,
+}
+
+/// The largest frame side we accept: lavapipe's 2D texture limit.
+const MAX_SIDE: u32 = 16384;
+/// Longest scripted drive, simulated seconds (an hour of racing).
+const MAX_TIME: f32 = 3600.0;
+
+pub fn parse(args: &[String]) -> Result<Command, UsageError> {
+    let Some((command, rest)) = args.split_first() else {
+        return Ok(Command::Help);
+    };
+    match command.as_str() {
+        "render" => parse_render(rest).map(Command::Render),
+        "play" => parse_play(rest).map(Command::Play),
+        "help" | "--help" | "-h" => Ok(Command::Help),
+        other => Err(UsageError(format!("unknown command '{other}' (expected render or play)"))),
+    }
+}
+
+/// Walks `--flag value` pairs and lone `--switch`es.
+struct Flags<'a> {
+    args: std::slice::Iter<'a, String>,
+}
+
+impl<'a> Flags<'a> {
+    fn next_flag(&mut self) -> Option<&'a str> {
+        self.args.next().map(String::as_str)
+    }
+    fn value(&mut self, flag: &str) -> Result<&'a str, UsageError> {
+        match self.args.next() {
+            Some(v) if !v.starts_with("--") => Ok(v),
+            _ => Err(UsageError(format!("{flag}: missing value"))),
+        }
+    }
+}
+
+fn parse_render(args: &[String]) -> Result<RenderArgs, UsageError> {
+    let mut out = RenderArgs {
+        race: None,
+        camera: CameraKind::Chase,
+        time: 0.0,
+        width: 1280,
+        height: 720,
+        msaa: 1,
+        depth: DepthPrecision::Float32,
+        reversed_z: true,
+        edges: true,
+        out: PathBuf::from("nvmc.png"),
+        explain: false,
+    };
+    let mut flags = Flags { args: args.iter() };
+    while let Some(flag) = flags.next_flag() {
+        match flag {
+            "--race" => out.race = Some(PathBuf::from(flags.value(flag)?)),
+            "--camera" => out.camera = parse_camera(flags.value(flag)?)?,
+            "--time" => out.time = parse_time(flags.value(flag)?)?,
+            "--size" => (out.width, out.height) = parse_size(flags.value(flag)?)?,
+            "--msaa" => out.msaa = parse_msaa(flags.value(flag)?)?,
+            "--depth" => {
+                out.depth = match flags.value(flag)? {
+                    "24" => DepthPrecision::Fixed24,
+                    "32f" => DepthPrecision::Float32,
+                    other => return Err(UsageError(format!("--depth: expected 24 or 32f, got '{other}'"))),
+                }
+            }
+            "--reversed-z" => out.reversed_z = parse_switch(flag, flags.value(flag)?)?,
+            "--edges" => out.edges = parse_switch(flag, flags.value(flag)?)?,
+            "--out" => {
+                let path = PathBuf::from(flags.value(flag)?);
+                if path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some("png") {
+                    return Err(UsageError(format!("--out: '{}' must end in .png", path.display())));
+                }
+                out.out = path;
+            }
+            "--explain" => out.explain = true,
+            other => return Err(UsageError(format!("unknown flag '{other}' for render"))),
+        }
+    }
+    Ok(out)
+}
+
+fn parse_play(args: &[String]) -> Result<PlayArgs, UsageError> {
+    let mut out = PlayArgs { race: None, msaa: 1, frames: None, screenshot: None };
+    let mut flags = Flags { args: args.iter() };
+    while let Some(flag) = flags.next_flag() {
+        match flag {
+            "--race" => out.race = Some(PathBuf::from(flags.value(flag)?)),
+            "--msaa" => out.msaa = parse_msaa(flags.value(flag)?)?,
+            "--frames" => {
+                let v = flags.value(flag)?;
+                out.frames = Some(
+                    v.parse::<u64>()
+                        .ok()
+                        .filter(|n| *n > 0)
+                        .ok_or_else(|| UsageError(format!("--frames: expected a positive whole number, got '{v}'")))?,
+                );
+            }
+            "--screenshot" => out.screenshot = Some(PathBuf::from(flags.value(flag)?)),
+            other => return Err(UsageError(format!("unknown flag '{other}' for play"))),
+        }
+    }
+    if out.screenshot.is_some() && out.frames.is_none() {
+        return Err(UsageError("--screenshot: needs --frames N (the frame to save)".into()));
+    }
+    Ok(out)
+}
+
+pub fn parse_camera(v: &str) -> Result<CameraKind, UsageError> {
+    Ok(match v {
+        "top" => CameraKind::Top,
+        "chase" => CameraKind::Chase,
+        "photographer" => CameraKind::Photographer,
+        "observer" => CameraKind::Observer,
+        "driver" => CameraKind::Driver,
+        other => {
+            return Err(UsageError(format!(
+                "--camera: expected top, chase, photographer, observer or driver, got '{other}'"
+            )));
+        }
+    })
+}
+
+fn parse_time(v: &str) -> Result<f32, UsageError> {
+    match v.parse::<f32>() {
+        Ok(t) if t.is_finite() && (0.0..=MAX_TIME).contains(&t) => Ok(t),
+        _ => Err(UsageError(format!("--time: expected seconds between 0 and {MAX_TIME}, got '{v}'"))),
+    }
+}
+
+fn parse_size(v: &str) -> Result<(u32, u32), UsageError> {
+    let bad = || UsageError(format!("--size: expected WxH with sides 1..={MAX_SIDE}, like 1280x720, got '{v}'"));
+    let (w, h) = v.split_once(['x', 'X']).ok_or_else(bad)?;
+    let side = |s: &str| s.parse::<u32>().ok().filter(|n| (1..=MAX_SIDE).contains(n));
+    Ok((side(w).ok_or_else(bad)?, side(h).ok_or_else(bad)?))
+}
+
+fn parse_msaa(v: &str) -> Result<u32, UsageError> {
+    match v {
+        "1" => Ok(1),
+        "4" => Ok(4),
+        other => Err(UsageError(format!("--msaa: expected 1 or 4, got '{other}'"))),
+    }
+}
+
+fn parse_switch(flag: &str, v: &str) -> Result<bool, UsageError> {
+    match v {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        other => Err(UsageError(format!("{flag}: expected on or off, got '{other}'"))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(s: &str) -> Vec<String> {
+        s.split_whitespace().map(String::from).collect()
+    }
+
+    #[test]
+    fn render_defaults_and_flags() {
+        let Command::Render(r) = parse(&args("render")).unwrap() else { panic!() };
+        assert_eq!((r.camera, r.width, r.height, r.msaa), (CameraKind::Chase, 1280, 720, 1));
+        let Command::Render(r) =
+            parse(&args("render --camera driver --size 64x32 --msaa 4 --time 2.5 --out a.png --explain")).unwrap()
+        else {
+            panic!()
+        };
+        assert_eq!(
+            (r.camera, r.width, r.height, r.msaa, r.time, r.explain),
+            (CameraKind::Driver, 64, 32, 4, 2.5, true)
+        );
+    }
+
+    #[test]
+    fn bad_flags_name_themselves() {
+        for (line, flag) in [
+            ("render --size 0x5", "--size"),
+            ("render --size 20000x5", "--size"),
+            ("render --size abc", "--size"),
+            ("render --msaa 2", "--msaa"),
+            ("render --camera drone", "--camera"),
+            ("render --time -1", "--time"),
+            ("render --time nan", "--time"),
+            ("render --out picture.jpg", "--out"),
+            ("render --race", "--race"),
+            ("render --bogus", "--bogus"),
+            ("play --frames 0", "--frames"),
+            ("play --screenshot a.png", "--screenshot"),
+        ] {
+            let UsageError(message) = parse(&args(line)).expect_err(line);
+            assert!(message.contains(flag), "{line}: {message}");
+        }
+    }
+}

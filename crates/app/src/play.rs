@@ -1,0 +1,426 @@
+//! `nvmc play`: the desktop client. winit owns the window, egui draws the debug panels, and the
+//! car runs on the same fixed 60 Hz step as the headless renderer (accumulated from wall time;
+//! with `--frames` exactly one step per frame, so a screenshot is repeatable).
+
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use nvmc_core::offscreen;
+use nvmc_core::race_view;
+use nvmc_core::{Gpu, RenderSettings, Renderer};
+use nvmc_scene::Race;
+use nvmc_scene::camera::{CameraKind, Cameras, Key, ObserverMode};
+use nvmc_scene::sim::{self, Car};
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseButton, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::keyboard::{KeyCode, PhysicalKey};
+use winit::window::{Window, WindowId};
+
+use crate::Failure;
+use crate::cli::PlayArgs;
+
+/// Frame times kept for the graph.
+const FRAME_HISTORY: usize = 240;
+/// At most this many simulation steps per frame, so a stall does not snowball.
+const MAX_STEPS_PER_FRAME: u32 = 10;
+const LOG_LINES: usize = 50;
+
+pub fn run(args: &PlayArgs) -> Result<(), Failure> {
+    let race = crate::load_race(args.race.as_deref())?;
+    let event_loop = EventLoop::new().map_err(|e| Failure::System(format!("cannot open a window: {e}")))?;
+    let mut app = App::new(args.clone(), race);
+    event_loop.run_app(&mut app).map_err(|e| Failure::System(format!("window event loop failed: {e}")))?;
+    match app.failure.take() {
+        Some(failure) => Err(failure),
+        None => Ok(()),
+    }
+}
+
+/// What lives only while the window exists.
+struct Windowed {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    gpu: Gpu,
+    renderer: Renderer,
+    egui_state: egui_winit::State,
+    egui_renderer: egui_wgpu::Renderer,
+}
+
+struct App {
+    args: PlayArgs,
+    race: Race,
+    car: Car,
+    cameras: Cameras,
+    settings: RenderSettings,
+    windowed: Option<Windowed>,
+    frames_drawn: u64,
+    sim_time: f64,
+    last_frame: Option<Instant>,
+    frame_ms: VecDeque<f32>,
+    log: VecDeque<String>,
+    cursor: (f32, f32),
+    failure: Option<Failure>,
+}
+
+impl App {
+    fn new(args: PlayArgs, race: Race) -> App {
+        let settings = RenderSettings { msaa: args.msaa, ..RenderSettings::default() };
+        let mut app = App {
+            car: Car::on_start(&race),
+            cameras: Cameras::new(&race),
+            race,
+            args,
+            settings,
+            windowed: None,
+            frames_drawn: 0,
+            sim_time: 0.0,
+            last_frame: None,
+            frame_ms: VecDeque::with_capacity(FRAME_HISTORY),
+            log: VecDeque::new(),
+            cursor: (0.0, 0.0),
+            failure: None,
+        };
+        app.log(format!("nvmc {} on race {:?}", env!("CARGO_PKG_VERSION"), app.race.name));
+        app.log("drive: arrows (W/A/S/D unless observing); cameras: 1-5 or C; T: trackball".into());
+        app
+    }
+
+    fn log(&mut self, line: String) {
+        if self.log.len() == LOG_LINES {
+            self.log.pop_front();
+        }
+        self.log.push_back(line);
+    }
+
+    fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<Windowed, String> {
+        let attributes = Window::default_attributes()
+            .with_title(format!("nvmc — {}", self.race.name))
+            .with_inner_size(winit::dpi::PhysicalSize::new(self.settings.width, self.settings.height));
+        let window =
+            Arc::new(event_loop.create_window(attributes).map_err(|e| format!("cannot create the window: {e}"))?);
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(Box::new(
+            event_loop.owned_display_handle(),
+        )));
+        let surface =
+            instance.create_surface(window.clone()).map_err(|e| format!("cannot create the window surface: {e}"))?;
+        let gpu = Gpu::with_instance(instance, Some(&surface)).map_err(|e| e.to_string())?;
+        let caps = surface.get_capabilities(&gpu.adapter);
+        let format = caps
+            .formats
+            .iter()
+            .copied()
+            .find(|f| f.is_srgb())
+            .or(caps.formats.first().copied())
+            .ok_or("the surface offers no format")?;
+        // COPY_SRC lets --screenshot read the window's own picture back.
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | (caps.usages & wgpu::TextureUsages::COPY_SRC);
+        let size = window.inner_size();
+        let config = wgpu::SurfaceConfiguration {
+            usage,
+            format,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: wgpu::PresentMode::AutoVsync,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: wgpu::CompositeAlphaMode::Auto,
+            view_formats: vec![],
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        surface.configure(&gpu.device, &config);
+        let renderer = race_view::renderer_for(&gpu, &self.race);
+        let egui_ctx = egui::Context::default();
+        let egui_state = egui_winit::State::new(
+            egui_ctx,
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(gpu.device.limits().max_texture_dimension_2d as usize),
+        );
+        let egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
+        self.log(format!("adapter: {}, surface {format:?}", gpu.adapter_name()));
+        Ok(Windowed { window, surface, config, gpu, renderer, egui_state, egui_renderer })
+    }
+
+    /// Advances the simulation by the wall time since the last frame, in fixed steps.
+    fn simulate(&mut self) {
+        let now = Instant::now();
+        let elapsed = self.last_frame.map_or(0.0, |t| now.duration_since(t).as_secs_f32());
+        self.last_frame = Some(now);
+        if self.frame_ms.len() == FRAME_HISTORY {
+            self.frame_ms.pop_front();
+        }
+        if elapsed > 0.0 {
+            self.frame_ms.push_back(elapsed * 1000.0);
+        }
+        let steps = if self.args.frames.is_some() {
+            1
+        } else {
+            let target = self.sim_time + elapsed as f64;
+            let due = ((target - self.sim_time) / sim::STEP as f64).floor() as u32;
+            due.min(MAX_STEPS_PER_FRAME)
+        };
+        for _ in 0..steps {
+            self.car.step(self.cameras.car_controls());
+            self.sim_time += sim::STEP as f64;
+        }
+        let dt = if self.args.frames.is_some() { sim::STEP } else { elapsed };
+        self.cameras.update(dt, self.car.state.frame());
+    }
+
+    fn key(&mut self, code: KeyCode, pressed: bool) {
+        let Some(key) = map_key(code) else { return };
+        let (camera, mode) = (self.cameras.active, self.cameras.observer.mode);
+        self.cameras.key(key, pressed);
+        if self.cameras.active != camera {
+            self.log(format!("camera: {:?}", self.cameras.active));
+        }
+        if self.cameras.observer.mode != mode {
+            self.log(format!("observer: {:?}", self.cameras.observer.mode));
+        }
+    }
+
+    fn redraw(&mut self) {
+        self.simulate();
+        let Some(mut windowed) = self.windowed.take() else { return };
+        let outcome = self.draw(&mut windowed);
+        self.windowed = Some(windowed);
+        match outcome {
+            Ok(drawn) => self.frames_drawn += drawn as u64,
+            Err(message) => self.failure = Some(Failure::System(message)),
+        }
+    }
+
+    /// Draws one frame; `Ok(false)` when the surface had nothing to draw into (minimised, lost).
+    fn draw(&mut self, w: &mut Windowed) -> Result<bool, String> {
+        let size = w.window.inner_size();
+        if size.width == 0 || size.height == 0 {
+            return Ok(false);
+        }
+        let texture = match w.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => return Ok(false),
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                w.surface.configure(&w.gpu.device, &w.config);
+                return Ok(false);
+            }
+            wgpu::CurrentSurfaceTexture::Validation => return Err("the window surface failed validation".into()),
+        };
+        let view = texture.texture.create_view(&Default::default());
+        let settings = RenderSettings { width: w.config.width, height: w.config.height, ..self.settings };
+        let plan = w.renderer.plan(self.cameras.active, &settings, w.config.format);
+        let camera_view = self.cameras.view(self.car.state.frame(), &self.race, settings.aspect());
+        let frame = race_view::frame_state(&camera_view, &self.car, &settings);
+
+        let raw_input = w.egui_state.take_egui_input(&w.window);
+        let ctx = w.egui_state.egui_ctx().clone();
+        let full_output = ctx.run_ui(raw_input, |ui| self.panels(ui.ctx(), &plan));
+        w.egui_state.handle_platform_output(&w.window, full_output.platform_output);
+        let jobs = ctx.tessellate(full_output.shapes, full_output.pixels_per_point);
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [w.config.width, w.config.height],
+            pixels_per_point: full_output.pixels_per_point,
+        };
+
+        let mut encoder = w.gpu.device.create_command_encoder(&Default::default());
+        w.renderer.encode(&w.gpu, &mut encoder, &plan, &frame, Some(&view), None);
+        for (id, deltas) in &full_output.textures_delta.set {
+            for delta in deltas {
+                w.egui_renderer.update_texture(&w.gpu.device, &w.gpu.queue, *id, delta);
+            }
+        }
+        let extra = w.egui_renderer.update_buffers(&w.gpu.device, &w.gpu.queue, &mut encoder, &jobs, &screen);
+        {
+            let mut pass = encoder
+                .begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("egui"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                })
+                .forget_lifetime();
+            w.egui_renderer.render(&mut pass, &jobs, &screen);
+        }
+        for id in &full_output.textures_delta.free {
+            w.egui_renderer.free_texture(id);
+        }
+        let screenshot = self.screenshot_due();
+        let readback = screenshot.as_ref().map(|_| offscreen::Readback::new(&w.gpu, &texture.texture));
+        if let Some(readback) = &readback {
+            readback.record(&mut encoder, &texture.texture);
+        }
+        w.gpu.queue.submit(extra.into_iter().chain([encoder.finish()]));
+        w.gpu.check_errors().map_err(|e| e.to_string())?;
+        if let (Some(path), Some(readback)) = (screenshot, readback) {
+            let image = readback.read(&w.gpu, w.config.format).map_err(|e| e.to_string())?;
+            crate::render::write_png(&path, &image).map_err(|f| match f {
+                Failure::Input(m) | Failure::System(m) => m,
+            })?;
+            println!("wrote {}", path.display());
+        }
+        w.window.pre_present_notify();
+        w.gpu.queue.present(texture);
+        Ok(true)
+    }
+
+    /// The screenshot path when this is the last frame of a `--frames` run.
+    fn screenshot_due(&self) -> Option<PathBuf> {
+        let last = self.args.frames? == self.frames_drawn + 1;
+        if last { self.args.screenshot.clone() } else { None }
+    }
+
+    fn panels(&mut self, ctx: &egui::Context, plan: &nvmc_core::FramePlan) {
+        egui::Window::new("Camera").default_pos([10.0, 10.0]).show(ctx, |ui| {
+            let mut active = self.cameras.active;
+            for kind in CameraKind::ALL {
+                ui.radio_value(&mut active, kind, format!("{kind:?}"));
+            }
+            if active != self.cameras.active {
+                self.cameras.select(active);
+            }
+            ui.checkbox(&mut self.cameras.photographer.locked, "photographer locked on the car (L/U)");
+            let mut trackball = self.cameras.observer.mode == ObserverMode::Trackball;
+            if ui.checkbox(&mut trackball, "observer trackball (T)").changed() {
+                self.cameras.observer.set_mode(if trackball { ObserverMode::Trackball } else { ObserverMode::Fly });
+            }
+            ui.checkbox(&mut self.settings.edges, "edges");
+            ui.label(format!(
+                "{} draws, {} triangles",
+                plan.passes.iter().map(|p| p.draws.len()).sum::<usize>(),
+                plan.triangles()
+            ));
+        });
+        egui::Window::new("Frame time").default_pos([10.0, 260.0]).show(ctx, |ui| frame_graph(ui, &self.frame_ms));
+        egui::Window::new("Car").default_pos([10.0, 400.0]).show(ctx, |ui| {
+            let s = &self.car.state;
+            ui.label(format!("position  {:8.2} {:8.2} {:8.2}", s.position.x, s.position.y, s.position.z));
+            ui.label(format!("heading   {:8.3} rad", s.heading));
+            ui.label(format!("speed     {:8.2} m/s", s.speed()));
+            ui.label(format!("race time {:8.2} s", self.sim_time));
+        });
+        egui::Window::new("Log").default_pos([10.0, 520.0]).show(ctx, |ui| {
+            egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
+                for line in &self.log {
+                    ui.monospace(line);
+                }
+            });
+        });
+    }
+}
+
+/// A small line graph of recent frame times with its median.
+fn frame_graph(ui: &mut egui::Ui, frame_ms: &VecDeque<f32>) {
+    let mut sorted: Vec<f32> = frame_ms.iter().copied().collect();
+    sorted.sort_by(f32::total_cmp);
+    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+    ui.label(format!("median {median:.1} ms ({:.0} fps)", if median > 0.0 { 1000.0 / median } else { 0.0 }));
+    let (response, painter) = ui.allocate_painter(egui::vec2(220.0, 60.0), egui::Sense::hover());
+    let rect = response.rect;
+    painter.rect_filled(rect, 2.0, egui::Color32::from_gray(30));
+    let top = sorted.last().copied().unwrap_or(1.0).max(1.0);
+    let points: Vec<egui::Pos2> = frame_ms
+        .iter()
+        .enumerate()
+        .map(|(i, ms)| {
+            let x = rect.left() + rect.width() * i as f32 / FRAME_HISTORY as f32;
+            egui::pos2(x, rect.bottom() - rect.height() * ms / top)
+        })
+        .collect();
+    painter.add(egui::Shape::line(points, egui::Stroke::new(1.0, egui::Color32::LIGHT_GREEN)));
+}
+
+fn map_key(code: KeyCode) -> Option<Key> {
+    Some(match code {
+        KeyCode::KeyW => Key::W,
+        KeyCode::KeyA => Key::A,
+        KeyCode::KeyS => Key::S,
+        KeyCode::KeyD => Key::D,
+        KeyCode::KeyQ => Key::Q,
+        KeyCode::KeyE => Key::E,
+        KeyCode::KeyL => Key::L,
+        KeyCode::KeyU => Key::U,
+        KeyCode::KeyT => Key::T,
+        KeyCode::KeyC => Key::C,
+        KeyCode::ArrowUp => Key::Up,
+        KeyCode::ArrowDown => Key::Down,
+        KeyCode::ArrowLeft => Key::Left,
+        KeyCode::ArrowRight => Key::Right,
+        KeyCode::Digit1 => Key::Digit1,
+        KeyCode::Digit2 => Key::Digit2,
+        KeyCode::Digit3 => Key::Digit3,
+        KeyCode::Digit4 => Key::Digit4,
+        KeyCode::Digit5 => Key::Digit5,
+        _ => return None,
+    })
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.windowed.is_some() {
+            return;
+        }
+        match self.open(event_loop) {
+            Ok(windowed) => self.windowed = Some(windowed),
+            Err(message) => {
+                self.failure = Some(Failure::System(message));
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(w) = self.windowed.as_mut() else { return };
+        let consumed = w.egui_state.on_window_event(&w.window, &event).consumed;
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(size) => {
+                // A minimised window reports 0×0: keep the old configuration until it returns.
+                if size.width > 0 && size.height > 0 {
+                    w.config.width = size.width;
+                    w.config.height = size.height;
+                    w.surface.configure(&w.gpu.device, &w.config);
+                }
+            }
+            WindowEvent::RedrawRequested => {
+                self.redraw();
+                let done = self.args.frames.is_some_and(|n| self.frames_drawn >= n);
+                if done || self.failure.is_some() {
+                    event_loop.exit();
+                }
+            }
+            WindowEvent::KeyboardInput { event, .. } if !consumed => {
+                if let PhysicalKey::Code(code) = event.physical_key
+                    && !event.repeat
+                {
+                    self.key(code, event.state == ElementState::Pressed);
+                }
+            }
+            WindowEvent::MouseInput { state, button: MouseButton::Left, .. } if !consumed => {
+                self.cameras.mouse_button(state == ElementState::Pressed, self.cursor.0, self.cursor.1);
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                self.cursor = (position.x as f32, position.y as f32);
+                let size = w.window.inner_size();
+                self.cameras.mouse_move(self.cursor.0, self.cursor.1, size.width as f32, size.height as f32);
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
+        if let Some(w) = &self.windowed {
+            w.window.request_redraw();
+        }
+    }
+}

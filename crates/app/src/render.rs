@@ -1,0 +1,60 @@
+//! `nvmc render`: one deterministic frame to a PNG.
+
+use std::path::Path;
+
+use nvmc_core::offscreen::Image;
+use nvmc_core::race_view::{self, Shot};
+use nvmc_core::{Gpu, RenderSettings};
+
+use crate::Failure;
+use crate::cli::RenderArgs;
+
+pub fn run(args: &RenderArgs) -> Result<(), Failure> {
+    let race = crate::load_race(args.race.as_deref())?;
+    let settings = RenderSettings {
+        width: args.width,
+        height: args.height,
+        msaa: args.msaa,
+        depth: args.depth,
+        reversed_z: args.reversed_z,
+        edges: args.edges,
+    };
+    let gpu = Gpu::headless().map_err(|e| Failure::System(e.to_string()))?;
+    let mut renderer = race_view::renderer_for(&gpu, &race);
+    let shot = Shot::new(&renderer, &race, args.camera, args.time, &settings);
+    if args.explain {
+        println!("race {:?}: car at {:.2?} after {} s", race.name, shot.car.state.position, args.time);
+        println!("{}", shot.plan);
+    }
+    let image = shot.render(&gpu, &mut renderer).map_err(|e| Failure::System(e.to_string()))?;
+    write_png(&args.out, &image)?;
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// Writes through a temporary file and a rename, so a failure never leaves half a picture.
+pub fn write_png(path: &Path, image: &Image) -> Result<(), Failure> {
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.is_dir() {
+        return Err(Failure::Input(format!("--out: folder '{}' does not exist", parent.display())));
+    }
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out.png");
+    let temporary = parent.join(format!(".{name}.partial"));
+    let written = image::save_buffer_with_format(
+        &temporary,
+        &image.rgba,
+        image.width,
+        image.height,
+        image::ExtendedColorType::Rgba8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| e.to_string())
+    .and_then(|()| std::fs::rename(&temporary, path).map_err(|e| e.to_string()));
+    written.map_err(|e| {
+        let _ = std::fs::remove_file(&temporary);
+        Failure::Input(format!("--out: cannot write '{}': {e}", path.display()))
+    })
+}

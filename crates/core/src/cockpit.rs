@@ -1,0 +1,116 @@
+//! The driver view's cockpit (book §5.3.4): the cabin is drawn first in screen space and writes
+//! stencil 1; the scene is then drawn only where the stencil is still 0, which saves the depth
+//! work on pixels the cabin covers; the windshield band is alpha-blended over everything.
+
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt;
+
+use crate::plan::{PipelineId, TargetPlan};
+use crate::shaders;
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct Vertex {
+    position: [f32; 2],
+    color: [f32; 4],
+}
+
+const ATTRIBUTES: [wgpu::VertexAttribute; 2] = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4];
+
+/// The cockpit's vertex buffers; created only for plans that use the driver camera.
+pub struct CockpitGeometry {
+    pub cabin: wgpu::Buffer,
+    pub cabin_vertices: u32,
+    pub windshield: wgpu::Buffer,
+    pub windshield_vertices: u32,
+}
+
+impl CockpitGeometry {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let upload = |label: &str, vertices: Vec<nvmc_scene::cockpit::CockpitVertex>| {
+            let data: Vec<Vertex> = vertices
+                .iter()
+                .map(|v| Vertex { position: v.position, color: crate::renderer::srgb_to_linear_rgba(v.color) })
+                .collect();
+            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(&data),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+            (buffer, data.len() as u32)
+        };
+        let (cabin, cabin_vertices) = upload("cabin", nvmc_scene::cockpit::cabin_triangles());
+        let (windshield, windshield_vertices) = upload("windshield", nvmc_scene::cockpit::windshield_triangles());
+        CockpitGeometry { cabin, cabin_vertices, windshield, windshield_vertices }
+    }
+}
+
+/// Stencil state of the scene's pipelines under the cockpit: draw only where stencil is 0.
+pub fn scene_stencil() -> wgpu::StencilState {
+    let face = wgpu::StencilFaceState {
+        compare: wgpu::CompareFunction::Equal,
+        fail_op: wgpu::StencilOperation::Keep,
+        depth_fail_op: wgpu::StencilOperation::Keep,
+        pass_op: wgpu::StencilOperation::Keep,
+    };
+    wgpu::StencilState { front: face, back: face, read_mask: 0xff, write_mask: 0 }
+}
+
+/// The stencil reference each cockpit pipeline is drawn with.
+pub const CABIN_STENCIL: u32 = 1;
+
+pub fn pipeline(device: &wgpu::Device, id: PipelineId, targets: &TargetPlan) -> wgpu::RenderPipeline {
+    let module = shaders::COCKPIT.module(device);
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("cockpit"),
+        bind_group_layouts: &[],
+        immediate_size: 0,
+    });
+    let (stencil, blend) = match id {
+        PipelineId::CockpitMask => {
+            // The depth buffer is clear, so every cabin fragment passes and writes 1.
+            let face = wgpu::StencilFaceState {
+                compare: wgpu::CompareFunction::Always,
+                fail_op: wgpu::StencilOperation::Replace,
+                depth_fail_op: wgpu::StencilOperation::Replace,
+                pass_op: wgpu::StencilOperation::Replace,
+            };
+            (wgpu::StencilState { front: face, back: face, read_mask: 0xff, write_mask: 0xff }, None)
+        }
+        PipelineId::Windshield => (wgpu::StencilState::default(), Some(wgpu::BlendState::ALPHA_BLENDING)),
+        other => unreachable!("{other:?} is not a cockpit pipeline"),
+    };
+    let color_targets =
+        [targets.color.map(|format| wgpu::ColorTargetState { format, blend, write_mask: wgpu::ColorWrites::ALL })];
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(&format!("{id:?}")),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &ATTRIBUTES,
+            })],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: targets.depth,
+            depth_write_enabled: Some(false),
+            depth_compare: Some(wgpu::CompareFunction::Always),
+            stencil,
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: wgpu::MultisampleState { count: targets.samples, ..Default::default() },
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &color_targets,
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}

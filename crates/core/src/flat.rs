@@ -1,0 +1,78 @@
+//! The flat pass (book §2.5.3): flat-coloured solids pushed back by a depth bias, the book's edge
+//! list drawn as lines on top, and the depth-only variant used as the benchmark floor.
+
+use crate::plan::{PipelineId, TargetPlan};
+use crate::renderer::depth_compare;
+use crate::shaders;
+
+/// Per-vertex data of the flat pass: positions only, since flat colour needs nothing else.
+pub const VERTEX_STRIDE: u64 = 12;
+
+const POSITION: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float32x3];
+
+/// Builds one of the flat pass's pipelines for the plan's targets.
+pub fn pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    id: PipelineId,
+    targets: &TargetPlan,
+) -> wgpu::RenderPipeline {
+    let module = shaders::FLAT.module(device);
+    let (masked, topology, fragment, bias, compare) = match id {
+        PipelineId::Fill { masked } => (masked, wgpu::PrimitiveTopology::TriangleList, Some("fs_fill"), true, false),
+        PipelineId::Edges { masked } => (masked, wgpu::PrimitiveTopology::LineList, Some("fs_edge"), false, true),
+        PipelineId::DepthOnly => (false, wgpu::PrimitiveTopology::TriangleList, None, false, false),
+        other => unreachable!("{other:?} is not a flat-pass pipeline"),
+    };
+    // book §2.5.3: polygon offset (factor 1, units 1) pushes the fill behind its own edges;
+    // with reversed-Z "behind" is smaller depth, so the bias changes sign.
+    let sign = if targets.reversed_z { -1 } else { 1 };
+    let depth_bias = if bias {
+        wgpu::DepthBiasState { constant: sign, slope_scale: sign as f32, clamp: 0.0 }
+    } else {
+        wgpu::DepthBiasState::default()
+    };
+    // Edges lie exactly on their triangles, so they pass on equal depth.
+    let stencil = if masked { crate::cockpit::scene_stencil() } else { wgpu::StencilState::default() };
+    let color_targets = [targets.color.map(|format| wgpu::ColorTargetState {
+        format,
+        blend: None,
+        write_mask: wgpu::ColorWrites::ALL,
+    })];
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(&format!("{id:?}")),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: VERTEX_STRIDE,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &POSITION,
+            })],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology,
+            front_face: wgpu::FrontFace::Ccw,
+            cull_mode: Some(wgpu::Face::Back),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: targets.depth,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(depth_compare(targets.reversed_z, compare)),
+            stencil,
+            bias: depth_bias,
+        }),
+        multisample: wgpu::MultisampleState { count: targets.samples, ..Default::default() },
+        fragment: fragment.map(|entry| wgpu::FragmentState {
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            targets: &color_targets,
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}

@@ -1,0 +1,247 @@
+//! The frame plan: which targets, pipelines and draws a frame needs, derived from the scene, the
+//! camera and the settings before anything executes. The renderer creates only what a plan names.
+
+use std::fmt;
+
+use nvmc_scene::camera::CameraKind;
+use nvmc_scene::world::Part;
+
+use crate::settings::{DepthPrecision, RenderSettings};
+
+/// A render pipeline the renderer may need. Each maps to one WGSL entry-point pair.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum PipelineId {
+    /// Flat-coloured triangles pushed back by a depth bias so edges win (book §2.5.3).
+    /// `masked`: only where the cockpit stencil is 0 (book §5.3.4).
+    Fill { masked: bool },
+    /// The book's edge list drawn as lines over the solids.
+    Edges { masked: bool },
+    /// The cabin drawn in screen space, writing stencil 1 (book §5.3.4).
+    CockpitMask,
+    /// The windshield band, alpha-blended over everything (book §5.3.4).
+    Windshield,
+    /// Depth only, no colour: the floor the benchmark compares against.
+    DepthOnly,
+}
+
+/// Where a draw's model matrix comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Placement {
+    /// Already in world space.
+    World,
+    /// In car space, moved by the car's frame.
+    Car,
+}
+
+/// One mesh of the scene as the planner sees it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MeshSummary {
+    pub part: Part,
+    pub placement: Placement,
+    pub triangles: u32,
+}
+
+/// What a frame will draw with which pipeline. `mesh` indexes the scene's meshes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Draw {
+    Mesh { pipeline: PipelineId, mesh: usize },
+    Cabin,
+    Windshield,
+}
+
+impl Draw {
+    pub fn pipeline(&self) -> PipelineId {
+        match *self {
+            Draw::Mesh { pipeline, .. } => pipeline,
+            Draw::Cabin => PipelineId::CockpitMask,
+            Draw::Windshield => PipelineId::Windshield,
+        }
+    }
+}
+
+/// The render targets of a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct TargetPlan {
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    /// None for a depth-only frame.
+    pub color: Option<wgpu::TextureFormat>,
+    pub depth: wgpu::TextureFormat,
+    /// A multisampled colour target resolved into the output.
+    pub resolve: bool,
+    pub reversed_z: bool,
+}
+
+/// One render pass and its draws, in order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PassPlan {
+    pub name: &'static str,
+    pub clear_color: Option<[f64; 4]>,
+    pub draws: Vec<Draw>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct FramePlan {
+    pub camera: CameraKind,
+    pub targets: TargetPlan,
+    pub passes: Vec<PassPlan>,
+    /// A copy of the scene summary, so `--explain` can name what each draw is.
+    pub meshes: Vec<MeshSummary>,
+}
+
+/// What the device can do that changes a plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Capabilities {
+    pub depth32_stencil8: bool,
+}
+
+/// The sky colour of the chapters 2–5 clients.
+pub const CLEAR_COLOR: [f64; 4] = [0.4, 0.6, 0.8, 1.0];
+
+impl FramePlan {
+    /// Plans the chapters 2–5 look: flat solids, their edges, and for the driver camera the
+    /// stencil-masked cockpit.
+    pub fn flat(
+        scene: &[MeshSummary],
+        camera: CameraKind,
+        settings: &RenderSettings,
+        caps: Capabilities,
+        color_format: wgpu::TextureFormat,
+    ) -> FramePlan {
+        let cockpit = camera == CameraKind::Driver;
+        let mut draws = Vec::new();
+        if cockpit {
+            draws.push(Draw::Cabin);
+        }
+        // The driver sits inside the car: drawing its own body would cover the view.
+        let visible = |m: &MeshSummary| !(cockpit && m.placement == Placement::Car) && m.triangles > 0;
+        for (index, _) in scene.iter().enumerate().filter(|(_, m)| visible(m)) {
+            draws.push(Draw::Mesh { pipeline: PipelineId::Fill { masked: cockpit }, mesh: index });
+        }
+        if settings.edges {
+            for (index, _) in scene.iter().enumerate().filter(|(_, m)| visible(m)) {
+                draws.push(Draw::Mesh { pipeline: PipelineId::Edges { masked: cockpit }, mesh: index });
+            }
+        }
+        if cockpit {
+            draws.push(Draw::Windshield);
+        }
+        FramePlan {
+            camera,
+            targets: TargetPlan {
+                width: settings.width,
+                height: settings.height,
+                samples: settings.msaa,
+                color: Some(color_format),
+                depth: depth_format(settings.depth, cockpit, caps),
+                resolve: settings.msaa > 1,
+                reversed_z: settings.reversed_z,
+            },
+            passes: vec![PassPlan { name: "main", clear_color: Some(CLEAR_COLOR), draws }],
+            meshes: scene.to_vec(),
+        }
+    }
+
+    /// The benchmark floor: the same geometry as `flat` for this camera, depth only.
+    pub fn depth_only(
+        scene: &[MeshSummary],
+        camera: CameraKind,
+        settings: &RenderSettings,
+        caps: Capabilities,
+    ) -> FramePlan {
+        let mut plan = FramePlan::flat(scene, camera, settings, caps, wgpu::TextureFormat::Rgba8UnormSrgb);
+        let mut draws = Vec::new();
+        for draw in &plan.passes[0].draws {
+            if let Draw::Mesh { pipeline: PipelineId::Fill { .. }, mesh } = *draw {
+                draws.push(Draw::Mesh { pipeline: PipelineId::DepthOnly, mesh });
+            }
+        }
+        plan.targets.color = None;
+        plan.targets.resolve = false;
+        plan.targets.depth = depth_format(settings.depth, false, caps);
+        plan.passes = vec![PassPlan { name: "depth-only", clear_color: None, draws }];
+        plan
+    }
+
+    /// Every pipeline the plan uses, sorted, without repeats.
+    pub fn pipelines(&self) -> Vec<PipelineId> {
+        let mut ids: Vec<PipelineId> = self.passes.iter().flat_map(|p| p.draws.iter().map(Draw::pipeline)).collect();
+        ids.sort();
+        ids.dedup();
+        ids
+    }
+
+    pub fn uses_stencil(&self) -> bool {
+        self.targets.depth.has_stencil_aspect()
+    }
+
+    pub fn uses_cockpit(&self) -> bool {
+        self.pipelines().iter().any(|p| matches!(p, PipelineId::CockpitMask | PipelineId::Windshield))
+    }
+
+    /// Triangles rasterised by fill and depth draws.
+    pub fn triangles(&self) -> u64 {
+        self.passes
+            .iter()
+            .flat_map(|p| &p.draws)
+            .filter_map(|d| match *d {
+                Draw::Mesh { pipeline: PipelineId::Fill { .. } | PipelineId::DepthOnly, mesh } => {
+                    Some(self.meshes[mesh].triangles as u64)
+                }
+                _ => None,
+            })
+            .sum()
+    }
+}
+
+fn depth_format(precision: DepthPrecision, stencil: bool, caps: Capabilities) -> wgpu::TextureFormat {
+    use wgpu::TextureFormat as F;
+    match (precision, stencil) {
+        (DepthPrecision::Fixed24, false) => F::Depth24Plus,
+        (DepthPrecision::Fixed24, true) => F::Depth24PlusStencil8,
+        (DepthPrecision::Float32, false) => F::Depth32Float,
+        (DepthPrecision::Float32, true) if caps.depth32_stencil8 => F::Depth32FloatStencil8,
+        // Without the feature, keep the stencil the cockpit needs and lose float depth.
+        (DepthPrecision::Float32, true) => F::Depth24PlusStencil8,
+    }
+}
+
+impl fmt::Display for FramePlan {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let t = &self.targets;
+        writeln!(f, "frame plan: camera {:?}, {}x{}, {} sample(s)", self.camera, t.width, t.height, t.samples)?;
+        match t.color {
+            Some(c) => {
+                writeln!(f, "  colour target: {c:?}{}", if t.resolve { ", multisampled, resolved" } else { "" })?
+            }
+            None => writeln!(f, "  colour target: none")?,
+        }
+        let z = if t.reversed_z { "reversed-Z" } else { "standard Z" };
+        writeln!(
+            f,
+            "  depth target: {:?} ({z}{})",
+            t.depth,
+            if self.uses_stencil() { ", stencil for the cockpit" } else { "" }
+        )?;
+        writeln!(f, "  pipelines: {:?}", self.pipelines())?;
+        for pass in &self.passes {
+            writeln!(f, "  pass {:?}: {} draw(s)", pass.name, pass.draws.len())?;
+            for draw in &pass.draws {
+                match *draw {
+                    Draw::Mesh { pipeline, mesh } => {
+                        let m = &self.meshes[mesh];
+                        writeln!(
+                            f,
+                            "    {pipeline:?} {:?} ({:?} space, {} triangles)",
+                            m.part, m.placement, m.triangles
+                        )?
+                    }
+                    Draw::Cabin => writeln!(f, "    CockpitMask cabin (screen space, writes stencil 1)")?,
+                    Draw::Windshield => writeln!(f, "    Windshield (screen space, alpha-blended)")?,
+                }
+            }
+        }
+        write!(f, "  total: {} triangles", self.triangles())
+    }
+}

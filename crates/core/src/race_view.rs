@@ -1,0 +1,61 @@
+//! A race made ready to draw: its meshes on the GPU and the camera matrices of a frame. Shared
+//! by the headless renderer, the window client, the tests and the benchmark.
+
+use nvmc_scene::camera::{CameraKind, CameraView, Cameras};
+use nvmc_scene::sim::Car;
+use nvmc_scene::{Race, sim, world};
+
+use crate::gpu::{Gpu, GpuError};
+use crate::offscreen::{self, Image, OffscreenTarget};
+use crate::plan::FramePlan;
+use crate::renderer::{FrameState, Renderer};
+use crate::settings::RenderSettings;
+
+/// Uploads the race's static world and the chapter-4 car.
+pub fn renderer_for(gpu: &Gpu, race: &Race) -> Renderer {
+    Renderer::new(gpu, &world::static_drawables(race), &world::car_drawables())
+}
+
+/// The matrices of one frame seen through `view`.
+pub fn frame_state(view: &CameraView, car: &Car, settings: &RenderSettings) -> FrameState {
+    FrameState {
+        view_proj: view.projection.matrix(settings.aspect(), settings.reversed_z) * view.view,
+        car_frame: car.state.frame(),
+    }
+}
+
+/// The cameras of a headless shot: `camera` active, the photographer locked on the car so a
+/// scripted drive stays in its picture.
+pub fn headless_cameras(race: &Race, camera: CameraKind, car: &Car) -> Cameras {
+    let mut cameras = Cameras::new(race);
+    cameras.select(camera);
+    cameras.photographer.locked = true;
+    cameras.update(0.0, car.state.frame());
+    cameras
+}
+
+/// One deterministic picture: the car driven by the scripted input for `time` seconds, seen
+/// from `camera`.
+pub struct Shot {
+    pub plan: FramePlan,
+    pub frame: FrameState,
+    pub car: Car,
+}
+
+impl Shot {
+    pub fn new(renderer: &Renderer, race: &Race, camera: CameraKind, time: f32, settings: &RenderSettings) -> Shot {
+        let car = sim::simulate_scripted(race, time);
+        let cameras = headless_cameras(race, camera, &car);
+        let view = cameras.view(car.state.frame(), race, settings.aspect());
+        Shot {
+            plan: renderer.plan(camera, settings, offscreen::FORMAT),
+            frame: frame_state(&view, &car, settings),
+            car,
+        }
+    }
+
+    pub fn render(&self, gpu: &Gpu, renderer: &mut Renderer) -> Result<Image, GpuError> {
+        let target = OffscreenTarget::new(gpu, self.plan.targets.width, self.plan.targets.height);
+        target.render(gpu, renderer, &self.plan, &self.frame)
+    }
+}

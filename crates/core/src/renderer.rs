@@ -1,0 +1,347 @@
+//! Executes frame plans: owns the scene's GPU buffers and creates, on first use, exactly the
+//! pipelines and targets a plan names.
+
+use std::collections::HashMap;
+
+use bytemuck::{Pod, Zeroable};
+use glam::Mat4;
+use nvmc_scene::world::Drawable;
+use wgpu::util::DeviceExt;
+
+use crate::cockpit::{self, CockpitGeometry};
+use crate::gpu::Gpu;
+use crate::plan::{Capabilities, Draw, FramePlan, MeshSummary, PipelineId, Placement, TargetPlan};
+use crate::settings::RenderSettings;
+use nvmc_scene::camera::CameraKind;
+
+/// Line colour of the book's wireframe overlay.
+const EDGE_COLOR: [f32; 4] = [0.0, 0.0, 0.0, 1.0];
+
+/// Uniform slots are addressed with dynamic offsets, which must be 256-byte aligned.
+const OBJECT_SLOT: u64 = 256;
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct FrameUniforms {
+    view_proj: [[f32; 4]; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct ObjectUniforms {
+    model: [[f32; 4]; 4],
+    fill_color: [f32; 4],
+    edge_color: [f32; 4],
+}
+
+struct GpuMesh {
+    summary: MeshSummary,
+    vertices: wgpu::Buffer,
+    triangles: wgpu::Buffer,
+    triangle_indices: u32,
+    edges: wgpu::Buffer,
+    edge_indices: u32,
+}
+
+/// What changes from frame to frame.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameState {
+    /// Projection times view, for the plan's depth convention.
+    pub view_proj: Mat4,
+    /// The car's frame (car space to world space).
+    pub car_frame: Mat4,
+}
+
+/// The offscreen or window-sized attachments of a plan.
+struct Attachments {
+    key: TargetPlan,
+    depth: wgpu::TextureView,
+    multisampled_color: Option<wgpu::TextureView>,
+}
+
+pub struct Renderer {
+    meshes: Vec<GpuMesh>,
+    frame_uniforms: wgpu::Buffer,
+    object_uniforms: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    layout: wgpu::PipelineLayout,
+    pipelines: HashMap<(PipelineId, TargetPlan), wgpu::RenderPipeline>,
+    cockpit: Option<CockpitGeometry>,
+    attachments: Option<Attachments>,
+    caps: Capabilities,
+}
+
+/// The book's colours are display (sRGB) values; we shade in linear light and let the sRGB
+/// target encode, so the picture shows the book's colours.
+pub fn srgb_to_linear_rgba(c: [f32; 4]) -> [f32; 4] {
+    let f = |v: f32| if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) };
+    [f(c[0]), f(c[1]), f(c[2]), c[3]]
+}
+
+/// The depth test of a pipeline; `or_equal` lets a line win over the triangle it lies on.
+pub fn depth_compare(reversed_z: bool, or_equal: bool) -> wgpu::CompareFunction {
+    use wgpu::CompareFunction as C;
+    match (reversed_z, or_equal) {
+        (false, false) => C::Less,
+        (false, true) => C::LessEqual,
+        (true, false) => C::Greater,
+        (true, true) => C::GreaterEqual,
+    }
+}
+
+impl Renderer {
+    /// Uploads the static world (world space) and the car (car space).
+    pub fn new(gpu: &Gpu, world: &[Drawable], car: &[Drawable]) -> Renderer {
+        let device = &gpu.device;
+        let mut meshes = Vec::new();
+        let placed = world.iter().map(|d| (d, Placement::World)).chain(car.iter().map(|d| (d, Placement::Car)));
+        for (drawable, placement) in placed {
+            let mesh = &drawable.mesh;
+            let positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.to_array()).collect();
+            let edges = mesh.edge_indices();
+            let buffer = |label: &str, contents: &[u8], usage| {
+                device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+            };
+            meshes.push(GpuMesh {
+                summary: MeshSummary { part: drawable.part, placement, triangles: mesh.triangle_count() as u32 },
+                vertices: buffer("vertices", bytemuck::cast_slice(&positions), wgpu::BufferUsages::VERTEX),
+                triangles: buffer("triangles", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
+                triangle_indices: mesh.indices.len() as u32,
+                edges: buffer("edges", bytemuck::cast_slice(&edges), wgpu::BufferUsages::INDEX),
+                edge_indices: edges.len() as u32,
+            });
+        }
+        let frame_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame uniforms"),
+            size: std::mem::size_of::<FrameUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let object_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("object uniforms"),
+            size: OBJECT_SLOT * meshes.len().max(1) as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let uniform = |binding, dynamic| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: dynamic,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("flat"),
+            entries: &[uniform(0, false), uniform(1, true)],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("flat"),
+            layout: &bind_group_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: frame_uniforms.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &object_uniforms,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(std::mem::size_of::<ObjectUniforms>() as u64),
+                    }),
+                },
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("flat"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        Renderer {
+            meshes,
+            frame_uniforms,
+            object_uniforms,
+            bind_group,
+            layout,
+            pipelines: HashMap::new(),
+            cockpit: None,
+            attachments: None,
+            caps: Capabilities { depth32_stencil8: gpu.has(wgpu::Features::DEPTH32FLOAT_STENCIL8) },
+        }
+    }
+
+    /// The scene as the planner sees it.
+    pub fn scene(&self) -> Vec<MeshSummary> {
+        self.meshes.iter().map(|m| m.summary).collect()
+    }
+
+    pub fn capabilities(&self) -> Capabilities {
+        self.caps
+    }
+
+    /// Plans the chapters 2–5 look for this scene.
+    pub fn plan(&self, camera: CameraKind, settings: &RenderSettings, color_format: wgpu::TextureFormat) -> FramePlan {
+        FramePlan::flat(&self.scene(), camera, settings, self.caps, color_format)
+    }
+
+    /// Pipelines created so far, for tests that check nothing beyond the plan was built.
+    pub fn created_pipelines(&self) -> Vec<PipelineId> {
+        let mut ids: Vec<PipelineId> = self.pipelines.keys().map(|(id, _)| *id).collect();
+        ids.sort();
+        ids.dedup();
+        ids
+    }
+
+    pub fn has_cockpit_geometry(&self) -> bool {
+        self.cockpit.is_some()
+    }
+
+    /// Creates what `plan` needs and is not there yet.
+    fn prepare(&mut self, gpu: &Gpu, plan: &FramePlan) {
+        let device = &gpu.device;
+        let targets = plan.targets;
+        for id in plan.pipelines() {
+            let layout = &self.layout;
+            self.pipelines.entry((id, targets)).or_insert_with(|| match id {
+                PipelineId::CockpitMask | PipelineId::Windshield => cockpit::pipeline(device, id, &targets),
+                _ => crate::flat::pipeline(device, layout, id, &targets),
+            });
+        }
+        if plan.uses_cockpit() && self.cockpit.is_none() {
+            self.cockpit = Some(CockpitGeometry::new(device));
+        }
+        if self.attachments.as_ref().is_none_or(|a| a.key != targets) {
+            let size = wgpu::Extent3d { width: targets.width, height: targets.height, depth_or_array_layers: 1 };
+            let texture = |label: &str, format| {
+                device
+                    .create_texture(&wgpu::TextureDescriptor {
+                        label: Some(label),
+                        size,
+                        mip_level_count: 1,
+                        sample_count: targets.samples,
+                        dimension: wgpu::TextureDimension::D2,
+                        format,
+                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default())
+            };
+            let multisampled_color = match (targets.resolve, targets.color) {
+                (true, Some(format)) => Some(texture("multisampled colour", format)),
+                _ => None,
+            };
+            self.attachments =
+                Some(Attachments { key: targets, depth: texture("depth", targets.depth), multisampled_color });
+        }
+    }
+
+    /// Records `plan` into `encoder`, drawing into `output` (the plan's colour format and size;
+    /// ignored by depth-only plans). `timestamps` brackets the main pass when given.
+    pub fn encode(
+        &mut self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        plan: &FramePlan,
+        frame: &FrameState,
+        output: Option<&wgpu::TextureView>,
+        timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        self.prepare(gpu, plan);
+        let uniforms = FrameUniforms { view_proj: frame.view_proj.to_cols_array_2d() };
+        gpu.queue.write_buffer(&self.frame_uniforms, 0, bytemuck::bytes_of(&uniforms));
+        let mut slots = vec![0u8; self.object_uniforms.size() as usize];
+        for (index, mesh) in self.meshes.iter().enumerate() {
+            let model = match mesh.summary.placement {
+                Placement::World => Mat4::IDENTITY,
+                Placement::Car => frame.car_frame,
+            };
+            let object = ObjectUniforms {
+                model: model.to_cols_array_2d(),
+                fill_color: srgb_to_linear_rgba(mesh.summary.part.color()),
+                edge_color: EDGE_COLOR,
+            };
+            let start = index * OBJECT_SLOT as usize;
+            slots[start..start + std::mem::size_of::<ObjectUniforms>()].copy_from_slice(bytemuck::bytes_of(&object));
+        }
+        gpu.queue.write_buffer(&self.object_uniforms, 0, &slots);
+
+        let attachments = self.attachments.as_ref().expect("prepared above");
+        let depth_clear = if plan.targets.reversed_z { 0.0 } else { 1.0 };
+        let mut timestamps = timestamps;
+        for pass_plan in &plan.passes {
+            let color_attachment = match (plan.targets.color, output) {
+                (Some(_), Some(output)) => Some(wgpu::RenderPassColorAttachment {
+                    view: attachments.multisampled_color.as_ref().unwrap_or(output),
+                    depth_slice: None,
+                    resolve_target: attachments.multisampled_color.as_ref().map(|_| output),
+                    ops: wgpu::Operations {
+                        load: match pass_plan.clear_color {
+                            Some([r, g, b, a]) => {
+                                let l = srgb_to_linear_rgba([r as f32, g as f32, b as f32, a as f32]);
+                                wgpu::LoadOp::Clear(wgpu::Color {
+                                    r: l[0] as f64,
+                                    g: l[1] as f64,
+                                    b: l[2] as f64,
+                                    a: l[3] as f64,
+                                })
+                            }
+                            None => wgpu::LoadOp::Load,
+                        },
+                        store: wgpu::StoreOp::Store,
+                    },
+                }),
+                _ => None,
+            };
+            let stencil_ops = plan
+                .uses_stencil()
+                .then_some(wgpu::Operations { load: wgpu::LoadOp::Clear(0), store: wgpu::StoreOp::Discard });
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some(pass_plan.name),
+                color_attachments: &[color_attachment],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &attachments.depth,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(depth_clear),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops,
+                }),
+                timestamp_writes: timestamps.take(),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            for draw in &pass_plan.draws {
+                let pipeline = &self.pipelines[&(draw.pipeline(), plan.targets)];
+                pass.set_pipeline(pipeline);
+                match *draw {
+                    Draw::Mesh { pipeline: id, mesh } => {
+                        let m = &self.meshes[mesh];
+                        if matches!(id, PipelineId::Fill { masked: true } | PipelineId::Edges { masked: true }) {
+                            pass.set_stencil_reference(0);
+                        }
+                        pass.set_bind_group(0, &self.bind_group, &[(mesh as u64 * OBJECT_SLOT) as u32]);
+                        pass.set_vertex_buffer(0, m.vertices.slice(..));
+                        if matches!(id, PipelineId::Edges { .. }) {
+                            pass.set_index_buffer(m.edges.slice(..), wgpu::IndexFormat::Uint32);
+                            pass.draw_indexed(0..m.edge_indices, 0, 0..1);
+                        } else {
+                            pass.set_index_buffer(m.triangles.slice(..), wgpu::IndexFormat::Uint32);
+                            pass.draw_indexed(0..m.triangle_indices, 0, 0..1);
+                        }
+                    }
+                    Draw::Cabin => {
+                        let c = self.cockpit.as_ref().expect("prepared above");
+                        pass.set_stencil_reference(cockpit::CABIN_STENCIL);
+                        pass.set_vertex_buffer(0, c.cabin.slice(..));
+                        pass.draw(0..c.cabin_vertices, 0..1);
+                    }
+                    Draw::Windshield => {
+                        let c = self.cockpit.as_ref().expect("prepared above");
+                        pass.set_vertex_buffer(0, c.windshield.slice(..));
+                        pass.draw(0..c.windshield_vertices, 0..1);
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,15 @@
+//! The NVMC world with no GPU dependency: race data (book Appendix A), our file format and the
+//! book's importer, validation, mesh builders, the car simulation and the cameras.
+
+pub mod book;
+pub mod camera;
+pub mod cockpit;
+pub mod format;
+pub mod geom;
+pub mod mesh;
+pub mod race;
+pub mod sim;
+pub mod validate;
+pub mod world;
+
+pub use race::Race;

@@ -1,0 +1,432 @@
+//! The race turned into meshes: static world geometry in world space, grouped by part so that
+//! each part is one draw, and the chapter-4 car in car space.
+
+use glam::{Mat4, Vec2, Vec3};
+
+use crate::Race;
+use crate::geom;
+use crate::mesh::{Mesh, cone, cube, cylinder};
+use crate::race::{Building, Lamp, Track, Tree, Tunnel};
+
+/// What a mesh represents; decides its colour in the chapters 2–5 look.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Part {
+    Ground,
+    Road,
+    Tunnels,
+    Buildings,
+    TreeTrunks,
+    TreeCrowns,
+    Lamps,
+    CarBody,
+    CarWheels,
+}
+
+impl Part {
+    /// Flat colours of the chapters 2–5 clients (linear RGBA).
+    pub fn color(self) -> [f32; 4] {
+        match self {
+            Part::Ground => [0.3, 0.7, 0.2, 1.0],
+            Part::Road => [0.9, 0.8, 0.7, 1.0],
+            Part::Tunnels => [0.6, 0.55, 0.5, 1.0],
+            Part::Buildings => [0.8, 0.8, 0.8, 1.0],
+            Part::TreeTrunks => [0.70, 0.56, 0.35, 1.0],
+            Part::TreeCrowns => [0.13, 0.62, 0.39, 1.0],
+            Part::Lamps => [0.35, 0.35, 0.4, 1.0],
+            Part::CarBody => [0.8, 0.2, 0.2, 1.0],
+            Part::CarWheels => [0.15, 0.15, 0.15, 1.0],
+        }
+    }
+}
+
+/// A mesh and what it is.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Drawable {
+    pub part: Part,
+    pub mesh: Mesh,
+}
+
+/// The static world, in world space: one drawable per part present in the race (a race with no
+/// trees has no tree drawables).
+pub fn static_drawables(race: &Race) -> Vec<Drawable> {
+    let mut drawables = vec![
+        Drawable {
+            part: Part::Ground,
+            mesh: ground_mesh(race),
+        },
+        Drawable {
+            part: Part::Road,
+            mesh: road_mesh(&race.track),
+        },
+    ];
+    if !race.tunnels.is_empty() {
+        drawables.push(Drawable {
+            part: Part::Tunnels,
+            mesh: merged(race.tunnels.iter().map(tunnel_mesh)),
+        });
+    }
+    if !race.buildings.is_empty() {
+        drawables.push(Drawable {
+            part: Part::Buildings,
+            mesh: merged(race.buildings.iter().map(building_mesh)),
+        });
+    }
+    if !race.trees.is_empty() {
+        drawables.push(Drawable {
+            part: Part::TreeTrunks,
+            mesh: merged(race.trees.iter().map(tree_trunk_mesh)),
+        });
+        drawables.push(Drawable {
+            part: Part::TreeCrowns,
+            mesh: merged(race.trees.iter().map(tree_crown_mesh)),
+        });
+    }
+    if !race.lamps.is_empty() {
+        drawables.push(Drawable {
+            part: Part::Lamps,
+            mesh: merged(race.lamps.iter().map(lamp_mesh)),
+        });
+    }
+    drawables.retain(|drawable| drawable.mesh.triangle_count() > 0);
+    drawables
+}
+
+/// The book's chapter-4 car (§4.8.2) in car space: a body and four wheels, forward is −z.
+pub fn car_drawables() -> Vec<Drawable> {
+    vec![
+        Drawable {
+            part: Part::CarBody,
+            mesh: car_body_mesh(),
+        },
+        Drawable {
+            part: Part::CarWheels,
+            mesh: car_wheels_mesh(),
+        },
+    ]
+}
+
+/// Sides of the round parts: more look smoother, but each costs 2 (cone) or 4 (cylinder)
+/// triangles (book §3.9), and the meshes must stay small for a CPU rasterizer.
+pub const TREE_RESOLUTION: usize = 16;
+/// See [`TREE_RESOLUTION`].
+pub const WHEEL_RESOLUTION: usize = 16;
+/// See [`TREE_RESOLUTION`]; the pole is thin, so fewer sides suffice.
+pub const LAMP_POLE_RESOLUTION: usize = 8;
+
+/// The road is drawn this far above the curb points so that it never shares a plane with the
+/// ground: depth is stored in fixed point and loses precision with distance (book §5.2), so two
+/// coplanar surfaces would z-fight. With a 24-bit buffer the step is about d²/(near·2²⁴), so 2 cm
+/// holds out to about 180 m for a 0.1 m near plane and 580 m for a 1 m one.
+pub const ROAD_LIFT: f32 = 0.02;
+
+/// The unit tree of book §4.8.1 (trunk 0.8 m plus crown 3.3 m), scaled to each tree's height.
+pub const UNIT_TREE_HEIGHT: f32 = 4.1;
+
+/// The lamp pole's radius and the side of the cube on top (book §6 describes a lamp as a
+/// cylinder with a small cube on top; sizes are ours).
+pub const LAMP_POLE_RADIUS: f32 = 0.08;
+pub const LAMP_HEAD_SIDE: f32 = 0.3;
+
+/// The book's wheel centres are not given (spec §8); these are the public fork's.
+pub const WHEEL_CENTRES: [Vec3; 4] = [
+    Vec3::new(1.0, 0.3, 1.4),
+    Vec3::new(-1.0, 0.3, 1.4),
+    Vec3::new(1.0, 0.3, -1.6),
+    Vec3::new(-1.0, 0.3, -1.6),
+];
+
+fn merged(meshes: impl IntoIterator<Item = Mesh>) -> Mesh {
+    let mut all = Mesh::default();
+    for mesh in meshes {
+        all.append(&mesh);
+    }
+    all
+}
+
+/// One quad over the race box at its lowest height, facing up. UVs are in metres, so a ground
+/// texture repeats once per metre (the book's Ch. 7 terrain does the same).
+pub fn ground_mesh(race: &Race) -> Mesh {
+    let (min, max) = (race.bbox.min, race.bbox.max);
+    let y = min.y;
+    // Counter-clockwise seen from above: +x then −z (see `geom::ground_xy`).
+    let corners = [
+        Vec3::new(min.x, y, max.z),
+        Vec3::new(max.x, y, max.z),
+        Vec3::new(max.x, y, min.z),
+        Vec3::new(min.x, y, min.z),
+    ];
+    let uvs = corners.map(|c| Vec2::new(c.x - min.x, max.z - c.z));
+    let mut mesh = Mesh::default();
+    mesh.push_quad_with_uvs(corners, Vec3::Y, uvs);
+    mesh
+}
+
+/// Cumulative length along the middle of an open strip of curb pairs.
+fn strip_distances(left: &[Vec3], right: &[Vec3], closed: bool) -> Vec<f32> {
+    let count = left.len().min(right.len());
+    let middle = |i: usize| 0.5 * (left[i % count] + right[i % count]);
+    let steps = if closed {
+        count
+    } else {
+        count.saturating_sub(1)
+    };
+    let mut distances = Vec::with_capacity(steps + 1);
+    let mut travelled = 0.0;
+    distances.push(travelled);
+    for i in 0..steps {
+        travelled += middle(i).distance(middle(i + 1));
+        distances.push(travelled);
+    }
+    distances
+}
+
+fn mean_width(left: &[Vec3], right: &[Vec3]) -> f32 {
+    let count = left.len().min(right.len());
+    if count == 0 {
+        return 1.0;
+    }
+    let total: f32 = left.iter().zip(right).map(|(l, r)| l.distance(*r)).sum();
+    (total / count as f32).max(f32::EPSILON)
+}
+
+/// The road strip between the curbs, closed back to the first pair, lifted by [`ROAD_LIFT`].
+/// UVs: u goes across (0 on the left curb, 1 on the right), v along the road in road widths, so
+/// the texture keeps its aspect; the first pair is repeated at the end with the full length.
+pub fn road_mesh(track: &Track) -> Mesh {
+    let count = track.left.len().min(track.right.len());
+    let mut mesh = Mesh::default();
+    if count < 2 {
+        return mesh;
+    }
+    let distances = strip_distances(&track.left, &track.right, true);
+    let width = mean_width(&track.left, &track.right);
+    let lift = Vec3::new(0.0, ROAD_LIFT, 0.0);
+    for (i, distance) in distances.iter().enumerate() {
+        let v = distance / width;
+        mesh.push_vertex(track.left[i % count] + lift, Vec3::Y, Vec2::new(0.0, v));
+        mesh.push_vertex(track.right[i % count] + lift, Vec3::Y, Vec2::new(1.0, v));
+    }
+    for step in 0..count as u32 {
+        let (left, right) = (2 * step, 2 * step + 1);
+        let (next_left, next_right) = (left + 2, right + 2);
+        push_facing_up(&mut mesh, [left, right, next_right]);
+        push_facing_up(&mut mesh, [left, next_right, next_left]);
+    }
+    mesh
+}
+
+/// Adds a triangle of existing vertices turned to face up: with the left curb on the driver's
+/// left it already does, but a curb pair given the other way round must not vanish under culling.
+fn push_facing_up(mesh: &mut Mesh, [a, b, c]: [u32; 3]) {
+    let p = |i: u32| mesh.positions[i as usize];
+    if (p(b) - p(a)).cross(p(c) - p(a)).y >= 0.0 {
+        mesh.push_triangle(a, b, c);
+    } else {
+        mesh.push_triangle(a, c, b);
+    }
+}
+
+/// Horizontal unit vector from `from` to `to`, or `fallback` when they are on one vertical.
+fn horizontal_direction(from: Vec3, to: Vec3, fallback: Vec3) -> Vec3 {
+    let d = Vec3::new(to.x - from.x, 0.0, to.z - from.z);
+    d.try_normalize().unwrap_or(fallback)
+}
+
+/// A tunnel's two walls and ceiling over its open strip, `height` above the curbs. Every surface
+/// is emitted twice, once facing into the tunnel and once out, each counter-clockwise from its own
+/// viewer with its own normal, so both sides survive back-face culling. The floor is the road.
+pub fn tunnel_mesh(tunnel: &Tunnel) -> Mesh {
+    let count = tunnel.left.len().min(tunnel.right.len());
+    let mut mesh = Mesh::default();
+    if count < 2 {
+        return mesh;
+    }
+    let up = Vec3::new(0.0, tunnel.height, 0.0);
+    let distances = strip_distances(&tunnel.left, &tunnel.right, false);
+    let width = mean_width(&tunnel.left, &tunnel.right);
+    // Inside the tunnel is towards the other curb; the windings follow from these normals.
+    let across = |i: usize| horizontal_direction(tunnel.left[i], tunnel.right[i], Vec3::X);
+    for step in 0..count - 1 {
+        let (l0, l1, r0, r1) = (
+            tunnel.left[step],
+            tunnel.left[step + 1],
+            tunnel.right[step],
+            tunnel.right[step + 1],
+        );
+        let (s0, s1) = (distances[step], distances[step + 1]);
+        let (inward0, inward1) = (across(step), across(step + 1));
+        // Left wall: inside faces towards the right curb.
+        push_two_sided_wall(
+            &mut mesh,
+            [l0, l1, l1 + up, l0 + up],
+            [inward0, inward1],
+            [s0, s1],
+            tunnel.height,
+        );
+        // Right wall: inside faces towards the left curb.
+        push_two_sided_wall(
+            &mut mesh,
+            [r0, r1, r1 + up, r0 + up],
+            [-inward0, -inward1],
+            [s0, s1],
+            tunnel.height,
+        );
+        // Ceiling: inside faces down.
+        let ceiling = [l0 + up, l1 + up, r1 + up, r0 + up];
+        let ceiling_uvs = [
+            Vec2::new(0.0, s0 / width),
+            Vec2::new(0.0, s1 / width),
+            Vec2::new(1.0, s1 / width),
+            Vec2::new(1.0, s0 / width),
+        ];
+        push_two_sided_quad(&mut mesh, ceiling, [Vec3::NEG_Y; 2], ceiling_uvs);
+    }
+    mesh
+}
+
+/// A wall quad `[bottom0, bottom1, top1, top0]` along a strip with UVs in metres (u along, v up).
+fn push_two_sided_wall(
+    mesh: &mut Mesh,
+    corners: [Vec3; 4],
+    inside_normals: [Vec3; 2],
+    [s0, s1]: [f32; 2],
+    height: f32,
+) {
+    let uvs = [
+        Vec2::new(s0, 0.0),
+        Vec2::new(s1, 0.0),
+        Vec2::new(s1, height),
+        Vec2::new(s0, height),
+    ];
+    push_two_sided_quad(mesh, corners, inside_normals, uvs);
+}
+
+/// Adds the quad `[a0, a1, b1, b0]` (rows 0 and 1 at the two ends of a strip step) twice: facing
+/// the `inside_normals` side (one normal per end) and facing the opposite side, each winding
+/// chosen from its normal so that it is counter-clockwise seen from the side it faces.
+fn push_two_sided_quad(
+    mesh: &mut Mesh,
+    corners: [Vec3; 4],
+    inside_normals: [Vec3; 2],
+    uvs: [Vec2; 4],
+) {
+    let end_of_corner = [0, 1, 1, 0];
+    let geometric = (corners[2] - corners[0]).cross(corners[3] - corners[1]);
+    let mean_inside = inside_normals[0] + inside_normals[1];
+    for side in [1.0f32, -1.0] {
+        let first = mesh.positions.len() as u32;
+        for k in 0..4 {
+            mesh.push_vertex(corners[k], side * inside_normals[end_of_corner[k]], uvs[k]);
+        }
+        let [a, b, c, d] = [first, first + 1, first + 2, first + 3];
+        if geometric.dot(side * mean_inside) >= 0.0 {
+            mesh.push_triangle(a, b, c);
+            mesh.push_triangle(a, c, d);
+        } else {
+            mesh.push_triangle(a, c, b);
+            mesh.push_triangle(a, d, c);
+        }
+    }
+}
+
+/// A building extruded from its footprint (spec §3): one outward wall per footprint edge from
+/// the ground up to the heights at its two ends, and a roof triangulated by ear clipping (the
+/// footprint may be concave) and lifted to the per-corner heights, so it may slope or step.
+/// No floor: it stands on the ground.
+pub fn building_mesh(building: &Building) -> Mesh {
+    let footprint = &building.footprint;
+    let n = footprint.len().min(building.heights.len());
+    let mut mesh = Mesh::default();
+    if n < 3 {
+        return mesh;
+    }
+    let footprint = &footprint[..n];
+    let clockwise = geom::signed_area_xz(footprint) < 0.0;
+    let top = |i: usize| footprint[i] + Vec3::new(0.0, building.heights[i], 0.0);
+    let mut perimeter = 0.0;
+    for i in 0..n {
+        // Walk counter-clockwise seen from above so that the outside is on the right.
+        let (a, b) = if clockwise {
+            ((n - i) % n, n - 1 - i)
+        } else {
+            (i, (i + 1) % n)
+        };
+        let along = footprint[b] - footprint[a];
+        let outward = along.cross(Vec3::Y).try_normalize().unwrap_or(Vec3::X);
+        let length = along.length();
+        let uvs = [
+            Vec2::new(perimeter, 0.0),
+            Vec2::new(perimeter + length, 0.0),
+            Vec2::new(perimeter + length, building.heights[b]),
+            Vec2::new(perimeter, building.heights[a]),
+        ];
+        mesh.push_quad_with_uvs([footprint[a], footprint[b], top(b), top(a)], outward, uvs);
+        perimeter += length;
+    }
+    for [a, b, c] in geom::triangulate_polygon_xz(footprint) {
+        let corners = [a, b, c].map(|i| top(i as usize));
+        mesh.push_flat_triangle(corners, corners.map(|p| Vec2::new(p.x, -p.z)));
+    }
+    mesh
+}
+
+/// A tree's trunk: the unit tree's (book §4.8.1), the cylinder scaled to 0.5 m wide and 0.8 m
+/// tall, then placed by [`tree_placement`].
+pub fn tree_trunk_mesh(tree: &Tree) -> Mesh {
+    cylinder(TREE_RESOLUTION)
+        .transformed(tree_placement(tree) * Mat4::from_scale(Vec3::new(0.25, 0.4, 0.25)))
+}
+
+/// A tree's crown: the unit tree's (book §4.8.1), the cone scaled to radius 0.6 and 3.3 m tall,
+/// sitting on the trunk, then placed by [`tree_placement`].
+pub fn tree_crown_mesh(tree: &Tree) -> Mesh {
+    let on_trunk = Mat4::from_translation(Vec3::new(0.0, 0.8, 0.0))
+        * Mat4::from_scale(Vec3::new(0.6, 1.65, 0.6));
+    cone(TREE_RESOLUTION).transformed(tree_placement(tree) * on_trunk)
+}
+
+/// Puts the unit tree at the tree's position, scaled to its height (the book ignores the height).
+fn tree_placement(tree: &Tree) -> Mat4 {
+    Mat4::from_translation(tree.position)
+        * Mat4::from_scale(Vec3::splat(tree.height / UNIT_TREE_HEIGHT))
+}
+
+/// A street lamp: a thin pole topped by a small cube, `height` tall in all.
+pub fn lamp_mesh(lamp: &Lamp) -> Mesh {
+    let head_side = LAMP_HEAD_SIDE.min(lamp.height);
+    let pole_height = lamp.height - head_side;
+    let pole = cylinder(LAMP_POLE_RESOLUTION).transformed(
+        Mat4::from_translation(lamp.position)
+            * Mat4::from_scale(Vec3::new(
+                LAMP_POLE_RADIUS,
+                0.5 * pole_height,
+                LAMP_POLE_RADIUS,
+            )),
+    );
+    let head = cube().transformed(
+        Mat4::from_translation(lamp.position + Vec3::new(0.0, pole_height + 0.5 * head_side, 0.0))
+            * Mat4::from_scale(Vec3::splat(0.5 * head_side)),
+    );
+    merged([pole, head])
+}
+
+/// The car body M6 = T(0, 0.3, 0) · S(1, 0.5, 2) · T(0, 1, 0) (book §4.8.2): a 2 × 1 × 4 box
+/// whose underside is at the wheel radius.
+pub fn car_body_mesh() -> Mesh {
+    cube().transformed(
+        Mat4::from_translation(Vec3::new(0.0, 0.3, 0.0))
+            * Mat4::from_scale(Vec3::new(1.0, 0.5, 2.0))
+            * Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)),
+    )
+}
+
+/// The four wheels: M3 = S(0.05, 0.3, 0.3) · R_z(90°) · T(0, −1, 0) (book §4.8.2) makes a wheel
+/// 0.6 m across and 0.1 m wide with its axle along x, centred; then each goes to its place.
+pub fn car_wheels_mesh() -> Mesh {
+    let wheel = cylinder(WHEEL_RESOLUTION).transformed(
+        Mat4::from_scale(Vec3::new(0.05, 0.3, 0.3))
+            * Mat4::from_rotation_z(std::f32::consts::FRAC_PI_2)
+            * Mat4::from_translation(Vec3::new(0.0, -1.0, 0.0)),
+    );
+    merged(WHEEL_CENTRES.map(|centre| wheel.transformed(Mat4::from_translation(centre))))
+}
