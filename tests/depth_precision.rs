@@ -58,25 +58,56 @@ impl Bench {
         centre[0] > 2 * centre[1].max(1) // the car body is red, the ground green
     }
 
-    /// Bisection on a log scale for the smallest gap that is told apart.
+    /// The smallest gap that is told apart wherever the near surface falls within a depth
+    /// step: bisection on a log scale, at several near distances just beyond `distance`,
+    /// keeping the largest (a single position only measures its distance to the next step).
     fn resolution(&mut self, depth: DepthPrecision, reversed_z: bool, distance: f32) -> f32 {
-        let (mut lo, mut hi) = (1e-9f32 * distance, distance);
-        assert!(self.told_apart(depth, reversed_z, distance, hi), "a gap as large as the distance must show");
-        for _ in 0..40 {
-            let mid = (lo * hi).sqrt();
-            if self.told_apart(depth, reversed_z, distance, mid) {
-                hi = mid;
-            } else {
-                lo = mid;
-            }
-        }
-        hi
+        (0..JITTERED_POSITIONS)
+            .map(|j| {
+                let near_surface = distance * (1.0 + 0.0137 * j as f32);
+                let (mut lo, mut hi) = (1e-10f32 * distance, distance);
+                assert!(
+                    self.told_apart(depth, reversed_z, near_surface, hi),
+                    "a gap as large as the distance must show"
+                );
+                for _ in 0..36 {
+                    let mid = (lo * hi).sqrt();
+                    if self.told_apart(depth, reversed_z, near_surface, mid) {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                hi
+            })
+            .fold(0.0, f32::max)
     }
 }
 
-/// Book §5.2: a B-bit fixed-point buffer resolves about d²(f−n)/(f·n·2^B) at distance d.
-fn fixed_point_theory(distance: f32, bits: i32) -> f32 {
-    distance * distance * (FAR - NEAR) / (FAR * NEAR * 2f32.powi(bits))
+const JITTERED_POSITIONS: usize = 8;
+
+/// What theory says: one step of the stored depth at `distance`, divided by how fast depth
+/// changes with distance there. Fixed point steps by 1/(2^24 − 1) everywhere; a float steps by
+/// its unit in the last place, which shrinks towards 0 — the near plane for standard Z, the far
+/// plane for reversed-Z.
+fn theory(depth: DepthPrecision, reversed_z: bool, distance: f32) -> f64 {
+    let projection = Projection::Perspective { fov_y: 45f32.to_radians(), near: NEAR, far: FAR };
+    let m = projection.matrix(1.0, reversed_z).as_dmat4();
+    let stored = |d: f64| {
+        let clip = m * glam::DVec4::new(0.0, 0.0, -d, 1.0);
+        clip.z / clip.w
+    };
+    let d = distance as f64;
+    let value = stored(d);
+    let slope = ((stored(d * (1.0 + 1e-6)) - stored(d * (1.0 - 1e-6))) / (2e-6 * d)).abs();
+    let step = match depth {
+        DepthPrecision::Fixed24 => 1.0 / ((1u32 << 24) - 1) as f64,
+        DepthPrecision::Float32 => {
+            let v = value as f32;
+            (f32::from_bits(v.to_bits() + 1) - v) as f64
+        }
+    };
+    step / slope
 }
 
 #[test]
@@ -94,30 +125,30 @@ fn reversed_z_with_float_depth_wins_far_away() {
         println!("{name:>17}: {}", row.iter().map(|g| format!("{g:.3e} m")).collect::<Vec<_>>().join("  "));
         table.push(row);
     }
-    let [standard24, standard_f32, reversed24, reversed_f32] = [&table[0], &table[1], &table[2], &table[3]];
-    for (i, &d) in DISTANCES.iter().enumerate() {
-        // Fixed point follows the book's d² law within a small factor, in either direction.
-        let theory = fixed_point_theory(d, 24);
-        for (name, measured) in [("standard 24-bit", standard24[i]), ("reversed 24-bit", reversed24[i])] {
-            let ratio = measured / theory;
-            assert!((0.25..=4.0).contains(&ratio), "{name} at {d} m: {measured:e} vs theory {theory:e}");
+    for (config, (name, depth, reversed)) in configs.iter().enumerate() {
+        for (i, &d) in DISTANCES.iter().enumerate() {
+            let expected = theory(*depth, *reversed, d);
+            let ratio = table[config][i] as f64 / expected;
+            // One step, give or take the float step doubling within an octave and the jitter.
+            assert!(
+                (0.4..=2.5).contains(&ratio),
+                "{name} at {d} m: measured {:e} m, theory {expected:e} m",
+                table[config][i]
+            );
         }
-        // Standard Z with floats crowds its values near 1, where a float is no finer than 24 bits.
-        assert!(standard_f32[i] > theory / 4.0, "standard f32 at {d} m: {:e}", standard_f32[i]);
-        // Reversed-Z with floats keeps a near-constant relative precision (about 2^-23 of d).
-        assert!(reversed_f32[i] < d * 1e-5, "reversed f32 at {d} m: {:e}", reversed_f32[i]);
     }
-    // Far away reversed-Z f32 beats every other choice by orders of magnitude.
-    for far_index in [2, 3] {
-        let best_other = standard24[far_index].min(standard_f32[far_index]).min(reversed24[far_index]);
+    let [standard24, standard_f32, reversed24, reversed_f32] = [&table[0], &table[1], &table[2], &table[3]];
+    // Far away reversed-Z with floats beats every other choice by orders of magnitude.
+    for far in [2, 3] {
+        let best_other = standard24[far].min(standard_f32[far]).min(reversed24[far]);
         assert!(
-            reversed_f32[far_index] * 100.0 < best_other,
-            "at {} m reversed f32 {:e} vs {:e}",
-            DISTANCES[far_index],
-            reversed_f32[far_index],
+            reversed_f32[far] * 100.0 < best_other,
+            "at {} m: {:e} vs {:e}",
+            DISTANCES[far],
+            reversed_f32[far],
             best_other
         );
     }
-    // Precision falls with distance for fixed point (book §5.2: the d² law).
-    assert!(standard24.windows(2).all(|w| w[1] > w[0] * 10.0), "{standard24:?}");
+    // Fixed point loses precision with the square of the distance (book §5.2).
+    assert!(standard24.windows(2).all(|w| w[1] > w[0] * 30.0), "{standard24:?}");
 }

@@ -301,15 +301,15 @@ impl App {
                 plan.triangles()
             ));
         });
-        egui::Window::new("Frame time").default_pos([10.0, 260.0]).show(ctx, |ui| frame_graph(ui, &self.frame_ms));
-        egui::Window::new("Car").default_pos([10.0, 400.0]).show(ctx, |ui| {
+        egui::Window::new("Frame time").default_pos([1020.0, 10.0]).show(ctx, |ui| frame_graph(ui, &self.frame_ms));
+        egui::Window::new("Car").default_pos([1020.0, 170.0]).show(ctx, |ui| {
             let s = &self.car.state;
             ui.label(format!("position  {:8.2} {:8.2} {:8.2}", s.position.x, s.position.y, s.position.z));
             ui.label(format!("heading   {:8.3} rad", s.heading));
             ui.label(format!("speed     {:8.2} m/s", s.speed()));
             ui.label(format!("race time {:8.2} s", self.sim_time));
         });
-        egui::Window::new("Log").default_pos([10.0, 520.0]).show(ctx, |ui| {
+        egui::Window::new("Log").default_pos([10.0, 540.0]).show(ctx, |ui| {
             egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
                 for line in &self.log {
                     ui.monospace(line);

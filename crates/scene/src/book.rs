@@ -26,17 +26,8 @@ const OBSERVER_ABOVE_BBOX: f32 = 10.0;
 /// Parses a book race file. `file` names it in errors; its stem becomes the race's name.
 /// The result is not yet normalised or validated: `format::parse_race` does both.
 pub fn parse_book_race(text: &str, file: &str) -> Result<Race, RaceError> {
-    let root = Parser {
-        text,
-        at: 0,
-        line: 1,
-        col: 1,
-        file,
-    }
-    .parse_file()?;
-    let name = std::path::Path::new(file)
-        .file_stem()
-        .map_or("book", |s| s.to_str().unwrap_or("book"));
+    let root = Parser { text, at: 0, line: 1, col: 1, file }.parse_file()?;
+    let name = std::path::Path::new(file).file_stem().map_or("book", |s| s.to_str().unwrap_or("book"));
     Mapper { file }.race(&root, name)
 }
 
@@ -83,10 +74,7 @@ struct Parser<'a> {
 
 impl Parser<'_> {
     fn pos(&self) -> Pos {
-        Pos {
-            line: self.line,
-            col: self.col,
-        }
+        Pos { line: self.line, col: self.col }
     }
 
     fn error<T>(&self, message: impl Into<String>) -> Result<T, RaceError> {
@@ -111,10 +99,7 @@ impl Parser<'_> {
     }
 
     fn starts_with(&self, prefix: &[u8]) -> bool {
-        self.text
-            .as_bytes()
-            .get(self.at..)
-            .is_some_and(|rest| rest.starts_with(prefix))
+        self.text.as_bytes().get(self.at..).is_some_and(|rest| rest.starts_with(prefix))
     }
 
     /// Skips white space and `//` and `/* */` comments.
@@ -133,11 +118,7 @@ impl Parser<'_> {
                     self.bump();
                     while !self.starts_with(b"*/") {
                         if self.peek().is_none() {
-                            return Err(RaceError::new(
-                                self.file,
-                                start.to_string(),
-                                "comment is never closed",
-                            ));
+                            return Err(RaceError::new(self.file, start.to_string(), "comment is never closed"));
                         }
                         self.bump();
                     }
@@ -153,11 +134,7 @@ impl Parser<'_> {
     fn found(&self) -> String {
         // `at` only ever stops after ASCII bytes, so it is a character boundary; `get` keeps
         // that an assumption rather than a panic.
-        match self
-            .text
-            .get(self.at..)
-            .and_then(|rest| rest.chars().next())
-        {
+        match self.text.get(self.at..).and_then(|rest| rest.chars().next()) {
             None => "the end of the file".into(),
             Some(c) => format!("{c:?}"),
         }
@@ -169,11 +146,7 @@ impl Parser<'_> {
             self.bump();
             Ok(())
         } else {
-            self.error(format!(
-                "expected '{}', found {}",
-                byte as char,
-                self.found()
-            ))
+            self.error(format!("expected '{}', found {}", byte as char, self.found()))
         }
     }
 
@@ -193,10 +166,7 @@ impl Parser<'_> {
         }
         self.skip_trivia()?;
         if self.peek() != Some(b'{') {
-            return self.error(format!(
-                "expected the race object '{{', found {}",
-                self.found()
-            ));
+            return self.error(format!("expected the race object '{{', found {}", self.found()));
         }
         let root = self.value(0)?;
         self.skip_trivia()?;
@@ -205,10 +175,7 @@ impl Parser<'_> {
             self.skip_trivia()?;
         }
         if self.peek().is_some() {
-            return self.error(format!(
-                "expected the end of the file after the race object, found {}",
-                self.found()
-            ));
+            return self.error(format!("expected the end of the file after the race object, found {}", self.found()));
         }
         Ok(root)
     }
@@ -218,10 +185,7 @@ impl Parser<'_> {
         if !self.peek().is_some_and(is_identifier_start) {
             return self.error(format!("expected a name, found {}", self.found()));
         }
-        while self
-            .peek()
-            .is_some_and(|b| is_identifier_start(b) || b.is_ascii_digit())
-        {
+        while self.peek().is_some_and(|b| is_identifier_start(b) || b.is_ascii_digit()) {
             if self.at - start >= MAX_WORD {
                 return self.error(format!("name longer than {MAX_WORD} characters"));
             }
@@ -244,14 +208,9 @@ impl Parser<'_> {
         let value = match self.peek() {
             Some(b'{') => Value::Object(self.object(depth)?),
             Some(b'[') => Value::List(self.list(depth)?),
-            Some(b) if b == b'-' || b == b'.' || b.is_ascii_digit() => {
-                Value::Number(self.number()?)
-            }
+            Some(b) if b == b'-' || b == b'.' || b.is_ascii_digit() => Value::Number(self.number()?),
             _ => {
-                return self.error(format!(
-                    "expected a number, '[' or '{{', found {}",
-                    self.found()
-                ));
+                return self.error(format!("expected a number, '[' or '{{', found {}", self.found()));
             }
         };
         Ok(Node { value, pos })
@@ -321,13 +280,7 @@ impl Parser<'_> {
         let word = self.word(start);
         // Rust's float syntax accepts the same decimal forms once words like "inf" are excluded,
         // which the loop above does.
-        word.parse::<f64>().map_err(|_| {
-            RaceError::new(
-                self.file,
-                pos.to_string(),
-                format!("'{word}' is not a number"),
-            )
-        })
+        word.parse::<f64>().map_err(|_| RaceError::new(self.file, pos.to_string(), format!("'{word}' is not a number")))
     }
 }
 
@@ -336,11 +289,7 @@ fn is_identifier_start(b: u8) -> bool {
 }
 
 fn child(path: &str, key: &str) -> String {
-    if path.is_empty() {
-        key.to_owned()
-    } else {
-        format!("{path}.{key}")
-    }
+    if path.is_empty() { key.to_owned() } else { format!("{path}.{key}") }
 }
 
 /// The entries of one object after checking its keys: no unknown or repeated ones.
@@ -361,56 +310,31 @@ struct Mapper<'a> {
 }
 
 impl Mapper<'_> {
-    fn fail<T>(
-        &self,
-        field: impl Into<String>,
-        message: impl Into<String>,
-    ) -> Result<T, RaceError> {
+    fn fail<T>(&self, field: impl Into<String>, message: impl Into<String>) -> Result<T, RaceError> {
         Err(RaceError::new(self.file, field, message))
     }
 
-    fn fields<'n>(
-        &self,
-        node: &'n Node,
-        path: &str,
-        allowed: &[&str],
-    ) -> Result<Fields<'n>, RaceError> {
+    fn fields<'n>(&self, node: &'n Node, path: &str, allowed: &[&str]) -> Result<Fields<'n>, RaceError> {
         let Value::Object(entries) = &node.value else {
             return self.fail(path, format!("expected an object {{…}} at {}", node.pos));
         };
         for (i, entry) in entries.iter().enumerate() {
             let field = child(path, &entry.key);
             if !allowed.contains(&entry.key.as_str()) {
-                return self.fail(
-                    field,
-                    format!(
-                        "unknown key at {}; expected one of: {}",
-                        entry.key_pos,
-                        allowed.join(", ")
-                    ),
-                );
+                return self
+                    .fail(field, format!("unknown key at {}; expected one of: {}", entry.key_pos, allowed.join(", ")));
             }
             if let Some(first) = entries[..i].iter().find(|e| e.key == entry.key) {
-                return self.fail(
-                    field,
-                    format!("given twice, at {} and {}", first.key_pos, entry.key_pos),
-                );
+                return self.fail(field, format!("given twice, at {} and {}", first.key_pos, entry.key_pos));
             }
         }
-        Ok(Fields {
-            path: path.to_owned(),
-            pos: node.pos,
-            entries,
-        })
+        Ok(Fields { path: path.to_owned(), pos: node.pos, entries })
     }
 
     fn required<'n>(&self, fields: &Fields<'n>, key: &str) -> Result<&'n Node, RaceError> {
         match fields.get(key) {
             Some(node) => Ok(node),
-            None => self.fail(
-                child(&fields.path, key),
-                format!("missing from the object at {}", fields.pos),
-            ),
+            None => self.fail(child(&fields.path, key), format!("missing from the object at {}", fields.pos)),
         }
     }
 
@@ -431,21 +355,13 @@ impl Mapper<'_> {
 
     fn numbers(&self, node: &Node, path: &str) -> Result<Vec<f32>, RaceError> {
         let items = self.list(node, path)?;
-        items
-            .iter()
-            .enumerate()
-            .map(|(i, item)| self.number(item, &format!("{path}[{i}]")))
-            .collect()
+        items.iter().enumerate().map(|(i, item)| self.number(item, &format!("{path}[{i}]"))).collect()
     }
 
     fn array<const N: usize>(&self, node: &Node, path: &str) -> Result<[f32; N], RaceError> {
         let numbers = self.numbers(node, path)?;
         numbers.try_into().map_err(|v: Vec<f32>| {
-            RaceError::new(
-                self.file,
-                path,
-                format!("expected {N} numbers, found {} at {}", v.len(), node.pos),
-            )
+            RaceError::new(self.file, path, format!("expected {N} numbers, found {} at {}", v.len(), node.pos))
         })
     }
 
@@ -457,18 +373,9 @@ impl Mapper<'_> {
     fn points(&self, node: &Node, path: &str) -> Result<Vec<Vec3>, RaceError> {
         let numbers = self.numbers(node, path)?;
         if numbers.len() % 3 != 0 {
-            return self.fail(
-                path,
-                format!(
-                    "has {} numbers, not a multiple of 3 (x, y, z per point)",
-                    numbers.len()
-                ),
-            );
+            return self.fail(path, format!("has {} numbers, not a multiple of 3 (x, y, z per point)", numbers.len()));
         }
-        Ok(numbers
-            .chunks_exact(3)
-            .map(|c| Vec3::new(c[0], c[1], c[2]))
-            .collect())
+        Ok(numbers.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect())
     }
 
     /// A closed curb: the book's files repeat the first point at the end; our loop closes itself.
@@ -480,21 +387,12 @@ impl Mapper<'_> {
         Ok(points)
     }
 
-    fn objects<'n>(
-        &self,
-        node: Option<&'n Node>,
-        path: &str,
-        allowed: &[&str],
-    ) -> Result<Vec<Fields<'n>>, RaceError> {
+    fn objects<'n>(&self, node: Option<&'n Node>, path: &str, allowed: &[&str]) -> Result<Vec<Fields<'n>>, RaceError> {
         let Some(node) = node else {
             return Ok(Vec::new());
         };
         let items = self.list(node, path)?;
-        items
-            .iter()
-            .enumerate()
-            .map(|(i, item)| self.fields(item, &format!("{path}[{i}]"), allowed))
-            .collect()
+        items.iter().enumerate().map(|(i, item)| self.fields(item, &format!("{path}[{i}]"), allowed)).collect()
     }
 
     fn race(&self, root: &Node, name: &str) -> Result<Race, RaceError> {
@@ -516,17 +414,11 @@ impl Mapper<'_> {
                 "weather",
             ],
         )?;
-        let track_fields = self.fields(
-            self.required(&top, "track")?,
-            "track",
-            &["leftCurb", "rightCurb", "startPosition"],
-        )?;
+        let track_fields =
+            self.fields(self.required(&top, "track")?, "track", &["leftCurb", "rightCurb", "startPosition"])?;
         let track = Track {
             left: self.closed_curb(self.required(&track_fields, "leftCurb")?, "track.leftCurb")?,
-            right: self.closed_curb(
-                self.required(&track_fields, "rightCurb")?,
-                "track.rightCurb",
-            )?,
+            right: self.closed_curb(self.required(&track_fields, "rightCurb")?, "track.rightCurb")?,
         };
         // nvmc-config.js puts the start inside `track`, the race files at the top level.
         let start_position = match (top.get("startPosition"), track_fields.get("startPosition")) {
@@ -541,18 +433,12 @@ impl Mapper<'_> {
         };
 
         let tunnels = self
-            .objects(
-                top.get("tunnels"),
-                "tunnels",
-                &["height", "leftCurb", "rightCurb"],
-            )?
+            .objects(top.get("tunnels"), "tunnels", &["height", "leftCurb", "rightCurb"])?
             .iter()
             .map(|t| {
                 Ok(Tunnel {
-                    left: self
-                        .points(self.required(t, "leftCurb")?, &child(&t.path, "leftCurb"))?,
-                    right: self
-                        .points(self.required(t, "rightCurb")?, &child(&t.path, "rightCurb"))?,
+                    left: self.points(self.required(t, "leftCurb")?, &child(&t.path, "leftCurb"))?,
+                    right: self.points(self.required(t, "rightCurb")?, &child(&t.path, "rightCurb"))?,
                     height: self.number(self.required(t, "height")?, &child(&t.path, "height"))?,
                 })
             })
@@ -565,22 +451,12 @@ impl Mapper<'_> {
         let trees = self
             .objects(top.get("trees"), "trees", &["position", "height"])?
             .iter()
-            .map(|t| {
-                Ok(Tree {
-                    position: self.position(t)?,
-                    height: self.height(t)?,
-                })
-            })
+            .map(|t| Ok(Tree { position: self.position(t)?, height: self.height(t)? }))
             .collect::<Result<Vec<_>, RaceError>>()?;
         let lamps = self
             .objects(top.get("lamps"), "lamps", &["position", "height"])?
             .iter()
-            .map(|l| {
-                Ok(Lamp {
-                    position: self.position(l)?,
-                    height: self.height(l)?,
-                })
-            })
+            .map(|l| Ok(Lamp { position: self.position(l)?, height: self.height(l)? }))
             .collect::<Result<Vec<_>, RaceError>>()?;
         // The book's files spell the key `arealigths`; the correct spelling is accepted too.
         let (light_key, light_node) = match (top.get("arealigths"), top.get("arealights")) {
@@ -613,10 +489,7 @@ impl Mapper<'_> {
         };
         let mut race = Race {
             name: name.to_owned(),
-            bbox: Aabb {
-                min: Vec3::ZERO,
-                max: Vec3::ZERO,
-            },
+            bbox: Aabb { min: Vec3::ZERO, max: Vec3::ZERO },
             track,
             tunnels,
             buildings,
@@ -624,10 +497,7 @@ impl Mapper<'_> {
             lamps,
             area_lights,
             weather,
-            start: StartPose {
-                position: start_position,
-                heading,
-            },
+            start: StartPose { position: start_position, heading },
             photographer_position,
             observer_position: Vec3::ZERO,
             car: PhysicsStatic::default(),
@@ -635,10 +505,7 @@ impl Mapper<'_> {
         race.bbox = match top.get("bbox") {
             Some(node) => {
                 let [x0, y0, z0, x1, y1, z1] = self.array::<6>(node, "bbox")?;
-                Aabb {
-                    min: Vec3::new(x0, y0, z0),
-                    max: Vec3::new(x1, y1, z1),
-                }
+                Aabb { min: Vec3::new(x0, y0, z0), max: Vec3::new(x1, y1, z1) }
             }
             None => content_bbox(&race),
         };
@@ -653,17 +520,11 @@ impl Mapper<'_> {
     }
 
     fn position(&self, fields: &Fields) -> Result<Vec3, RaceError> {
-        self.point(
-            self.required(fields, "position")?,
-            &child(&fields.path, "position"),
-        )
+        self.point(self.required(fields, "position")?, &child(&fields.path, "position"))
     }
 
     fn height(&self, fields: &Fields) -> Result<f32, RaceError> {
-        self.number(
-            self.required(fields, "height")?,
-            &child(&fields.path, "height"),
-        )
+        self.number(self.required(fields, "height")?, &child(&fields.path, "height"))
     }
 
     /// `outline` lists x, y, z and the roof height for each corner in turn.
@@ -673,32 +534,19 @@ impl Mapper<'_> {
         if numbers.len() % 4 != 0 {
             return self.fail(
                 path,
-                format!(
-                    "has {} numbers, not a multiple of 4 (x, y, z, height per corner)",
-                    numbers.len()
-                ),
+                format!("has {} numbers, not a multiple of 4 (x, y, z, height per corner)", numbers.len()),
             );
         }
         let corners = numbers.chunks_exact(4);
         Ok(Building {
-            footprint: corners
-                .clone()
-                .map(|c| Vec3::new(c[0], c[1], c[2]))
-                .collect(),
+            footprint: corners.clone().map(|c| Vec3::new(c[0], c[1], c[2])).collect(),
             heights: corners.map(|c| c[3]).collect(),
         })
     }
 
     fn weather(&self, node: &Node) -> Result<Weather, RaceError> {
-        let fields = self.fields(
-            node,
-            "weather",
-            &["sunLightDirection", "cloudDensity", "rainStrength"],
-        )?;
-        let sun = self.point(
-            self.required(&fields, "sunLightDirection")?,
-            "weather.sunLightDirection",
-        )?;
+        let fields = self.fields(node, "weather", &["sunLightDirection", "cloudDensity", "rainStrength"])?;
+        let sun = self.point(self.required(&fields, "sunLightDirection")?, "weather.sunLightDirection")?;
         // The book's files disagree on the sign: race-chapter4.js gives [0.4, 1, 0.6], pointing up
         // towards the sun, while nvmc-config.js gives [0, -1, 0], the direction the light travels.
         // A sun below the horizon lights nothing, so a downward vector can only mean the latter:
@@ -706,14 +554,8 @@ impl Mapper<'_> {
         let towards_sun = if sun.y < 0.0 { -sun } else { sun };
         Ok(Weather {
             sun_direction: towards_sun.normalize_or_zero(),
-            cloud_density: self.number(
-                self.required(&fields, "cloudDensity")?,
-                "weather.cloudDensity",
-            )?,
-            rain_strength: self.number(
-                self.required(&fields, "rainStrength")?,
-                "weather.rainStrength",
-            )?,
+            cloud_density: self.number(self.required(&fields, "cloudDensity")?, "weather.cloudDensity")?,
+            rain_strength: self.number(self.required(&fields, "rainStrength")?, "weather.rainStrength")?,
         })
     }
 }
@@ -721,12 +563,8 @@ impl Mapper<'_> {
 /// The segment of the closed centreline (midpoints of facing curb points) nearest to `position`
 /// in the ground plane, as its index and its direction. `None` for a track with no usable segment.
 fn nearest_centreline_segment(track: &Track, position: Vec3) -> Option<(usize, Vec3)> {
-    let centre: Vec<Vec3> = track
-        .left
-        .iter()
-        .zip(&track.right)
-        .map(|(l, r)| 0.5 * (*l + *r) * Vec3::new(1.0, 0.0, 1.0))
-        .collect();
+    let centre: Vec<Vec3> =
+        track.left.iter().zip(&track.right).map(|(l, r)| 0.5 * (*l + *r) * Vec3::new(1.0, 0.0, 1.0)).collect();
     let target = position * Vec3::new(1.0, 0.0, 1.0);
     let mut best: Option<(f32, usize, Vec3)> = None;
     for (i, &a) in centre.iter().enumerate() {
@@ -750,9 +588,8 @@ fn nearest_centreline_segment(track: &Track, position: Vec3) -> Option<(usize, V
 /// segment nearest the start, as a heading with forward `(sin h, 0, cos h)`, in [0, 2π).
 /// A track with no usable segment gives 0; validation then rejects the track.
 fn heading_along_track(track: &Track, start: Vec3) -> f32 {
-    nearest_centreline_segment(track, start).map_or(0.0, |(_, along)| {
-        along.x.atan2(along.z).rem_euclid(std::f32::consts::TAU)
-    })
+    nearest_centreline_segment(track, start)
+        .map_or(0.0, |(_, along)| along.x.atan2(along.z).rem_euclid(std::f32::consts::TAU))
 }
 
 /// Where a file gives no photographer: at eye height, a little beyond the right curb next to the
@@ -774,43 +611,18 @@ fn content_bbox(race: &Race) -> Aabb {
     let mut points: Vec<Vec3> = Vec::new();
     points.extend(race.track.left.iter().chain(&race.track.right));
     for tunnel in &race.tunnels {
-        points.extend(
-            tunnel
-                .left
-                .iter()
-                .chain(&tunnel.right)
-                .flat_map(|&p| [p, p + up(tunnel.height)]),
-        );
+        points.extend(tunnel.left.iter().chain(&tunnel.right).flat_map(|&p| [p, p + up(tunnel.height)]));
     }
     for building in &race.buildings {
-        points.extend(
-            building
-                .footprint
-                .iter()
-                .zip(&building.heights)
-                .flat_map(|(&p, &h)| [p, p + up(h)]),
-        );
+        points.extend(building.footprint.iter().zip(&building.heights).flat_map(|(&p, &h)| [p, p + up(h)]));
     }
-    points.extend(
-        race.trees
-            .iter()
-            .flat_map(|t| [t.position, t.position + up(t.height)]),
-    );
-    points.extend(
-        race.lamps
-            .iter()
-            .flat_map(|l| [l.position, l.position + up(l.height)]),
-    );
+    points.extend(race.trees.iter().flat_map(|t| [t.position, t.position + up(t.height)]));
+    points.extend(race.lamps.iter().flat_map(|l| [l.position, l.position + up(l.height)]));
     points.extend(race.area_lights.iter().flat_map(area_light_corners));
     points.push(race.start.position);
     points.push(race.photographer_position);
-    let (min, max) = points.iter().fold(
-        (race.start.position, race.start.position),
-        |(lo, hi), &p| (lo.min(p), hi.max(p)),
-    );
+    let (min, max) =
+        points.iter().fold((race.start.position, race.start.position), |(lo, hi), &p| (lo.min(p), hi.max(p)));
     let margin = Vec3::splat(COMPUTED_BBOX_MARGIN);
-    Aabb {
-        min: (min - margin).with_y(min.y),
-        max: max + margin,
-    }
+    Aabb { min: (min - margin).with_y(min.y), max: max + margin }
 }

@@ -42,11 +42,7 @@ impl RaceFormat {
 pub fn load_race(path: &Path) -> Result<Race, RaceError> {
     let file = path.display().to_string();
     let Some(kind) = RaceFormat::from_path(path) else {
-        return Err(RaceError::new(
-            &file,
-            "file",
-            "unknown extension; expected .ron, .json or .js",
-        ));
+        return Err(RaceError::new(&file, "file", "unknown extension; expected .ron, .json or .js"));
     };
     let text = read_bounded(path, &file)?;
     parse_race(&text, &file, kind)
@@ -58,22 +54,12 @@ fn read_bounded(path: &Path, file: &str) -> Result<String, RaceError> {
     // Read one byte past the limit rather than trusting the size metadata, which a pipe or a
     // growing file would not give.
     let mut bytes = Vec::new();
-    handle
-        .take(MAX_RACE_FILE_BYTES as u64 + 1)
-        .read_to_end(&mut bytes)
-        .map_err(unreadable)?;
+    handle.take(MAX_RACE_FILE_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(unreadable)?;
     if bytes.len() > MAX_RACE_FILE_BYTES {
         return Err(too_large(file));
     }
     String::from_utf8(bytes).map_err(|e| {
-        RaceError::new(
-            file,
-            "file",
-            format!(
-                "is not UTF-8 text (bad byte at offset {})",
-                e.utf8_error().valid_up_to()
-            ),
-        )
+        RaceError::new(file, "file", format!("is not UTF-8 text (bad byte at offset {})", e.utf8_error().valid_up_to()))
     })
 }
 
@@ -81,10 +67,7 @@ fn too_large(file: &str) -> RaceError {
     RaceError::new(
         file,
         "file",
-        format!(
-            "is larger than {} MiB; race files are far smaller",
-            MAX_RACE_FILE_BYTES >> 20
-        ),
+        format!("is larger than {} MiB; race files are far smaller", MAX_RACE_FILE_BYTES >> 20),
     )
 }
 
@@ -97,18 +80,12 @@ pub fn parse_race(text: &str, file: &str, kind: RaceFormat) -> Result<Race, Race
     let mut race = match kind {
         RaceFormat::Ron => ron::from_str::<Race>(text).map_err(|e| {
             let at = e.position;
-            RaceError::new(
-                file,
-                format!("{}:{}", at.line, at.col),
-                one_line(&e.code.to_string()),
-            )
+            RaceError::new(file, format!("{}:{}", at.line, at.col), one_line(&e.code.to_string()))
         })?,
         RaceFormat::Json => serde_json::from_str::<Race>(text).map_err(|e| {
             let message = e.to_string();
             // serde_json appends " at line L column C"; the position goes in `field` instead.
-            let what = message
-                .rsplit_once(" at line ")
-                .map_or(message.as_str(), |(what, _)| what);
+            let what = message.rsplit_once(" at line ").map_or(message.as_str(), |(what, _)| what);
             RaceError::new(file, format!("{}:{}", e.line(), e.column()), one_line(what))
         })?,
         RaceFormat::Book => parse_book_race(text, file)?,

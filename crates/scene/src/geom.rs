@@ -21,9 +21,7 @@ pub fn signed_area_xz(points: &[Vec3]) -> f32 {
 }
 
 fn orient(a: Vec2, b: Vec2, c: Vec2) -> f64 {
-    let (ax, ay, bx, by, cx, cy) = (
-        a.x as f64, a.y as f64, b.x as f64, b.y as f64, c.x as f64, c.y as f64,
-    );
+    let (ax, ay, bx, by, cx, cy) = (a.x as f64, a.y as f64, b.x as f64, b.y as f64, c.x as f64, c.y as f64);
     (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
 }
 
@@ -37,9 +35,7 @@ pub fn segments_intersect(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> bool {
     let d2 = orient(b0, b1, a1);
     let d3 = orient(a0, a1, b0);
     let d4 = orient(a0, a1, b1);
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
-    {
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
         return true;
     }
     (d1 == 0.0 && on_segment(b0, b1, a0))
@@ -118,11 +114,7 @@ pub fn triangulate_polygon_xz(points: &[Vec3]) -> Vec<[u32; 3]> {
         triangles.push([a as u32, b as u32, c as u32]);
         remaining.remove(chosen);
     }
-    triangles.push([
-        remaining[0] as u32,
-        remaining[1] as u32,
-        remaining[2] as u32,
-    ]);
+    triangles.push([remaining[0] as u32, remaining[1] as u32, remaining[2] as u32]);
     triangles
 }
 

@@ -37,16 +37,8 @@ impl Mesh {
             }
         }
         Mesh {
-            positions: self
-                .positions
-                .iter()
-                .map(|&p| m.transform_point3(p))
-                .collect(),
-            normals: self
-                .normals
-                .iter()
-                .map(|&n| (normal_matrix * n).normalize_or_zero())
-                .collect(),
+            positions: self.positions.iter().map(|&p| m.transform_point3(p)).collect(),
+            normals: self.normals.iter().map(|&n| (normal_matrix * n).normalize_or_zero()).collect(),
             uvs: self.uvs.clone(),
             indices,
         }
@@ -80,12 +72,7 @@ impl Mesh {
     /// Adds the planar quad `a, b, c, d` (counter-clockwise seen from its front) as two triangles
     /// with the flat `normal` and the UVs of a unit square.
     pub fn push_quad(&mut self, corners: [Vec3; 4], normal: Vec3) {
-        let uvs = [
-            Vec2::new(0.0, 0.0),
-            Vec2::new(1.0, 0.0),
-            Vec2::new(1.0, 1.0),
-            Vec2::new(0.0, 1.0),
-        ];
+        let uvs = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
         self.push_quad_with_uvs(corners, normal, uvs);
     }
 
@@ -101,9 +88,7 @@ impl Mesh {
 
     /// Adds a triangle with its own three vertices, all with the triangle's flat normal.
     pub fn push_flat_triangle(&mut self, corners: [Vec3; 3], uvs: [Vec2; 3]) {
-        let normal = (corners[1] - corners[0])
-            .cross(corners[2] - corners[0])
-            .normalize_or_zero();
+        let normal = (corners[1] - corners[0]).cross(corners[2] - corners[0]).normalize_or_zero();
         let first = self.positions.len() as u32;
         for (corner, uv) in corners.into_iter().zip(uvs) {
             self.push_vertex(corner, normal, uv);
@@ -123,24 +108,12 @@ fn ring_direction(step: usize, resolution: usize) -> Vec3 {
 /// that its normal is flat; 12 triangles.
 pub fn cube() -> Mesh {
     let mut mesh = Mesh::default();
-    for normal in [
-        Vec3::X,
-        Vec3::NEG_X,
-        Vec3::Y,
-        Vec3::NEG_Y,
-        Vec3::Z,
-        Vec3::NEG_Z,
-    ] {
+    for normal in [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z] {
         // Two axes spanning the face with `u × v = normal`, so the quad is counter-clockwise
         // seen from outside.
         let u = normal.any_orthonormal_vector();
         let v = normal.cross(u);
-        let corners = [
-            normal - u - v,
-            normal + u - v,
-            normal + u + v,
-            normal - u + v,
-        ];
+        let corners = [normal - u - v, normal + u - v, normal + u + v, normal - u + v];
         mesh.push_quad(corners, normal);
     }
     mesh
@@ -155,27 +128,19 @@ pub fn cone(resolution: usize) -> Mesh {
     let n = resolution.max(3);
     let apex = Vec3::new(0.0, 2.0, 0.0);
     // The side is r = 1 − y/2, so the outward normal is proportional to (2 cos, 1, 2 sin).
-    let side_normal =
-        |direction: Vec3| Vec3::new(2.0 * direction.x, 1.0, 2.0 * direction.z).normalize();
+    let side_normal = |direction: Vec3| Vec3::new(2.0 * direction.x, 1.0, 2.0 * direction.z).normalize();
     let mut mesh = Mesh::default();
 
     let side_rim_first = mesh.positions.len() as u32;
     for step in 0..=n {
         let direction = ring_direction(step, n);
-        mesh.push_vertex(
-            direction,
-            side_normal(direction),
-            Vec2::new(step as f32 / n as f32, 0.0),
-        );
+        mesh.push_vertex(direction, side_normal(direction), Vec2::new(step as f32 / n as f32, 0.0));
     }
     for step in 0..n {
         let half_step = (step as f32 + 0.5) * std::f32::consts::TAU / n as f32;
         let mid_direction = Vec3::new(half_step.cos(), 0.0, half_step.sin());
-        let apex_vertex = mesh.push_vertex(
-            apex,
-            side_normal(mid_direction),
-            Vec2::new((step as f32 + 0.5) / n as f32, 1.0),
-        );
+        let apex_vertex =
+            mesh.push_vertex(apex, side_normal(mid_direction), Vec2::new((step as f32 + 0.5) / n as f32, 1.0));
         let rim = side_rim_first + step as u32;
         mesh.push_triangle(rim, apex_vertex, rim + 1);
     }
@@ -196,11 +161,7 @@ pub fn cylinder(resolution: usize) -> Mesh {
         let direction = ring_direction(step, n);
         let u = step as f32 / n as f32;
         mesh.push_vertex(direction, direction, Vec2::new(u, 0.0));
-        mesh.push_vertex(
-            direction + Vec3::new(0.0, 2.0, 0.0),
-            direction,
-            Vec2::new(u, 1.0),
-        );
+        mesh.push_vertex(direction + Vec3::new(0.0, 2.0, 0.0), direction, Vec2::new(u, 1.0));
     }
     for step in 0..n as u32 {
         let bottom = side_first + 2 * step;
@@ -245,10 +206,7 @@ mod tests {
     #[test]
     fn ring_seam_repeats_the_first_point_exactly() {
         for resolution in [3, 7, 16] {
-            assert_eq!(
-                ring_direction(resolution, resolution),
-                ring_direction(0, resolution)
-            );
+            assert_eq!(ring_direction(resolution, resolution), ring_direction(0, resolution));
         }
     }
 }

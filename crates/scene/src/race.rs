@@ -40,8 +40,7 @@ pub struct Aabb {
 
 impl Aabb {
     pub fn contains(&self, p: Vec3, tolerance: f32) -> bool {
-        p.cmpge(self.min - Vec3::splat(tolerance)).all()
-            && p.cmple(self.max + Vec3::splat(tolerance)).all()
+        p.cmpge(self.min - Vec3::splat(tolerance)).all() && p.cmple(self.max + Vec3::splat(tolerance)).all()
     }
     pub fn center(&self) -> Vec3 {
         0.5 * (self.min + self.max)

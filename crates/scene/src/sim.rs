@@ -79,12 +79,7 @@ impl PhysicsDynamic {
     pub fn frame(&self) -> Mat4 {
         let back = -forward_from_heading(self.heading);
         let right = Vec3::Y.cross(back);
-        Mat4::from_cols(
-            right.extend(0.0),
-            Vec3::Y.extend(0.0),
-            back.extend(0.0),
-            self.position.extend(1.0),
-        )
+        Mat4::from_cols(right.extend(0.0), Vec3::Y.extend(0.0), back.extend(0.0), self.position.extend(1.0))
     }
 
     pub fn forward(&self) -> Vec3 {
@@ -106,10 +101,7 @@ pub struct Car {
 
 impl Car {
     pub fn new(constants: PhysicsStatic, position: Vec3, heading: f32) -> Self {
-        Car {
-            constants,
-            state: PhysicsDynamic::at_rest(position, heading),
-        }
+        Car { constants, state: PhysicsDynamic::at_rest(position, heading) }
     }
 
     pub fn on_start(race: &crate::Race) -> Self {
@@ -154,13 +146,7 @@ impl Car {
 /// the car state, so a given race and time always give the same picture.
 pub fn scripted_controls(race: &crate::Race, state: &PhysicsDynamic) -> Controls {
     const LOOK_AHEAD: usize = 2;
-    let centre: Vec<Vec3> = race
-        .track
-        .left
-        .iter()
-        .zip(&race.track.right)
-        .map(|(l, r)| 0.5 * (*l + *r))
-        .collect();
+    let centre: Vec<Vec3> = race.track.left.iter().zip(&race.track.right).map(|(l, r)| 0.5 * (*l + *r)).collect();
     let n = centre.len();
     let nearest = (0..n)
         .min_by(|&a, &b| {
@@ -177,12 +163,7 @@ pub fn scripted_controls(race: &crate::Race, state: &PhysicsDynamic) -> Controls
     let angle = side.atan2(forward.dot(to_target));
     // Dead band of one steering step, so the bang-bang steering does not oscillate.
     let dead_band = race.car.steer_rate * STEP;
-    Controls {
-        accelerate: true,
-        brake: false,
-        steer_left: angle > dead_band,
-        steer_right: angle < -dead_band,
-    }
+    Controls { accelerate: true, brake: false, steer_left: angle > dead_band, steer_right: angle < -dead_band }
 }
 
 /// Drives the car from the start for `seconds` of simulated time with `scripted_controls`.

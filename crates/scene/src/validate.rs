@@ -20,11 +20,7 @@ pub struct RaceError {
 
 impl RaceError {
     pub fn new(file: &str, field: impl Into<String>, message: impl Into<String>) -> Self {
-        RaceError {
-            file: file.to_owned(),
-            field: field.into(),
-            message: message.into(),
-        }
+        RaceError { file: file.to_owned(), field: field.into(), message: message.into() }
     }
 }
 
@@ -71,11 +67,8 @@ pub fn validate(race: &Race, file: &str) -> Result<(), RaceError> {
 /// the XZ plane of its frame, centred on the frame's origin).
 pub(crate) fn area_light_corners(light: &AreaLight) -> [Vec3; 4] {
     let [half_x, half_z] = light.size.map(|s| 0.5 * s);
-    [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(sx, sz)| {
-        light
-            .frame
-            .transform_point3(Vec3::new(sx * half_x, 0.0, sz * half_z))
-    })
+    [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+        .map(|(sx, sz)| light.frame.transform_point3(Vec3::new(sx * half_x, 0.0, sz * half_z)))
 }
 
 struct Checker<'a> {
@@ -83,55 +76,32 @@ struct Checker<'a> {
 }
 
 impl Checker<'_> {
-    fn fail<T>(
-        &self,
-        field: impl Into<String>,
-        message: impl Into<String>,
-    ) -> Result<T, RaceError> {
+    fn fail<T>(&self, field: impl Into<String>, message: impl Into<String>) -> Result<T, RaceError> {
         Err(RaceError::new(self.file, field, message))
     }
 
     fn finite(&self, value: f32, field: impl FnOnce() -> String) -> Result<(), RaceError> {
-        if value.is_finite() {
-            Ok(())
-        } else {
-            self.fail(field(), format!("{value} is not a finite number"))
-        }
+        if value.is_finite() { Ok(()) } else { self.fail(field(), format!("{value} is not a finite number")) }
     }
 
     fn finite_vec(&self, v: Vec3, field: impl FnOnce() -> String) -> Result<(), RaceError> {
-        if v.is_finite() {
-            Ok(())
-        } else {
-            self.fail(field(), format!("{v} has a number that is not finite"))
-        }
+        if v.is_finite() { Ok(()) } else { self.fail(field(), format!("{v} has a number that is not finite")) }
     }
 
     fn finite_all(&self, values: &[f32], field: impl FnOnce() -> String) -> Result<(), RaceError> {
         if values.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
-            self.fail(
-                field(),
-                format!("{values:?} has a number that is not finite"),
-            )
+            self.fail(field(), format!("{values:?} has a number that is not finite"))
         }
     }
 
     fn positive(&self, value: f32, field: impl FnOnce() -> String) -> Result<(), RaceError> {
-        if value > 0.0 {
-            Ok(())
-        } else {
-            self.fail(field(), format!("must be positive, is {value}"))
-        }
+        if value > 0.0 { Ok(()) } else { self.fail(field(), format!("must be positive, is {value}")) }
     }
 
     fn non_negative(&self, value: f32, field: &str) -> Result<(), RaceError> {
-        if value >= 0.0 {
-            Ok(())
-        } else {
-            self.fail(field, format!("must not be negative, is {value}"))
-        }
+        if value >= 0.0 { Ok(()) } else { self.fail(field, format!("must not be negative, is {value}")) }
     }
 
     /// Content first, the bbox last, so that a bbox computed from bad content (book importer)
@@ -167,9 +137,7 @@ impl Checker<'_> {
             self.finite(lamp.height, || format!("lamps[{i}].height"))?;
         }
         for (i, light) in race.area_lights.iter().enumerate() {
-            self.finite_all(&light.frame.to_cols_array(), || {
-                format!("area_lights[{i}].frame")
-            })?;
+            self.finite_all(&light.frame.to_cols_array(), || format!("area_lights[{i}].frame"))?;
             self.finite_all(&light.size, || format!("area_lights[{i}].size"))?;
             self.finite_all(&light.color, || format!("area_lights[{i}].color"))?;
         }
@@ -179,9 +147,7 @@ impl Checker<'_> {
         self.finite(weather.rain_strength, || "weather.rain_strength".into())?;
         self.finite_vec(race.start.position, || "start.position".into())?;
         self.finite(race.start.heading, || "start.heading".into())?;
-        self.finite_vec(race.photographer_position, || {
-            "photographer_position".into()
-        })?;
+        self.finite_vec(race.photographer_position, || "photographer_position".into())?;
         self.finite_vec(race.observer_position, || "observer_position".into())?;
         self.finite_vec(race.bbox.min, || "bbox.min".into())?;
         self.finite_vec(race.bbox.max, || "bbox.max".into())?;
@@ -201,10 +167,7 @@ impl Checker<'_> {
 
     fn bbox(&self, bbox: &Aabb) -> Result<(), RaceError> {
         if bbox.min.cmpgt(bbox.max).any() {
-            return self.fail(
-                "bbox",
-                format!("min {} is above max {} on some axis", bbox.min, bbox.max),
-            );
+            return self.fail("bbox", format!("min {} is above max {} on some axis", bbox.min, bbox.max));
         }
         Ok(())
     }
@@ -222,17 +185,16 @@ impl Checker<'_> {
             );
         }
         if left.len() < 3 {
-            return self.fail(
-                format!("{path}.left"),
-                format!("needs at least 3 points, has {}", left.len()),
-            );
+            return self.fail(format!("{path}.left"), format!("needs at least 3 points, has {}", left.len()));
         }
         for (j, (l, r)) in left.iter().zip(right).enumerate() {
             let width = l.distance(*r);
             if width < MIN_ROAD_WIDTH {
                 return self.fail(
                     format!("{path}.left[{j}]"),
-                    format!("is {width:.3} m from {path}.right[{j}]; the road must be at least {MIN_ROAD_WIDTH} m wide"),
+                    format!(
+                        "is {width:.3} m from {path}.right[{j}]; the road must be at least {MIN_ROAD_WIDTH} m wide"
+                    ),
                 );
             }
         }
@@ -246,18 +208,12 @@ impl Checker<'_> {
             return self.fail(path, format!("needs at least 3 corners, has {n}"));
         }
         if n > MAX_FOOTPRINT_CORNERS {
-            return self.fail(
-                path,
-                format!("has {n} corners; at most {MAX_FOOTPRINT_CORNERS} are supported"),
-            );
+            return self.fail(path, format!("has {n} corners; at most {MAX_FOOTPRINT_CORNERS} are supported"));
         }
         if heights.len() != n {
             return self.fail(
                 format!("buildings[{i}].heights"),
-                format!(
-                    "has {} heights for {n} footprint corners; give one per corner",
-                    heights.len()
-                ),
+                format!("has {} heights for {n} footprint corners; give one per corner", heights.len()),
             );
         }
         for j in 0..n {
@@ -272,10 +228,7 @@ impl Checker<'_> {
             return self.fail(path, format!("encloses {area} m², next to nothing"));
         }
         if let Some((a, b)) = self_intersection_xz(footprint) {
-            return self.fail(
-                path,
-                format!("edge {a} crosses edge {b}; the outline must be a simple polygon"),
-            );
+            return self.fail(path, format!("edge {a} crosses edge {b}; the outline must be a simple polygon"));
         }
         for (j, &h) in heights.iter().enumerate() {
             self.positive(h, || format!("buildings[{i}].heights[{j}]"))?;
@@ -283,33 +236,18 @@ impl Checker<'_> {
         Ok(())
     }
 
-    fn area_light(
-        &self,
-        i: usize,
-        frame: &Mat4,
-        size: [f32; 2],
-        color: [f32; 3],
-    ) -> Result<(), RaceError> {
+    fn area_light(&self, i: usize, frame: &Mat4, size: [f32; 2], color: [f32; 3]) -> Result<(), RaceError> {
         if frame.row(3) != Vec4::W {
             return self.fail(
                 format!("area_lights[{i}].frame"),
-                format!(
-                    "bottom row is {}; a frame's must be (0, 0, 0, 1)",
-                    frame.row(3)
-                ),
+                format!("bottom row is {}; a frame's must be (0, 0, 0, 1)", frame.row(3)),
             );
         }
         if size.iter().any(|&s| s <= 0.0) {
-            return self.fail(
-                format!("area_lights[{i}].size"),
-                format!("{size:?} must be positive"),
-            );
+            return self.fail(format!("area_lights[{i}].size"), format!("{size:?} must be positive"));
         }
         if color.iter().any(|&c| c < 0.0) {
-            return self.fail(
-                format!("area_lights[{i}].color"),
-                format!("{color:?} must not be negative"),
-            );
+            return self.fail(format!("area_lights[{i}].color"), format!("{color:?} must not be negative"));
         }
         Ok(())
     }
@@ -317,20 +255,11 @@ impl Checker<'_> {
     fn weather(&self, race: &Race) -> Result<(), RaceError> {
         let weather = &race.weather;
         if weather.sun_direction.length() < 1e-6 {
-            return self.fail(
-                "weather.sun_direction",
-                "has no length, so it points nowhere",
-            );
+            return self.fail("weather.sun_direction", "has no length, so it points nowhere");
         }
-        for (name, value) in [
-            ("cloud_density", weather.cloud_density),
-            ("rain_strength", weather.rain_strength),
-        ] {
+        for (name, value) in [("cloud_density", weather.cloud_density), ("rain_strength", weather.rain_strength)] {
             if !(0.0..=1.0).contains(&value) {
-                return self.fail(
-                    format!("weather.{name}"),
-                    format!("must lie in [0, 1], is {value}"),
-                );
+                return self.fail(format!("weather.{name}"), format!("must lie in [0, 1], is {value}"));
             }
         }
         Ok(())
@@ -354,10 +283,7 @@ impl Checker<'_> {
             if bbox.contains(p, BBOX_TOLERANCE) {
                 Ok(())
             } else {
-                self.fail(
-                    field(),
-                    format!("{p} lies outside the bbox {} .. {}", bbox.min, bbox.max),
-                )
+                self.fail(field(), format!("{p} lies outside the bbox {} .. {}", bbox.min, bbox.max))
             }
         };
         let up = |h: f32| Vec3::new(0.0, h, 0.0);
@@ -382,29 +308,21 @@ impl Checker<'_> {
         }
         for (i, tree) in race.trees.iter().enumerate() {
             inside(tree.position, &|| format!("trees[{i}].position"))?;
-            inside(tree.position + up(tree.height), &|| {
-                format!("trees[{i}].height")
-            })?;
+            inside(tree.position + up(tree.height), &|| format!("trees[{i}].height"))?;
         }
         for (i, lamp) in race.lamps.iter().enumerate() {
             inside(lamp.position, &|| format!("lamps[{i}].position"))?;
-            inside(lamp.position + up(lamp.height), &|| {
-                format!("lamps[{i}].height")
-            })?;
+            inside(lamp.position + up(lamp.height), &|| format!("lamps[{i}].height"))?;
         }
         for (i, light) in race.area_lights.iter().enumerate() {
             let [half_x, half_z] = light.size.map(|s| 0.5 * s);
             for (sx, sz) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-                let corner = light
-                    .frame
-                    .transform_point3(Vec3::new(sx * half_x, 0.0, sz * half_z));
+                let corner = light.frame.transform_point3(Vec3::new(sx * half_x, 0.0, sz * half_z));
                 inside(corner, &|| format!("area_lights[{i}].frame"))?;
             }
         }
         inside(race.start.position, &|| "start.position".into())?;
-        inside(race.photographer_position, &|| {
-            "photographer_position".into()
-        })?;
+        inside(race.photographer_position, &|| "photographer_position".into())?;
         // The observer is a flying camera, not a scene element: it may start above the box (the
         // book's chapter-4 race puts it at y = 20 over a 10 m tall bbox), but not beside or below it.
         let observer = race.observer_position;

@@ -50,42 +50,21 @@ pub struct Drawable {
 /// trees has no tree drawables).
 pub fn static_drawables(race: &Race) -> Vec<Drawable> {
     let mut drawables = vec![
-        Drawable {
-            part: Part::Ground,
-            mesh: ground_mesh(race),
-        },
-        Drawable {
-            part: Part::Road,
-            mesh: road_mesh(&race.track),
-        },
+        Drawable { part: Part::Ground, mesh: ground_mesh(race) },
+        Drawable { part: Part::Road, mesh: road_mesh(&race.track) },
     ];
     if !race.tunnels.is_empty() {
-        drawables.push(Drawable {
-            part: Part::Tunnels,
-            mesh: merged(race.tunnels.iter().map(tunnel_mesh)),
-        });
+        drawables.push(Drawable { part: Part::Tunnels, mesh: merged(race.tunnels.iter().map(tunnel_mesh)) });
     }
     if !race.buildings.is_empty() {
-        drawables.push(Drawable {
-            part: Part::Buildings,
-            mesh: merged(race.buildings.iter().map(building_mesh)),
-        });
+        drawables.push(Drawable { part: Part::Buildings, mesh: merged(race.buildings.iter().map(building_mesh)) });
     }
     if !race.trees.is_empty() {
-        drawables.push(Drawable {
-            part: Part::TreeTrunks,
-            mesh: merged(race.trees.iter().map(tree_trunk_mesh)),
-        });
-        drawables.push(Drawable {
-            part: Part::TreeCrowns,
-            mesh: merged(race.trees.iter().map(tree_crown_mesh)),
-        });
+        drawables.push(Drawable { part: Part::TreeTrunks, mesh: merged(race.trees.iter().map(tree_trunk_mesh)) });
+        drawables.push(Drawable { part: Part::TreeCrowns, mesh: merged(race.trees.iter().map(tree_crown_mesh)) });
     }
     if !race.lamps.is_empty() {
-        drawables.push(Drawable {
-            part: Part::Lamps,
-            mesh: merged(race.lamps.iter().map(lamp_mesh)),
-        });
+        drawables.push(Drawable { part: Part::Lamps, mesh: merged(race.lamps.iter().map(lamp_mesh)) });
     }
     drawables.retain(|drawable| drawable.mesh.triangle_count() > 0);
     drawables
@@ -94,14 +73,8 @@ pub fn static_drawables(race: &Race) -> Vec<Drawable> {
 /// The book's chapter-4 car (§4.8.2) in car space: a body and four wheels, forward is −z.
 pub fn car_drawables() -> Vec<Drawable> {
     vec![
-        Drawable {
-            part: Part::CarBody,
-            mesh: car_body_mesh(),
-        },
-        Drawable {
-            part: Part::CarWheels,
-            mesh: car_wheels_mesh(),
-        },
+        Drawable { part: Part::CarBody, mesh: car_body_mesh() },
+        Drawable { part: Part::CarWheels, mesh: car_wheels_mesh() },
     ]
 }
 
@@ -128,12 +101,8 @@ pub const LAMP_POLE_RADIUS: f32 = 0.08;
 pub const LAMP_HEAD_SIDE: f32 = 0.3;
 
 /// The book's wheel centres are not given (spec §8); these are the public fork's.
-pub const WHEEL_CENTRES: [Vec3; 4] = [
-    Vec3::new(1.0, 0.3, 1.4),
-    Vec3::new(-1.0, 0.3, 1.4),
-    Vec3::new(1.0, 0.3, -1.6),
-    Vec3::new(-1.0, 0.3, -1.6),
-];
+pub const WHEEL_CENTRES: [Vec3; 4] =
+    [Vec3::new(1.0, 0.3, 1.4), Vec3::new(-1.0, 0.3, 1.4), Vec3::new(1.0, 0.3, -1.6), Vec3::new(-1.0, 0.3, -1.6)];
 
 fn merged(meshes: impl IntoIterator<Item = Mesh>) -> Mesh {
     let mut all = Mesh::default();
@@ -165,11 +134,7 @@ pub fn ground_mesh(race: &Race) -> Mesh {
 fn strip_distances(left: &[Vec3], right: &[Vec3], closed: bool) -> Vec<f32> {
     let count = left.len().min(right.len());
     let middle = |i: usize| 0.5 * (left[i % count] + right[i % count]);
-    let steps = if closed {
-        count
-    } else {
-        count.saturating_sub(1)
-    };
+    let steps = if closed { count } else { count.saturating_sub(1) };
     let mut distances = Vec::with_capacity(steps + 1);
     let mut travelled = 0.0;
     distances.push(travelled);
@@ -247,30 +212,13 @@ pub fn tunnel_mesh(tunnel: &Tunnel) -> Mesh {
     // Inside the tunnel is towards the other curb; the windings follow from these normals.
     let across = |i: usize| horizontal_direction(tunnel.left[i], tunnel.right[i], Vec3::X);
     for step in 0..count - 1 {
-        let (l0, l1, r0, r1) = (
-            tunnel.left[step],
-            tunnel.left[step + 1],
-            tunnel.right[step],
-            tunnel.right[step + 1],
-        );
+        let (l0, l1, r0, r1) = (tunnel.left[step], tunnel.left[step + 1], tunnel.right[step], tunnel.right[step + 1]);
         let (s0, s1) = (distances[step], distances[step + 1]);
         let (inward0, inward1) = (across(step), across(step + 1));
         // Left wall: inside faces towards the right curb.
-        push_two_sided_wall(
-            &mut mesh,
-            [l0, l1, l1 + up, l0 + up],
-            [inward0, inward1],
-            [s0, s1],
-            tunnel.height,
-        );
+        push_two_sided_wall(&mut mesh, [l0, l1, l1 + up, l0 + up], [inward0, inward1], [s0, s1], tunnel.height);
         // Right wall: inside faces towards the left curb.
-        push_two_sided_wall(
-            &mut mesh,
-            [r0, r1, r1 + up, r0 + up],
-            [-inward0, -inward1],
-            [s0, s1],
-            tunnel.height,
-        );
+        push_two_sided_wall(&mut mesh, [r0, r1, r1 + up, r0 + up], [-inward0, -inward1], [s0, s1], tunnel.height);
         // Ceiling: inside faces down.
         let ceiling = [l0 + up, l1 + up, r1 + up, r0 + up];
         let ceiling_uvs = [
@@ -292,24 +240,14 @@ fn push_two_sided_wall(
     [s0, s1]: [f32; 2],
     height: f32,
 ) {
-    let uvs = [
-        Vec2::new(s0, 0.0),
-        Vec2::new(s1, 0.0),
-        Vec2::new(s1, height),
-        Vec2::new(s0, height),
-    ];
+    let uvs = [Vec2::new(s0, 0.0), Vec2::new(s1, 0.0), Vec2::new(s1, height), Vec2::new(s0, height)];
     push_two_sided_quad(mesh, corners, inside_normals, uvs);
 }
 
 /// Adds the quad `[a0, a1, b1, b0]` (rows 0 and 1 at the two ends of a strip step) twice: facing
 /// the `inside_normals` side (one normal per end) and facing the opposite side, each winding
 /// chosen from its normal so that it is counter-clockwise seen from the side it faces.
-fn push_two_sided_quad(
-    mesh: &mut Mesh,
-    corners: [Vec3; 4],
-    inside_normals: [Vec3; 2],
-    uvs: [Vec2; 4],
-) {
+fn push_two_sided_quad(mesh: &mut Mesh, corners: [Vec3; 4], inside_normals: [Vec3; 2], uvs: [Vec2; 4]) {
     let end_of_corner = [0, 1, 1, 0];
     let geometric = (corners[2] - corners[0]).cross(corners[3] - corners[1]);
     let mean_inside = inside_normals[0] + inside_normals[1];
@@ -346,11 +284,7 @@ pub fn building_mesh(building: &Building) -> Mesh {
     let mut perimeter = 0.0;
     for i in 0..n {
         // Walk counter-clockwise seen from above so that the outside is on the right.
-        let (a, b) = if clockwise {
-            ((n - i) % n, n - 1 - i)
-        } else {
-            (i, (i + 1) % n)
-        };
+        let (a, b) = if clockwise { ((n - i) % n, n - 1 - i) } else { (i, (i + 1) % n) };
         let along = footprint[b] - footprint[a];
         let outward = along.cross(Vec3::Y).try_normalize().unwrap_or(Vec3::X);
         let length = along.length();
@@ -373,22 +307,19 @@ pub fn building_mesh(building: &Building) -> Mesh {
 /// A tree's trunk: the unit tree's (book §4.8.1), the cylinder scaled to 0.5 m wide and 0.8 m
 /// tall, then placed by [`tree_placement`].
 pub fn tree_trunk_mesh(tree: &Tree) -> Mesh {
-    cylinder(TREE_RESOLUTION)
-        .transformed(tree_placement(tree) * Mat4::from_scale(Vec3::new(0.25, 0.4, 0.25)))
+    cylinder(TREE_RESOLUTION).transformed(tree_placement(tree) * Mat4::from_scale(Vec3::new(0.25, 0.4, 0.25)))
 }
 
 /// A tree's crown: the unit tree's (book §4.8.1), the cone scaled to radius 0.6 and 3.3 m tall,
 /// sitting on the trunk, then placed by [`tree_placement`].
 pub fn tree_crown_mesh(tree: &Tree) -> Mesh {
-    let on_trunk = Mat4::from_translation(Vec3::new(0.0, 0.8, 0.0))
-        * Mat4::from_scale(Vec3::new(0.6, 1.65, 0.6));
+    let on_trunk = Mat4::from_translation(Vec3::new(0.0, 0.8, 0.0)) * Mat4::from_scale(Vec3::new(0.6, 1.65, 0.6));
     cone(TREE_RESOLUTION).transformed(tree_placement(tree) * on_trunk)
 }
 
 /// Puts the unit tree at the tree's position, scaled to its height (the book ignores the height).
 fn tree_placement(tree: &Tree) -> Mat4 {
-    Mat4::from_translation(tree.position)
-        * Mat4::from_scale(Vec3::splat(tree.height / UNIT_TREE_HEIGHT))
+    Mat4::from_translation(tree.position) * Mat4::from_scale(Vec3::splat(tree.height / UNIT_TREE_HEIGHT))
 }
 
 /// A street lamp: a thin pole topped by a small cube, `height` tall in all.
@@ -397,11 +328,7 @@ pub fn lamp_mesh(lamp: &Lamp) -> Mesh {
     let pole_height = lamp.height - head_side;
     let pole = cylinder(LAMP_POLE_RESOLUTION).transformed(
         Mat4::from_translation(lamp.position)
-            * Mat4::from_scale(Vec3::new(
-                LAMP_POLE_RADIUS,
-                0.5 * pole_height,
-                LAMP_POLE_RADIUS,
-            )),
+            * Mat4::from_scale(Vec3::new(LAMP_POLE_RADIUS, 0.5 * pole_height, LAMP_POLE_RADIUS)),
     );
     let head = cube().transformed(
         Mat4::from_translation(lamp.position + Vec3::new(0.0, pole_height + 0.5 * head_side, 0.0))

@@ -9,9 +9,8 @@ use nvmc_scene::geom::{ground_xy, signed_area_xz, triangulate_polygon_xz};
 use nvmc_scene::mesh::{Mesh, cone, cube, cylinder};
 use nvmc_scene::race::{Aabb, Building, Lamp, StartPose, Track, Tree, Tunnel, Weather};
 use nvmc_scene::world::{
-    Part, ROAD_LIFT, WHEEL_CENTRES, building_mesh, car_body_mesh, car_drawables, car_wheels_mesh,
-    ground_mesh, lamp_mesh, road_mesh, static_drawables, tree_crown_mesh, tree_trunk_mesh,
-    tunnel_mesh,
+    Part, ROAD_LIFT, WHEEL_CENTRES, building_mesh, car_body_mesh, car_drawables, car_wheels_mesh, ground_mesh,
+    lamp_mesh, road_mesh, static_drawables, tree_crown_mesh, tree_trunk_mesh, tunnel_mesh,
 };
 
 const EPS: f32 = 1e-4;
@@ -24,11 +23,7 @@ fn welded_ids(mesh: &Mesh) -> Vec<usize> {
     mesh.positions
         .iter()
         .map(|p| {
-            let key = (
-                (p.x / EPS).round() as i64,
-                (p.y / EPS).round() as i64,
-                (p.z / EPS).round() as i64,
-            );
+            let key = ((p.x / EPS).round() as i64, (p.y / EPS).round() as i64, (p.z / EPS).round() as i64);
             let next = ids.len();
             *ids.entry(key).or_insert(next)
         })
@@ -36,9 +31,7 @@ fn welded_ids(mesh: &Mesh) -> Vec<usize> {
 }
 
 fn triangles(mesh: &Mesh) -> impl Iterator<Item = [Vec3; 3]> + '_ {
-    mesh.indices
-        .chunks_exact(3)
-        .map(|t| [0, 1, 2].map(|k| mesh.positions[t[k] as usize]))
+    mesh.indices.chunks_exact(3).map(|t| [0, 1, 2].map(|k| mesh.positions[t[k] as usize]))
 }
 
 fn face_normal([a, b, c]: [Vec3; 3]) -> Vec3 {
@@ -72,11 +65,7 @@ fn assert_consistent_winding(mesh: &Mesh, is_boundary: impl Fn(Vec3, Vec3) -> bo
     }
     let edges = directed_edges(mesh);
     for (&(a, b), &count) in &edges {
-        assert_eq!(
-            count, 1,
-            "edge {:?} -> {:?} used {count} times",
-            position_of[&a], position_of[&b]
-        );
+        assert_eq!(count, 1, "edge {:?} -> {:?} used {count} times", position_of[&a], position_of[&b]);
         let reverse = edges.get(&(b, a)).copied().unwrap_or(0);
         if reverse == 0 {
             assert!(
@@ -95,9 +84,7 @@ fn assert_closed(mesh: &Mesh) {
 
 /// Signed volume with the origin as apex of every tetrahedron; positive means outward winding.
 fn signed_volume(mesh: &Mesh) -> f32 {
-    triangles(mesh)
-        .map(|[a, b, c]| a.dot(b.cross(c)) / 6.0)
-        .sum()
+    triangles(mesh).map(|[a, b, c]| a.dot(b.cross(c)) / 6.0).sum()
 }
 
 /// Unit per-vertex normals that agree with the faces they belong to.
@@ -128,22 +115,13 @@ fn assert_normals_agree(mesh: &Mesh) {
 fn assert_faces_point_away_from(mesh: &Mesh, centre: impl Fn(Vec3) -> Vec3) {
     for face in triangles(mesh) {
         let middle = face_centroid(face);
-        assert!(
-            (middle - centre(middle)).dot(face_normal(face)) > 0.0,
-            "face at {middle} points inward"
-        );
+        assert!((middle - centre(middle)).dot(face_normal(face)) > 0.0, "face at {middle} points inward");
     }
 }
 
 fn bounds(mesh: &Mesh) -> (Vec3, Vec3) {
-    let min = mesh
-        .positions
-        .iter()
-        .fold(Vec3::splat(f32::MAX), |m, &p| m.min(p));
-    let max = mesh
-        .positions
-        .iter()
-        .fold(Vec3::splat(f32::MIN), |m, &p| m.max(p));
+    let min = mesh.positions.iter().fold(Vec3::splat(f32::MAX), |m, &p| m.min(p));
+    let max = mesh.positions.iter().fold(Vec3::splat(f32::MIN), |m, &p| m.max(p));
     (min, max)
 }
 
@@ -159,10 +137,7 @@ fn point_in_polygon_xz(p: Vec3, polygon: &[Vec3]) -> bool {
     let q = ground_xy(p);
     let mut inside = false;
     for i in 0..polygon.len() {
-        let (a, b) = (
-            ground_xy(polygon[i]),
-            ground_xy(polygon[(i + 1) % polygon.len()]),
-        );
+        let (a, b) = (ground_xy(polygon[i]), ground_xy(polygon[(i + 1) % polygon.len()]));
         if (a.y > q.y) != (b.y > q.y) && q.x < a.x + (q.y - a.y) / (b.y - a.y) * (b.x - a.x) {
             inside = !inside;
         }
@@ -186,34 +161,21 @@ fn ring(radius: f32, count: usize, arc: f32) -> Vec<Vec3> {
 
 /// A round track driven counter-clockwise seen from above: the left curb is the inner one.
 fn round_track() -> Track {
-    Track {
-        left: ring(20.0, 24, std::f32::consts::TAU),
-        right: ring(26.0, 24, std::f32::consts::TAU),
-    }
+    Track { left: ring(20.0, 24, std::f32::consts::TAU), right: ring(26.0, 24, std::f32::consts::TAU) }
 }
 
 fn tiny_race() -> Race {
     Race {
         name: "tiny".into(),
-        bbox: Aabb {
-            min: Vec3::new(-40.0, 0.0, -40.0),
-            max: Vec3::new(40.0, 20.0, 40.0),
-        },
+        bbox: Aabb { min: Vec3::new(-40.0, 0.0, -40.0), max: Vec3::new(40.0, 20.0, 40.0) },
         track: round_track(),
         tunnels: Vec::new(),
         buildings: Vec::new(),
         trees: Vec::new(),
         lamps: Vec::new(),
         area_lights: Vec::new(),
-        weather: Weather {
-            sun_direction: Vec3::Y,
-            cloud_density: 0.0,
-            rain_strength: 0.0,
-        },
-        start: StartPose {
-            position: Vec3::new(23.0, 0.0, 0.0),
-            heading: std::f32::consts::PI,
-        },
+        weather: Weather { sun_direction: Vec3::Y, cloud_density: 0.0, rain_strength: 0.0 },
+        start: StartPose { position: Vec3::new(23.0, 0.0, 0.0), heading: std::f32::consts::PI },
         photographer_position: Vec3::new(0.0, 5.0, 0.0),
         observer_position: Vec3::new(0.0, 10.0, 0.0),
         car: Default::default(),
@@ -222,14 +184,7 @@ fn tiny_race() -> Race {
 
 fn l_footprint() -> Vec<Vec3> {
     // An L, counter-clockwise seen from above ((x, -z) turns left).
-    ground_points(&[
-        (0.0, 0.0),
-        (6.0, 0.0),
-        (6.0, -2.0),
-        (2.0, -2.0),
-        (2.0, -5.0),
-        (0.0, -5.0),
-    ])
+    ground_points(&[(0.0, 0.0), (6.0, 0.0), (6.0, -2.0), (2.0, -2.0), (2.0, -5.0), (0.0, -5.0)])
 }
 
 fn u_footprint() -> Vec<Vec3> {
@@ -265,11 +220,7 @@ fn cube_is_closed_outward_with_flat_normals() {
     assert_faces_point_away_from(&mesh, |_| Vec3::ZERO);
     assert!((signed_volume(&mesh) - 8.0).abs() < 1e-4);
     assert_eq!(bounds(&mesh), (Vec3::splat(-1.0), Vec3::splat(1.0)));
-    for (n, t) in mesh
-        .indices
-        .chunks_exact(3)
-        .map(|t| (mesh.normals[t[0] as usize], t))
-    {
+    for (n, t) in mesh.indices.chunks_exact(3).map(|t| (mesh.normals[t[0] as usize], t)) {
         let face = [0, 1, 2].map(|k| mesh.positions[t[k] as usize]);
         assert_vec_near(face_normal(face), n);
     }
@@ -329,11 +280,7 @@ fn cylinder_side_normals_are_smooth_and_radial() {
 #[test]
 fn primitive_uvs_stay_in_the_unit_square() {
     for mesh in [cube(), cone(16), cylinder(16)] {
-        assert!(
-            mesh.uvs
-                .iter()
-                .all(|uv| uv.cmpge(Vec2::ZERO).all() && uv.cmple(Vec2::ONE).all())
-        );
+        assert!(mesh.uvs.iter().all(|uv| uv.cmpge(Vec2::ZERO).all() && uv.cmple(Vec2::ONE).all()));
     }
 }
 
@@ -346,31 +293,20 @@ fn assert_triangulates(points: &[Vec3]) {
     for t in &triangles {
         let corners = t.map(|i| points[i as usize]);
         let area = signed_area_xz(&corners);
-        assert!(
-            area > 0.0,
-            "triangle {t:?} is not counter-clockwise from above"
-        );
+        assert!(area > 0.0, "triangle {t:?} is not counter-clockwise from above");
         let normal = (corners[1] - corners[0]).cross(corners[2] - corners[0]);
         assert!(normal.y > 0.0);
         // Each triangle lies inside the polygon.
         assert!(point_in_polygon_xz(face_centroid(corners), points));
         covered += area;
     }
-    assert!(
-        (covered - signed_area_xz(points).abs()).abs() < 1e-4,
-        "covered {covered}"
-    );
+    assert!((covered - signed_area_xz(points).abs()).abs() < 1e-4, "covered {covered}");
 }
 
 #[test]
 fn triangulates_convex_and_concave_polygons() {
     assert_triangulates(&ground_points(&[(0.0, 0.0), (1.0, 0.0), (0.0, -1.0)]));
-    assert_triangulates(&ground_points(&[
-        (0.0, 0.0),
-        (4.0, 0.0),
-        (4.0, -3.0),
-        (0.0, -3.0),
-    ]));
+    assert_triangulates(&ground_points(&[(0.0, 0.0), (4.0, 0.0), (4.0, -3.0), (0.0, -3.0)]));
     assert_triangulates(&l_footprint());
     assert_triangulates(&u_footprint());
     // A star: every other corner is reflex.
@@ -440,10 +376,7 @@ fn ground_covers_the_box_facing_up_below_the_road() {
     }
     let (min, max) = bounds(&mesh);
     assert_vec_near(min, race.bbox.min);
-    assert_vec_near(
-        max,
-        Vec3::new(race.bbox.max.x, race.bbox.min.y, race.bbox.max.z),
-    );
+    assert_vec_near(max, Vec3::new(race.bbox.max.x, race.bbox.min.y, race.bbox.max.z));
     let road = road_mesh(&race.track);
     assert!(bounds(&road).0.y >= race.bbox.min.y + ROAD_LIFT - EPS);
 }
@@ -464,9 +397,7 @@ fn road_is_a_closed_strip_facing_up() {
     });
     // The covered area is the annulus between the two 24-gons.
     let polygon_area = |r: f32| 0.5 * 24.0 * r * r * (std::f32::consts::TAU / 24.0).sin();
-    let area: f32 = triangles(&mesh)
-        .map(|[a, b, c]| 0.5 * (b - a).cross(c - a).length())
-        .sum();
+    let area: f32 = triangles(&mesh).map(|[a, b, c]| 0.5 * (b - a).cross(c - a).length()).sum();
     assert!((area - (polygon_area(26.0) - polygon_area(20.0))).abs() < 1e-2);
 }
 
@@ -490,10 +421,7 @@ fn road_uvs_go_across_and_along() {
 #[test]
 fn road_with_swapped_curbs_still_faces_up() {
     let track = round_track();
-    let swapped = Track {
-        left: track.right.clone(),
-        right: track.left.clone(),
-    };
+    let swapped = Track { left: track.right.clone(), right: track.left.clone() };
     for face in triangles(&road_mesh(&swapped)) {
         assert_vec_near(face_normal(face), Vec3::Y);
     }
@@ -501,19 +429,11 @@ fn road_with_swapped_curbs_still_faces_up() {
 
 fn straight_tunnel() -> Tunnel {
     let curb = |x: f32| (0..5).map(|i| Vec3::new(x, 0.0, -3.0 * i as f32)).collect();
-    Tunnel {
-        left: curb(-3.0),
-        right: curb(3.0),
-        height: 4.0,
-    }
+    Tunnel { left: curb(-3.0), right: curb(3.0), height: 4.0 }
 }
 
 fn curved_tunnel() -> Tunnel {
-    Tunnel {
-        left: ring(20.0, 7, 1.0),
-        right: ring(26.0, 7, 1.0),
-        height: 5.0,
-    }
+    Tunnel { left: ring(20.0, 7, 1.0), right: ring(26.0, 7, 1.0), height: 5.0 }
 }
 
 /// Every face has a twin with the same corners wound the other way.
@@ -529,12 +449,7 @@ fn assert_two_sided(mesh: &Mesh) {
     }
     for &[a, b, c] in faces.keys() {
         let twin = [a, c, b];
-        assert_eq!(
-            faces.get(&twin),
-            Some(&1),
-            "face {:?} has no twin",
-            [a, b, c]
-        );
+        assert_eq!(faces.get(&twin), Some(&1), "face {:?} has no twin", [a, b, c]);
     }
     assert!(!edges.is_empty());
 }
@@ -558,21 +473,11 @@ fn tunnel_inside_faces_look_into_the_tunnel() {
     let (mut inward, mut outward) = (0, 0);
     for face in triangles(&mesh) {
         let (middle, normal) = (face_centroid(face), face_normal(face));
-        let to_axis = if (middle.y - 4.0).abs() < EPS {
-            Vec3::new(0.0, -middle.y, 0.0)
-        } else {
-            Vec3::new(-middle.x, 0.0, 0.0)
-        };
+        let to_axis =
+            if (middle.y - 4.0).abs() < EPS { Vec3::new(0.0, -middle.y, 0.0) } else { Vec3::new(-middle.x, 0.0, 0.0) };
         let facing = normal.dot(to_axis.normalize());
-        assert!(
-            (facing.abs() - 1.0).abs() < EPS,
-            "tunnel face {middle} is not axis aligned"
-        );
-        if facing > 0.0 {
-            inward += 1
-        } else {
-            outward += 1
-        }
+        assert!((facing.abs() - 1.0).abs() < EPS, "tunnel face {middle} is not axis aligned");
+        if facing > 0.0 { inward += 1 } else { outward += 1 }
     }
     assert_eq!(inward, outward);
     // The floor is the road: no face lies at curb height.
@@ -592,10 +497,7 @@ fn assert_building(building: &Building) {
         let (middle, normal) = (face_centroid(face), face_normal(face));
         if normal.y.abs() < EPS {
             let step = 0.01 * Vec3::new(normal.x, 0.0, normal.z);
-            assert!(
-                !point_in_polygon_xz(middle + step, &building.footprint),
-                "wall at {middle} faces inward"
-            );
+            assert!(!point_in_polygon_xz(middle + step, &building.footprint), "wall at {middle} faces inward");
             assert!(point_in_polygon_xz(middle - step, &building.footprint));
         } else {
             assert!(normal.y > 0.0, "roof face at {middle} faces down");
@@ -606,40 +508,25 @@ fn assert_building(building: &Building) {
 #[test]
 fn box_building_is_closed_with_outward_walls() {
     let footprint = ground_points(&[(0.0, 0.0), (4.0, 0.0), (4.0, -3.0), (0.0, -3.0)]);
-    let building = Building {
-        footprint,
-        heights: vec![5.0; 4],
-    };
+    let building = Building { footprint, heights: vec![5.0; 4] };
     assert_building(&building);
     assert!((signed_volume(&building_mesh(&building)) - 60.0).abs() < 1e-3);
 }
 
 #[test]
 fn concave_buildings_work() {
-    let l = Building {
-        footprint: l_footprint(),
-        heights: vec![3.0; 6],
-    };
+    let l = Building { footprint: l_footprint(), heights: vec![3.0; 6] };
     assert_building(&l);
     let l_area = signed_area_xz(&l.footprint);
     assert!((signed_volume(&building_mesh(&l)) - 3.0 * l_area).abs() < 1e-3);
-    assert_building(&Building {
-        footprint: u_footprint(),
-        heights: vec![7.0; 8],
-    });
+    assert_building(&Building { footprint: u_footprint(), heights: vec![7.0; 8] });
 }
 
 #[test]
 fn sloped_and_stepped_roofs_follow_the_corner_heights() {
-    let sloped = Building {
-        footprint: l_footprint(),
-        heights: vec![3.0, 6.0, 6.0, 4.0, 3.0, 3.0],
-    };
+    let sloped = Building { footprint: l_footprint(), heights: vec![3.0, 6.0, 6.0, 4.0, 3.0, 3.0] };
     assert_building(&sloped);
-    let stepped = Building {
-        footprint: u_footprint(),
-        heights: vec![4.0, 4.0, 9.0, 9.0, 9.0, 4.0, 4.0, 4.0],
-    };
+    let stepped = Building { footprint: u_footprint(), heights: vec![4.0, 4.0, 9.0, 9.0, 9.0, 4.0, 4.0, 4.0] };
     assert_building(&stepped);
     let mesh = building_mesh(&sloped);
     for (corner, height) in sloped.footprint.iter().zip(&sloped.heights) {
@@ -654,32 +541,21 @@ fn sloped_and_stepped_roofs_follow_the_corner_heights() {
 fn clockwise_footprints_are_still_built_outward() {
     let mut footprint = l_footprint();
     footprint.reverse();
-    assert_building(&Building {
-        footprint,
-        heights: vec![2.0, 3.0, 4.0, 5.0, 6.0, 7.0],
-    });
+    assert_building(&Building { footprint, heights: vec![2.0, 3.0, 4.0, 5.0, 6.0, 7.0] });
 }
 
 #[test]
 fn trees_are_closed_outward_and_as_tall_as_asked() {
     for tree in [
-        Tree {
-            position: Vec3::new(3.0, 0.0, -7.0),
-            height: 4.1,
-        },
-        Tree {
-            position: Vec3::new(-5.0, 1.0, 2.0),
-            height: 9.0,
-        },
+        Tree { position: Vec3::new(3.0, 0.0, -7.0), height: 4.1 },
+        Tree { position: Vec3::new(-5.0, 1.0, 2.0), height: 9.0 },
     ] {
         let (trunk, crown) = (tree_trunk_mesh(&tree), tree_crown_mesh(&tree));
         for mesh in [&trunk, &crown] {
             assert_closed(mesh);
             assert_normals_agree(mesh);
             let axis = mean_position(mesh);
-            assert_faces_point_away_from(mesh, |_| {
-                Vec3::new(tree.position.x, axis.y, tree.position.z)
-            });
+            assert_faces_point_away_from(mesh, |_| Vec3::new(tree.position.x, axis.y, tree.position.z));
             assert!(signed_volume(mesh) > 0.0);
         }
         let scale = tree.height / 4.1;
@@ -687,10 +563,7 @@ fn trees_are_closed_outward_and_as_tall_as_asked() {
         let (crown_min, crown_max) = bounds(&crown);
         assert!((trunk_min.y - tree.position.y).abs() < EPS);
         assert!((trunk_max.y - tree.position.y - 0.8 * scale).abs() < EPS);
-        assert!(
-            (crown_min.y - trunk_max.y).abs() < EPS,
-            "crown sits on the trunk"
-        );
+        assert!((crown_min.y - trunk_max.y).abs() < EPS, "crown sits on the trunk");
         assert!((crown_max.y - tree.position.y - tree.height).abs() < EPS);
         assert!(((trunk_max.x - trunk_min.x) - 0.5 * scale).abs() < EPS);
         assert!(((crown_max.x - crown_min.x) - 1.2 * scale).abs() < EPS);
@@ -699,10 +572,7 @@ fn trees_are_closed_outward_and_as_tall_as_asked() {
 
 #[test]
 fn lamp_is_a_closed_pole_with_a_head_as_tall_as_asked() {
-    let lamp = Lamp {
-        position: Vec3::new(4.0, 0.0, 4.0),
-        height: 6.0,
-    };
+    let lamp = Lamp { position: Vec3::new(4.0, 0.0, 4.0), height: 6.0 };
     let mesh = lamp_mesh(&lamp);
     assert_closed(&mesh);
     assert_normals_agree(&mesh);
@@ -710,10 +580,8 @@ fn lamp_is_a_closed_pole_with_a_head_as_tall_as_asked() {
     let (min, max) = bounds(&mesh);
     assert!((min.y - lamp.position.y).abs() < EPS && (max.y - lamp.height).abs() < EPS);
     // Thin pole: only the head is wider than 0.1 m about the axis.
-    let mut wide = mesh
-        .positions
-        .iter()
-        .filter(|p| Vec2::new(p.x - lamp.position.x, p.z - lamp.position.z).length() > 0.1);
+    let mut wide =
+        mesh.positions.iter().filter(|p| Vec2::new(p.x - lamp.position.x, p.z - lamp.position.z).length() > 0.1);
     assert!(wide.clone().count() > 0 && wide.all(|p| p.y > 5.0));
     assert_eq!(mesh.triangle_count(), 4 * 8 + 12);
 }
@@ -738,34 +606,15 @@ fn wheels_are_closed_outward_with_radius_0_3() {
     assert_closed(&mesh);
     assert_normals_agree(&mesh);
     assert!(signed_volume(&mesh) > 0.0);
-    let nearest_centre = |p: Vec3| {
-        *WHEEL_CENTRES
-            .iter()
-            .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
-            .unwrap()
-    };
+    let nearest_centre =
+        |p: Vec3| *WHEEL_CENTRES.iter().min_by(|a, b| a.distance(p).total_cmp(&b.distance(p))).unwrap();
     assert_faces_point_away_from(&mesh, nearest_centre);
     for centre in WHEEL_CENTRES {
-        let around: Vec<Vec3> = mesh
-            .positions
-            .iter()
-            .copied()
-            .filter(|p| nearest_centre(*p) == centre)
-            .collect();
-        let radius = around
-            .iter()
-            .map(|p| Vec2::new(p.y - centre.y, p.z - centre.z).length())
-            .fold(0.0, f32::max);
-        let half_width = around
-            .iter()
-            .map(|p| (p.x - centre.x).abs())
-            .fold(0.0, f32::max);
+        let around: Vec<Vec3> = mesh.positions.iter().copied().filter(|p| nearest_centre(*p) == centre).collect();
+        let radius = around.iter().map(|p| Vec2::new(p.y - centre.y, p.z - centre.z).length()).fold(0.0, f32::max);
+        let half_width = around.iter().map(|p| (p.x - centre.x).abs()).fold(0.0, f32::max);
         assert!((radius - 0.3).abs() < EPS, "radius {radius}");
-        assert!(
-            (half_width - 0.05).abs() < EPS,
-            "width {}",
-            2.0 * half_width
-        );
+        assert!((half_width - 0.05).abs() < EPS, "width {}", 2.0 * half_width);
     }
     // The wheels touch the ground the body floats above.
     assert!(bounds(&mesh).0.y.abs() < EPS);
@@ -785,49 +634,23 @@ fn static_drawables_omit_missing_parts() {
 
     let mut full = tiny_race();
     full.tunnels = vec![curved_tunnel()];
-    full.buildings = vec![Building {
-        footprint: u_footprint(),
-        heights: vec![7.0; 8],
-    }];
+    full.buildings = vec![Building { footprint: u_footprint(), heights: vec![7.0; 8] }];
     full.trees = vec![
-        Tree {
-            position: Vec3::new(1.0, 0.0, 1.0),
-            height: 5.0,
-        },
-        Tree {
-            position: Vec3::new(-1.0, 0.0, 1.0),
-            height: 3.0,
-        },
+        Tree { position: Vec3::new(1.0, 0.0, 1.0), height: 5.0 },
+        Tree { position: Vec3::new(-1.0, 0.0, 1.0), height: 3.0 },
     ];
-    full.lamps = vec![Lamp {
-        position: Vec3::new(1.0, 0.0, -1.0),
-        height: 5.0,
-    }];
+    full.lamps = vec![Lamp { position: Vec3::new(1.0, 0.0, -1.0), height: 5.0 }];
     let drawables = static_drawables(&full);
     let parts: Vec<Part> = drawables.iter().map(|d| d.part).collect();
     assert_eq!(
         parts,
-        vec![
-            Part::Ground,
-            Part::Road,
-            Part::Tunnels,
-            Part::Buildings,
-            Part::TreeTrunks,
-            Part::TreeCrowns,
-            Part::Lamps
-        ]
+        vec![Part::Ground, Part::Road, Part::Tunnels, Part::Buildings, Part::TreeTrunks, Part::TreeCrowns, Part::Lamps]
     );
     let trunks = &drawables[4].mesh;
     assert_eq!(trunks.triangle_count(), 2 * 4 * 16);
     assert_closed(trunks);
     for drawable in &drawables {
         assert_normals_agree(&drawable.mesh);
-        assert!(
-            drawable
-                .mesh
-                .indices
-                .iter()
-                .all(|&i| (i as usize) < drawable.mesh.positions.len())
-        );
+        assert!(drawable.mesh.indices.iter().all(|&i| (i as usize) < drawable.mesh.positions.len()));
     }
 }

@@ -256,7 +256,7 @@ fn book_config_gets_a_computed_bbox_derived_cameras_and_an_upward_sun() {
     assert!((race.start.heading - std::f32::consts::PI).abs() < 1e-5);
     let (d, _) = nearest_on_centreline(&race.track, race.photographer_position);
     assert!(d > 2.5 && (race.photographer_position.y - 1.5).abs() < 1e-5, "{}", race.photographer_position);
-    assert_eq!(race.observer_position, Vec3::new(0.0, 19.0, 0.0));
+    assert_eq!(race.observer_position, Vec3::new(-0.5, 19.0, 0.0));
     // The footprint is clockwise from above in the file; heights follow their corners.
     let building = &race.buildings[0];
     for (corner, height) in building.footprint.iter().zip(&building.heights) {
@@ -289,7 +289,10 @@ fn parse_book(text: &str) -> Result<Race, RaceError> {
 
 #[test]
 fn book_syntax_accepts_comments_exponents_negative_zero_and_trailing_commas() {
-    let text = with_book("startPosition : [ -26, 0, 0 ],", "/* start */ startPosition : [ -2.6e1, -0.0, 0E+0, ], // west side");
+    let text = with_book(
+        "startPosition : [ -26, 0, 0 ],",
+        "/* start */ startPosition : [ -2.6e1, -0.0, 0E+0, ], // west side",
+    );
     let race = parse_book(&text).unwrap();
     assert_eq!(race.name, "small");
     assert_eq!(race.start.position, Vec3::new(-26.0, 0.0, 0.0));
@@ -303,18 +306,22 @@ fn book_syntax_errors_give_line_and_column() {
     let error = assert_error(parse_book(&with_book("[ -26, 0, 0 ]", "[ -26 0, 0 ]")), "6:27", "expected ','");
     assert!(error.to_string().starts_with("races/small.js: 6:27: "), "{error}");
     assert_error(parse_book(&with_book("};\n", "}; extra\n")), "8:4", "end of the file");
-    assert_error(parse_book(&with_book("[ -26, 0, 0 ]", "[ -26, 0x1, 0 ]")), "6:31", "expected ','");
+    assert_error(parse_book(&with_book("[ -26, 0, 0 ]", "[ -26, 0x1, 0 ]")), "6:29", "expected ','");
     assert_error(parse_book(&with_book("[ -26, 0, 0 ]", "[ -26, 1e, 0 ]")), "6:28", "is not a number");
     assert_error(parse_book(&with_book("track :", "/* track :")), "2:5", "never closed");
     assert_error(parse_book(&with_book("[ -26, 0, 0 ]", "[ -26, , 0 ]")), "6:28", "expected a number");
     let deep = with_book("[ -26, 0, 0 ]", &format!("{}{}", "[".repeat(10_000), "]".repeat(10_000)));
-    assert_error(parse_book(&deep), "6:49", "nested deeper");
+    assert_error(parse_book(&deep), "6:52", "nested deeper");
 }
 
 #[test]
 fn book_unknown_and_repeated_keys_name_the_key_path() {
     assert_error(parse_book(&with_book("rightCurb", "rightCurbs")), "track.rightCurbs", "unknown key at 4:9");
-    assert_error(parse_book(&with_book("cloudDensity : 0,", "cloudDensity : 0, cloudDensity : 1,")), "weather.cloudDensity", "given twice");
+    assert_error(
+        parse_book(&with_book("cloudDensity : 0,", "cloudDensity : 0, cloudDensity : 1,")),
+        "weather.cloudDensity",
+        "given twice",
+    );
     assert_error(parse_book(&with_book("track : {", "sky : 1, track : {")), "sky", "unknown key");
     let both = with_book("weather", "arealigths : [], arealights : [], weather");
     assert_error(parse_book(&both), "arealights", "given twice");
@@ -326,11 +333,20 @@ fn book_unknown_and_repeated_keys_name_the_key_path() {
 fn book_wrong_types_and_arity_name_the_field() {
     assert_error(parse_book(&with_book("[ -26, 0, 0 ]", "[ -26, 0 ]")), "startPosition", "expected 3 numbers, found 2");
     assert_error(parse_book(&with_book("[ -26, 0, 0 ]", "5")), "startPosition", "expected a list");
-    assert_error(parse_book(&with_book("-30, 0, 30,  -30", "-30, 0, 30,  [1]")), "track.leftCurb[3]", "expected a number");
-    assert_error(parse_book(&with_book("-30, 0, 30,  -30, 0, -30,", "-30, 0, 30,  -30, 0,")), "track.leftCurb", "multiple of 3");
+    assert_error(
+        parse_book(&with_book("-30, 0, 30,  -30", "-30, 0, 30,  [1]")),
+        "track.leftCurb[3]",
+        "expected a number",
+    );
+    assert_error(
+        parse_book(&with_book("-30, 0, 30,  -30, 0, -30,", "-30, 0, 30,  -30, 0,")),
+        "track.leftCurb",
+        "multiple of 3",
+    );
     let building = with_book("weather", "buildings : [ { outline : [ 0, 0, 0, 5,  1, 0, 0, 5,  1, 0, 1 ] } ], weather");
     assert_error(parse_book(&building), "buildings[0].outline", "multiple of 4");
-    let light = with_book("weather", "arealights : [ { frame : [ 1, 0 ], size : [ 1, 1 ], color : [ 1, 1, 1 ] } ], weather");
+    let light =
+        with_book("weather", "arealights : [ { frame : [ 1, 0 ], size : [ 1, 1 ], color : [ 1, 1, 1 ] } ], weather");
     assert_error(parse_book(&light), "arealights[0].frame", "expected 16 numbers");
     assert_error(parse_book(&with_book("startPosition : [ -26, 0, 0 ],", "")), "startPosition", "missing");
     let tree = with_book("weather", "trees : [ { position : [ 30, 0, 0 ] } ], weather");
@@ -376,9 +392,17 @@ fn ron_unknown_key_is_an_error_with_position_and_name() {
 
 #[test]
 fn ron_and_json_syntax_errors_give_line_and_column() {
-    let error = assert_error(parse_race("(\n  name: \"x\",\n  bbox: oops", "x.ron", RaceFormat::Ron), "3:13", "Expected struct `Aabb`");
+    let error = assert_error(
+        parse_race("(\n  name: \"x\",\n  bbox: oops", "x.ron", RaceFormat::Ron),
+        "3:13",
+        "Expected struct `Aabb`",
+    );
     assert!(!error.message.is_empty());
-    let error = assert_error(parse_race("{\n  \"name\": \"x\",\n  \"bbox\": oops", "x.json", RaceFormat::Json), "3:12", "expected value");
+    let error = assert_error(
+        parse_race("{\n  \"name\": \"x\",\n  \"bbox\": oops", "x.json", RaceFormat::Json),
+        "3:11",
+        "expected value",
+    );
     assert!(!error.message.contains("line"), "position belongs in the field: {error}");
     let json = serde_json::to_string(&default_race()).unwrap().replacen("\"name\"", "\"nmae\"", 1);
     assert_error(parse_race(&json, "x.json", RaceFormat::Json), "1:7", "unknown field `nmae`");
@@ -449,7 +473,11 @@ fn validation_rejects_bad_curbs() {
         "track.left",
         "at least 3",
     );
-    assert_error(invalid(|r| r.track.right[5] = r.track.left[5] + Vec3::X * 0.1), "track.left[5]", "at least 0.5 m wide");
+    assert_error(
+        invalid(|r| r.track.right[5] = r.track.left[5] + Vec3::X * 0.1),
+        "track.left[5]",
+        "at least 0.5 m wide",
+    );
     assert_error(invalid(|r| _ = r.tunnels[0].left.pop()), "tunnels[0]", "must pair up");
     assert_error(invalid(|r| r.tunnels[0].right[2] = r.tunnels[0].left[2]), "tunnels[0].left[2]", "wide");
 }
