@@ -245,3 +245,115 @@ impl fmt::Display for FramePlan {
         write!(f, "  total: {} triangles", self.triangles())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CAPS: Capabilities = Capabilities { depth32_stencil8: true };
+    const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+    fn scene() -> Vec<MeshSummary> {
+        vec![
+            MeshSummary { part: Part::Ground, placement: Placement::World, triangles: 2 },
+            MeshSummary { part: Part::Road, placement: Placement::World, triangles: 160 },
+            MeshSummary { part: Part::CarBody, placement: Placement::Car, triangles: 12 },
+        ]
+    }
+
+    fn plan(camera: CameraKind, settings: RenderSettings) -> FramePlan {
+        FramePlan::flat(&scene(), camera, &settings, CAPS, FORMAT)
+    }
+
+    #[test]
+    fn no_stencil_or_cockpit_without_the_driver_camera() {
+        for camera in [CameraKind::Top, CameraKind::Chase, CameraKind::Photographer, CameraKind::Observer] {
+            let p = plan(camera, RenderSettings::default());
+            assert!(!p.uses_stencil(), "{camera:?}: {:?}", p.targets.depth);
+            assert!(!p.uses_cockpit(), "{camera:?}");
+            assert!(
+                p.pipelines()
+                    .iter()
+                    .all(|id| matches!(id, PipelineId::Fill { masked: false } | PipelineId::Edges { masked: false }))
+            );
+        }
+    }
+
+    #[test]
+    fn the_driver_camera_masks_the_scene_with_the_cabin() {
+        let p = plan(CameraKind::Driver, RenderSettings::default());
+        assert!(p.uses_stencil());
+        assert_eq!(p.targets.depth, wgpu::TextureFormat::Depth32FloatStencil8);
+        let draws = &p.passes[0].draws;
+        assert_eq!(draws.first(), Some(&Draw::Cabin), "the cabin writes the stencil before anything else");
+        assert_eq!(draws.last(), Some(&Draw::Windshield), "the windshield blends over everything");
+        assert!(
+            draws[1..draws.len() - 1].iter().all(|d| matches!(
+                d.pipeline(),
+                PipelineId::Fill { masked: true } | PipelineId::Edges { masked: true }
+            ))
+        );
+        // The player's own car is not drawn from inside it.
+        assert!(!draws.iter().any(|d| matches!(d, Draw::Mesh { mesh: 2, .. })));
+        // Without the float-stencil feature the stencil survives and the depth falls back.
+        let fallback = FramePlan::flat(
+            &scene(),
+            CameraKind::Driver,
+            &RenderSettings::default(),
+            Capabilities { depth32_stencil8: false },
+            FORMAT,
+        );
+        assert_eq!(fallback.targets.depth, wgpu::TextureFormat::Depth24PlusStencil8);
+    }
+
+    #[test]
+    fn settings_pick_depth_format_samples_and_edges() {
+        let p = plan(
+            CameraKind::Chase,
+            RenderSettings { depth: DepthPrecision::Fixed24, msaa: 4, edges: false, ..Default::default() },
+        );
+        assert_eq!(p.targets.depth, wgpu::TextureFormat::Depth24Plus);
+        assert_eq!((p.targets.samples, p.targets.resolve), (4, true));
+        assert_eq!(p.pipelines(), vec![PipelineId::Fill { masked: false }]);
+        let single = plan(CameraKind::Chase, RenderSettings::default());
+        assert!(!single.targets.resolve);
+        assert_eq!(single.targets.depth, wgpu::TextureFormat::Depth32Float);
+        assert_eq!(single.passes[0].draws.len(), 6, "a fill and an edge draw per mesh");
+    }
+
+    #[test]
+    fn only_meshes_the_scene_has_are_drawn() {
+        let mut meshes = scene();
+        meshes[1].triangles = 0;
+        let p = FramePlan::flat(&meshes, CameraKind::Chase, &RenderSettings::default(), CAPS, FORMAT);
+        assert!(!p.passes[0].draws.iter().any(|d| matches!(d, Draw::Mesh { mesh: 1, .. })));
+        assert_eq!(p.triangles(), 14);
+        assert!(
+            FramePlan::flat(&[], CameraKind::Chase, &RenderSettings::default(), CAPS, FORMAT).passes[0]
+                .draws
+                .is_empty()
+        );
+    }
+
+    #[test]
+    fn the_depth_only_floor_draws_the_same_triangles_without_colour() {
+        for camera in CameraKind::ALL {
+            let full = plan(camera, RenderSettings::default());
+            let floor = FramePlan::depth_only(&scene(), camera, &RenderSettings::default(), CAPS);
+            assert_eq!(floor.targets.color, None);
+            assert_eq!(floor.pipelines(), vec![PipelineId::DepthOnly]);
+            assert_eq!(floor.triangles(), full.triangles(), "{camera:?}");
+            assert!(!floor.uses_stencil());
+        }
+    }
+
+    #[test]
+    fn explain_names_every_draw() {
+        let text = plan(CameraKind::Driver, RenderSettings::default()).to_string();
+        for needle in
+            ["camera Driver", "Depth32FloatStencil8", "CockpitMask", "Windshield", "Road", "total: 162 triangles"]
+        {
+            assert!(text.contains(needle), "missing {needle:?} in:\n{text}");
+        }
+    }
+}

@@ -6,6 +6,7 @@
 //! map the book's keys onto our `Race`. Errors name the book's key path (`track.leftCurb[7]`) or
 //! the `line:col` of a syntax error; the importer never panics, whatever the text.
 
+use crate::format::MAX_RACE_FILE_BYTES;
 use crate::race::{Aabb, AreaLight, Building, Lamp, Race, StartPose, Track, Tree, Tunnel, Weather};
 use crate::sim::{PhysicsStatic, forward_from_heading};
 use crate::validate::{RaceError, area_light_corners};
@@ -26,6 +27,9 @@ const OBSERVER_ABOVE_BBOX: f32 = 10.0;
 /// Parses a book race file. `file` names it in errors; its stem becomes the race's name.
 /// The result is not yet normalised or validated: `format::parse_race` does both.
 pub fn parse_book_race(text: &str, file: &str) -> Result<Race, RaceError> {
+    if text.len() > MAX_RACE_FILE_BYTES {
+        return Err(RaceError::new(file, "file", format!("is larger than {} MiB", MAX_RACE_FILE_BYTES >> 20)));
+    }
     let root = Parser { text, at: 0, line: 1, col: 1, file }.parse_file()?;
     let name = std::path::Path::new(file).file_stem().map_or("book", |s| s.to_str().unwrap_or("book"));
     Mapper { file }.race(&root, name)
@@ -586,7 +590,8 @@ fn nearest_centreline_segment(track: &Track, position: Vec3) -> Option<(usize, V
 /// The book's files give no start heading (the book's client hard-codes 4.17 rad for its one
 /// race). We point the car along the road where it stands: the direction of the centreline
 /// segment nearest the start, as a heading with forward `(sin h, 0, cos h)`, in [0, 2π).
-/// A track with no usable segment gives 0; validation then rejects the track.
+/// For race-chapter4.js that gives 4.34 rad, 0.17 rad from the client's value. A track whose
+/// centre points all coincide has no direction and gives 0.
 fn heading_along_track(track: &Track, start: Vec3) -> f32 {
     nearest_centreline_segment(track, start)
         .map_or(0.0, |(_, along)| along.x.atan2(along.z).rem_euclid(std::f32::consts::TAU))

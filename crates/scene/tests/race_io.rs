@@ -433,7 +433,9 @@ fn load_race_refuses_missing_odd_and_oversized_files() {
     assert_error(load_race(&scratch_file("race.txt", b"")), "file", "unknown extension");
     assert_error(load_race(&scratch_file("bad.ron", &[0xff, 0xfe])), "file", "UTF-8");
     let huge = vec![b' '; 16 * 1024 * 1024 + 1];
-    assert_error(load_race(&scratch_file("huge.js", &huge)), "file", "larger than 16 MiB");
+    let huge_path = scratch_file("huge.js", &huge);
+    assert_error(load_race(&huge_path), "file", "larger than 16 MiB");
+    std::fs::remove_file(huge_path).unwrap();
     assert_error(parse_race(std::str::from_utf8(&huge).unwrap(), "huge.ron", RaceFormat::Ron), "file", "larger");
 }
 

@@ -1,0 +1,111 @@
+//! Golden images of every camera on our default race and on the book's chapter-4 race, compared
+//! with FLIP; determinism; and renders at numerical extremes.
+//!
+//! Update the references with `NVMC_UPDATE_GOLDEN=1 cargo test --release -p nvmc-tests --test golden`.
+
+use nvmc_core::offscreen::Image;
+use nvmc_core::race_view::{self, Shot};
+use nvmc_core::{Gpu, RenderSettings, Renderer};
+use nvmc_scene::Race;
+use nvmc_scene::camera::{CameraKind, Projection};
+use nvmc_tests::{Tolerance, assert_golden, book_races_dir};
+
+const WIDTH: u32 = 480;
+const HEIGHT: u32 = 270;
+/// Seconds of scripted driving before the shot: the car is well under way.
+const TIME: f32 = 3.0;
+/// lavapipe is deterministic; the margin absorbs rasteriser changes across Mesa versions
+/// (edges are thin lines, the first pixels to move).
+const TOLERANCE: Tolerance = Tolerance { mean: 0.01, visible_share: 0.005 };
+
+fn settings(msaa: u32) -> RenderSettings {
+    RenderSettings { width: WIDTH, height: HEIGHT, msaa, ..RenderSettings::default() }
+}
+
+fn render(gpu: &Gpu, renderer: &mut Renderer, race: &Race, camera: CameraKind, settings: &RenderSettings) -> Image {
+    Shot::new(renderer, race, camera, TIME, settings).render(gpu, renderer).expect("render")
+}
+
+fn camera_name(camera: CameraKind) -> String {
+    format!("{camera:?}").to_lowercase()
+}
+
+/// Some pixels differ from the sky: the frame is not empty.
+fn drawn_pixels(image: &Image) -> usize {
+    let clear = srgb8(nvmc_core::plan::CLEAR_COLOR);
+    image.rgba.chunks_exact(4).filter(|p| p[..3].iter().zip(&clear).any(|(a, b)| a.abs_diff(*b) > 2)).count()
+}
+
+fn srgb8(c: [f64; 4]) -> [u8; 3] {
+    [c[0], c[1], c[2]].map(|v| (v * 255.0).round() as u8)
+}
+
+#[test]
+fn default_race_every_camera() {
+    let gpu = Gpu::headless().expect("a GPU (lavapipe in CI)");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race);
+    for camera in CameraKind::ALL {
+        let image = render(&gpu, &mut renderer, &race, camera, &settings(1));
+        assert!(drawn_pixels(&image) > (WIDTH * HEIGHT / 10) as usize, "{camera:?}: nearly empty frame");
+        assert_golden(&format!("default-{}", camera_name(camera)), &image, TOLERANCE);
+    }
+    let image = render(&gpu, &mut renderer, &race, CameraKind::Chase, &settings(4));
+    assert_golden("default-chase-msaa4", &image, TOLERANCE);
+}
+
+#[test]
+fn book_chapter4_race_every_camera() {
+    let Some(dir) = book_races_dir() else { return };
+    let race = nvmc_scene::format::load_race(&dir.join("race-chapter4.js")).expect("the book's chapter-4 race loads");
+    let gpu = Gpu::headless().expect("a GPU (lavapipe in CI)");
+    let mut renderer = race_view::renderer_for(&gpu, &race);
+    for camera in CameraKind::ALL {
+        let image = render(&gpu, &mut renderer, &race, camera, &settings(1));
+        assert_golden(&format!("book-chapter4-{}", camera_name(camera)), &image, TOLERANCE);
+    }
+}
+
+#[test]
+fn the_same_inputs_give_identical_pixels() {
+    let race = nvmc_scene::format::default_race();
+    let shots: Vec<Image> = (0..2)
+        .map(|_| {
+            // A fresh device each time: nothing may carry over between runs.
+            let gpu = Gpu::headless().expect("a GPU");
+            let mut renderer = race_view::renderer_for(&gpu, &race);
+            render(&gpu, &mut renderer, &race, CameraKind::Chase, &settings(4))
+        })
+        .collect();
+    assert!(shots[0] == shots[1], "two renders of the same inputs differ");
+    // And a different time gives a different picture, so the comparison can fail.
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut renderer = race_view::renderer_for(&gpu, &race);
+    let later =
+        Shot::new(&renderer, &race, CameraKind::Chase, TIME + 1.0, &settings(4)).render(&gpu, &mut renderer).unwrap();
+    assert!(later != shots[0]);
+}
+
+/// A near plane of 1 mm with a far plane of 100 km, and extreme aspect ratios: matrices stay
+/// finite and something is drawn.
+#[test]
+fn extreme_planes_and_aspect_ratios_draw_a_frame() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race);
+    for (width, height, near, far) in [(480, 270, 1e-3, 1e5), (2048, 1, 0.1, 500.0), (1, 2048, 0.1, 500.0)] {
+        for reversed_z in [false, true] {
+            let settings = RenderSettings { width, height, reversed_z, ..RenderSettings::default() };
+            let mut shot = Shot::new(&renderer, &race, CameraKind::Chase, TIME, &settings);
+            let cameras = race_view::headless_cameras(&race, CameraKind::Chase, &shot.car);
+            let mut view = cameras.view(shot.car.state.frame(), &race, settings.aspect());
+            view.projection = Projection::Perspective { fov_y: 45f32.to_radians(), near, far };
+            shot.frame = race_view::frame_state(&view, &shot.car, &settings);
+            let matrix = shot.frame.view_proj.to_cols_array();
+            assert!(matrix.iter().all(|v| v.is_finite()), "{width}x{height} near {near}: {matrix:?}");
+            let image = shot.render(&gpu, &mut renderer).expect("render");
+            assert_eq!(image.rgba.len(), (width * height * 4) as usize);
+            assert!(drawn_pixels(&image) > 0, "{width}x{height} near {near} far {far} reversed {reversed_z}: empty");
+        }
+    }
+}
