@@ -84,6 +84,12 @@ fn the_same_inputs_give_identical_pixels() {
     let later =
         Shot::new(&renderer, &race, CameraKind::Chase, TIME + 1.0, &settings(4)).render(&gpu, &mut renderer).unwrap();
     assert!(later != shots[0]);
+    // The golden tolerance is tight enough to see that one second of driving happened.
+    let (stats, _) = nvmc_tests::flip(&shots[0], &later);
+    assert!(
+        stats.mean > TOLERANCE.mean || stats.visible_share > TOLERANCE.visible_share,
+        "a different frame passes the golden tolerance: {stats:?}"
+    );
 }
 
 /// A near plane of 1 mm with a far plane of 100 km, and extreme aspect ratios: matrices stay

@@ -1,1 +1,205 @@
-fn main() {}
+//! `cargo xtask bench`: milliseconds per frame of the default race at 1280×720 for every camera
+//! with MSAA 1 and 4, and of the book's chapter-4 race from the chase camera, each beside a
+//! depth-only floor of the same geometry measured in the same run. Writes `target/bench.json`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use nvmc_core::offscreen::OffscreenTarget;
+use nvmc_core::plan::FramePlan;
+use nvmc_core::race_view::{self, Shot};
+use nvmc_core::timing::FrameTimer;
+use nvmc_core::{Gpu, RenderSettings, Renderer};
+use nvmc_scene::Race;
+use nvmc_scene::camera::CameraKind;
+
+const WIDTH: u32 = 1280;
+const HEIGHT: u32 = 720;
+const WARM_UP_FRAMES: usize = 5;
+const FRAMES: usize = 60;
+/// Seconds of scripted driving before the benchmarked frame.
+const TIME: f32 = 3.0;
+
+struct Case {
+    name: String,
+    race: &'static str,
+    camera: CameraKind,
+    msaa: u32,
+}
+
+struct Measured {
+    case: Case,
+    median: f64,
+    p95: f64,
+    floor_median: f64,
+}
+
+/// A goal from the project's issue: a case's median against a limit.
+struct Goal {
+    description: &'static str,
+    case: &'static str,
+    limit: Limit,
+}
+
+enum Limit {
+    TimesFloor(f64),
+    Milliseconds(f64),
+}
+
+const GOALS: &[Goal] = &[
+    Goal {
+        description: "chase, MSAA 1, within 1.5x its depth-only floor",
+        case: "default/chase/msaa1",
+        limit: Limit::TimesFloor(1.5),
+    },
+    Goal {
+        description: "book chapter-4 race, chase, at most 7 ms (book client: 20 ms)",
+        case: "book-chapter4/chase/msaa1",
+        limit: Limit::Milliseconds(7.0),
+    },
+];
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("bench") => match bench() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(message) => {
+                eprintln!("error: {message}");
+                ExitCode::FAILURE
+            }
+        },
+        _ => {
+            eprintln!("usage: cargo xtask bench");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask/ is inside the workspace").to_path_buf()
+}
+
+fn bench() -> Result<(), String> {
+    let book_race = workspace_root().join("../shared/nvmc-book/race-chapter4.js");
+    let book = if book_race.is_file() {
+        Some(nvmc_scene::format::load_race(&book_race).map_err(|e| e.to_string())?)
+    } else {
+        println!("note: {} is absent; skipping the book's chapter-4 case", book_race.display());
+        None
+    };
+    let default = nvmc_scene::format::default_race();
+    let mut cases = Vec::new();
+    for camera in CameraKind::ALL {
+        for msaa in [1, 4] {
+            let name = format!("default/{}/msaa{msaa}", format!("{camera:?}").to_lowercase());
+            cases.push(Case { name, race: "default", camera, msaa });
+        }
+    }
+    if book.is_some() {
+        cases.push(Case {
+            name: "book-chapter4/chase/msaa1".into(),
+            race: "book-chapter4",
+            camera: CameraKind::Chase,
+            msaa: 1,
+        });
+    }
+
+    let gpu = Gpu::headless().map_err(|e| e.to_string())?;
+    let timer = FrameTimer::new(&gpu);
+    let target = OffscreenTarget::new(&gpu, WIDTH, HEIGHT);
+    let mut renderers: Vec<(&str, &Race, Renderer)> =
+        vec![("default", &default, race_view::renderer_for(&gpu, &default))];
+    if let Some(book) = &book {
+        renderers.push(("book-chapter4", book, race_view::renderer_for(&gpu, book)));
+    }
+    println!("adapter: {}, timer: {}", gpu.adapter_name(), timer.clock().name());
+    let progress = ProgressBar::new(cases.len() as u64);
+    progress.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").expect("valid template"));
+    let mut results = Vec::new();
+    for case in cases {
+        progress.set_message(case.name.clone());
+        let (_, race, renderer) =
+            renderers.iter_mut().find(|(name, _, _)| *name == case.race).expect("renderer per race");
+        let settings = RenderSettings { width: WIDTH, height: HEIGHT, msaa: case.msaa, ..RenderSettings::default() };
+        let shot = Shot::new(renderer, race, case.camera, TIME, &settings);
+        let floor_plan = FramePlan::depth_only(&renderer.scene(), case.camera, &settings, renderer.capabilities());
+        let mut run = |plan: &FramePlan| -> Result<Vec<f64>, String> {
+            let output = plan.targets.color.map(|_| target.view());
+            let mut times = Vec::with_capacity(FRAMES);
+            for frame in 0..WARM_UP_FRAMES + FRAMES {
+                let ms = timer.time_frame(&gpu, renderer, plan, &shot.frame, output).map_err(|e| e.to_string())?;
+                if frame >= WARM_UP_FRAMES {
+                    times.push(ms);
+                }
+            }
+            Ok(times)
+        };
+        // Floor and frame alternate per case so drifting machine load hits both alike.
+        let floor = run(&floor_plan)?;
+        let frames = run(&shot.plan)?;
+        results.push(Measured {
+            case,
+            median: percentile(&frames, 0.5),
+            p95: percentile(&frames, 0.95),
+            floor_median: percentile(&floor, 0.5),
+        });
+        progress.inc(1);
+    }
+    progress.finish_and_clear();
+    report(&gpu, &timer, &results)
+}
+
+fn percentile(values: &[f64], p: f64) -> f64 {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+}
+
+fn report(gpu: &Gpu, timer: &FrameTimer, results: &[Measured]) -> Result<(), String> {
+    println!("{:<30} {:>10} {:>10} {:>10} {:>8}", "case", "median ms", "p95 ms", "floor ms", "ratio");
+    for r in results {
+        println!(
+            "{:<30} {:>10.2} {:>10.2} {:>10.2} {:>7.2}x",
+            r.case.name,
+            r.median,
+            r.p95,
+            r.floor_median,
+            r.median / r.floor_median
+        );
+    }
+    let mut goals = Vec::new();
+    for goal in GOALS {
+        let Some(r) = results.iter().find(|r| r.case.name == goal.case) else { continue };
+        let (met, measured) = match goal.limit {
+            Limit::TimesFloor(k) => {
+                (r.median <= k * r.floor_median, format!("{:.2}x floor", r.median / r.floor_median))
+            }
+            Limit::Milliseconds(ms) => (r.median <= ms, format!("{:.2} ms", r.median)),
+        };
+        println!("goal {}: {} ({measured})", goal.description, if met { "met" } else { "NOT met" });
+        goals
+            .push(serde_json::json!({ "goal": goal.description, "case": goal.case, "met": met, "measured": measured }));
+    }
+    let json = serde_json::json!({
+        "adapter": gpu.adapter_name(),
+        "timer": timer.clock().name(),
+        "cases": results.iter().map(|r| serde_json::json!({
+            "name": r.case.name,
+            "size": [WIDTH, HEIGHT],
+            "frames": FRAMES,
+            "ms_median": r.median,
+            "ms_p95": r.p95,
+            "floor_ms_median": r.floor_median,
+            "ratio_to_floor": r.median / r.floor_median,
+        })).collect::<Vec<_>>(),
+        "goals": goals,
+    });
+    let path = workspace_root().join("target/bench.json");
+    std::fs::create_dir_all(path.parent().expect("target/ has a parent")).map_err(|e| e.to_string())?;
+    std::fs::write(&path, serde_json::to_string_pretty(&json).expect("JSON of plain values"))
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    println!("wrote {}", path.display());
+    Ok(())
+}

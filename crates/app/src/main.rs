@@ -25,7 +25,7 @@ fn main() -> ExitCode {
         }
         Ok(cli::Command::Render(render_args)) => render::run(&render_args),
         Ok(cli::Command::Play(play_args)) => play::run(&play_args),
-        Err(cli::UsageError(message)) => Err(Failure::Input(format!("{message}\n{}", cli::USAGE))),
+        Err(cli::UsageError(message)) => Err(Failure::Input(format!("{message} (see nvmc --help)"))),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -10,6 +10,7 @@ pub mod race_view;
 pub mod renderer;
 pub mod settings;
 pub mod shaders;
+pub mod timing;
 
 pub use gpu::{Gpu, GpuError};
 pub use plan::FramePlan;

@@ -116,11 +116,13 @@ impl FramePlan {
         }
         // The driver sits inside the car: drawing its own body would cover the view.
         let visible = |m: &MeshSummary| !(cockpit && m.placement == Placement::Car) && m.triangles > 0;
-        for (index, _) in scene.iter().enumerate().filter(|(_, m)| visible(m)) {
+        let mut order: Vec<usize> = (0..scene.len()).filter(|&i| visible(&scene[i])).collect();
+        order.sort_by_key(|&i| front_to_back_rank(scene[i].part));
+        for &index in &order {
             draws.push(Draw::Mesh { pipeline: PipelineId::Fill { masked: cockpit }, mesh: index });
         }
         if settings.edges {
-            for (index, _) in scene.iter().enumerate().filter(|(_, m)| visible(m)) {
+            for &index in &order {
                 draws.push(Draw::Mesh { pipeline: PipelineId::Edges { masked: cockpit }, mesh: index });
             }
         }
@@ -192,6 +194,19 @@ impl FramePlan {
                 _ => None,
             })
             .sum()
+    }
+}
+
+/// Opaque draws go roughly front to back: the car and small things beside the road first, the
+/// road and then the ground that spans the whole view last, so the depth test rejects hidden
+/// fragments before they are shaded (book §5.2: the z-buffer needs no order, but it pays for one).
+fn front_to_back_rank(part: Part) -> u8 {
+    match part {
+        Part::CarBody | Part::CarWheels => 0,
+        Part::Lamps | Part::TreeTrunks | Part::TreeCrowns => 1,
+        Part::Buildings | Part::Tunnels => 2,
+        Part::Road => 3,
+        Part::Ground => 4,
     }
 }
 

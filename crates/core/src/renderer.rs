@@ -297,7 +297,12 @@ impl Renderer {
                 .then_some(wgpu::Operations { load: wgpu::LoadOp::Clear(0), store: wgpu::StoreOp::Discard });
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some(pass_plan.name),
-                color_attachments: &[color_attachment],
+                // A depth-only pipeline has no colour target at all, not an empty slot.
+                color_attachments: if color_attachment.is_some() {
+                    std::slice::from_ref(&color_attachment)
+                } else {
+                    &[]
+                },
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &attachments.depth,
                     depth_ops: Some(wgpu::Operations {

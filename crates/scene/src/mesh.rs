@@ -44,12 +44,20 @@ impl Mesh {
         }
     }
 
-    /// The book's edge list (§2.5.3): every triangle `(i, j, k)` gives the segments `(i, j)`,
-    /// `(j, k)`, `(k, i)`; an edge shared by two triangles appears twice, as in the book.
+    /// The edges of every triangle as a line list (book §2.5.3), each edge once. The book keeps
+    /// an edge shared by two triangles twice; both copies cover the same pixels, so we draw one.
+    /// Edges are matched by position, so that vertices split for flat normals still pair up.
     pub fn edge_indices(&self) -> Vec<u32> {
+        let key = |i: u32| self.positions[i as usize].to_array().map(f32::to_bits);
+        let mut seen = std::collections::HashSet::new();
         let mut edges = Vec::with_capacity(self.indices.len() * 2);
         for t in self.indices.chunks_exact(3) {
-            edges.extend_from_slice(&[t[0], t[1], t[1], t[2], t[2], t[0]]);
+            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                let (ka, kb) = (key(a), key(b));
+                if seen.insert(if ka <= kb { (ka, kb) } else { (kb, ka) }) {
+                    edges.extend_from_slice(&[a, b]);
+                }
+            }
         }
         edges
     }
@@ -207,6 +215,26 @@ mod tests {
     fn ring_seam_repeats_the_first_point_exactly() {
         for resolution in [3, 7, 16] {
             assert_eq!(ring_direction(resolution, resolution), ring_direction(0, resolution));
+        }
+    }
+
+    #[test]
+    fn shared_edges_are_drawn_once() {
+        // A cube has 12 sides and one diagonal per face: 18 edges, where the book's list has 36.
+        let cube = cube();
+        let edges = cube.edge_indices();
+        assert_eq!(edges.len(), 2 * 18);
+        // Every triangle side is still among them.
+        let key = |i: u32| cube.positions[i as usize].to_array().map(f32::to_bits);
+        let listed: std::collections::HashSet<_> = edges
+            .chunks_exact(2)
+            .map(|e| if key(e[0]) <= key(e[1]) { (key(e[0]), key(e[1])) } else { (key(e[1]), key(e[0])) })
+            .collect();
+        for t in cube.indices.chunks_exact(3) {
+            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                let k = if key(a) <= key(b) { (key(a), key(b)) } else { (key(b), key(a)) };
+                assert!(listed.contains(&k));
+            }
         }
     }
 }

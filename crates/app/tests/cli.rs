@@ -1,0 +1,239 @@
+//! The `nvmc` binary from the outside: exit codes, one-line errors, and the files it leaves.
+//!
+//! Rendering needs a GPU adapter; on machines without one, run with Mesa lavapipe and
+//! `WGPU_BACKEND=vulkan` (CI does). The tests only inherit the environment.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A fresh folder under the system temp dir, removed when dropped.
+struct Scratch {
+    path: PathBuf,
+}
+
+impl Scratch {
+    fn new(test_name: &str) -> Scratch {
+        let path = std::env::temp_dir().join(format!("nvmc-cli-test-{}-{test_name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&path);
+        std::fs::create_dir_all(&path).unwrap_or_else(|e| panic!("cannot create {}: {e}", path.display()));
+        Scratch { path }
+    }
+
+    fn join(&self, name: &str) -> PathBuf {
+        self.path.join(name)
+    }
+
+    fn write(&self, name: &str, contents: &str) -> PathBuf {
+        let path = self.join(name);
+        std::fs::write(&path, contents).unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
+        path
+    }
+
+    /// The names in the folder, hidden ones included.
+    fn listing(&self) -> BTreeSet<String> {
+        std::fs::read_dir(&self.path)
+            .unwrap_or_else(|e| panic!("cannot list {}: {e}", self.path.display()))
+            .map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned())
+            .collect()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.path);
+    }
+}
+
+fn nvmc<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_nvmc")).args(args).output().expect("the nvmc binary runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn path_arg(path: &Path) -> String {
+    path.to_str().expect("temp paths are UTF-8").to_owned()
+}
+
+fn default_race_text() -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/default-race.ron");
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"))
+}
+
+/// Renders a small frame with `extra` flags and checks the PNG that comes out.
+fn render_ok(test_name: &str, extra: &[&str]) -> Output {
+    let scratch = Scratch::new(test_name);
+    let out = scratch.join("frame.png");
+    let mut args = vec!["render".to_owned(), "--size".into(), "64x48".into(), "--out".into(), path_arg(&out)];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let output = nvmc(&args);
+    assert!(output.status.success(), "{args:?} failed with {}: {}", output.status, text(&output.stderr));
+    let image = image::open(&out).unwrap_or_else(|e| panic!("{args:?}: {} does not decode: {e}", out.display()));
+    assert_eq!((image.width(), image.height()), (64, 48), "{args:?}");
+    assert_eq!(scratch.listing(), BTreeSet::from(["frame.png".to_owned()]), "{args:?} left other files");
+    output
+}
+
+/// Checks exit code 2 and a single `error:` line on stderr that contains every one of `needles`.
+fn assert_input_error(case: &str, output: &Output, needles: &[&str]) {
+    let stderr = text(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{case}: exit status {}, stderr: {stderr}", output.status);
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "{case}: stderr must be one line, is: {stderr}");
+    assert!(lines[0].starts_with("error:"), "{case}: {stderr}");
+    for needle in needles {
+        assert!(lines[0].contains(needle), "{case}: the error does not mention '{needle}': {stderr}");
+    }
+}
+
+/// Runs `render` into a fresh folder with `bad` flags after a valid `--out`, and checks the error
+/// and that the folder holds afterwards exactly what `setup` put there.
+fn assert_render_rejected(case: &str, setup: impl FnOnce(&Scratch) -> Vec<String>, needles: &[&str]) {
+    let scratch = Scratch::new(case);
+    let bad = setup(&scratch);
+    let before = scratch.listing();
+    let mut args = vec!["render".to_owned(), "--size".into(), "64x48".into(), "--out".into()];
+    args.push(path_arg(&scratch.join("frame.png")));
+    args.extend(bad);
+    let output = nvmc(&args);
+    assert_input_error(case, &output, needles);
+    assert_eq!(scratch.listing(), before, "{case}: the output folder changed");
+}
+
+fn just_flags(list: &[&str]) -> impl FnOnce(&Scratch) -> Vec<String> {
+    let list: Vec<String> = list.iter().map(|s| s.to_string()).collect();
+    move |_| list
+}
+
+#[test]
+fn renders_a_png_of_the_requested_size() {
+    let output = render_ok("default", &[]);
+    assert!(text(&output.stdout).contains("wrote "), "{}", text(&output.stdout));
+}
+
+#[test]
+fn every_camera_renders() {
+    for camera in ["top", "chase", "photographer", "observer", "driver"] {
+        render_ok(&format!("camera-{camera}"), &["--camera", camera, "--time", "2"]);
+    }
+}
+
+#[test]
+fn multisampling_renders() {
+    render_ok("msaa4", &["--msaa", "4", "--camera", "driver"]);
+}
+
+#[test]
+fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
+    let driver = text(&render_ok("explain-driver", &["--camera", "driver", "--explain"]).stdout);
+    assert!(driver.contains("frame plan") && driver.contains("total:"), "{driver}");
+    assert!(driver.contains("CockpitMask") && driver.contains("stencil"), "{driver}");
+
+    let chase = text(&render_ok("explain-chase", &["--camera", "chase", "--explain"]).stdout);
+    assert!(chase.contains("frame plan") && chase.contains("total:"), "{chase}");
+    assert!(!chase.contains("CockpitMask") && !chase.to_lowercase().contains("stencil"), "{chase}");
+}
+
+#[test]
+fn renders_the_book_race() {
+    let book = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/nvmc-book"));
+    if !book.is_dir() {
+        eprintln!("note: {} is missing; skipping the book race", book.display());
+        return;
+    }
+    let race = path_arg(&book.join("race-chapter4.js"));
+    render_ok("book-chapter4", &["--race", &race, "--camera", "top"]);
+}
+
+#[test]
+fn same_arguments_give_identical_files() {
+    let scratch = Scratch::new("identical");
+    let render_to = |name: &str| {
+        let out = scratch.join(name);
+        let args = ["render", "--size", "64x48", "--msaa", "4", "--time", "3.5", "--out", &path_arg(&out)];
+        let output = nvmc(&args);
+        assert!(output.status.success(), "{args:?}: {}", text(&output.stderr));
+        std::fs::read(&out).unwrap_or_else(|e| panic!("cannot read {}: {e}", out.display()))
+    };
+    assert!(render_to("first.png") == render_to("second.png"), "two runs with the same arguments differ");
+}
+
+#[test]
+fn no_arguments_print_usage() {
+    let output = nvmc::<&str>(&[]);
+    assert!(output.status.success(), "{}", output.status);
+    let stdout = text(&output.stdout);
+    assert!(stdout.contains("usage:") && stdout.contains("nvmc render"), "{stdout}");
+}
+
+#[test]
+fn unknown_command_is_rejected() {
+    assert_input_error("unknown command", &nvmc(&["fly"]), &["fly"]);
+}
+
+#[test]
+fn bad_flags_are_rejected_by_name() {
+    let cases: &[(&str, &[&str], &str)] = &[
+        ("size-zero", &["--size", "0x5"], "--size"),
+        ("size-huge", &["--size", "99999x5"], "--size"),
+        ("size-word", &["--size", "abc"], "--size"),
+        ("msaa-2", &["--msaa", "2"], "--msaa"),
+        ("camera-unknown", &["--camera", "drone"], "drone"),
+        ("time-negative", &["--time", "-1"], "--time"),
+        ("time-nan", &["--time", "nan"], "--time"),
+        ("time-huge", &["--time", "1e9"], "--time"),
+        ("unknown-flag", &["--bogus"], "--bogus"),
+        ("missing-value-last", &["--race"], "--race"),
+        ("missing-value-before-flag", &["--camera", "--explain"], "--camera"),
+    ];
+    for &(case, bad, needle) in cases {
+        assert_render_rejected(case, just_flags(bad), &[needle]);
+    }
+}
+
+#[test]
+fn out_must_be_a_png_in_an_existing_folder() {
+    assert_render_rejected(
+        "out-jpg",
+        |scratch| vec!["--out".into(), path_arg(&scratch.join("frame.jpg"))],
+        &["--out", "frame.jpg"],
+    );
+    assert_render_rejected(
+        "out-missing-folder",
+        |scratch| vec!["--out".into(), path_arg(&scratch.join("missing/frame.png"))],
+        &["--out", "missing"],
+    );
+}
+
+#[test]
+fn bad_race_files_are_rejected_naming_the_file() {
+    let missing = |scratch: &Scratch| vec!["--race".into(), path_arg(&scratch.join("absent.ron"))];
+    assert_render_rejected("race-missing", missing, &["absent.ron"]);
+
+    let directory = |scratch: &Scratch| {
+        let folder = scratch.join("folder.ron");
+        std::fs::create_dir(&folder).unwrap();
+        vec!["--race".into(), path_arg(&folder)]
+    };
+    assert_render_rejected("race-directory", directory, &["folder.ron"]);
+
+    let race = default_race_text();
+    let first_number = "(83.9164, 0.0, 0.8134)";
+    assert!(race.contains(first_number), "the default race's first curb point moved; update this test");
+    let with_nan = race.replacen(first_number, "(NaN, 0.0, 0.8134)", 1);
+    let nan = |scratch: &Scratch| vec!["--race".into(), path_arg(&scratch.write("nan.ron", &with_nan))];
+    assert_render_rejected("race-nan", nan, &["nan.ron", "track.left[0]"]);
+
+    let name_line = "name: \"default\",";
+    assert!(race.contains(name_line), "the default race's name line moved; update this test");
+    let with_unknown_key = race.replacen(name_line, "name: \"default\", pit_lane: 3,", 1);
+    let unknown_key = |scratch: &Scratch| vec!["--race".into(), path_arg(&scratch.write("key.ron", &with_unknown_key))];
+    assert_render_rejected("race-unknown-key", unknown_key, &["key.ron", "pit_lane"]);
+
+    let half_the_lines = race.lines().count() / 2;
+    let truncated: String = race.lines().take(half_the_lines).map(|line| format!("{line}\n")).collect();
+    let cut = |scratch: &Scratch| vec!["--race".into(), path_arg(&scratch.write("cut.ron", &truncated))];
+    assert_render_rejected("race-truncated", cut, &["cut.ron"]);
+}
