@@ -10,6 +10,9 @@ use crate::Failure;
 use crate::cli::RenderArgs;
 
 pub fn run(args: &RenderArgs) -> Result<(), Failure> {
+    // Before the GPU starts: a typo in the folder should not cost a render, and GPU drivers may
+    // print to stderr, which would bury the one error line.
+    output_folder(&args.out)?;
     let race = crate::load_race(args.race.as_deref())?;
     let settings = RenderSettings {
         width: args.width,
@@ -34,13 +37,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
 
 /// Writes through a temporary file and a rename, so a failure never leaves half a picture.
 pub fn write_png(path: &Path, image: &Image) -> Result<(), Failure> {
-    let parent = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    if !parent.is_dir() {
-        return Err(Failure::Input(format!("--out: folder '{}' does not exist", parent.display())));
-    }
+    let parent = output_folder(path)?;
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out.png");
     let temporary = parent.join(format!(".{name}.partial"));
     let written = image::save_buffer_with_format(
@@ -57,4 +54,16 @@ pub fn write_png(path: &Path, image: &Image) -> Result<(), Failure> {
         let _ = std::fs::remove_file(&temporary);
         Failure::Input(format!("--out: cannot write '{}': {e}", path.display()))
     })
+}
+
+/// The folder `path` goes in, which must exist.
+fn output_folder(path: &Path) -> Result<&Path, Failure> {
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.is_dir() {
+        return Err(Failure::Input(format!("--out: folder '{}' does not exist", parent.display())));
+    }
+    Ok(parent)
 }
