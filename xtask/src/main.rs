@@ -17,7 +17,7 @@ use nvmc_scene::camera::CameraKind;
 const WIDTH: u32 = 1280;
 const HEIGHT: u32 = 720;
 const WARM_UP_FRAMES: usize = 5;
-const FRAMES: usize = 60;
+const FRAMES: usize = 120;
 /// Seconds of scripted driving before the benchmarked frame.
 const TIME: f32 = 3.0;
 

@@ -109,11 +109,13 @@ impl App {
             instance.create_surface(window.clone()).map_err(|e| format!("cannot create the window surface: {e}"))?;
         let gpu = Gpu::with_instance(instance, Some(&surface)).map_err(|e| e.to_string())?;
         let caps = surface.get_capabilities(&gpu.adapter);
+        // Display-value targets, like the offscreen path (see nvmc_core::renderer); egui also
+        // blends in gamma space and expects a non-sRGB framebuffer.
         let format = caps
             .formats
             .iter()
             .copied()
-            .find(|f| f.is_srgb())
+            .find(|f| !f.is_srgb())
             .or(caps.formats.first().copied())
             .ok_or("the surface offers no format")?;
         // COPY_SRC lets --screenshot read the window's own picture back.

@@ -28,10 +28,7 @@ pub struct CockpitGeometry {
 impl CockpitGeometry {
     pub fn new(device: &wgpu::Device) -> Self {
         let upload = |label: &str, vertices: Vec<nvmc_scene::cockpit::CockpitVertex>| {
-            let data: Vec<Vertex> = vertices
-                .iter()
-                .map(|v| Vertex { position: v.position, color: crate::renderer::srgb_to_linear_rgba(v.color) })
-                .collect();
+            let data: Vec<Vertex> = vertices.iter().map(|v| Vertex { position: v.position, color: v.color }).collect();
             let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
                 contents: bytemuck::cast_slice(&data),

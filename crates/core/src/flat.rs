@@ -18,7 +18,9 @@ pub fn pipeline(
     targets: &TargetPlan,
 ) -> wgpu::RenderPipeline {
     let module = shaders::FLAT.module(device);
-    let (masked, topology, fragment, bias, compare) = match id {
+    // Edges lie exactly on their triangles, so they pass on equal depth; nothing drawn after them
+    // needs their depth, so they do not write it.
+    let (masked, topology, fragment, bias, edge) = match id {
         PipelineId::Fill { masked } => (masked, wgpu::PrimitiveTopology::TriangleList, Some("fs_fill"), true, false),
         PipelineId::Edges { masked } => (masked, wgpu::PrimitiveTopology::LineList, Some("fs_edge"), false, true),
         PipelineId::DepthOnly => (false, wgpu::PrimitiveTopology::TriangleList, None, false, false),
@@ -32,7 +34,6 @@ pub fn pipeline(
     } else {
         wgpu::DepthBiasState::default()
     };
-    // Edges lie exactly on their triangles, so they pass on equal depth.
     let stencil = if masked { crate::cockpit::scene_stencil() } else { wgpu::StencilState::default() };
     let color_targets = [targets.color.map(|format| wgpu::ColorTargetState {
         format,
@@ -60,8 +61,8 @@ pub fn pipeline(
         },
         depth_stencil: Some(wgpu::DepthStencilState {
             format: targets.depth,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(depth_compare(targets.reversed_z, compare)),
+            depth_write_enabled: Some(!edge),
+            depth_compare: Some(depth_compare(targets.reversed_z, edge)),
             stencil,
             bias: depth_bias,
         }),

@@ -4,8 +4,9 @@ use crate::gpu::{Gpu, GpuError};
 use crate::plan::FramePlan;
 use crate::renderer::{FrameState, Renderer};
 
-/// The format of offscreen frames: 8-bit sRGB, what a PNG stores.
-pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// The format of offscreen frames: 8-bit display (sRGB-encoded) values, what a PNG stores. See
+/// `renderer` for why the target is not an `…Srgb` format.
+pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
 /// A rendered frame on the CPU: `width * height * 4` bytes, rows top to bottom.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -1,5 +1,11 @@
 //! Executes frame plans: owns the scene's GPU buffers and creates, on first use, exactly the
 //! pipelines and targets a plan names.
+//!
+//! Colour targets hold display values (sRGB-encoded, in a `…Unorm` format), as the book's WebGL
+//! canvas does. The chapters 2–5 look has only flat colours, which are display values already, so
+//! nothing is encoded per pixel: on lavapipe an `…Srgb` target's per-pixel encoding made the
+//! flat frame about 1.6x slower. Blending and MSAA resolves therefore mix display values, as in
+//! the book's client; passes that shade in linear light encode when they write.
 
 use std::collections::HashMap;
 
@@ -69,13 +75,6 @@ pub struct Renderer {
     cockpit: Option<CockpitGeometry>,
     attachments: Option<Attachments>,
     caps: Capabilities,
-}
-
-/// The book's colours are display (sRGB) values; we shade in linear light and let the sRGB
-/// target encode, so the picture shows the book's colours.
-pub fn srgb_to_linear_rgba(c: [f32; 4]) -> [f32; 4] {
-    let f = |v: f32| if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) };
-    [f(c[0]), f(c[1]), f(c[2]), c[3]]
 }
 
 /// The depth test of a pipeline; `or_equal` lets a line win over the triangle it lies on.
@@ -257,7 +256,7 @@ impl Renderer {
             };
             let object = ObjectUniforms {
                 model: model.to_cols_array_2d(),
-                fill_color: srgb_to_linear_rgba(mesh.summary.part.color()),
+                fill_color: mesh.summary.part.color(),
                 edge_color: EDGE_COLOR,
             };
             let start = index * OBJECT_SLOT as usize;
@@ -276,15 +275,7 @@ impl Renderer {
                     resolve_target: attachments.multisampled_color.as_ref().map(|_| output),
                     ops: wgpu::Operations {
                         load: match pass_plan.clear_color {
-                            Some([r, g, b, a]) => {
-                                let l = srgb_to_linear_rgba([r as f32, g as f32, b as f32, a as f32]);
-                                wgpu::LoadOp::Clear(wgpu::Color {
-                                    r: l[0] as f64,
-                                    g: l[1] as f64,
-                                    b: l[2] as f64,
-                                    a: l[3] as f64,
-                                })
-                            }
+                            Some([r, g, b, a]) => wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
                             None => wgpu::LoadOp::Load,
                         },
                         store: wgpu::StoreOp::Store,

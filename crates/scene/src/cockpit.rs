@@ -66,25 +66,20 @@ pub fn cabin_triangles() -> Vec<CockpitVertex> {
     [dashboard, left_pillar, right_pillar, roof].concat()
 }
 
-/// The glass between the pillars, above the dashboard and below the roof, as a non-indexed
-/// counter-clockwise triangle list. Only its upper band is tinted; the rest has alpha 0 and
-/// leaves the scene as it is.
+/// The windshield's tinted band at the top of the glass, between the pillars and under the roof,
+/// as a non-indexed counter-clockwise triangle list; its alpha fades from [`TINT_ALPHA`] at the
+/// roof to 0 at [`TINT_BOTTOM`]. The clear glass below it would blend with alpha 0 and change
+/// nothing, so it is not drawn: blending is the costliest per-pixel work of the driver view.
 pub fn windshield_triangles() -> Vec<CockpitVertex> {
     let [r, g, b] = TINT_COLOR;
     let clear = [r, g, b, 0.0];
     let tinted = [r, g, b, TINT_ALPHA];
     let band = pillar_inner_x(TINT_BOTTOM);
-    let glass = quad([
-        ([-PILLAR_INNER_BOTTOM, DASHBOARD_TOP], clear),
-        ([PILLAR_INNER_BOTTOM, DASHBOARD_TOP], clear),
-        ([band, TINT_BOTTOM], clear),
-        ([-band, TINT_BOTTOM], clear),
-    ]);
-    let tint = quad([
+    quad([
         ([-band, TINT_BOTTOM], clear),
         ([band, TINT_BOTTOM], clear),
         ([PILLAR_INNER_TOP, ROOF_BOTTOM], tinted),
         ([-PILLAR_INNER_TOP, ROOF_BOTTOM], tinted),
-    ]);
-    [glass, tint].concat()
+    ])
+    .to_vec()
 }

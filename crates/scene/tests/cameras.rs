@@ -642,21 +642,33 @@ fn cockpit_triangles_are_ccw_on_screen_with_valid_colours() {
 }
 
 #[test]
-fn cabin_covers_a_sensible_part_and_the_windshield_fills_the_rest() {
+fn cabin_covers_a_sensible_part_and_the_windshield_band_lies_beside_it() {
     let cabin = triangles(&cockpit::cabin_triangles());
-    let glass = triangles(&cockpit::windshield_triangles());
+    let band = triangles(&cockpit::windshield_triangles());
     let n = 400;
-    let mut cabin_count = 0;
+    let (mut cabin_count, mut band_count) = (0, 0);
     for p in samples(n) {
-        let in_cabin = cabin.iter().any(|t| inside(t, p, -1e-6));
-        let in_glass = glass.iter().any(|t| inside(t, p, -1e-6));
-        cabin_count += in_cabin as usize;
-        assert!(in_cabin || in_glass, "gap between the cabin and the windshield at {p}");
         let strictly = |ts: &[[Vec2; 3]]| ts.iter().any(|t| inside(t, p, 1e-5));
-        assert!(!(strictly(&cabin) && strictly(&glass)), "windshield overlaps the cabin at {p}");
+        let (in_cabin, in_band) = (strictly(&cabin), strictly(&band));
+        assert!(!(in_cabin && in_band), "the windshield band overlaps the cabin at {p}");
+        if in_band {
+            assert!(p.y > cockpit::TINT_BOTTOM && p.y < cockpit::ROOF_BOTTOM, "band outside its rows at {p}");
+        }
+        cabin_count += in_cabin as usize;
+        band_count += in_band as usize;
     }
     let fraction = cabin_count as f32 / (n * n) as f32;
     assert!((0.2..=0.5).contains(&fraction), "cabin covers {fraction}");
+    // The band spans the glass from pillar to pillar: no gap between it and the cabin.
+    let band_fraction = band_count as f32 / (n * n) as f32;
+    assert!((0.1..0.2).contains(&band_fraction), "band covers {band_fraction}");
+    for y in [cockpit::TINT_BOTTOM + 0.01, cockpit::ROOF_BOTTOM - 0.01] {
+        for x in [-0.999, -0.5, 0.0, 0.5, 0.999] {
+            let p = Vec2::new(x, y);
+            let covered = cabin.iter().chain(&band).any(|t| inside(t, p, -1e-6));
+            assert!(covered, "gap at {p}");
+        }
+    }
     // The cabin's own pieces do not overlap: their areas add up to the sampled coverage.
     let area: f32 = cabin.iter().map(|t| 0.5 * twice_area(t)).sum::<f32>() / 4.0;
     assert!((area - fraction).abs() < 0.01, "area {area} vs coverage {fraction}");
@@ -675,7 +687,7 @@ fn windshield_tint_fades_from_the_top() {
         }
     }
     assert!(glass.iter().any(|v| v.color[3] > 0.4));
-    // The glass starts at the dashboard.
+    // The band ends where its alpha reaches 0.
     let lowest = glass.iter().map(|v| v.position[1]).fold(f32::INFINITY, f32::min);
-    assert_eq!(lowest, cockpit::DASHBOARD_TOP);
+    assert_eq!(lowest, cockpit::TINT_BOTTOM);
 }
