@@ -4,6 +4,7 @@
 
 use glam::{Mat4, Vec2, Vec3};
 use nvmc_core::offscreen::OffscreenTarget;
+use nvmc_core::plan::Draw;
 use nvmc_core::{DepthPrecision, FrameState, Gpu, RenderSettings, Renderer};
 use nvmc_scene::camera::{CameraKind, Projection};
 use nvmc_scene::mesh::Mesh;
@@ -13,13 +14,13 @@ const NEAR: f32 = 0.1;
 const FAR: f32 = 2000.0;
 const DISTANCES: [f32; 4] = [1.0, 10.0, 100.0, 1000.0];
 
-/// A square facing +z, far larger than any view of it.
-fn wall(part: Part) -> Drawable {
+/// A square facing +z at view depth `z`, far larger than any view of it.
+fn wall(part: Part, z: f32) -> Drawable {
     let s = 1.0e4;
     Drawable {
         part,
         mesh: Mesh {
-            positions: vec![Vec3::new(-s, -s, 0.0), Vec3::new(s, -s, 0.0), Vec3::new(s, s, 0.0), Vec3::new(-s, s, 0.0)],
+            positions: vec![Vec3::new(-s, -s, z), Vec3::new(s, -s, z), Vec3::new(s, s, z), Vec3::new(-s, s, z)],
             normals: vec![Vec3::Z; 4],
             uvs: vec![Vec2::ZERO; 4],
             indices: vec![0, 1, 2, 0, 2, 3],
@@ -27,61 +28,77 @@ fn wall(part: Part) -> Drawable {
     }
 }
 
-struct Bench {
-    gpu: Gpu,
+/// Two walls seen from the origin along −z: the near one stored in its vertices at `near_wall`,
+/// the far one placed by the car frame. Both reach the projection as plain view-space depths,
+/// so their depths differ only by what the projection and the buffer do to the gap.
+struct Walls {
+    near_wall: f32,
     renderer: Renderer,
-    target: OffscreenTarget,
 }
 
-impl Bench {
-    fn new() -> Bench {
-        let gpu = Gpu::headless().expect("a GPU (lavapipe in CI)");
-        // The far wall is drawn first (world mesh), the near one second (placed like a car), so
-        // the near wall shows only if its depth is strictly nearer after quantisation.
-        let renderer = Renderer::new(&gpu, &[wall(Part::Ground)], &[wall(Part::CarBody)]);
-        let target = OffscreenTarget::new(&gpu, 4, 4);
-        Bench { gpu, renderer, target }
+impl Walls {
+    fn new(gpu: &Gpu, near_wall: f32) -> Walls {
+        // The plan draws the car before the ground (front to back), so the far wall is the one
+        // placed like a car: the near wall then shows only if its depth is strictly nearer
+        // after quantisation.
+        let renderer = Renderer::new(gpu, &[wall(Part::Ground, -near_wall)], &[wall(Part::CarBody, 0.0)]);
+        Walls { near_wall, renderer }
     }
 
-    /// Whether a wall at `distance` is seen in front of one at `distance + gap`.
-    fn told_apart(&mut self, depth: DepthPrecision, reversed_z: bool, distance: f32, gap: f32) -> bool {
+    /// Whether the near wall is seen in front of a far wall `gap` behind it.
+    fn told_apart(
+        &mut self,
+        gpu: &Gpu,
+        target: &OffscreenTarget,
+        depth: DepthPrecision,
+        reversed_z: bool,
+        gap: f32,
+    ) -> bool {
         let settings = RenderSettings { width: 4, height: 4, msaa: 1, depth, reversed_z, edges: false };
         let plan = self.renderer.plan(CameraKind::Chase, &settings, nvmc_core::offscreen::FORMAT);
+        assert!(
+            matches!(plan.passes[0].draws[..], [Draw::Mesh { mesh: 1, .. }, Draw::Mesh { mesh: 0, .. }]),
+            "the far wall (mesh 1) must be drawn first: {:?}",
+            plan.passes[0].draws
+        );
         let projection = Projection::Perspective { fov_y: 45f32.to_radians(), near: NEAR, far: FAR };
-        let view = Mat4::from_translation(Vec3::new(0.0, 0.0, -(distance + gap)));
+        let far_wall = -(self.near_wall as f64 + gap as f64) as f32;
         let frame = FrameState {
-            view_proj: projection.matrix(1.0, reversed_z) * view,
-            car_frame: Mat4::from_translation(Vec3::new(0.0, 0.0, gap)),
+            view_proj: projection.matrix(1.0, reversed_z),
+            car_frame: Mat4::from_translation(Vec3::new(0.0, 0.0, far_wall)),
         };
-        let image = self.target.render(&self.gpu, &mut self.renderer, &plan, &frame).expect("render");
+        let image = target.render(gpu, &mut self.renderer, &plan, &frame).expect("render");
         let centre = &image.rgba[(2 * 4 + 2) * 4..][..4];
-        centre[0] > 2 * centre[1].max(1) // the car body is red, the ground green
+        centre[1] > 2 * centre[0].max(1) // the near wall is the green ground, the far one red
     }
 
-    /// The smallest gap that is told apart wherever the near surface falls within a depth
-    /// step: bisection on a log scale, at several near distances just beyond `distance`,
-    /// keeping the largest (a single position only measures its distance to the next step).
-    fn resolution(&mut self, depth: DepthPrecision, reversed_z: bool, distance: f32) -> f32 {
-        (0..JITTERED_POSITIONS)
-            .map(|j| {
-                let near_surface = distance * (1.0 + 0.0137 * j as f32);
-                let (mut lo, mut hi) = (1e-10f32 * distance, distance);
-                assert!(
-                    self.told_apart(depth, reversed_z, near_surface, hi),
-                    "a gap as large as the distance must show"
-                );
-                for _ in 0..36 {
-                    let mid = (lo * hi).sqrt();
-                    if self.told_apart(depth, reversed_z, near_surface, mid) {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
-                }
-                hi
-            })
-            .fold(0.0, f32::max)
+    /// The smallest gap told apart, by bisection on a log scale.
+    fn smallest_gap(&mut self, gpu: &Gpu, target: &OffscreenTarget, depth: DepthPrecision, reversed_z: bool) -> f32 {
+        let (mut lo, mut hi) = (1e-10 * self.near_wall, self.near_wall);
+        assert!(self.told_apart(gpu, target, depth, reversed_z, hi), "a gap as large as the distance must show");
+        for _ in 0..36 {
+            let mid = (lo * hi).sqrt();
+            if self.told_apart(gpu, target, depth, reversed_z, mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        hi
     }
+}
+
+/// The smallest gap told apart wherever the near wall falls within a depth step: a single
+/// position only measures its distance to the next step, so several positions just beyond
+/// `distance` are tried and the largest gap kept.
+fn resolution(
+    gpu: &Gpu,
+    walls: &mut [Walls],
+    target: &OffscreenTarget,
+    depth: DepthPrecision,
+    reversed_z: bool,
+) -> f32 {
+    walls.iter_mut().map(|w| w.smallest_gap(gpu, target, depth, reversed_z)).fold(0.0, f32::max)
 }
 
 const JITTERED_POSITIONS: usize = 8;
@@ -112,7 +129,12 @@ fn theory(depth: DepthPrecision, reversed_z: bool, distance: f32) -> f64 {
 
 #[test]
 fn reversed_z_with_float_depth_wins_far_away() {
-    let mut bench = Bench::new();
+    let gpu = Gpu::headless().expect("a GPU (lavapipe in CI)");
+    let target = OffscreenTarget::new(&gpu, 4, 4);
+    let mut walls: Vec<Vec<Walls>> = DISTANCES
+        .iter()
+        .map(|&d| (0..JITTERED_POSITIONS).map(|j| Walls::new(&gpu, d * (1.0 + 0.0137 * j as f32))).collect())
+        .collect();
     let configs = [
         ("standard, 24-bit", DepthPrecision::Fixed24, false),
         ("standard, f32", DepthPrecision::Float32, false),
@@ -121,7 +143,7 @@ fn reversed_z_with_float_depth_wins_far_away() {
     ];
     let mut table = Vec::new();
     for (name, depth, reversed) in configs {
-        let row: Vec<f32> = DISTANCES.iter().map(|&d| bench.resolution(depth, reversed, d)).collect();
+        let row: Vec<f32> = walls.iter_mut().map(|at| resolution(&gpu, at, &target, depth, reversed)).collect();
         println!("{name:>17}: {}", row.iter().map(|g| format!("{g:.3e} m")).collect::<Vec<_>>().join("  "));
         table.push(row);
     }

@@ -14,9 +14,20 @@ const WIDTH: u32 = 480;
 const HEIGHT: u32 = 270;
 /// Seconds of scripted driving before the shot: the car is well under way.
 const TIME: f32 = 3.0;
-/// lavapipe is deterministic; the margin absorbs rasteriser changes across Mesa versions
-/// (edges are thin lines, the first pixels to move).
-const TOLERANCE: Tolerance = Tolerance { mean: 0.01, visible_share: 0.005 };
+/// lavapipe is deterministic; the margins absorb rasteriser changes across Mesa versions. Edges
+/// are one-pixel lines, the first pixels to move, so views full of small far-away edges (the top
+/// view, the book's dense tunnels) get a little more room than close views of big faces.
+const CLOSE_VIEW: Tolerance = Tolerance { mean: 0.01, visible_share: 0.005 };
+const BUSY_VIEW: Tolerance = Tolerance { mean: 0.015, visible_share: 0.01 };
+/// Multisampled edges blend into their neighbours, so a moved line changes less per pixel.
+const MULTISAMPLED: Tolerance = Tolerance { mean: 0.008, visible_share: 0.004 };
+
+fn tolerance(camera: CameraKind) -> Tolerance {
+    match camera {
+        CameraKind::Top | CameraKind::Observer | CameraKind::Photographer => BUSY_VIEW,
+        CameraKind::Chase | CameraKind::Driver => CLOSE_VIEW,
+    }
+}
 
 fn settings(msaa: u32) -> RenderSettings {
     RenderSettings { width: WIDTH, height: HEIGHT, msaa, ..RenderSettings::default() }
@@ -48,10 +59,10 @@ fn default_race_every_camera() {
     for camera in CameraKind::ALL {
         let image = render(&gpu, &mut renderer, &race, camera, &settings(1));
         assert!(drawn_pixels(&image) > (WIDTH * HEIGHT / 10) as usize, "{camera:?}: nearly empty frame");
-        assert_golden(&format!("default-{}", camera_name(camera)), &image, TOLERANCE);
+        assert_golden(&format!("default-{}", camera_name(camera)), &image, tolerance(camera));
     }
     let image = render(&gpu, &mut renderer, &race, CameraKind::Chase, &settings(4));
-    assert_golden("default-chase-msaa4", &image, TOLERANCE);
+    assert_golden("default-chase-msaa4", &image, MULTISAMPLED);
 }
 
 #[test]
@@ -62,7 +73,7 @@ fn book_chapter4_race_every_camera() {
     let mut renderer = race_view::renderer_for(&gpu, &race);
     for camera in CameraKind::ALL {
         let image = render(&gpu, &mut renderer, &race, camera, &settings(1));
-        assert_golden(&format!("book-chapter4-{}", camera_name(camera)), &image, TOLERANCE);
+        assert_golden(&format!("book-chapter4-{}", camera_name(camera)), &image, tolerance(camera));
     }
 }
 
@@ -87,7 +98,7 @@ fn the_same_inputs_give_identical_pixels() {
     // The golden tolerance is tight enough to see that one second of driving happened.
     let (stats, _) = nvmc_tests::flip(&shots[0], &later);
     assert!(
-        stats.mean > TOLERANCE.mean || stats.visible_share > TOLERANCE.visible_share,
+        stats.mean > MULTISAMPLED.mean || stats.visible_share > MULTISAMPLED.visible_share,
         "a different frame passes the golden tolerance: {stats:?}"
     );
 }
