@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use nvmc_core::DepthPrecision;
+use nvmc_core::{DepthPrecision, RenderSettings};
 use nvmc_scene::camera::CameraKind;
 
 pub const USAGE: &str = "usage:
@@ -22,12 +22,7 @@ pub struct RenderArgs {
     pub race: Option<PathBuf>,
     pub camera: CameraKind,
     pub time: f32,
-    pub width: u32,
-    pub height: u32,
-    pub msaa: u32,
-    pub depth: DepthPrecision,
-    pub reversed_z: bool,
-    pub edges: bool,
+    pub settings: RenderSettings,
     pub out: PathBuf,
     pub explain: bool,
 }
@@ -86,12 +81,7 @@ fn parse_render(args: &[String]) -> Result<RenderArgs, UsageError> {
         race: None,
         camera: CameraKind::Chase,
         time: 0.0,
-        width: 1280,
-        height: 720,
-        msaa: 1,
-        depth: DepthPrecision::Float32,
-        reversed_z: true,
-        edges: true,
+        settings: RenderSettings::default(),
         out: PathBuf::from("nvmc.png"),
         explain: false,
     };
@@ -101,17 +91,17 @@ fn parse_render(args: &[String]) -> Result<RenderArgs, UsageError> {
             "--race" => out.race = Some(PathBuf::from(flags.value(flag)?)),
             "--camera" => out.camera = parse_camera(flags.value(flag)?)?,
             "--time" => out.time = parse_time(flags.value(flag)?)?,
-            "--size" => (out.width, out.height) = parse_size(flags.value(flag)?)?,
-            "--msaa" => out.msaa = parse_msaa(flags.value(flag)?)?,
+            "--size" => (out.settings.width, out.settings.height) = parse_size(flags.value(flag)?)?,
+            "--msaa" => out.settings.msaa = parse_msaa(flags.value(flag)?)?,
             "--depth" => {
-                out.depth = match flags.value(flag)? {
+                out.settings.depth = match flags.value(flag)? {
                     "24" => DepthPrecision::Fixed24,
                     "32f" => DepthPrecision::Float32,
                     other => return Err(UsageError(format!("--depth: expected 24 or 32f, got '{other}'"))),
                 }
             }
-            "--reversed-z" => out.reversed_z = parse_switch(flag, flags.value(flag)?)?,
-            "--edges" => out.edges = parse_switch(flag, flags.value(flag)?)?,
+            "--reversed-z" => out.settings.reversed_z = parse_switch(flag, flags.value(flag)?)?,
+            "--edges" => out.settings.edges = parse_switch(flag, flags.value(flag)?)?,
             "--out" => {
                 let path = PathBuf::from(flags.value(flag)?);
                 if path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some("png") {
@@ -208,14 +198,14 @@ mod tests {
     #[test]
     fn render_defaults_and_flags() {
         let Command::Render(r) = parse(&args("render")).unwrap() else { panic!() };
-        assert_eq!((r.camera, r.width, r.height, r.msaa), (CameraKind::Chase, 1280, 720, 1));
+        assert_eq!((r.camera, r.settings.width, r.settings.height, r.settings.msaa), (CameraKind::Chase, 1280, 720, 1));
         let Command::Render(r) =
             parse(&args("render --camera driver --size 64x32 --msaa 4 --time 2.5 --out a.png --explain")).unwrap()
         else {
             panic!()
         };
         assert_eq!(
-            (r.camera, r.width, r.height, r.msaa, r.time, r.explain),
+            (r.camera, r.settings.width, r.settings.height, r.settings.msaa, r.time, r.explain),
             (CameraKind::Driver, 64, 32, 4, 2.5, true)
         );
     }

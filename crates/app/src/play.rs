@@ -386,13 +386,11 @@ impl ApplicationHandler for App {
         let consumed = w.egui_state.on_window_event(&w.window, &event).consumed;
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
-            WindowEvent::Resized(size) => {
-                // A minimised window reports 0×0: keep the old configuration until it returns.
-                if size.width > 0 && size.height > 0 {
-                    w.config.width = size.width;
-                    w.config.height = size.height;
-                    w.surface.configure(&w.gpu.device, &w.config);
-                }
+            // A minimised window reports 0×0: keep the old configuration until it returns.
+            WindowEvent::Resized(size) if size.width > 0 && size.height > 0 => {
+                w.config.width = size.width;
+                w.config.height = size.height;
+                w.surface.configure(&w.gpu.device, &w.config);
             }
             WindowEvent::RedrawRequested => {
                 self.redraw();

@@ -2,9 +2,9 @@
 
 use std::path::Path;
 
+use nvmc_core::Gpu;
 use nvmc_core::offscreen::Image;
 use nvmc_core::race_view::{self, Shot};
-use nvmc_core::{Gpu, RenderSettings};
 
 use crate::Failure;
 use crate::cli::RenderArgs;
@@ -14,14 +14,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     // print to stderr, which would bury the one error line.
     output_folder(&args.out)?;
     let race = crate::load_race(args.race.as_deref())?;
-    let settings = RenderSettings {
-        width: args.width,
-        height: args.height,
-        msaa: args.msaa,
-        depth: args.depth,
-        reversed_z: args.reversed_z,
-        edges: args.edges,
-    };
+    let settings = args.settings;
     let gpu = Gpu::headless().map_err(|e| Failure::System(e.to_string()))?;
     let mut renderer = race_view::renderer_for(&gpu, &race);
     let shot = Shot::new(&renderer, &race, args.camera, args.time, &settings);

@@ -86,6 +86,24 @@ impl Gpu {
         }
     }
 
+    /// Maps a `MAP_READ` buffer once the GPU is done with it, hands its bytes to `read`, and
+    /// unmaps it again.
+    pub fn read_buffer<R>(&self, buffer: &wgpu::Buffer, read: impl FnOnce(&[u8]) -> R) -> Result<R, GpuError> {
+        let slice = buffer.slice(..);
+        let (sender, receiver) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |result| {
+            let _ = sender.send(result);
+        });
+        self.wait_idle();
+        receiver
+            .recv()
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let result = read(&slice.get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?);
+        buffer.unmap();
+        Ok(result)
+    }
+
     /// Blocks until the GPU has finished all submitted work.
     pub fn wait_idle(&self) {
         let _ = self.device.poll(wgpu::PollType::wait_indefinitely());

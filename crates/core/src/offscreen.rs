@@ -54,24 +54,13 @@ impl Readback {
 
     /// Waits for the copy and returns RGBA8 rows; BGRA surfaces are swizzled.
     pub fn read(&self, gpu: &Gpu, format: wgpu::TextureFormat) -> Result<Image, GpuError> {
-        let slice = self.buffer.slice(..);
-        let (sender, receiver) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |result| {
-            let _ = sender.send(result);
-        });
-        gpu.wait_idle();
-        receiver
-            .recv()
-            .map_err(|e| GpuError::Readback(e.to_string()))?
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        let mut rgba = Vec::with_capacity((self.width * self.height * 4) as usize);
-        {
-            let mapped = slice.get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
+        let mut rgba = gpu.read_buffer(&self.buffer, |mapped| {
+            let mut rgba = Vec::with_capacity((self.width * self.height * 4) as usize);
             for row in mapped.chunks_exact(self.padded_row as usize) {
                 rgba.extend_from_slice(&row[..(self.width * 4) as usize]);
             }
-        }
-        self.buffer.unmap();
+            rgba
+        })?;
         let bgra = matches!(format, wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb);
         if bgra {
             rgba.chunks_exact_mut(4).for_each(|p| p.swap(0, 2));

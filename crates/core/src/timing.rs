@@ -90,21 +90,7 @@ impl FrameTimer {
         let wall_ms = started.elapsed().as_secs_f64() * 1000.0;
         gpu.check_errors()?;
         let Some(t) = &self.timestamps else { return Ok(wall_ms) };
-        let slice = t.readback.slice(..);
-        let (sender, receiver) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |result| {
-            let _ = sender.send(result);
-        });
-        gpu.wait_idle();
-        receiver
-            .recv()
-            .map_err(|e| GpuError::Readback(e.to_string()))?
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        let ticks: [u64; 2] = {
-            let mapped = slice.get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
-            bytemuck::pod_read_unaligned(&mapped[..16])
-        };
-        t.readback.unmap();
+        let ticks: [u64; 2] = gpu.read_buffer(&t.readback, |mapped| bytemuck::pod_read_unaligned(&mapped[..16]))?;
         Ok(ticks[1].saturating_sub(ticks[0]) as f64 * t.nanoseconds_per_tick / 1e6)
     }
 }
