@@ -26,6 +26,8 @@ struct Case {
     race: &'static str,
     camera: CameraKind,
     msaa: u32,
+    /// The book's wireframe overlay (§2.5.3): a quality knob with its own cost.
+    edges: bool,
 }
 
 struct Measured {
@@ -94,15 +96,23 @@ fn bench() -> Result<(), String> {
     for camera in CameraKind::ALL {
         for msaa in [1, 4] {
             let name = format!("default/{}/msaa{msaa}", format!("{camera:?}").to_lowercase());
-            cases.push(Case { name, race: "default", camera, msaa });
+            cases.push(Case { name, race: "default", camera, msaa, edges: true });
         }
     }
+    cases.push(Case {
+        name: "default/chase/msaa1/no-edges".into(),
+        race: "default",
+        camera: CameraKind::Chase,
+        msaa: 1,
+        edges: false,
+    });
     if book.is_some() {
         cases.push(Case {
             name: "book-chapter4/chase/msaa1".into(),
             race: "book-chapter4",
             camera: CameraKind::Chase,
             msaa: 1,
+            edges: true,
         });
     }
 
@@ -122,7 +132,13 @@ fn bench() -> Result<(), String> {
         progress.set_message(case.name.clone());
         let (_, race, renderer) =
             renderers.iter_mut().find(|(name, _, _)| *name == case.race).expect("renderer per race");
-        let settings = RenderSettings { width: WIDTH, height: HEIGHT, msaa: case.msaa, ..RenderSettings::default() };
+        let settings = RenderSettings {
+            width: WIDTH,
+            height: HEIGHT,
+            msaa: case.msaa,
+            edges: case.edges,
+            ..RenderSettings::default()
+        };
         let shot = Shot::new(renderer, race, case.camera, TIME, &settings);
         let floor_plan = FramePlan::depth_only(&renderer.scene(), case.camera, &settings, renderer.capabilities());
         let mut run = |plan: &FramePlan| -> Result<Vec<f64>, String> {
