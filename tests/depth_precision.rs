@@ -17,15 +17,15 @@ const DISTANCES: [f32; 4] = [1.0, 10.0, 100.0, 1000.0];
 /// A square facing +z at view depth `z`, far larger than any view of it.
 fn wall(part: Part, z: f32) -> Drawable {
     let s = 1.0e4;
-    Drawable {
+    Drawable::new(
         part,
-        mesh: Mesh {
+        Mesh {
             positions: vec![Vec3::new(-s, -s, z), Vec3::new(s, -s, z), Vec3::new(s, s, z), Vec3::new(-s, s, z)],
             normals: vec![Vec3::Z; 4],
             uvs: vec![Vec2::ZERO; 4],
             indices: vec![0, 1, 2, 0, 2, 3],
         },
-    }
+    )
 }
 
 /// Two walls seen from the origin along −z: the near one stored in its vertices at `near_wall`,

@@ -15,15 +15,22 @@ fn only_what_the_plan_names_is_created() {
     let gpu = Gpu::headless().expect("a GPU");
     let race = nvmc_scene::format::default_race();
     let mut renderer = race_view::renderer_for(&gpu, &race);
+    let without_edges =
+        Shot::new(&renderer, &race, CameraKind::Chase, 1.0, &RenderSettings { edges: false, ..small(1) });
+    without_edges.render(&gpu, &mut renderer).expect("render");
+    assert_eq!(renderer.created_pipelines(), vec![PipelineId::Fill { masked: false }]);
+    assert_eq!(renderer.uploaded_edge_lists(), 0, "no edge buffers for a plan without edges");
+
     let chase = Shot::new(&renderer, &race, CameraKind::Chase, 1.0, &small(1));
     chase.render(&gpu, &mut renderer).expect("render");
-    assert_eq!(renderer.created_pipelines(), chase.plan.pipelines());
+    let mut expected = chase.plan.pipelines();
+    assert_eq!(renderer.created_pipelines(), expected);
+    assert_eq!(renderer.uploaded_edge_lists(), renderer.scene().len());
     assert!(!renderer.has_cockpit_geometry(), "no cockpit buffers without the driver camera");
 
     let driver = Shot::new(&renderer, &race, CameraKind::Driver, 1.0, &small(1));
     driver.render(&gpu, &mut renderer).expect("render");
     assert!(renderer.has_cockpit_geometry());
-    let mut expected = chase.plan.pipelines();
     expected.extend(driver.plan.pipelines());
     expected.sort();
     expected.dedup();

@@ -44,6 +44,9 @@ pub enum Command {
 
 /// The largest frame side we accept: lavapipe's 2D texture limit.
 const MAX_SIDE: u32 = 16384;
+/// The largest frame we accept: its RGBA8 read-back must fit one 256 MiB buffer, WebGPU's default
+/// `max_buffer_size`.
+const MAX_PIXELS: u64 = 256 * 1024 * 1024 / 4;
 /// Longest scripted drive, simulated seconds (an hour of racing).
 const MAX_TIME: f32 = 3600.0;
 
@@ -168,7 +171,11 @@ fn parse_size(v: &str) -> Result<(u32, u32), UsageError> {
     let bad = || UsageError(format!("--size: expected WxH with sides 1..={MAX_SIDE}, like 1280x720, got '{v}'"));
     let (w, h) = v.split_once(['x', 'X']).ok_or_else(bad)?;
     let side = |s: &str| s.parse::<u32>().ok().filter(|n| (1..=MAX_SIDE).contains(n));
-    Ok((side(w).ok_or_else(bad)?, side(h).ok_or_else(bad)?))
+    let (w, h) = (side(w).ok_or_else(bad)?, side(h).ok_or_else(bad)?);
+    if w as u64 * h as u64 > MAX_PIXELS {
+        return Err(UsageError(format!("--size: {w}x{h} is more than {MAX_PIXELS} pixels (e.g. 8192x8192)")));
+    }
+    Ok((w, h))
 }
 
 fn parse_msaa(v: &str) -> Result<u32, UsageError> {
@@ -216,6 +223,7 @@ mod tests {
             ("render --size 0x5", "--size"),
             ("render --size 20000x5", "--size"),
             ("render --size abc", "--size"),
+            ("render --size 16384x16384", "--size"),
             ("render --msaa 2", "--msaa"),
             ("render --camera drone", "--camera"),
             ("render --time -1", "--time"),

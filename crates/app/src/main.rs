@@ -4,6 +4,7 @@ mod cli;
 mod play;
 mod render;
 
+use std::io::Write;
 use std::process::ExitCode;
 
 use nvmc_scene::Race;
@@ -20,24 +21,28 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match cli::parse(&args) {
         Ok(cli::Command::Help) => {
-            println!("{}", cli::USAGE);
+            say(cli::USAGE);
             Ok(())
         }
         Ok(cli::Command::Render(render_args)) => render::run(&render_args),
         Ok(cli::Command::Play(play_args)) => play::run(&play_args),
         Err(cli::UsageError(message)) => Err(Failure::Input(format!("{message} (see nvmc --help)"))),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(Failure::Input(message)) => {
-            eprintln!("error: {message}");
-            ExitCode::from(2)
-        }
-        Err(Failure::System(message)) => {
-            eprintln!("error: {message}");
-            ExitCode::from(1)
-        }
-    }
+    let (message, code) = match result {
+        Ok(()) => return ExitCode::SUCCESS,
+        Err(Failure::Input(message)) => (message, 2),
+        Err(Failure::System(message)) => (message, 1),
+    };
+    // One line, whatever the source: wgpu's validation errors span several.
+    let line: Vec<&str> = message.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+    let _ = writeln!(std::io::stderr(), "error: {}", line.join(" | "));
+    ExitCode::from(code)
+}
+
+/// Prints a line to stdout; a closed pipe (`nvmc render --explain | head -1`) is not an error
+/// worth a panic, so write failures are ignored.
+pub fn say(text: &str) {
+    let _ = writeln!(std::io::stdout(), "{text}");
 }
 
 /// The race named by `--race`, or the built-in default race.

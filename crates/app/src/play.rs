@@ -14,7 +14,7 @@ use nvmc_scene::Race;
 use nvmc_scene::camera::{CameraKind, Cameras, Key, ObserverMode};
 use nvmc_scene::sim::{self, Car};
 use winit::application::ApplicationHandler;
-use winit::event::{ElementState, MouseButton, WindowEvent};
+use winit::event::{ElementState, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
@@ -59,6 +59,8 @@ struct App {
     windowed: Option<Windowed>,
     frames_drawn: u64,
     sim_time: f64,
+    /// Wall time the simulation owes steps for; it runs behind it by less than one step.
+    wall_time: f64,
     last_frame: Option<Instant>,
     frame_ms: VecDeque<f32>,
     log: VecDeque<String>,
@@ -78,6 +80,7 @@ impl App {
             windowed: None,
             frames_drawn: 0,
             sim_time: 0.0,
+            wall_time: 0.0,
             last_frame: None,
             frame_ms: VecDeque::with_capacity(FRAME_HISTORY),
             log: VecDeque::new(),
@@ -162,8 +165,12 @@ impl App {
         let steps = if self.args.frames.is_some() {
             1
         } else {
-            let target = self.sim_time + elapsed as f64;
-            let due = ((target - self.sim_time) / sim::STEP as f64).floor() as u32;
+            self.wall_time += elapsed as f64;
+            let due = ((self.wall_time - self.sim_time) / sim::STEP as f64).floor() as u32;
+            if due > MAX_STEPS_PER_FRAME {
+                // After a stall, drop the backlog instead of racing to catch up.
+                self.wall_time = self.sim_time + (MAX_STEPS_PER_FRAME as f64) * sim::STEP as f64;
+            }
             due.min(MAX_STEPS_PER_FRAME)
         };
         for _ in 0..steps {
@@ -269,7 +276,7 @@ impl App {
             crate::render::write_png(&path, &image).map_err(|f| match f {
                 Failure::Input(m) | Failure::System(m) => m,
             })?;
-            println!("wrote {}", path.display());
+            crate::say(&format!("wrote {}", path.display()));
         }
         w.window.pre_present_notify();
         w.gpu.queue.present(texture);
@@ -399,14 +406,16 @@ impl ApplicationHandler for App {
                     event_loop.exit();
                 }
             }
-            WindowEvent::KeyboardInput { event, .. } if !consumed => {
+            // Releases always reach the cameras, even over an egui panel, so no key stays held.
+            WindowEvent::KeyboardInput { event, .. } if !consumed || event.state == ElementState::Released => {
                 if let PhysicalKey::Code(code) = event.physical_key
                     && !event.repeat
                 {
                     self.key(code, event.state == ElementState::Pressed);
                 }
             }
-            WindowEvent::MouseInput { state, button: MouseButton::Left, .. } if !consumed => {
+            WindowEvent::Focused(false) => self.cameras.release_all(),
+            WindowEvent::MouseInput { state, .. } if !consumed || state == ElementState::Released => {
                 self.cameras.mouse_button(state == ElementState::Pressed, self.cursor.0, self.cursor.1);
             }
             WindowEvent::CursorMoved { position, .. } => {

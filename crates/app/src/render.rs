@@ -19,12 +19,12 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let mut renderer = race_view::renderer_for(&gpu, &race);
     let shot = Shot::new(&renderer, &race, args.camera, args.time, &settings);
     if args.explain {
-        println!("race {:?}: car at {:.2?} after {} s", race.name, shot.car.state.position, args.time);
-        println!("{}", shot.plan);
+        crate::say(&format!("race {:?}: car at {:.2?} after {} s", race.name, shot.car.state.position, args.time));
+        crate::say(&shot.plan.to_string());
     }
     let image = shot.render(&gpu, &mut renderer).map_err(|e| Failure::System(e.to_string()))?;
     write_png(&args.out, &image)?;
-    println!("wrote {}", args.out.display());
+    crate::say(&format!("wrote {}", args.out.display()));
     Ok(())
 }
 

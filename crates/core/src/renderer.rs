@@ -42,11 +42,13 @@ struct ObjectUniforms {
 
 struct GpuMesh {
     summary: MeshSummary,
+    color: [f32; 4],
     vertices: wgpu::Buffer,
     triangles: wgpu::Buffer,
     triangle_indices: u32,
-    edges: wgpu::Buffer,
-    edge_indices: u32,
+    /// The edge list, uploaded only once a plan draws edges.
+    edge_list: Vec<u32>,
+    edges: Option<wgpu::Buffer>,
 }
 
 /// What changes from frame to frame.
@@ -103,11 +105,12 @@ impl Renderer {
             };
             meshes.push(GpuMesh {
                 summary: MeshSummary { part: drawable.part, placement, triangles: mesh.triangle_count() as u32 },
+                color: drawable.color,
                 vertices: buffer("vertices", bytemuck::cast_slice(&positions), wgpu::BufferUsages::VERTEX),
                 triangles: buffer("triangles", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
                 triangle_indices: mesh.indices.len() as u32,
-                edges: buffer("edges", bytemuck::cast_slice(&edges), wgpu::BufferUsages::INDEX),
-                edge_indices: edges.len() as u32,
+                edge_list: edges,
+                edges: None,
             });
         }
         let frame_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
@@ -195,6 +198,11 @@ impl Renderer {
         self.cockpit.is_some()
     }
 
+    /// How many meshes have their edge list on the GPU.
+    pub fn uploaded_edge_lists(&self) -> usize {
+        self.meshes.iter().filter(|m| m.edges.is_some()).count()
+    }
+
     /// Creates what `plan` needs and is not there yet.
     fn prepare(&mut self, gpu: &Gpu, plan: &FramePlan) {
         let device = &gpu.device;
@@ -205,6 +213,18 @@ impl Renderer {
                 PipelineId::CockpitMask | PipelineId::Windshield => cockpit::pipeline(device, id, &targets),
                 _ => crate::flat::pipeline(device, layout, id, &targets),
             });
+        }
+        for draw in plan.passes.iter().flat_map(|p| &p.draws) {
+            if let Draw::Mesh { pipeline: PipelineId::Edges { .. }, mesh } = *draw {
+                let m = &mut self.meshes[mesh];
+                m.edges.get_or_insert_with(|| {
+                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("edges"),
+                        contents: bytemuck::cast_slice(&m.edge_list),
+                        usage: wgpu::BufferUsages::INDEX,
+                    })
+                });
+            }
         }
         if plan.uses_cockpit() && self.cockpit.is_none() {
             self.cockpit = Some(CockpitGeometry::new(device));
@@ -254,11 +274,8 @@ impl Renderer {
                 Placement::World => Mat4::IDENTITY,
                 Placement::Car => frame.car_frame,
             };
-            let object = ObjectUniforms {
-                model: model.to_cols_array_2d(),
-                fill_color: mesh.summary.part.color(),
-                edge_color: EDGE_COLOR,
-            };
+            let object =
+                ObjectUniforms { model: model.to_cols_array_2d(), fill_color: mesh.color, edge_color: EDGE_COLOR };
             let start = index * OBJECT_SLOT as usize;
             slots[start..start + std::mem::size_of::<ObjectUniforms>()].copy_from_slice(bytemuck::bytes_of(&object));
         }
@@ -318,8 +335,9 @@ impl Renderer {
                         pass.set_bind_group(0, &self.bind_group, &[(mesh as u64 * OBJECT_SLOT) as u32]);
                         pass.set_vertex_buffer(0, m.vertices.slice(..));
                         if matches!(id, PipelineId::Edges { .. }) {
-                            pass.set_index_buffer(m.edges.slice(..), wgpu::IndexFormat::Uint32);
-                            pass.draw_indexed(0..m.edge_indices, 0, 0..1);
+                            let edges = m.edges.as_ref().expect("prepared above");
+                            pass.set_index_buffer(edges.slice(..), wgpu::IndexFormat::Uint32);
+                            pass.draw_indexed(0..m.edge_list.len() as u32, 0, 0..1);
                         } else {
                             pass.set_index_buffer(m.triangles.slice(..), wgpu::IndexFormat::Uint32);
                             pass.draw_indexed(0..m.triangle_indices, 0, 0..1);

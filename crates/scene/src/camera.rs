@@ -565,6 +565,14 @@ impl Cameras {
         self.active = kind;
     }
 
+    /// Forgets every held key and ends any drag, e.g. when the window loses focus and will not
+    /// see the releases.
+    pub fn release_all(&mut self) {
+        self.held_keys = 0;
+        self.photographer.end_drag();
+        self.observer.end_drag();
+    }
+
     pub fn is_held(&self, key: Key) -> bool {
         self.held_keys & key.bit() != 0
     }

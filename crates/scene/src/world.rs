@@ -39,32 +39,38 @@ impl Part {
     }
 }
 
-/// A mesh and what it is.
+/// A mesh, what it is, and its flat colour (display RGBA).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Drawable {
     pub part: Part,
     pub mesh: Mesh,
+    pub color: [f32; 4],
+}
+
+impl Drawable {
+    /// A drawable in its part's colour.
+    pub fn new(part: Part, mesh: Mesh) -> Drawable {
+        Drawable { part, mesh, color: part.color() }
+    }
 }
 
 /// The static world, in world space: one drawable per part present in the race (a race with no
 /// trees has no tree drawables).
 pub fn static_drawables(race: &Race) -> Vec<Drawable> {
-    let mut drawables = vec![
-        Drawable { part: Part::Ground, mesh: ground_mesh(race) },
-        Drawable { part: Part::Road, mesh: road_mesh(&race.track) },
-    ];
+    let mut drawables =
+        vec![Drawable::new(Part::Ground, ground_mesh(race)), Drawable::new(Part::Road, road_mesh(&race.track))];
     if !race.tunnels.is_empty() {
-        drawables.push(Drawable { part: Part::Tunnels, mesh: merged(race.tunnels.iter().map(tunnel_mesh)) });
+        drawables.push(Drawable::new(Part::Tunnels, merged(race.tunnels.iter().map(tunnel_mesh))));
     }
     if !race.buildings.is_empty() {
-        drawables.push(Drawable { part: Part::Buildings, mesh: merged(race.buildings.iter().map(building_mesh)) });
+        drawables.push(Drawable::new(Part::Buildings, merged(race.buildings.iter().map(building_mesh))));
     }
     if !race.trees.is_empty() {
-        drawables.push(Drawable { part: Part::TreeTrunks, mesh: merged(race.trees.iter().map(tree_trunk_mesh)) });
-        drawables.push(Drawable { part: Part::TreeCrowns, mesh: merged(race.trees.iter().map(tree_crown_mesh)) });
+        drawables.push(Drawable::new(Part::TreeTrunks, merged(race.trees.iter().map(tree_trunk_mesh))));
+        drawables.push(Drawable::new(Part::TreeCrowns, merged(race.trees.iter().map(tree_crown_mesh))));
     }
     if !race.lamps.is_empty() {
-        drawables.push(Drawable { part: Part::Lamps, mesh: merged(race.lamps.iter().map(lamp_mesh)) });
+        drawables.push(Drawable::new(Part::Lamps, merged(race.lamps.iter().map(lamp_mesh))));
     }
     drawables.retain(|drawable| drawable.mesh.triangle_count() > 0);
     drawables
@@ -72,10 +78,7 @@ pub fn static_drawables(race: &Race) -> Vec<Drawable> {
 
 /// The book's chapter-4 car (§4.8.2) in car space: a body and four wheels, forward is −z.
 pub fn car_drawables() -> Vec<Drawable> {
-    vec![
-        Drawable { part: Part::CarBody, mesh: car_body_mesh() },
-        Drawable { part: Part::CarWheels, mesh: car_wheels_mesh() },
-    ]
+    vec![Drawable::new(Part::CarBody, car_body_mesh()), Drawable::new(Part::CarWheels, car_wheels_mesh())]
 }
 
 /// Sides of the round parts: more look smoother, but each costs 2 (cone) or 4 (cylinder)

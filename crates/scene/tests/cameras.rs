@@ -691,3 +691,14 @@ fn windshield_tint_fades_from_the_top() {
     let lowest = glass.iter().map(|v| v.position[1]).fold(f32::INFINITY, f32::min);
     assert_eq!(lowest, cockpit::TINT_BOTTOM);
 }
+
+#[test]
+fn losing_focus_releases_every_held_key() {
+    let race = race();
+    let mut cameras = Cameras::new(&race);
+    cameras.key(Key::Up, true);
+    cameras.key(Key::Left, true);
+    assert!(cameras.car_controls().accelerate && cameras.car_controls().steer_left);
+    cameras.release_all();
+    assert_eq!(cameras.car_controls(), nvmc_scene::sim::Controls::default());
+}
