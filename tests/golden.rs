@@ -55,7 +55,7 @@ fn srgb8(c: [f64; 4]) -> [u8; 3] {
 fn default_race_every_camera() {
     let gpu = Gpu::headless().expect("a GPU (lavapipe in CI)");
     let race = nvmc_scene::format::default_race();
-    let mut renderer = race_view::renderer_for(&gpu, &race);
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
     for camera in CameraKind::ALL {
         let image = render(&gpu, &mut renderer, &race, camera, &settings(1));
         assert!(drawn_pixels(&image) > (WIDTH * HEIGHT / 10) as usize, "{camera:?}: nearly empty frame");
@@ -63,6 +63,11 @@ fn default_race_every_camera() {
     }
     let image = render(&gpu, &mut renderer, &race, CameraKind::Chase, &settings(4));
     assert_golden("default-chase-msaa4", &image, MULTISAMPLED);
+    // The book's chapter-4 box car stays selectable.
+    let box_car = nvmc_scene::world::car_choice_drawables(&nvmc_scene::world::CarChoice::Box).unwrap();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &box_car);
+    let image = render(&gpu, &mut renderer, &race, CameraKind::Chase, &settings(1));
+    assert_golden("default-chase-box-car", &image, CLOSE_VIEW);
 }
 
 #[test]
@@ -70,7 +75,7 @@ fn book_chapter4_race_every_camera() {
     let Some(dir) = book_races_dir() else { return };
     let race = nvmc_scene::format::load_race(&dir.join("race-chapter4.js")).expect("the book's chapter-4 race loads");
     let gpu = Gpu::headless().expect("a GPU (lavapipe in CI)");
-    let mut renderer = race_view::renderer_for(&gpu, &race);
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
     for camera in CameraKind::ALL {
         let image = render(&gpu, &mut renderer, &race, camera, &settings(1));
         assert_golden(&format!("book-chapter4-{}", camera_name(camera)), &image, tolerance(camera));
@@ -84,14 +89,14 @@ fn the_same_inputs_give_identical_pixels() {
         .map(|_| {
             // A fresh device each time: nothing may carry over between runs.
             let gpu = Gpu::headless().expect("a GPU");
-            let mut renderer = race_view::renderer_for(&gpu, &race);
+            let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
             render(&gpu, &mut renderer, &race, CameraKind::Chase, &settings(4))
         })
         .collect();
     assert!(shots[0] == shots[1], "two renders of the same inputs differ");
     // And a different time gives a different picture, so the comparison can fail.
     let gpu = Gpu::headless().expect("a GPU");
-    let mut renderer = race_view::renderer_for(&gpu, &race);
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
     let later =
         Shot::new(&renderer, &race, CameraKind::Chase, TIME + 1.0, &settings(4)).render(&gpu, &mut renderer).unwrap();
     assert!(later != shots[0]);
@@ -109,7 +114,7 @@ fn the_same_inputs_give_identical_pixels() {
 fn extreme_planes_and_aspect_ratios_draw_a_frame() {
     let gpu = Gpu::headless().expect("a GPU");
     let race = nvmc_scene::format::default_race();
-    let mut renderer = race_view::renderer_for(&gpu, &race);
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
     for (width, height, near, far) in [(480, 270, 1e-3, 1e5), (2048, 1, 0.1, 500.0), (1, 2048, 0.1, 500.0)] {
         for reversed_z in [false, true] {
             let settings = RenderSettings { width, height, reversed_z, ..RenderSettings::default() };

@@ -7,9 +7,15 @@
 use std::path::{Path, PathBuf};
 
 use nvmc_core::offscreen::Image;
+use nvmc_scene::world::{self, CarChoice, Drawable};
 
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ is inside the workspace").to_path_buf()
+}
+
+/// Our default glTF car, as `nvmc render` draws it without `--car`.
+pub fn default_car() -> Vec<Drawable> {
+    world::car_choice_drawables(&CarChoice::Default).expect("the built-in car loads")
 }
 
 /// The book's race files beside the checkout, or `None` (with a printed note) where this clone

@@ -14,7 +14,7 @@ fn small(msaa: u32) -> RenderSettings {
 fn only_what_the_plan_names_is_created() {
     let gpu = Gpu::headless().expect("a GPU");
     let race = nvmc_scene::format::default_race();
-    let mut renderer = race_view::renderer_for(&gpu, &race);
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
     let without_edges =
         Shot::new(&renderer, &race, CameraKind::Chase, 1.0, &RenderSettings { edges: false, ..small(1) });
     without_edges.render(&gpu, &mut renderer).expect("render");
@@ -43,7 +43,7 @@ fn only_what_the_plan_names_is_created() {
 fn every_pipeline_variant_validates() {
     let gpu = Gpu::headless().expect("a GPU");
     let race = nvmc_scene::format::default_race();
-    let mut renderer = race_view::renderer_for(&gpu, &race);
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
     let mut seen = Vec::new();
     for camera in CameraKind::ALL {
         for depth in [DepthPrecision::Fixed24, DepthPrecision::Float32] {

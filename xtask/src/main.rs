@@ -1,6 +1,8 @@
 //! `cargo xtask bench`: milliseconds per frame of the default race at 1280×720 for every camera
 //! with MSAA 1 and 4, and of the book's chapter-4 race from the chase camera, each beside a
 //! depth-only floor of the same geometry measured in the same run. Writes `target/bench.json`.
+//!
+//! `cargo xtask car`: regenerates `assets/car.glb`, our own car model (see `car_model`).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -13,6 +15,9 @@ use nvmc_core::timing::FrameTimer;
 use nvmc_core::{Gpu, RenderSettings, Renderer};
 use nvmc_scene::Race;
 use nvmc_scene::camera::CameraKind;
+use nvmc_scene::world::{self, CarChoice};
+
+mod car_model;
 
 const WIDTH: u32 = 1280;
 const HEIGHT: u32 = 720;
@@ -72,8 +77,18 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+        Some("car") => match car_model::write(&car_model::asset_path()) {
+            Ok(summary) => {
+                println!("{summary}");
+                ExitCode::SUCCESS
+            }
+            Err(message) => {
+                eprintln!("error: {message}");
+                ExitCode::FAILURE
+            }
+        },
         _ => {
-            eprintln!("usage: cargo xtask bench");
+            eprintln!("usage: cargo xtask bench | cargo xtask car");
             ExitCode::from(2)
         }
     }
@@ -116,13 +131,14 @@ fn bench() -> Result<(), String> {
         });
     }
 
+    let car = world::car_choice_drawables(&CarChoice::Default).map_err(|e| e.to_string())?;
     let gpu = Gpu::headless().map_err(|e| e.to_string())?;
     let timer = FrameTimer::new(&gpu);
     let target = OffscreenTarget::new(&gpu, WIDTH, HEIGHT);
     let mut renderers: Vec<(&str, &Race, Renderer)> =
-        vec![("default", &default, race_view::renderer_for(&gpu, &default))];
+        vec![("default", &default, race_view::renderer_for(&gpu, &default, &car))];
     if let Some(book) = &book {
-        renderers.push(("book-chapter4", book, race_view::renderer_for(&gpu, book)));
+        renderers.push(("book-chapter4", book, race_view::renderer_for(&gpu, book, &car)));
     }
     println!("adapter: {}, timer: {}", gpu.adapter_name(), timer.clock().name());
     let progress = ProgressBar::new(cases.len() as u64);

@@ -4,14 +4,16 @@ use std::path::PathBuf;
 
 use nvmc_core::{DepthPrecision, RenderSettings};
 use nvmc_scene::camera::CameraKind;
+use nvmc_scene::world::CarChoice;
 
 pub const USAGE: &str = "usage:
-  nvmc render [--race FILE] [--camera top|chase|photographer|observer|driver] [--time SECONDS]
-              [--size WxH] [--msaa 1|4] [--depth 24|32f] [--reversed-z on|off] [--edges on|off]
-              [--out FILE.png] [--explain]
-  nvmc play   [--race FILE] [--msaa 1|4] [--frames N --screenshot FILE.png]
+  nvmc render [--race FILE] [--car box|default|FILE] [--camera top|chase|photographer|observer|driver]
+              [--time SECONDS] [--size WxH] [--msaa 1|4] [--depth 24|32f] [--reversed-z on|off]
+              [--edges on|off] [--out FILE.png] [--explain]
+  nvmc play   [--race FILE] [--car box|default|FILE] [--msaa 1|4] [--frames N --screenshot FILE.png]
 
-race files: ours (.ron, .json) or the book's (.js); without --race the built-in default race";
+race files: ours (.ron, .json) or the book's (.js); without --race the built-in default race
+cars: the book's chapter-4 box, our glTF car (the default), or a .glb/.gltf file";
 
 /// A bad command line: the message names the flag and what was wrong.
 #[derive(Debug, PartialEq)]
@@ -20,6 +22,7 @@ pub struct UsageError(pub String);
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderArgs {
     pub race: Option<PathBuf>,
+    pub car: CarChoice,
     pub camera: CameraKind,
     pub time: f32,
     pub settings: RenderSettings,
@@ -30,6 +33,7 @@ pub struct RenderArgs {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlayArgs {
     pub race: Option<PathBuf>,
+    pub car: CarChoice,
     pub msaa: u32,
     pub frames: Option<u64>,
     pub screenshot: Option<PathBuf>,
@@ -82,6 +86,7 @@ impl<'a> Flags<'a> {
 fn parse_render(args: &[String]) -> Result<RenderArgs, UsageError> {
     let mut out = RenderArgs {
         race: None,
+        car: CarChoice::Default,
         camera: CameraKind::Chase,
         time: 0.0,
         settings: RenderSettings::default(),
@@ -92,6 +97,7 @@ fn parse_render(args: &[String]) -> Result<RenderArgs, UsageError> {
     while let Some(flag) = flags.next_flag() {
         match flag {
             "--race" => out.race = Some(PathBuf::from(flags.value(flag)?)),
+            "--car" => out.car = parse_car(flags.value(flag)?)?,
             "--camera" => out.camera = parse_camera(flags.value(flag)?)?,
             "--time" => out.time = parse_time(flags.value(flag)?)?,
             "--size" => (out.settings.width, out.settings.height) = parse_size(flags.value(flag)?)?,
@@ -120,11 +126,12 @@ fn parse_render(args: &[String]) -> Result<RenderArgs, UsageError> {
 }
 
 fn parse_play(args: &[String]) -> Result<PlayArgs, UsageError> {
-    let mut out = PlayArgs { race: None, msaa: 1, frames: None, screenshot: None };
+    let mut out = PlayArgs { race: None, car: CarChoice::Default, msaa: 1, frames: None, screenshot: None };
     let mut flags = Flags { args: args.iter() };
     while let Some(flag) = flags.next_flag() {
         match flag {
             "--race" => out.race = Some(PathBuf::from(flags.value(flag)?)),
+            "--car" => out.car = parse_car(flags.value(flag)?)?,
             "--msaa" => out.msaa = parse_msaa(flags.value(flag)?)?,
             "--frames" => {
                 let v = flags.value(flag)?;
@@ -157,6 +164,17 @@ pub fn parse_camera(v: &str) -> Result<CameraKind, UsageError> {
                 "--camera: expected top, chase, photographer, observer or driver, got '{other}'"
             )));
         }
+    })
+}
+
+fn parse_car(v: &str) -> Result<CarChoice, UsageError> {
+    Ok(match v {
+        "box" => CarChoice::Box,
+        "default" => CarChoice::Default,
+        path if path.to_ascii_lowercase().ends_with(".glb") || path.to_ascii_lowercase().ends_with(".gltf") => {
+            CarChoice::File(PathBuf::from(path))
+        }
+        other => return Err(UsageError(format!("--car: expected box, default or a .glb/.gltf file, got '{other}'"))),
     })
 }
 
@@ -229,6 +247,8 @@ mod tests {
             ("render --time -1", "--time"),
             ("render --time nan", "--time"),
             ("render --out picture.jpg", "--out"),
+            ("render --car tank", "--car"),
+            ("play --car car.obj", "--car"),
             ("render --race", "--race"),
             ("render --bogus", "--bogus"),
             ("play --frames 0", "--frames"),

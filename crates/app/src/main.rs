@@ -45,6 +45,11 @@ pub fn say(text: &str) {
     let _ = writeln!(std::io::stdout(), "{text}");
 }
 
+/// The car named by `--car`: a bad model file is bad input.
+pub fn load_car(choice: &nvmc_scene::world::CarChoice) -> Result<Vec<nvmc_scene::world::Drawable>, Failure> {
+    nvmc_scene::world::car_choice_drawables(choice).map_err(|e| Failure::Input(e.to_string()))
+}
+
 /// The race named by `--race`, or the built-in default race.
 pub fn load_race(path: Option<&std::path::Path>) -> Result<Race, Failure> {
     match path {

@@ -13,6 +13,7 @@ use nvmc_core::{Gpu, RenderSettings, Renderer};
 use nvmc_scene::Race;
 use nvmc_scene::camera::{CameraKind, Cameras, Key, ObserverMode};
 use nvmc_scene::sim::{self, Car};
+use nvmc_scene::world::Drawable;
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, EventLoop};
@@ -30,8 +31,9 @@ const LOG_LINES: usize = 50;
 
 pub fn run(args: &PlayArgs) -> Result<(), Failure> {
     let race = crate::load_race(args.race.as_deref())?;
+    let car = crate::load_car(&args.car)?;
     let event_loop = EventLoop::new().map_err(|e| Failure::System(format!("cannot open a window: {e}")))?;
-    let mut app = App::new(args.clone(), race);
+    let mut app = App::new(args.clone(), race, car);
     event_loop.run_app(&mut app).map_err(|e| Failure::System(format!("window event loop failed: {e}")))?;
     match app.failure.take() {
         Some(failure) => Err(failure),
@@ -53,6 +55,8 @@ struct Windowed {
 struct App {
     args: PlayArgs,
     race: Race,
+    /// The car's drawables in car space, uploaded when the window opens.
+    car_drawables: Vec<Drawable>,
     car: Car,
     cameras: Cameras,
     settings: RenderSettings,
@@ -69,12 +73,13 @@ struct App {
 }
 
 impl App {
-    fn new(args: PlayArgs, race: Race) -> App {
+    fn new(args: PlayArgs, race: Race, car_drawables: Vec<Drawable>) -> App {
         let settings = RenderSettings { msaa: args.msaa, ..RenderSettings::default() };
         let mut app = App {
             car: Car::on_start(&race),
             cameras: Cameras::new(&race),
             race,
+            car_drawables,
             args,
             settings,
             windowed: None,
@@ -136,7 +141,7 @@ impl App {
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&gpu.device, &config);
-        let renderer = race_view::renderer_for(&gpu, &self.race);
+        let renderer = race_view::renderer_for(&gpu, &self.race, &self.car_drawables);
         let egui_ctx = egui::Context::default();
         let egui_state = egui_winit::State::new(
             egui_ctx,

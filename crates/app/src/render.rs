@@ -14,9 +14,10 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     // print to stderr, which would bury the one error line.
     output_folder(&args.out)?;
     let race = crate::load_race(args.race.as_deref())?;
+    let car = crate::load_car(&args.car)?;
     let settings = args.settings;
     let gpu = Gpu::headless().map_err(|e| Failure::System(e.to_string()))?;
-    let mut renderer = race_view::renderer_for(&gpu, &race);
+    let mut renderer = race_view::renderer_for(&gpu, &race, &car);
     let shot = Shot::new(&renderer, &race, args.camera, args.time, &settings);
     if args.explain {
         crate::say(&format!("race {:?}: car at {:.2?} after {} s", race.name, shot.car.state.position, args.time));

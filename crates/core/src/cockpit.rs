@@ -2,18 +2,11 @@
 //! stencil 1; the scene is then drawn only where the stencil is still 0, which saves the depth
 //! work on pixels the cabin covers; the windshield band is alpha-blended over everything.
 
-use bytemuck::{Pod, Zeroable};
+use nvmc_scene::cockpit::CockpitVertex;
 use wgpu::util::DeviceExt;
 
 use crate::plan::{PipelineId, TargetPlan};
 use crate::shaders;
-
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct Vertex {
-    position: [f32; 2],
-    color: [f32; 4],
-}
 
 const ATTRIBUTES: [wgpu::VertexAttribute; 2] = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4];
 
@@ -27,14 +20,13 @@ pub struct CockpitGeometry {
 
 impl CockpitGeometry {
     pub fn new(device: &wgpu::Device) -> Self {
-        let upload = |label: &str, vertices: Vec<nvmc_scene::cockpit::CockpitVertex>| {
-            let data: Vec<Vertex> = vertices.iter().map(|v| Vertex { position: v.position, color: v.color }).collect();
+        let upload = |label: &str, vertices: Vec<CockpitVertex>| {
             let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
-                contents: bytemuck::cast_slice(&data),
+                contents: bytemuck::cast_slice(&vertices),
                 usage: wgpu::BufferUsages::VERTEX,
             });
-            (buffer, data.len() as u32)
+            (buffer, vertices.len() as u32)
         };
         let (cabin, cabin_vertices) = upload("cabin", nvmc_scene::cockpit::cabin_triangles());
         let (windshield, windshield_vertices) = upload("windshield", nvmc_scene::cockpit::windshield_triangles());
@@ -87,7 +79,7 @@ pub fn pipeline(device: &wgpu::Device, id: PipelineId, targets: &TargetPlan) -> 
             entry_point: Some("vs_main"),
             compilation_options: Default::default(),
             buffers: &[Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Vertex>() as u64,
+                array_stride: std::mem::size_of::<CockpitVertex>() as u64,
                 step_mode: wgpu::VertexStepMode::Vertex,
                 attributes: &ATTRIBUTES,
             })],

@@ -3,6 +3,7 @@
 
 use nvmc_scene::camera::{CameraKind, CameraView, Cameras};
 use nvmc_scene::sim::Car;
+use nvmc_scene::world::Drawable;
 use nvmc_scene::{Race, sim, world};
 
 use crate::gpu::{Gpu, GpuError};
@@ -11,9 +12,9 @@ use crate::plan::FramePlan;
 use crate::renderer::{FrameState, Renderer};
 use crate::settings::RenderSettings;
 
-/// Uploads the race's static world and the chapter-4 car.
-pub fn renderer_for(gpu: &Gpu, race: &Race) -> Renderer {
-    Renderer::new(gpu, &world::static_drawables(race), &world::car_drawables())
+/// Uploads the race's static world and the car (`world::car_choice_drawables`).
+pub fn renderer_for(gpu: &Gpu, race: &Race, car: &[Drawable]) -> Renderer {
+    Renderer::new(gpu, &world::static_drawables(race), car)
 }
 
 /// The matrices of one frame seen through `view`.

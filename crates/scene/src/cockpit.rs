@@ -7,9 +7,9 @@
 //! The renderer draws the cabin first, writing stencil 1, then the scene where stencil is 0, then
 //! the windshield blended with SRC_ALPHA / ONE_MINUS_SRC_ALPHA (book Listings 5.4–5.5).
 
-/// One cockpit vertex: plain `f32` fields in C layout, so the renderer can upload it as it is.
+/// One cockpit vertex: plain `f32` fields in C layout, so the renderer uploads it as it is.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct CockpitVertex {
     pub position: [f32; 2],
     pub color: [f32; 4],

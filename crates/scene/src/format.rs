@@ -111,11 +111,13 @@ fn normalise(race: &mut Race) {
         }
     }
     // Only off-unit vectors are rescaled: normalising a unit vector again may move its last bit,
-    // and a saved race must load back equal.
+    // and a saved race must load back equal. Dividing by the largest component first keeps the
+    // squares in range: [1e30, 1e30, 0] has an infinite f32 length and [1e-30, 0, 0] a zero one.
     let sun = &mut race.weather.sun_direction;
-    let length = sun.length();
-    if length.is_finite() && length > 0.0 && (length - 1.0).abs() > 1e-6 {
-        *sun /= length;
+    let largest = sun.abs().max_element();
+    if largest.is_finite() && largest > 0.0 && (sun.length() - 1.0).abs() > 1e-6 {
+        let scaled = *sun / largest;
+        *sun = scaled / scaled.length();
     }
 }
 

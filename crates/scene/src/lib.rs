@@ -7,6 +7,7 @@ pub mod cockpit;
 pub mod format;
 pub mod geom;
 pub mod mesh;
+pub mod model;
 pub mod race;
 pub mod sim;
 pub mod validate;

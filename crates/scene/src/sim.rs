@@ -144,34 +144,169 @@ impl Car {
 /// The fixed scripted driver behind `nvmc render --time`: it holds the accelerator and steers
 /// towards a point of the track's centreline a few metres ahead. Its only inputs are the race and
 /// the car state, so a given race and time always give the same picture.
-pub fn scripted_controls(race: &crate::Race, state: &PhysicsDynamic) -> Controls {
-    const LOOK_AHEAD: usize = 2;
-    let centre: Vec<Vec3> = race.track.left.iter().zip(&race.track.right).map(|(l, r)| 0.5 * (*l + *r)).collect();
-    let n = centre.len();
-    let nearest = (0..n)
-        .min_by(|&a, &b| {
-            let da = centre[a].distance_squared(state.position);
-            let db = centre[b].distance_squared(state.position);
-            da.total_cmp(&db)
-        })
-        .unwrap_or(0);
-    let target = centre[(nearest + LOOK_AHEAD) % n.max(1)];
-    let to_target = target - state.position;
-    let forward = state.forward();
-    // Positive when the target is to the left (counter-clockwise seen from above).
-    let side = forward.cross(to_target).y;
-    let angle = side.atan2(forward.dot(to_target));
-    // Dead band of one steering step, so the bang-bang steering does not oscillate.
-    let dead_band = race.car.steer_rate * STEP;
-    Controls { accelerate: true, brake: false, steer_left: angle > dead_band, steer_right: angle < -dead_band }
+///
+/// It is built once per race: the centreline sits in a grid over the ground, so that each step
+/// finds the nearest centreline point among the few cells around the car rather than by scanning
+/// the whole track, and finds exactly the point the full scan would (the first of equals).
+pub struct ScriptedDriver {
+    centre: Vec<Vec3>,
+    grid: CentreGrid,
+    /// One steering step, so that the bang-bang steering does not oscillate.
+    dead_band: f32,
 }
 
-/// Drives the car from the start for `seconds` of simulated time with `scripted_controls`.
+impl ScriptedDriver {
+    /// The driver for a validated race (whose track has at least 3 curb pairs).
+    pub fn new(race: &crate::Race) -> ScriptedDriver {
+        let centre: Vec<Vec3> = race.track.left.iter().zip(&race.track.right).map(|(l, r)| 0.5 * (*l + *r)).collect();
+        ScriptedDriver { grid: CentreGrid::new(&centre), centre, dead_band: race.car.steer_rate * STEP }
+    }
+
+    /// What the driver does in `state`.
+    pub fn controls(&self, state: &PhysicsDynamic) -> Controls {
+        const LOOK_AHEAD: usize = 2;
+        let nearest = self.nearest_centre_index(state.position);
+        let target = self.centre[(nearest + LOOK_AHEAD) % self.centre.len()];
+        let to_target = target - state.position;
+        let forward = state.forward();
+        // Positive when the target is to the left (counter-clockwise seen from above).
+        let side = forward.cross(to_target).y;
+        let angle = side.atan2(forward.dot(to_target));
+        let dead_band = self.dead_band;
+        Controls { accelerate: true, brake: false, steer_left: angle > dead_band, steer_right: angle < -dead_band }
+    }
+
+    /// The index of the centreline point nearest to `position` (in 3D), the lowest of equally
+    /// near ones: what a scan over every point finds.
+    pub fn nearest_centre_index(&self, position: Vec3) -> usize {
+        let grid = &self.grid;
+        let (column, row) = grid.cell_of(position);
+        // Lexicographic on (distance², index), so the visiting order cannot change the answer.
+        let mut best = (f32::INFINITY, usize::MAX);
+        let last_ring = column.max(grid.columns - 1 - column).max(row).max(grid.rows - 1 - row);
+        for ring in 0..=last_ring {
+            grid.visit_ring(column, row, ring, |members| {
+                for &i in members {
+                    let i = i as usize;
+                    let distance = self.centre[i].distance_squared(position);
+                    if distance < best.0 || (distance == best.0 && i < best.1) {
+                        best = (distance, i);
+                    }
+                }
+            });
+            // Points not yet visited lie in cells at least `ring + 1` away, so more than `ring`
+            // cell widths from `position` on the ground, less rounding of the cell edges; one
+            // cell width of the at least 1 m is given up to that rounding.
+            let reach = (ring as f32 - 1.0) * grid.cell;
+            if reach > 0.0 && reach * reach > best.0 {
+                break;
+            }
+        }
+        best.1
+    }
+}
+
+/// Centreline points bucketed by a square grid on the ground (x, z), each bucket in index order.
+struct CentreGrid {
+    origin_x: f32,
+    origin_z: f32,
+    /// Side of a cell, metres.
+    cell: f32,
+    columns: usize,
+    rows: usize,
+    /// Where each cell's members start in `members`, row by row, plus the end.
+    starts: Vec<u32>,
+    members: Vec<u32>,
+}
+
+impl CentreGrid {
+    /// About one cell per point, but never under 1 m, so that the f32 rounding of cell edges
+    /// stays a small fraction of a cell.
+    const MIN_CELL: f32 = 1.0;
+
+    fn new(points: &[Vec3]) -> CentreGrid {
+        let (min, max) =
+            points.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+        let (min, max) = if points.is_empty() { (Vec3::ZERO, Vec3::ZERO) } else { (min, max) };
+        let extent = (max.x - min.x).max(max.z - min.z);
+        let per_side = (points.len() as f32).sqrt().ceil().max(1.0);
+        let mut grid = CentreGrid {
+            origin_x: min.x,
+            origin_z: min.z,
+            cell: (extent / per_side).max(Self::MIN_CELL),
+            columns: usize::MAX,
+            rows: usize::MAX,
+            starts: Vec::new(),
+            members: Vec::new(),
+        };
+        // The same rounding as every later lookup, so the farthest point gets the last cell.
+        let (last_column, last_row) = grid.cell_of(max);
+        (grid.columns, grid.rows) = (last_column + 1, last_row + 1);
+        let cell_index = |p: Vec3| {
+            let (c, r) = grid.cell_of(p);
+            r * grid.columns + c
+        };
+        let mut counts = vec![0u32; grid.columns * grid.rows + 1];
+        for &p in points {
+            counts[cell_index(p) + 1] += 1;
+        }
+        for k in 1..counts.len() {
+            counts[k] += counts[k - 1];
+        }
+        let mut filled = counts.clone();
+        let mut members = vec![0u32; points.len()];
+        // In index order, so each cell lists its points in index order.
+        for (i, &p) in points.iter().enumerate() {
+            let k = cell_index(p);
+            members[filled[k] as usize] = i as u32;
+            filled[k] += 1;
+        }
+        grid.starts = counts;
+        grid.members = members;
+        grid
+    }
+
+    /// The cell holding `p`, or the nearest cell of the grid when `p` lies outside it.
+    fn cell_of(&self, p: Vec3) -> (usize, usize) {
+        // `as` saturates (and sends NaN to 0), so a far-off car lands on the border.
+        let along = |value: f32, origin: f32, count: usize| {
+            (((value - origin) / self.cell).floor().max(0.0) as usize).min(count.saturating_sub(1))
+        };
+        (along(p.x, self.origin_x, self.columns), along(p.z, self.origin_z, self.rows))
+    }
+
+    fn members(&self, column: usize, row: usize) -> &[u32] {
+        let k = row * self.columns + column;
+        &self.members[self.starts[k] as usize..self.starts[k + 1] as usize]
+    }
+
+    /// Calls `visit` with the members of each of the grid's cells at Chebyshev distance `ring`
+    /// from (`column`, `row`).
+    fn visit_ring(&self, column: usize, row: usize, ring: usize, mut visit: impl FnMut(&[u32])) {
+        let (first_column, last_column) = (column.saturating_sub(ring), (column + ring).min(self.columns - 1));
+        for r in row.saturating_sub(ring)..=(row + ring).min(self.rows - 1) {
+            if r.abs_diff(row) == ring {
+                (first_column..=last_column).for_each(|c| visit(self.members(c, r)));
+            } else {
+                // Inside the ring's rows only its two side columns belong to it.
+                if column >= ring {
+                    visit(self.members(column - ring, r));
+                }
+                if ring > 0 && column + ring < self.columns {
+                    visit(self.members(column + ring, r));
+                }
+            }
+        }
+    }
+}
+
+/// Drives the car from the start for `seconds` of simulated time with the [`ScriptedDriver`].
 pub fn simulate_scripted(race: &crate::Race, seconds: f32) -> Car {
+    let driver = ScriptedDriver::new(race);
     let mut car = Car::on_start(race);
     let steps = (seconds / STEP).round().max(0.0) as u64;
     for _ in 0..steps {
-        let controls = scripted_controls(race, &car.state);
+        let controls = driver.controls(&car.state);
         car.step(controls);
     }
     car

@@ -81,6 +81,39 @@ pub fn car_drawables() -> Vec<Drawable> {
     vec![Drawable::new(Part::CarBody, car_body_mesh()), Drawable::new(Part::CarWheels, car_wheels_mesh())]
 }
 
+/// Which car the players drive.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CarChoice {
+    /// The book's chapter-4 box and four wheels.
+    Box,
+    /// Our own glTF car (`assets/car.glb`), built into the binary.
+    Default,
+    /// A `.glb` or `.gltf` file.
+    File(std::path::PathBuf),
+}
+
+/// The chosen car's drawables in car space.
+pub fn car_choice_drawables(choice: &CarChoice) -> Result<Vec<Drawable>, crate::model::ModelError> {
+    Ok(match choice {
+        CarChoice::Box => car_drawables(),
+        CarChoice::Default => model_drawables(&crate::model::default_car()?),
+        CarChoice::File(path) => model_drawables(&crate::model::load_model(path)?),
+    })
+}
+
+/// A loaded car model in car space, one drawable per material (parts sharing a material merge
+/// into one draw), coloured by the material's base colour. The chapters 2–5 look is opaque, so
+/// alpha is dropped until a pass blends.
+pub fn model_drawables(model: &crate::model::CarModel) -> Vec<Drawable> {
+    (0..model.materials.len())
+        .filter_map(|material| {
+            let mesh = merged(model.parts.iter().filter(|p| p.material == material).map(|p| p.mesh.clone()));
+            let [r, g, b, _] = model.materials[material].base_color;
+            (mesh.triangle_count() > 0).then_some(Drawable { part: Part::CarBody, mesh, color: [r, g, b, 1.0] })
+        })
+        .collect()
+}
+
 /// Sides of the round parts: more look smoother, but each costs 2 (cone) or 4 (cylinder)
 /// triangles (book §3.9), and the meshes must stay small for a CPU rasterizer.
 pub const TREE_RESOLUTION: usize = 16;

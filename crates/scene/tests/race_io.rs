@@ -5,9 +5,12 @@ use nvmc_scene::Race;
 use nvmc_scene::book::parse_book_race;
 use nvmc_scene::format::{RaceFormat, default_race, load_race, parse_race, to_ron};
 use nvmc_scene::geom::signed_area_xz;
-use nvmc_scene::race::{Building, Track};
+use nvmc_scene::race::{Aabb, Building, Track, Tree, Tunnel};
 use nvmc_scene::sim::forward_from_heading;
-use nvmc_scene::validate::{RaceError, validate};
+use nvmc_scene::validate::{
+    MAX_AREA_LIGHTS, MAX_BUILDINGS, MAX_CURB_PAIRS, MAX_FOOTPRINT_CORNERS, MAX_FOOTPRINT_CORNERS_IN_ALL, MAX_LAMPS,
+    MAX_TREES, MAX_TUNNELS, RaceError, validate,
+};
 use std::path::{Path, PathBuf};
 
 /// The book's race files live outside the project (../shared/nvmc-book); never copied in.
@@ -553,6 +556,181 @@ fn validation_rejects_elements_outside_the_bbox() {
     invalid(|r| r.observer_position.y = 500.0).expect("the observer may start above the bbox");
     invalid(|r| r.track.left[0].x = r.bbox.max.x + 0.01).expect("a small tolerance");
     assert_error(invalid(|r| r.bbox.min.x = 200.0), "bbox", "above max");
+}
+
+#[test]
+fn validation_measures_road_width_seen_from_above() {
+    // One curb a metre above the other is 1 m apart in 3D but leaves no road.
+    assert_error(invalid(|r| r.track.right[5] = r.track.left[5] + Vec3::Y), "track.left[5]", "seen from above");
+    assert_error(
+        invalid(|r| r.tunnels[0].right[3] = r.tunnels[0].left[3] + Vec3::new(0.1, 2.0, 0.0)),
+        "tunnels[0].left[3]",
+        "at least 0.5 m wide",
+    );
+    invalid(|r| r.track.right[5].y += 3.0).expect("a sloping road is fine");
+}
+
+#[test]
+fn validation_rejects_curbs_swapped_on_some_pairs() {
+    let swap = |left: &mut [Vec3], right: &mut [Vec3], i: usize| std::mem::swap(&mut left[i], &mut right[i]);
+    assert_error(
+        invalid(|r| swap(&mut r.track.left, &mut r.track.right, 7)),
+        "track.left[7]",
+        "other way round from most pairs",
+    );
+    assert_error(
+        invalid(|r| {
+            for i in [20, 21, 22] {
+                swap(&mut r.track.left, &mut r.track.right, i);
+            }
+        }),
+        "track.left[20]",
+        "the curbs cross",
+    );
+    let tunnel = |r: &mut Race| {
+        let tunnel = &mut r.tunnels[0];
+        swap(&mut tunnel.left, &mut tunnel.right, 0);
+    };
+    assert_error(invalid(tunnel), "tunnels[0].left[0]", "other way round");
+    // Only a side that disagrees with the rest is an error: a race driven the other way round,
+    // all curbs swapped, draws fine (the road mesh turns its triangles up either way).
+    invalid(|r| std::mem::swap(&mut r.track.left, &mut r.track.right)).expect("consistently swapped curbs");
+}
+
+#[test]
+fn validation_rejects_curb_segments_that_cross() {
+    // Seen from above: a strip going +x that doubles back at its middle pair. Every pair lies the
+    // right way round for the road's local direction there, but the first quad's curbs cross.
+    let points = |xz: [(f32, f32); 3]| xz.map(|(x, z)| Vec3::new(x, 0.0, z)).to_vec();
+    let doubling_back = Tunnel {
+        left: points([(0.0, -4.0), (10.0, 6.0), (-5.0, 4.0)]),
+        right: points([(0.0, 4.0), (10.0, -6.0), (-5.0, -4.0)]),
+        height: 5.0,
+    };
+    assert_error(invalid(|r| r.tunnels[0] = doubling_back), "tunnels[0].left[0]", "must not cross");
+}
+
+#[test]
+fn validation_rejects_repeated_curb_points() {
+    assert_error(
+        invalid(|r| {
+            r.track.left.insert(6, r.track.left[5]);
+            r.track.right.insert(6, r.track.right[5]);
+        }),
+        "track.left[6]",
+        "repeats point 5",
+    );
+    // The track is a loop, so a last pair repeating the first (as the book's files have it,
+    // which the importer drops) is a repeat too.
+    let n = default_race().track.left.len();
+    assert_error(
+        invalid(|r| {
+            r.track.left.push(r.track.left[0]);
+            r.track.right.push(r.track.right[0]);
+        }),
+        "track.left[0]",
+        &format!("repeats point {n}"),
+    );
+    // Straight above is the same point of the ground.
+    assert_error(
+        invalid(|r| {
+            let tunnel = &mut r.tunnels[0];
+            tunnel.right[3] = tunnel.right[2] + Vec3::Y;
+        }),
+        "tunnels[0].right[3]",
+        "repeats point 2",
+    );
+}
+
+#[test]
+fn validation_rejects_car_constants_that_make_the_simulation_diverge() {
+    assert_error(invalid(|r| r.car.mass = 1e-30), "car.mass", "at least 0.001 kg");
+    assert_error(invalid(|r| r.car.linear_friction = 1000.0), "car.linear_friction", "needs it below 1");
+    // Braking adds its friction: 1 + 59 per 1/60 s step on 1 kg removes the whole speed.
+    assert_error(invalid(|r| r.car.braking_friction = 59.0), "car.linear_friction", "with car.braking_friction");
+    invalid(|r| r.car.braking_friction = 58.0).expect("just below the limit");
+    for (name, change) in [
+        ("car.forward_force", (|r: &mut Race| r.car.forward_force = 1e5) as fn(&mut Race)),
+        ("car.backward_force", |r| r.car.backward_force = 2e4),
+        ("car.steer_rate", |r| r.car.steer_rate = 1e30),
+        ("car.braking_friction", |r| r.car.braking_friction = 1e5),
+    ] {
+        assert_error(invalid(change), name, "at most 10000");
+    }
+    assert_error(invalid(|r| r.car.steer_rate = -1.0), "car.steer_rate", "negative");
+}
+
+#[test]
+fn validation_rejects_coordinates_too_large_for_f32_rendering() {
+    let far_track = |r: &mut Race| {
+        r.bbox = Aabb { min: Vec3::splat(-1e30), max: Vec3::splat(1e30) };
+        for p in r.track.left.iter_mut().chain(&mut r.track.right) {
+            p.x += 4e29;
+        }
+    };
+    assert_error(invalid(far_track), "track.left[0]", "beyond ±100000 m");
+    assert_error(invalid(|r| r.bbox.min.x = -1e30), "bbox.min", "beyond");
+    assert_error(invalid(|r| r.observer_position.y = 2e5), "observer_position", "beyond");
+    assert_error(invalid(|r| r.area_lights[0].frame.y_axis.y = 1e6), "area_lights[0].frame", "beyond");
+    assert_error(
+        invalid(|r| r.bbox = Aabb { min: Vec3::new(-6e4, 0.0, -100.0), max: Vec3::new(6e4, 20.0, 100.0) }),
+        "bbox",
+        "at most 100000 m on each axis",
+    );
+    invalid(|r| r.bbox.max.x = 9e4).expect("a large but representable bbox");
+}
+
+#[test]
+fn validation_caps_element_counts() {
+    let tree = Tree { position: Vec3::new(-90.0, 0.0, -90.0), height: 5.0 };
+    invalid(|r| r.trees = vec![tree; MAX_TREES]).expect("as many trees as allowed");
+    assert_error(invalid(|r| r.trees = vec![tree; MAX_TREES + 1]), "trees", "at most 20000");
+    assert_error(invalid(|r| r.lamps = vec![r.lamps[0]; MAX_LAMPS + 1]), "lamps", "at most 20000");
+    assert_error(invalid(|r| r.area_lights = vec![r.area_lights[0]; MAX_AREA_LIGHTS + 1]), "area_lights", "at most");
+    assert_error(invalid(|r| r.tunnels = vec![r.tunnels[0].clone(); MAX_TUNNELS + 1]), "tunnels", "at most 1000");
+    assert_error(invalid(|r| r.buildings = vec![square(4.0, 5.0); MAX_BUILDINGS + 1]), "buildings", "at most");
+    let long_curbs = |r: &mut Race| {
+        r.track.left.resize(MAX_CURB_PAIRS + 1, Vec3::ZERO);
+        r.track.right.resize(MAX_CURB_PAIRS + 1, Vec3::ZERO);
+    };
+    assert_error(invalid(long_curbs), "track", "at most 100000");
+    // The tunnels share the track's budget; the one that exceeds it is named.
+    let long_tunnel = |r: &mut Race| {
+        let room = MAX_CURB_PAIRS - r.track.left.len() - r.tunnels[0].left.len();
+        let mut tunnel = r.tunnels[0].clone();
+        tunnel.left.resize(room + 1, Vec3::ZERO);
+        r.tunnels.push(tunnel);
+    };
+    assert_error(invalid(long_tunnel), "tunnels[1]", "curb pairs with the track and the tunnels before it");
+    let many_corners = |r: &mut Race| {
+        let mut big = square(4.0, 5.0);
+        big.footprint.resize(MAX_FOOTPRINT_CORNERS, Vec3::ZERO);
+        r.buildings = vec![big; MAX_FOOTPRINT_CORNERS_IN_ALL / MAX_FOOTPRINT_CORNERS + 1];
+    };
+    let last = MAX_FOOTPRINT_CORNERS_IN_ALL / MAX_FOOTPRINT_CORNERS;
+    assert_error(invalid(many_corners), &format!("buildings[{last}].footprint"), "corners with the buildings");
+}
+
+#[test]
+fn loading_normalises_any_finite_sun_direction() {
+    for (given, expected) in [
+        ("(1e30, 1e30, 0.0)", Vec3::new(1.0, 1.0, 0.0).normalize()),
+        ("(0.0, 3e-30, 4e-30)", Vec3::new(0.0, 0.6, 0.8)),
+        ("(0.0, 2.0, 0.0)", Vec3::Y),
+    ] {
+        let text =
+            DEFAULT_RON.replacen("sun_direction: (0.4319, 0.8639, 0.2592)", &format!("sun_direction: {given}"), 1);
+        assert_ne!(text, DEFAULT_RON);
+        let loaded = parse_race(&text, "sun.ron", RaceFormat::Ron).unwrap_or_else(|e| panic!("{given}: {e}"));
+        let sun = loaded.weather.sun_direction;
+        assert!(sun.distance(expected) < 1e-6, "{given} loaded as {sun}");
+    }
+    // A race built in code bypasses the loaders, so validation checks the promise itself.
+    assert_error(
+        invalid(|r| r.weather.sun_direction = Vec3::new(1e30, 1e30, 0.0)),
+        "weather.sun_direction",
+        "unit vector",
+    );
 }
 
 #[test]

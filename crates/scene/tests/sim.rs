@@ -1,11 +1,11 @@
 //! The car simulation: frame, speed curve, braking, steering, determinism, race constants and the
-//! scripted driver staying on the road.
+//! scripted driver staying on the road and matching a full scan of the centreline.
 
 use glam::{Mat4, Vec3};
 use nvmc_scene::Race;
 use nvmc_scene::format::{default_race, load_race};
 use nvmc_scene::race::Track;
-use nvmc_scene::sim::{Car, Controls, PhysicsDynamic, PhysicsStatic, STEP, scripted_controls};
+use nvmc_scene::sim::{Car, Controls, PhysicsDynamic, PhysicsStatic, STEP, ScriptedDriver, simulate_scripted};
 use std::f32::consts::TAU;
 use std::path::Path;
 
@@ -70,11 +70,18 @@ fn assert_rigid_frame(frame: Mat4, step: usize) {
 }
 
 #[test]
-fn frame_stays_rigid_over_a_million_steps() {
+fn frame_and_state_stay_sound_over_a_million_steps() {
+    // Terminal speed is force / friction = 20 m/s either way; the margin covers f32 rounding.
+    const SPEED_LIMIT: f32 = 20.001;
     let mut car = car_at_origin(4.17);
     for (step, controls) in control_pattern(1_000_000).into_iter().enumerate() {
         car.step(controls);
-        assert_rigid_frame(car.state.frame(), step);
+        let state = car.state;
+        assert!(state.position.is_finite(), "step {step}: position {:?}", state.position);
+        assert!(state.linear_velocity.is_finite(), "step {step}: velocity {:?}", state.linear_velocity);
+        let speed = state.speed();
+        assert!((-SPEED_LIMIT..=SPEED_LIMIT).contains(&speed), "step {step}: speed {speed}");
+        assert_rigid_frame(state.frame(), step);
     }
 }
 
@@ -300,12 +307,13 @@ fn road_position(track: &Track, p: Vec3) -> RoadPosition {
 fn laps_of_scripted_driving(race: &Race) -> f32 {
     const MARGIN: f32 = 0.5;
     let segments = race.track.left.len() as i64;
+    let driver = ScriptedDriver::new(race);
     let mut car = Car::on_start(race);
     let mut previous = road_position(&race.track, car.state.position).segment as i64;
     let mut progress: i64 = 0;
     let mut worst_excess = f32::NEG_INFINITY;
     for step in 0..steps_for(60.0) {
-        car.step(scripted_controls(race, &car.state));
+        car.step(driver.controls(&car.state));
         let at = road_position(&race.track, car.state.position);
         let excess = at.off_centre - at.half_width;
         worst_excess = worst_excess.max(excess);
@@ -344,4 +352,94 @@ fn scripted_driver_stays_on_the_chapter4_road_and_laps() {
     let race = load_race(&folder.join("race-chapter4.js")).unwrap_or_else(|e| panic!("{e}"));
     let laps = laps_of_scripted_driving(&race);
     assert!(laps >= 1.0, "completed only {laps:.2} laps in 60 s");
+}
+
+fn chapter4_race() -> Option<Race> {
+    let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/nvmc-book");
+    folder.is_dir().then(|| load_race(&folder.join("race-chapter4.js")).unwrap_or_else(|e| panic!("{e}")))
+}
+
+fn centreline_3d(track: &Track) -> Vec<Vec3> {
+    track.left.iter().zip(&track.right).map(|(l, r)| 0.5 * (*l + *r)).collect()
+}
+
+/// The nearest centreline point by scanning them all, the first of equals: what the scripted
+/// driver did before it kept a grid.
+fn nearest_by_scan(centre: &[Vec3], p: Vec3) -> usize {
+    (0..centre.len()).min_by(|&a, &b| centre[a].distance_squared(p).total_cmp(&centre[b].distance_squared(p))).unwrap()
+}
+
+/// A square loop of curbs around the origin, `points_per_side` pairs per side, 8 m wide.
+fn square_track(half_side: f32, points_per_side: usize) -> Track {
+    let corners = [(-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (1.0, 1.0)];
+    let (mut left, mut right) = (Vec::new(), Vec::new());
+    for k in 0..4 {
+        let ((x0, z0), (x1, z1)) = (corners[k], corners[(k + 1) % 4]);
+        for j in 0..points_per_side {
+            let t = j as f32 / points_per_side as f32;
+            let unit = Vec3::new(x0 + t * (x1 - x0), 0.0, z0 + t * (z1 - z0));
+            left.push(unit * (half_side + 4.0));
+            right.push(unit * (half_side - 4.0));
+        }
+    }
+    Track { left, right }
+}
+
+#[test]
+fn scripted_driver_finds_the_nearest_centre_point_a_full_scan_finds() {
+    let mut races = vec![default_race()];
+    races.extend(chapter4_race());
+    let mut dense = default_race();
+    // Dense enough for many points per row of the grid, and symmetric, so that many distances
+    // tie exactly (the origin is as far from every corner).
+    dense.track = square_track(60.0, 250);
+    races.push(dense);
+    for race in &races {
+        let driver = ScriptedDriver::new(race);
+        let centre = centreline_3d(&race.track);
+        let (min, max) = (race.bbox.min, race.bbox.max);
+        let mut queries = vec![Vec3::ZERO, Vec3::new(1e9, 0.0, -1e9), Vec3::new(-3e4, 5.0, 2e2), race.start.position];
+        // A lattice over twice the bbox, off the curb points' own coordinates.
+        for i in 0..=60 {
+            for j in 0..=60 {
+                let (u, v) = (i as f32 / 60.0 * 2.0 - 0.5, j as f32 / 60.0 * 2.0 - 0.5);
+                queries.push(Vec3::new(min.x + u * (max.x - min.x) + 0.37, 0.0, min.z + v * (max.z - min.z) - 0.21));
+            }
+        }
+        queries.extend(centre.iter().map(|&c| c + Vec3::new(0.01, 0.0, 0.0)));
+        queries.extend(centre.iter().copied());
+        for p in queries {
+            assert_eq!(driver.nearest_centre_index(p), nearest_by_scan(&centre, p), "{}: at {p}", race.name);
+        }
+    }
+}
+
+/// The scripted driver as it was before it kept a grid: a full scan every step.
+fn scan_driver_controls(race: &Race, state: &PhysicsDynamic) -> Controls {
+    let centre = centreline_3d(&race.track);
+    let target = centre[(nearest_by_scan(&centre, state.position) + 2) % centre.len()];
+    let to_target = target - state.position;
+    let forward = state.forward();
+    let angle = forward.cross(to_target).y.atan2(forward.dot(to_target));
+    let dead_band = race.car.steer_rate * STEP;
+    Controls { accelerate: true, brake: false, steer_left: angle > dead_band, steer_right: angle < -dead_band }
+}
+
+#[test]
+fn simulate_scripted_gives_the_states_of_a_full_scan_driver() {
+    let mut races = vec![default_race()];
+    races.extend(chapter4_race());
+    for race in &races {
+        let mut car = Car::on_start(race);
+        let mut step = 0;
+        // The golden images are taken at 1, 3 and 4 s; 60 s covers more than a lap.
+        for seconds in [1.0, 3.0, 4.0, 60.0] {
+            while step < steps_for(seconds) {
+                car.step(scan_driver_controls(race, &car.state));
+                step += 1;
+            }
+            let simulated = simulate_scripted(race, seconds);
+            assert_eq!(state_bits(&simulated.state), state_bits(&car.state), "{} at {seconds} s", race.name);
+        }
+    }
 }

@@ -1,0 +1,771 @@
+//! A glTF 2.0 loader for car models (`.glb`, or `.gltf` with external or `data:` buffers) that
+//! treats every file as hostile: sizes are bounded before anything is allocated, every accessor
+//! is checked against its buffer view and buffer, external files must lie inside the model's
+//! folder, and every problem is a [`ModelError`] naming the glTF element at fault, never a panic.
+//!
+//! The `gltf` crate only parses and validates the JSON; we read files, resolve URIs, split the
+//! GLB container and read accessors ourselves, so that each of those steps is bounded. Images are
+//! located and checked but not decoded.
+
+use std::fs::File;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use glam::{Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::json::mesh::Semantic as JsonSemantic;
+use gltf::json::validation::Checked;
+use gltf::mesh::{Mode, Semantic};
+use gltf::{Accessor, Document, Node, Primitive};
+
+use crate::mesh::Mesh;
+
+/// Why a model file was rejected: `"{file}: {field}: {message}"`.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{file}: {field}: {message}")]
+pub struct ModelError {
+    pub file: String,
+    /// Where in the model: a glTF path like `meshes[0].primitives[1].indices` or `buffers[0].uri`,
+    /// `header.magic` or `chunks[0].chunkLength` for the GLB container, `line:col` for JSON syntax.
+    pub field: String,
+    pub message: String,
+}
+
+impl ModelError {
+    fn new(file: &str, field: impl Into<String>, message: impl Into<String>) -> Self {
+        ModelError { file: file.to_owned(), field: field.into(), message: message.into() }
+    }
+}
+
+/// A metallic-roughness material (glTF §3.9.2); texture-less parts use the factors alone.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    /// Linear RGBA.
+    pub base_color: [f32; 4],
+    pub metallic: f32,
+    pub roughness: f32,
+    /// The base colour image: its path relative to the model's folder (percent-decoded, checked
+    /// to exist inside the folder), or `"embedded"` for an image stored in a buffer view or a
+    /// `data:` URI. Not decoded here.
+    pub base_color_texture: Option<String>,
+}
+
+/// The name of [`CarModel::materials`]' last entry when some primitive names no material.
+pub const DEFAULT_MATERIAL_NAME: &str = "default";
+/// What [`Material::base_color_texture`] holds for images that are not separate files.
+pub const EMBEDDED_IMAGE: &str = "embedded";
+
+/// One glTF primitive placed by its node: a mesh in model space with one material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelPart {
+    pub name: String,
+    pub mesh: Mesh,
+    /// Index into [`CarModel::materials`].
+    pub material: usize,
+}
+
+/// A loaded model, in the file's own space (glTF: metres, y up, and our cars face −z).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CarModel {
+    pub parts: Vec<ModelPart>,
+    pub materials: Vec<Material>,
+}
+
+/// Largest model file, and largest sum of the buffers it declares: far above any car, far below
+/// what would hurt to read.
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
+/// Caps on the whole model after instancing, so that a node tree reusing one mesh many times
+/// cannot blow up memory.
+pub const MAX_VERTICES: usize = 4_000_000;
+pub const MAX_INDICES: usize = 12_000_000;
+
+const GLB_MAGIC: &[u8; 4] = b"glTF";
+const GLB_HEADER_BYTES: usize = 12;
+const GLB_CHUNK_HEADER_BYTES: usize = 8;
+const GLB_CHUNK_JSON: u32 = 0x4E4F_534A;
+const GLB_CHUNK_BIN: u32 = 0x004E_4942;
+
+/// Loads a `.glb` or `.gltf` model; see the module docs for what is checked.
+pub fn load_model(path: &Path) -> Result<CarModel, ModelError> {
+    let file = path.display().to_string();
+    let fail = |field: &str, message: String| ModelError::new(&file, field, message);
+    let bytes = read_at_most(path, MAX_FILE_BYTES).map_err(|message| fail("file", message))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(fail("file", format!("larger than the {MAX_FILE_BYTES}-byte limit")));
+    }
+    let is_glb = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb")) || bytes.starts_with(GLB_MAGIC);
+    let folder = model_folder(path).map_err(|message| fail("file", message))?;
+    parse_model(&bytes, is_glb, &file, Some(folder))
+}
+
+/// Our own car (`assets/car.glb`, written by `cargo xtask car`), built into the binary.
+pub fn default_car() -> Result<CarModel, ModelError> {
+    parse_model(include_bytes!("../../../assets/car.glb"), true, "assets/car.glb", None)
+}
+
+/// Parses a model held in memory. External files resolve inside `folder`; without a folder the
+/// model must be self-contained.
+fn parse_model(bytes: &[u8], is_glb: bool, file: &str, folder: Option<PathBuf>) -> Result<CarModel, ModelError> {
+    let fail = |field: &str, message: String| ModelError::new(file, field, message);
+    let (json, bin) = if is_glb { split_glb(bytes, file)? } else { (bytes, None) };
+
+    let root: gltf::json::Root = gltf::json::deserialize::from_slice(json)
+        .map_err(|e| fail(&format!("{}:{}", e.line(), e.column()), format!("invalid glTF JSON: {e}")))?;
+    check_position_indices(&root, file)?;
+    let document = Document::from_json(root).map_err(|e| validation_error(e, file))?;
+    if !document.as_json().asset.version.starts_with("2.") {
+        return Err(fail(
+            "asset.version",
+            format!("glTF {} is not supported, only 2.x", document.as_json().asset.version),
+        ));
+    }
+    let loader = Loader { file, folder, buffers: Vec::new() };
+    loader.load(&document, bin)
+}
+
+/// Reads at most `limit + 1` bytes, so that the caller can tell a file longer than `limit`
+/// without reading it all: metadata can lie (or be a pipe).
+fn read_at_most(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
+    let file = File::open(path).map_err(|e| format!("cannot open: {e}"))?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1).read_to_end(&mut bytes).map_err(|e| format!("cannot read: {e}"))?;
+    Ok(bytes)
+}
+
+/// The canonical folder that external files must stay inside.
+fn model_folder(path: &Path) -> Result<PathBuf, String> {
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    parent.canonicalize().map_err(|e| format!("cannot resolve the model's folder: {e}"))
+}
+
+fn read_u32(bytes: &[u8], at: usize) -> Option<u32> {
+    let word = bytes.get(at..at.checked_add(4)?)?;
+    Some(u32::from_le_bytes([word[0], word[1], word[2], word[3]]))
+}
+
+/// Splits a GLB file (glTF §4.4) into its JSON chunk and optional BIN chunk.
+fn split_glb<'a>(bytes: &'a [u8], file: &str) -> Result<(&'a [u8], Option<&'a [u8]>), ModelError> {
+    let fail = |field: &str, message: String| ModelError::new(file, field, message);
+    if bytes.len() < GLB_HEADER_BYTES {
+        return Err(fail("header", format!("{} bytes is too short for a GLB header", bytes.len())));
+    }
+    if !bytes.starts_with(GLB_MAGIC) {
+        return Err(fail("header.magic", format!("expected \"glTF\", found {:?}", &bytes[..4])));
+    }
+    let version = read_u32(bytes, 4).unwrap_or_default();
+    if version != 2 {
+        return Err(fail("header.version", format!("GLB version {version} is not supported, only 2")));
+    }
+    let declared = read_u32(bytes, 8).unwrap_or_default() as usize;
+    if declared != bytes.len() {
+        return Err(fail("header.length", format!("declares {declared} bytes but the file has {}", bytes.len())));
+    }
+
+    let mut chunks = Vec::new();
+    let mut at = GLB_HEADER_BYTES;
+    while at < bytes.len() {
+        let index = chunks.len();
+        let (Some(length), Some(kind)) = (read_u32(bytes, at), read_u32(bytes, at + 4)) else {
+            return Err(fail(&format!("chunks[{index}]"), "truncated chunk header".into()));
+        };
+        let start = at + GLB_CHUNK_HEADER_BYTES;
+        let Some(data) = start.checked_add(length as usize).and_then(|end| bytes.get(start..end)) else {
+            let left = bytes.len() - start;
+            return Err(fail(&format!("chunks[{index}].chunkLength"), format!("{length} bytes but {left} remain")));
+        };
+        chunks.push((kind, data));
+        // Chunks start on 4-byte boundaries; a writer that skipped the padding is still read.
+        at = (start + data.len()).next_multiple_of(4).min(bytes.len());
+    }
+
+    match chunks.as_slice() {
+        [(GLB_CHUNK_JSON, json), rest @ ..] => {
+            // Chunks of other types are extensions' and must be ignored (glTF §4.4.3.1).
+            let bin = rest.first().filter(|(kind, _)| *kind == GLB_CHUNK_BIN).map(|(_, data)| *data);
+            Ok((json, bin))
+        }
+        [(kind, _), ..] => Err(fail("chunks[0].chunkType", format!("expected JSON, found {kind:#010x}"))),
+        [] => Err(fail("chunks", "no JSON chunk".into())),
+    }
+}
+
+/// The `gltf` crate's validation indexes `accessors` with each POSITION index before checking
+/// it, which panics on a hostile file, so we check those indices first.
+fn check_position_indices(root: &gltf::json::Root, file: &str) -> Result<(), ModelError> {
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            if let Some(index) = primitive.attributes.get(&Checked::Valid(JsonSemantic::Positions))
+                && index.value() >= root.accessors.len()
+            {
+                let field = format!("meshes[{m}].primitives[{p}].attributes.POSITION");
+                let message = format!("accessor {} does not exist ({} accessors)", index.value(), root.accessors.len());
+                return Err(ModelError::new(file, field, message));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn validation_error(error: gltf::Error, file: &str) -> ModelError {
+    match error {
+        gltf::Error::Validation(errors) => match errors.as_slice() {
+            [(path, error), rest @ ..] => {
+                let more = if rest.is_empty() { String::new() } else { format!(" (and {} more problems)", rest.len()) };
+                ModelError::new(file, path.as_str(), format!("{error}{more}"))
+            }
+            [] => ModelError::new(file, "document", "invalid glTF"),
+        },
+        other => ModelError::new(file, "document", other.to_string()),
+    }
+}
+
+/// Decodes the `%XX` escapes of a URI path (glTF URIs are RFC 3986, so a space is `%20`).
+fn percent_decode(uri: &str) -> Option<String> {
+    let bytes = uri.as_bytes();
+    let mut decoded = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
+            decoded.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            decoded.push(bytes[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(decoded).ok()
+}
+
+/// Decodes standard or URL-safe base64, with or without `=` padding.
+fn decode_base64(text: &str) -> Option<Vec<u8>> {
+    let digits = text.strip_suffix("==").or_else(|| text.strip_suffix('=')).unwrap_or(text);
+    let mut decoded = Vec::with_capacity(digits.len() / 4 * 3 + 3);
+    let (mut bits, mut pending) = (0u32, 0u32);
+    for byte in digits.bytes() {
+        let value = match byte {
+            b'A'..=b'Z' => byte - b'A',
+            b'a'..=b'z' => byte - b'a' + 26,
+            b'0'..=b'9' => byte - b'0' + 52,
+            b'+' | b'-' => 62,
+            b'/' | b'_' => 63,
+            _ => return None,
+        };
+        bits = (bits << 6) | u32::from(value);
+        pending += 6;
+        if pending >= 8 {
+            pending -= 8;
+            decoded.push((bits >> pending) as u8);
+            bits &= (1 << pending) - 1;
+        }
+    }
+    // A lone trailing digit carries fewer than 8 bits: the text was cut short.
+    (pending < 6).then_some(decoded)
+}
+
+/// The bytes of a `data:…;base64,…` URI, or `None` for a URI of another kind.
+fn data_uri_payload(uri: &str) -> Option<Result<Vec<u8>, String>> {
+    let rest = uri.strip_prefix("data:")?;
+    let Some((header, payload)) = rest.split_once(',') else {
+        return Some(Err("data: URI without a ','".into()));
+    };
+    if !header.ends_with(";base64") {
+        return Some(Err("only base64 data: URIs are supported".into()));
+    }
+    Some(decode_base64(payload).ok_or_else(|| "data: URI is not valid base64".into()))
+}
+
+/// Reads accessors and walks the scene of one validated document.
+struct Loader<'a> {
+    file: &'a str,
+    /// Canonical, and every external file must resolve inside it; `None` for a model that
+    /// must be self-contained.
+    folder: Option<PathBuf>,
+    /// Each buffer's bytes, exactly `byteLength` long.
+    buffers: Vec<Vec<u8>>,
+}
+
+/// An accessor's bytes after every bounds check: element `i` is `bytes[i * stride..][..size]`.
+struct AccessorData<'b> {
+    bytes: &'b [u8],
+    stride: usize,
+    count: usize,
+    data_type: DataType,
+    element_size: usize,
+}
+
+impl AccessorData<'_> {
+    fn element(&self, i: usize) -> &[u8] {
+        &self.bytes[i * self.stride..][..self.element_size]
+    }
+
+    /// Component `c` of element `i` as a float, normalising unsigned integers to 0..1.
+    fn component(&self, i: usize, c: usize) -> f32 {
+        let size = self.data_type.size();
+        let bytes = &self.element(i)[c * size..][..size];
+        match self.data_type {
+            DataType::U8 => f32::from(bytes[0]) / f32::from(u8::MAX),
+            DataType::U16 => f32::from(u16::from_le_bytes([bytes[0], bytes[1]])) / f32::from(u16::MAX),
+            _ => f32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]),
+        }
+    }
+
+    /// Element `i` of a scalar unsigned-integer accessor.
+    fn unsigned(&self, i: usize) -> u32 {
+        let bytes = self.element(i);
+        match self.data_type {
+            DataType::U8 => u32::from(bytes[0]),
+            DataType::U16 => u32::from(u16::from_le_bytes([bytes[0], bytes[1]])),
+            _ => u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]),
+        }
+    }
+}
+
+/// What a primitive's attribute accessor must look like.
+struct AttributeKind {
+    dimensions: Dimensions,
+    /// Whether normalised unsigned bytes and shorts are accepted besides floats.
+    allows_normalized: bool,
+    description: &'static str,
+}
+
+const POSITION_KIND: AttributeKind =
+    AttributeKind { dimensions: Dimensions::Vec3, allows_normalized: false, description: "VEC3 float" };
+const NORMAL_KIND: AttributeKind = POSITION_KIND;
+const TEXCOORD_KIND: AttributeKind = AttributeKind {
+    dimensions: Dimensions::Vec2,
+    allows_normalized: true,
+    description: "VEC2 float, or normalized unsigned byte or short",
+};
+
+impl Loader<'_> {
+    fn fail<T>(&self, field: impl Into<String>, message: impl Into<String>) -> Result<T, ModelError> {
+        Err(ModelError::new(self.file, field, message))
+    }
+
+    fn load(mut self, document: &Document, bin: Option<&[u8]>) -> Result<CarModel, ModelError> {
+        self.load_buffers(document, bin)?;
+        self.check_views(document)?;
+        let image_refs = self.image_refs(document)?;
+        let mut materials = self.materials(document, &image_refs)?;
+        let default_material = materials.len();
+
+        let scene = match document.default_scene().or_else(|| document.scenes().next()) {
+            Some(scene) => scene,
+            None => return self.fail("scenes", "the model has no scene"),
+        };
+        let mut parts = Vec::new();
+        let (mut vertex_total, mut index_total) = (0, 0);
+        let mut visited = vec![false; document.nodes().len()];
+        // Depth-first with an explicit stack: a hostile chain of nodes cannot overflow the call
+        // stack. Children are pushed reversed so that parts come out in file order.
+        let mut pending: Vec<(Node, Mat4)> = scene.nodes().map(|node| (node, Mat4::IDENTITY)).collect();
+        pending.reverse();
+        while let Some((node, parent_transform)) = pending.pop() {
+            if std::mem::replace(&mut visited[node.index()], true) {
+                return self.fail(format!("nodes[{}]", node.index()), "reached twice: nodes must form a tree");
+            }
+            let transform = parent_transform * self.local_transform(&node)?;
+            if let Some(mesh) = node.mesh() {
+                let multiple = mesh.primitives().len() > 1;
+                let base =
+                    node.name().or(mesh.name()).map_or_else(|| format!("nodes[{}]", node.index()), str::to_owned);
+                for primitive in mesh.primitives() {
+                    let name = if multiple { format!("{base}[{}]", primitive.index()) } else { base.clone() };
+                    let model_mesh =
+                        self.primitive_mesh(&node, &mesh, &primitive, transform, vertex_total, index_total)?;
+                    vertex_total += model_mesh.positions.len();
+                    index_total += model_mesh.indices.len();
+                    let material = primitive.material().index().unwrap_or(default_material);
+                    parts.push(ModelPart { name, mesh: model_mesh, material });
+                }
+            }
+            let first_child = pending.len();
+            pending.extend(node.children().map(|child| (child, transform)));
+            pending[first_child..].reverse();
+        }
+
+        parts.retain(|part| part.mesh.triangle_count() > 0);
+        if parts.is_empty() {
+            return self.fail(format!("scenes[{}]", scene.index()), "the scene has no triangles");
+        }
+        if parts.iter().any(|part| part.material == default_material) {
+            materials.push(Material {
+                name: DEFAULT_MATERIAL_NAME.to_owned(),
+                base_color: [1.0; 4],
+                metallic: 1.0,
+                roughness: 1.0,
+                base_color_texture: None,
+            });
+        }
+        Ok(CarModel { parts, materials })
+    }
+
+    /// Loads every buffer, bounding the declared sizes before reading anything.
+    fn load_buffers(&mut self, document: &Document, bin: Option<&[u8]>) -> Result<(), ModelError> {
+        let mut declared_total = 0u64;
+        for buffer in document.buffers() {
+            declared_total = declared_total.saturating_add(buffer.length() as u64);
+            if declared_total > MAX_FILE_BYTES {
+                let message =
+                    format!("{} bytes takes the buffers past the {MAX_FILE_BYTES}-byte limit", buffer.length());
+                return self.fail(format!("buffers[{}].byteLength", buffer.index()), message);
+            }
+        }
+        for buffer in document.buffers() {
+            let index = buffer.index();
+            let declared = buffer.length();
+            let bytes = match buffer.source() {
+                gltf::buffer::Source::Bin => {
+                    let Some(bin) = bin else {
+                        return self.fail(format!("buffers[{index}].uri"), "missing, and there is no GLB BIN chunk");
+                    };
+                    // The BIN chunk may carry up to 3 bytes of padding past byteLength (§4.4.3.3).
+                    if bin.len() < declared || bin.len() - declared > 3 {
+                        let message = format!("{declared} bytes but the BIN chunk has {}", bin.len());
+                        return self.fail(format!("buffers[{index}].byteLength"), message);
+                    }
+                    bin[..declared].to_vec()
+                }
+                gltf::buffer::Source::Uri(uri) => self.buffer_from_uri(index, uri, declared)?,
+            };
+            self.buffers.push(bytes);
+        }
+        Ok(())
+    }
+
+    fn buffer_from_uri(&self, index: usize, uri: &str, declared: usize) -> Result<Vec<u8>, ModelError> {
+        let field = format!("buffers[{index}].uri");
+        let bytes = match data_uri_payload(uri) {
+            Some(payload) => payload.or_else(|message| self.fail(&field, message))?,
+            None => {
+                let (_, path) = self.resolve_inside(uri, &field)?;
+                read_at_most(&path, declared as u64).or_else(|message| self.fail(&field, message))?
+            }
+        };
+        if bytes.len() != declared {
+            let actual = if bytes.len() > declared { "more".to_owned() } else { bytes.len().to_string() };
+            let message = format!("{declared} bytes but the data has {actual}");
+            return self.fail(format!("buffers[{index}].byteLength"), message);
+        }
+        Ok(bytes)
+    }
+
+    /// The decoded relative path and the canonical path of a file URI, which must exist inside
+    /// the model's folder.
+    fn resolve_inside(&self, uri: &str, field: &str) -> Result<(String, PathBuf), ModelError> {
+        let Some(relative) = percent_decode(uri) else {
+            return self.fail(field, format!("{uri:?} has an invalid %-escape"));
+        };
+        if relative.contains(':') {
+            return self.fail(field, format!("{uri:?}: only relative paths and base64 data: URIs are supported"));
+        }
+        if Path::new(&relative).has_root() {
+            return self.fail(field, format!("{uri:?} is absolute; files must be relative to the model"));
+        }
+        let Some(folder) = &self.folder else {
+            return self.fail(field, format!("{uri:?}: a built-in model cannot refer to other files"));
+        };
+        // Canonicalising resolves `..` and symlinks, so the prefix test sees where the file
+        // really is.
+        let resolved = match folder.join(&relative).canonicalize() {
+            Ok(resolved) => resolved,
+            Err(e) => return self.fail(field, format!("{uri:?} cannot be resolved: {e}")),
+        };
+        if !resolved.starts_with(folder) {
+            return self.fail(field, format!("{uri:?} resolves outside the model's folder"));
+        }
+        if !resolved.is_file() {
+            return self.fail(field, format!("{uri:?} is not a file"));
+        }
+        Ok((relative, resolved))
+    }
+
+    fn check_views(&self, document: &Document) -> Result<(), ModelError> {
+        for view in document.views() {
+            let buffer_length = self.buffers[view.buffer().index()].len();
+            if view.offset().checked_add(view.length()).is_none_or(|end| end > buffer_length) {
+                let message = format!(
+                    "bytes {}..+{} run past the end of buffer {} ({buffer_length} bytes)",
+                    view.offset(),
+                    view.length(),
+                    view.buffer().index()
+                );
+                return self.fail(format!("bufferViews[{}]", view.index()), message);
+            }
+        }
+        Ok(())
+    }
+
+    /// What each image becomes in [`Material::base_color_texture`], checking file images exist
+    /// inside the folder. Read from the JSON: the `gltf` crate's `Image::source` panics on an
+    /// image with neither a URI nor a buffer view.
+    fn image_refs(&self, document: &Document) -> Result<Vec<String>, ModelError> {
+        let images = document.as_json().images.iter().enumerate();
+        images
+            .map(|(i, image)| match (image.uri.as_deref(), image.buffer_view) {
+                (Some(uri), None) if uri.starts_with("data:") => Ok(EMBEDDED_IMAGE.to_owned()),
+                (Some(uri), None) => Ok(self.resolve_inside(uri, &format!("images[{i}].uri"))?.0),
+                (None, Some(_)) => Ok(EMBEDDED_IMAGE.to_owned()),
+                (Some(_), Some(_)) => self.fail(format!("images[{i}]"), "has both a uri and a bufferView"),
+                (None, None) => self.fail(format!("images[{i}]"), "has neither a uri nor a bufferView"),
+            })
+            .collect()
+    }
+
+    fn materials(&self, document: &Document, image_refs: &[String]) -> Result<Vec<Material>, ModelError> {
+        document
+            .materials()
+            .enumerate()
+            .map(|(i, material)| {
+                let pbr = material.pbr_metallic_roughness();
+                let base_color = pbr.base_color_factor();
+                let (metallic, roughness) = (pbr.metallic_factor(), pbr.roughness_factor());
+                // JSON has no NaN, but 1e39 parses to an infinite f32.
+                if !base_color.iter().chain([&metallic, &roughness]).all(|f| f.is_finite()) {
+                    return self.fail(format!("materials[{i}].pbrMetallicRoughness"), "factors must be finite");
+                }
+                let base_color_texture =
+                    pbr.base_color_texture().map(|info| image_refs[info.texture().source().index()].clone());
+                Ok(Material {
+                    name: material.name().map_or_else(|| format!("materials[{i}]"), str::to_owned),
+                    base_color,
+                    metallic,
+                    roughness,
+                    base_color_texture,
+                })
+            })
+            .collect()
+    }
+
+    fn local_transform(&self, node: &Node) -> Result<Mat4, ModelError> {
+        let matrix = match node.transform() {
+            gltf::scene::Transform::Matrix { matrix } => Mat4::from_cols_array_2d(&matrix),
+            gltf::scene::Transform::Decomposed { translation, rotation, scale } => {
+                let Some(rotation) = Vec4::from_array(rotation).try_normalize().map(Quat::from_vec4) else {
+                    return self.fail(format!("nodes[{}].rotation", node.index()), "not a rotation quaternion");
+                };
+                Mat4::from_scale_rotation_translation(scale.into(), rotation, translation.into())
+            }
+        };
+        if !matrix.is_finite() {
+            return self.fail(format!("nodes[{}]", node.index()), "the transform is not finite");
+        }
+        Ok(matrix)
+    }
+
+    /// An accessor's bytes, checked to lie inside its buffer view (which [`Self::check_views`]
+    /// checked to lie inside its buffer).
+    fn accessor_data(&self, accessor: &Accessor) -> Result<AccessorData<'_>, ModelError> {
+        let field = format!("accessors[{}]", accessor.index());
+        if accessor.sparse().is_some() {
+            return self.fail(field, "sparse accessors are not supported");
+        }
+        let Some(view) = accessor.view() else {
+            return self.fail(field, "has no bufferView");
+        };
+        let element_size = accessor.size();
+        let stride = view.stride().unwrap_or(element_size);
+        if stride < element_size {
+            return self.fail(field, format!("{element_size}-byte elements overlap with byteStride {stride}"));
+        }
+        let count = accessor.count();
+        let needed = match count {
+            0 => Some(0),
+            _ => (count - 1).checked_mul(stride).and_then(|bytes| bytes.checked_add(element_size)),
+        };
+        let end = needed.and_then(|needed| needed.checked_add(accessor.offset()));
+        let Some(end) = end.filter(|&end| end <= view.length()) else {
+            let message = format!(
+                "{count} elements of {element_size} bytes every {stride} from offset {} run past the end of \
+                 bufferView {} ({} bytes)",
+                accessor.offset(),
+                view.index(),
+                view.length()
+            );
+            return self.fail(field, message);
+        };
+        let buffer = &self.buffers[view.buffer().index()];
+        let bytes = &buffer[view.offset()..][accessor.offset()..end];
+        Ok(AccessorData { bytes, stride, count, data_type: accessor.data_type(), element_size })
+    }
+
+    /// Checks an attribute accessor's type, then its bounds.
+    fn attribute_data<'s>(
+        &'s self,
+        accessor: &Accessor,
+        kind: &AttributeKind,
+        field: &str,
+    ) -> Result<AccessorData<'s>, ModelError> {
+        let (data_type, normalized) = (accessor.data_type(), accessor.normalized());
+        let type_fits = match data_type {
+            DataType::F32 => !normalized,
+            DataType::U8 | DataType::U16 => normalized && kind.allows_normalized,
+            _ => false,
+        };
+        if accessor.dimensions() != kind.dimensions || !type_fits {
+            let found =
+                format!("{:?} {data_type:?}{}", accessor.dimensions(), if normalized { " normalized" } else { "" });
+            let message = format!("must be {}, accessor {} is {found}", kind.description, accessor.index());
+            return self.fail(field, message);
+        }
+        self.accessor_data(accessor)
+    }
+
+    fn primitive_mesh(
+        &self,
+        node: &Node,
+        mesh: &gltf::Mesh,
+        primitive: &Primitive,
+        transform: Mat4,
+        vertex_total: usize,
+        index_total: usize,
+    ) -> Result<Mesh, ModelError> {
+        let path = format!("meshes[{}].primitives[{}]", mesh.index(), primitive.index());
+        if primitive.mode() != Mode::Triangles {
+            let message = format!(
+                "mode {} ({:?}) is not supported, only triangles (4)",
+                primitive.mode().as_gl_enum(),
+                primitive.mode()
+            );
+            return self.fail(format!("{path}.mode"), message);
+        }
+        let attribute_field = |name: &str| format!("{path}.attributes.{name}");
+
+        let Some(position_accessor) = primitive.get(&Semantic::Positions) else {
+            return self.fail(attribute_field("POSITION"), "missing");
+        };
+        let positions = self.attribute_data(&position_accessor, &POSITION_KIND, &attribute_field("POSITION"))?;
+        let vertex_count = positions.count;
+        if vertex_total + vertex_count > MAX_VERTICES {
+            let message = format!("{vertex_count} vertices take the model past the {MAX_VERTICES}-vertex limit");
+            return self.fail(attribute_field("POSITION"), message);
+        }
+
+        let indices = match primitive.indices() {
+            Some(accessor) => self.indices(&accessor, vertex_count, index_total, &format!("{path}.indices"))?,
+            None if vertex_count % 3 != 0 => {
+                return self
+                    .fail(attribute_field("POSITION"), format!("{vertex_count} vertices is not whole triangles"));
+            }
+            None => (0..vertex_count as u32).collect(),
+        };
+        let same_count = |accessor: &Accessor, name: &str| {
+            if accessor.count() == vertex_count {
+                Ok(())
+            } else {
+                self.fail(
+                    attribute_field(name),
+                    format!("{} elements but POSITION has {vertex_count}", accessor.count()),
+                )
+            }
+        };
+
+        let mut model_mesh = Mesh { indices, ..Mesh::default() };
+        model_mesh.positions = finite_vec3s(&positions)
+            .or_else(|i| self.fail(attribute_field("POSITION"), format!("position {i} is not finite")))?;
+        let normals = match primitive.get(&Semantic::Normals) {
+            Some(accessor) => {
+                same_count(&accessor, "NORMAL")?;
+                let data = self.attribute_data(&accessor, &NORMAL_KIND, &attribute_field("NORMAL"))?;
+                Some(
+                    finite_vec3s(&data)
+                        .or_else(|i| self.fail(attribute_field("NORMAL"), format!("normal {i} is not finite")))?,
+                )
+            }
+            None => None,
+        };
+        model_mesh.uvs = match primitive.get(&Semantic::TexCoords(0)) {
+            Some(accessor) => {
+                same_count(&accessor, "TEXCOORD_0")?;
+                let data = self.attribute_data(&accessor, &TEXCOORD_KIND, &attribute_field("TEXCOORD_0"))?;
+                let uvs: Vec<Vec2> =
+                    (0..data.count).map(|i| Vec2::new(data.component(i, 0), data.component(i, 1))).collect();
+                if let Some(i) = uvs.iter().position(|uv| !uv.is_finite()) {
+                    return self.fail(attribute_field("TEXCOORD_0"), format!("coordinate {i} is not finite"));
+                }
+                uvs
+            }
+            None => vec![Vec2::ZERO; vertex_count],
+        };
+
+        // Normals go through the inverse transpose; a mirroring transform turns the triangles'
+        // winding around, so their corners are swapped to keep front faces counter-clockwise.
+        let normal_matrix = Mat3::from_mat4(transform).inverse().transpose();
+        let node_field = || format!("nodes[{}]", node.index());
+        if !normal_matrix.is_finite() {
+            return self.fail(node_field(), "the transform is singular");
+        }
+        for position in &mut model_mesh.positions {
+            *position = transform.transform_point3(*position);
+        }
+        if !model_mesh.positions.iter().all(|p| p.is_finite()) {
+            return self.fail(node_field(), "the transform takes positions past the f32 range");
+        }
+        if transform.determinant() < 0.0 {
+            for triangle in model_mesh.indices.chunks_exact_mut(3) {
+                triangle.swap(1, 2);
+            }
+        }
+        model_mesh.normals = match normals {
+            Some(normals) => normals.into_iter().map(|n| (normal_matrix * n).normalize_or(Vec3::Y)).collect(),
+            None => area_weighted_normals(&model_mesh.positions, &model_mesh.indices),
+        };
+        Ok(model_mesh)
+    }
+
+    fn indices(
+        &self,
+        accessor: &Accessor,
+        vertex_count: usize,
+        index_total: usize,
+        field: &str,
+    ) -> Result<Vec<u32>, ModelError> {
+        let data_type = accessor.data_type();
+        let unsigned = matches!(data_type, DataType::U8 | DataType::U16 | DataType::U32);
+        if accessor.dimensions() != Dimensions::Scalar || !unsigned || accessor.normalized() {
+            let found = format!("{:?} {data_type:?}", accessor.dimensions());
+            return self
+                .fail(field, format!("must be SCALAR unsigned integers, accessor {} is {found}", accessor.index()));
+        }
+        let data = self.accessor_data(accessor)?;
+        if data.count % 3 != 0 {
+            return self.fail(field, format!("{} indices is not whole triangles", data.count));
+        }
+        if index_total + data.count > MAX_INDICES {
+            return self
+                .fail(field, format!("{} indices take the model past the {MAX_INDICES}-index limit", data.count));
+        }
+        let indices: Vec<u32> = (0..data.count).map(|i| data.unsigned(i)).collect();
+        if let Some((i, index)) = indices.iter().enumerate().find(|&(_, &index)| index as usize >= vertex_count) {
+            return self.fail(field, format!("index {i} is {index}, past the {vertex_count} vertices"));
+        }
+        Ok(indices)
+    }
+}
+
+/// The VEC3 float elements of `data`, or the index of the first one that is not finite.
+fn finite_vec3s(data: &AccessorData) -> Result<Vec<Vec3>, usize> {
+    let vectors: Vec<Vec3> =
+        (0..data.count).map(|i| Vec3::new(data.component(i, 0), data.component(i, 1), data.component(i, 2))).collect();
+    match vectors.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(i),
+        None => Ok(vectors),
+    }
+}
+
+/// Vertex normals for a primitive without them: each triangle adds its unnormalised cross
+/// product, which is twice its area, so large faces weigh more. A vertex used only by a
+/// flat-shaded (unshared) triangle gets that triangle's normal.
+fn area_weighted_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
+    let mut sums = vec![Vec3::ZERO; positions.len()];
+    for triangle in indices.chunks_exact(3) {
+        let [a, b, c] = [triangle[0], triangle[1], triangle[2]].map(|i| i as usize);
+        let weighted = (positions[b] - positions[a]).cross(positions[c] - positions[a]);
+        for corner in [a, b, c] {
+            sums[corner] += weighted;
+        }
+    }
+    sums.into_iter().map(|sum| sum.normalize_or(Vec3::Y)).collect()
+}

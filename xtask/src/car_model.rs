@@ -1,0 +1,535 @@
+//! `cargo xtask car`: our own low-poly car as a binary glTF 2.0 file, `assets/car.glb`, built from
+//! code so the asset has a source and the same bytes come out of every run.
+//!
+//! Car space: y up, forward −z, the wheels touch y = 0; about 4.2 m long, 1.8 m wide and 1.4 m
+//! tall, so it takes the place of the book's 2×1×4 box car. The nodes are a root `car` whose
+//! children are the body, the four window panes, the four wheels (each with its origin on its
+//! axle, so it can spin) and the four lights.
+
+use std::path::{Path, PathBuf};
+
+use glam::{Vec2, Vec3};
+use serde_json::{Value, json};
+
+/// Segments around a wheel: round enough at race distance, cheap enough for four of them.
+const WHEEL_SEGMENTS: usize = 20;
+const WHEEL_RADIUS: f32 = 0.33;
+const WHEEL_WIDTH: f32 = 0.22;
+/// How far panes and rims stand off the surface behind them, so they never fight it for depth.
+const STAND_OFF: f32 = 0.01;
+
+const GLB_MAGIC: &[u8; 4] = b"glTF";
+const GLB_VERSION: u32 = 2;
+const CHUNK_JSON: &[u8; 4] = b"JSON";
+const CHUNK_BIN: &[u8; 4] = b"BIN\0";
+const COMPONENT_FLOAT: u32 = 5126;
+const COMPONENT_UNSIGNED_SHORT: u32 = 5123;
+const TARGET_ARRAY_BUFFER: u32 = 34962;
+const TARGET_ELEMENT_ARRAY_BUFFER: u32 = 34963;
+const MODE_TRIANGLES: u32 = 4;
+
+pub fn asset_path() -> PathBuf {
+    crate::workspace_root().join("assets/car.glb")
+}
+
+/// Writes the asset and says what went into it.
+pub fn write(path: &Path) -> Result<String, String> {
+    let car = Car::build();
+    let bytes = car.to_glb();
+    std::fs::write(path, &bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(format!(
+        "wrote {}: {} bytes, {} triangles drawn, {} meshes, {} materials",
+        path.display(),
+        bytes.len(),
+        car.triangles_drawn(),
+        car.meshes.len(),
+        Material::ALL.len()
+    ))
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Material {
+    Paint,
+    /// The dark plastic underbody between the wheels.
+    Trim,
+    Glass,
+    Rubber,
+    Chrome,
+    Headlight,
+    TailLight,
+}
+
+impl Material {
+    const ALL: [Material; 7] = [
+        Material::Paint,
+        Material::Trim,
+        Material::Glass,
+        Material::Rubber,
+        Material::Chrome,
+        Material::Headlight,
+        Material::TailLight,
+    ];
+
+    fn index(self) -> usize {
+        Material::ALL.iter().position(|&m| m == self).expect("every material is in ALL")
+    }
+
+    fn to_json(self) -> Value {
+        let pbr = |name: &str, color: [f64; 4], metallic: f64, roughness: f64| {
+            json!({
+                "name": name,
+                "pbrMetallicRoughness": {
+                    "baseColorFactor": color,
+                    "metallicFactor": metallic,
+                    "roughnessFactor": roughness,
+                },
+            })
+        };
+        let mut material = match self {
+            Material::Paint => pbr("body_paint", [0.70, 0.05, 0.04, 1.0], 0.6, 0.35),
+            Material::Trim => pbr("trim", [0.05, 0.05, 0.05, 1.0], 0.0, 0.6),
+            Material::Glass => pbr("glass", [0.10, 0.14, 0.20, 0.5], 0.0, 0.05),
+            Material::Rubber => pbr("tyre_rubber", [0.02, 0.02, 0.02, 1.0], 0.0, 0.9),
+            Material::Chrome => pbr("chrome", [0.80, 0.80, 0.82, 1.0], 1.0, 0.15),
+            Material::Headlight => pbr("headlight", [1.0, 1.0, 1.0, 1.0], 0.0, 0.2),
+            Material::TailLight => pbr("tail_light", [0.60, 0.02, 0.02, 1.0], 0.0, 0.3),
+        };
+        match self {
+            Material::Glass => material["alphaMode"] = json!("BLEND"),
+            Material::Headlight => material["emissiveFactor"] = json!([1.0, 1.0, 0.9]),
+            Material::TailLight => material["emissiveFactor"] = json!([0.9, 0.0, 0.0]),
+            _ => {}
+        }
+        material
+    }
+}
+
+/// Whether a loft's side faces show their facets or shade as one smooth surface (tyres, rims).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Sides {
+    Flat,
+    Smooth,
+}
+
+struct Primitive {
+    material: Material,
+    positions: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    uvs: Vec<Vec2>,
+    indices: Vec<u16>,
+}
+
+impl Primitive {
+    fn new(material: Material) -> Self {
+        Primitive { material, positions: Vec::new(), normals: Vec::new(), uvs: Vec::new(), indices: Vec::new() }
+    }
+
+    /// A convex planar face, wound counter-clockwise seen from outside: away from `interior`.
+    fn polygon(&mut self, corners: &[Vec3], interior: Vec3) {
+        let normal = outward(newell_normal(corners), centroid(corners) - interior);
+        self.face(corners, &vec![normal; corners.len()], normal);
+    }
+
+    /// A convex face with a normal per corner, fanned into triangles facing `outward`.
+    fn face(&mut self, corners: &[Vec3], normals: &[Vec3], outward: Vec3) {
+        let first = u16::try_from(self.positions.len()).expect("a primitive fits u16 indices");
+        for (&position, &normal) in corners.iter().zip(normals) {
+            self.positions.push(position);
+            self.normals.push(normal);
+            self.uvs.push(box_mapped_uv(position, normal));
+        }
+        let flip = newell_normal(corners).dot(outward) < 0.0;
+        for i in 1..corners.len() as u16 - 1 {
+            let (b, c) = if flip { (i + 1, i) } else { (i, i + 1) };
+            self.indices.extend([first, first + b, first + c]);
+        }
+    }
+
+    /// The convex solid between two loops of corners with the same count: side quads and both caps.
+    fn loft(&mut self, bottom: &[Vec3], top: &[Vec3], sides: Sides) {
+        let interior = centroid(&[bottom, top].concat());
+        self.polygon(bottom, interior);
+        self.polygon(top, interior);
+        let count = bottom.len();
+        let quad = |i: usize| {
+            let next = (i + 1) % count;
+            [bottom[i], bottom[next], top[next], top[i]]
+        };
+        let face_normals: Vec<Vec3> =
+            (0..count).map(|i| outward(newell_normal(&quad(i)), centroid(&quad(i)) - interior)).collect();
+        for (i, &face_normal) in face_normals.iter().enumerate() {
+            let normals = match sides {
+                Sides::Flat => [face_normal; 4],
+                Sides::Smooth => {
+                    // A corner column shares the mean of its two faces' normals, hiding the facets.
+                    let column = |i: usize| (face_normals[(i + count - 1) % count] + face_normals[i]).normalize();
+                    let (this, next) = (column(i), column((i + 1) % count));
+                    [this, next, next, this]
+                }
+            };
+            self.face(&quad(i), &normals, face_normal);
+        }
+    }
+
+    fn cuboid(&mut self, min: Vec3, max: Vec3) {
+        let rectangle = |y: f32| {
+            [
+                Vec3::new(min.x, y, min.z),
+                Vec3::new(max.x, y, min.z),
+                Vec3::new(max.x, y, max.z),
+                Vec3::new(min.x, y, max.z),
+            ]
+        };
+        self.loft(&rectangle(min.y), &rectangle(max.y), Sides::Flat);
+    }
+
+    /// A cylinder around the x axis through the origin.
+    fn cylinder(&mut self, radius: f32, width: f32) {
+        let ring = |x: f32| -> Vec<Vec3> {
+            (0..WHEEL_SEGMENTS)
+                .map(|k| {
+                    // Angles in f64, rounded once to f32, so every libm gives the same bytes.
+                    let angle = std::f64::consts::TAU * k as f64 / WHEEL_SEGMENTS as f64;
+                    let radius = f64::from(radius);
+                    Vec3::new(x, (radius * angle.cos()) as f32, (radius * angle.sin()) as f32)
+                })
+                .collect()
+        };
+        self.loft(&ring(-width / 2.0), &ring(width / 2.0), Sides::Smooth);
+    }
+}
+
+struct Mesh {
+    name: &'static str,
+    primitives: Vec<Primitive>,
+}
+
+struct Node {
+    name: &'static str,
+    mesh: usize,
+    translation: Vec3,
+}
+
+struct Car {
+    meshes: Vec<Mesh>,
+    /// The root's children; the root itself is written first in the file.
+    nodes: Vec<Node>,
+}
+
+impl Car {
+    fn build() -> Car {
+        let mut meshes = Vec::new();
+        let mut nodes = Vec::new();
+        let mut add_mesh = |mesh: Mesh| {
+            meshes.push(mesh);
+            meshes.len() - 1
+        };
+
+        let (paint, cabin) = body_shell();
+        let mut underbody = Primitive::new(Material::Trim);
+        // Between the wheels' inner faces (x = ±0.69), up into the shell: the wells' inner walls.
+        underbody.cuboid(Vec3::new(-0.66, 0.16, -2.0), Vec3::new(0.66, WHEEL_WELL_TOP + 0.02, 2.0));
+        let body = add_mesh(Mesh { name: "body", primitives: vec![paint, underbody] });
+        nodes.push(Node { name: "body", mesh: body, translation: Vec3::ZERO });
+
+        for (name, corners) in cabin.panes() {
+            let mut pane = Primitive::new(Material::Glass);
+            pane.polygon(&corners, cabin.interior());
+            let mesh = add_mesh(Mesh { name, primitives: vec![pane] });
+            nodes.push(Node { name, mesh, translation: Vec3::ZERO });
+        }
+
+        let mut tyre = Primitive::new(Material::Rubber);
+        tyre.cylinder(WHEEL_RADIUS, WHEEL_WIDTH);
+        let mut rim = Primitive::new(Material::Chrome);
+        rim.cylinder(0.2, WHEEL_WIDTH + 2.0 * STAND_OFF);
+        // One mesh for all four: the wheel is symmetric, so left and right need no mirroring.
+        let wheel = add_mesh(Mesh { name: "wheel", primitives: vec![tyre, rim] });
+        for (name, x, z) in [
+            ("wheel_front_left", -0.8, -1.35),
+            ("wheel_front_right", 0.8, -1.35),
+            ("wheel_rear_left", -0.8, 1.3),
+            ("wheel_rear_right", 0.8, 1.3),
+        ] {
+            nodes.push(Node { name, mesh: wheel, translation: Vec3::new(x, WHEEL_RADIUS, z) });
+        }
+
+        // Small boxes half sunk into the nose and the tail.
+        let lamp = |material: Material, size: Vec3| {
+            let mut lamp = Primitive::new(material);
+            lamp.cuboid(-size / 2.0, size / 2.0);
+            lamp
+        };
+        let headlight = add_mesh(Mesh {
+            name: "headlight",
+            primitives: vec![lamp(Material::Headlight, Vec3::new(0.34, 0.1, 0.04))],
+        });
+        let tail_light = add_mesh(Mesh {
+            name: "tail_light",
+            primitives: vec![lamp(Material::TailLight, Vec3::new(0.3, 0.1, 0.04))],
+        });
+        for (name, mesh, translation) in [
+            ("headlight_left", headlight, Vec3::new(-0.6, 0.6, -BODY_HALF_LENGTH)),
+            ("headlight_right", headlight, Vec3::new(0.6, 0.6, -BODY_HALF_LENGTH)),
+            ("tail_light_left", tail_light, Vec3::new(-0.62, 0.64, BODY_HALF_LENGTH)),
+            ("tail_light_right", tail_light, Vec3::new(0.62, 0.64, BODY_HALF_LENGTH)),
+        ] {
+            nodes.push(Node { name, mesh, translation });
+        }
+        Car { meshes, nodes }
+    }
+
+    fn triangles_drawn(&self) -> usize {
+        let triangles = |mesh: &Mesh| mesh.primitives.iter().map(|p| p.indices.len() / 3).sum::<usize>();
+        self.nodes.iter().map(|node| triangles(&self.meshes[node.mesh])).sum()
+    }
+
+    fn to_glb(&self) -> Vec<u8> {
+        let mut bin = Vec::new();
+        let mut buffer_views = Vec::new();
+        let mut accessors = Vec::new();
+        let mut view = |bytes: Vec<u8>, target: u32| {
+            let offset = bin.len();
+            bin.extend(&bytes);
+            // Every view starts 4-byte aligned, as float accessors require.
+            bin.resize(bin.len().next_multiple_of(4), 0);
+            buffer_views
+                .push(json!({ "buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target }));
+            buffer_views.len() - 1
+        };
+        let mut accessor = |json: Value| {
+            accessors.push(json);
+            accessors.len() - 1
+        };
+
+        let mut meshes = Vec::new();
+        for mesh in &self.meshes {
+            let mut primitives = Vec::new();
+            for primitive in &mesh.primitives {
+                let count = primitive.positions.len();
+                let (min, max) = primitive
+                    .positions
+                    .iter()
+                    .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(min, max), &p| (min.min(p), max.max(p)));
+                let positions =
+                    view(f32_bytes(primitive.positions.iter().flat_map(|p| p.to_array())), TARGET_ARRAY_BUFFER);
+                let normals = view(f32_bytes(primitive.normals.iter().flat_map(|n| n.to_array())), TARGET_ARRAY_BUFFER);
+                let uvs = view(f32_bytes(primitive.uvs.iter().flat_map(|t| t.to_array())), TARGET_ARRAY_BUFFER);
+                let indices =
+                    view(primitive.indices.iter().flat_map(|i| i.to_le_bytes()).collect(), TARGET_ELEMENT_ARRAY_BUFFER);
+                let attributes = json!({
+                    "POSITION": accessor(json!({
+                        "bufferView": positions, "componentType": COMPONENT_FLOAT, "count": count, "type": "VEC3",
+                        "min": min.to_array().map(f64::from), "max": max.to_array().map(f64::from),
+                    })),
+                    "NORMAL": accessor(json!({
+                        "bufferView": normals, "componentType": COMPONENT_FLOAT, "count": count, "type": "VEC3",
+                    })),
+                    "TEXCOORD_0": accessor(json!({
+                        "bufferView": uvs, "componentType": COMPONENT_FLOAT, "count": count, "type": "VEC2",
+                    })),
+                });
+                let indices = accessor(json!({
+                    "bufferView": indices, "componentType": COMPONENT_UNSIGNED_SHORT,
+                    "count": primitive.indices.len(), "type": "SCALAR",
+                }));
+                primitives.push(json!({
+                    "attributes": attributes,
+                    "indices": indices,
+                    "material": primitive.material.index(),
+                    "mode": MODE_TRIANGLES,
+                }));
+            }
+            meshes.push(json!({ "name": mesh.name, "primitives": primitives }));
+        }
+
+        let mut nodes = vec![json!({ "name": "car", "children": (1..=self.nodes.len()).collect::<Vec<_>>() })];
+        for node in &self.nodes {
+            let mut json = json!({ "name": node.name, "mesh": node.mesh });
+            if node.translation != Vec3::ZERO {
+                json["translation"] = json!(node.translation.to_array().map(f64::from));
+            }
+            nodes.push(json);
+        }
+        let document = json!({
+            "asset": { "version": "2.0", "generator": "nvmc xtask car" },
+            "scene": 0,
+            "scenes": [{ "name": "car", "nodes": [0] }],
+            "nodes": nodes,
+            "meshes": meshes,
+            "materials": Material::ALL.map(Material::to_json),
+            "accessors": accessors,
+            "bufferViews": buffer_views,
+            "buffers": [{ "byteLength": bin.len() }],
+        });
+        let mut json = serde_json::to_vec(&document).expect("JSON of plain values");
+        // The JSON chunk is padded with spaces, the binary one (already aligned) with zeros.
+        json.resize(json.len().next_multiple_of(4), b' ');
+
+        let total = 12 + 8 + json.len() + 8 + bin.len();
+        let mut glb = Vec::with_capacity(total);
+        glb.extend(GLB_MAGIC);
+        glb.extend(GLB_VERSION.to_le_bytes());
+        glb.extend(u32::try_from(total).expect("GLB under 4 GiB").to_le_bytes());
+        for (kind, data) in [(CHUNK_JSON, &json), (CHUNK_BIN, &bin)] {
+            glb.extend(u32::try_from(data.len()).expect("chunk under 4 GiB").to_le_bytes());
+            glb.extend(kind);
+            glb.extend(data);
+        }
+        glb
+    }
+}
+
+const BODY_HALF_LENGTH: f32 = 2.1;
+/// The tyres' outer faces (x = ±0.91) stand flush with the sides, the rims 2 cm proud.
+const BODY_HALF_WIDTH: f32 = 0.9;
+/// 4 cm above the tyres' tops, so the wells clear the wheels.
+const WHEEL_WELL_TOP: f32 = 0.70;
+
+/// The greenhouse: a frustum standing on the shell's belt line, its four slopes glazed.
+struct Cabin {
+    /// Corners front-left, front-right, rear-right, rear-left.
+    bottom: [Vec3; 4],
+    top: [Vec3; 4],
+}
+
+impl Cabin {
+    fn interior(&self) -> Vec3 {
+        centroid(&[self.bottom, self.top].concat())
+    }
+
+    /// Each glazed slope shrunk towards its middle, leaving a painted frame, and stood off it.
+    fn panes(&self) -> [(&'static str, Vec<Vec3>); 4] {
+        let [b0, b1, b2, b3] = self.bottom;
+        let [t0, t1, t2, t3] = self.top;
+        let pane = |corners: [Vec3; 4]| {
+            let middle = centroid(&corners);
+            let normal = outward(newell_normal(&corners), middle - self.interior());
+            corners.iter().map(|&c| middle + (c - middle) * 0.8 + normal * STAND_OFF).collect()
+        };
+        [
+            ("windshield", pane([b0, b1, t1, t0])),
+            ("rear_window", pane([b2, b3, t3, t2])),
+            ("side_window_left", pane([b3, b0, t0, t3])),
+            ("side_window_right", pane([b1, b2, t2, t1])),
+        ]
+    }
+}
+
+/// The painted shell: a side profile (hood, belt line, trunk) extruded across the car above the
+/// wheels, three blocks below it that leave a well around each wheel, and the cabin.
+fn body_shell() -> (Primitive, Cabin) {
+    let profile: [(f32, f32); 7] = [
+        (-BODY_HALF_LENGTH, WHEEL_WELL_TOP),
+        (BODY_HALF_LENGTH, WHEEL_WELL_TOP),
+        (BODY_HALF_LENGTH, 0.80),
+        (1.95, 0.90),
+        (-0.80, 0.92),
+        (-2.00, 0.80),
+        (-BODY_HALF_LENGTH, 0.74),
+    ];
+    let side = |x: f32| profile.map(|(z, y)| Vec3::new(x, y, z));
+    let mut paint = Primitive::new(Material::Paint);
+    paint.loft(&side(-BODY_HALF_WIDTH), &side(BODY_HALF_WIDTH), Sides::Flat);
+    // Front bumper, sills between the wells, rear bumper; each reaches 2 cm into the slab above so
+    // no crack opens along the seam.
+    for (front, rear) in [(-BODY_HALF_LENGTH, -1.75), (-0.95, 0.90), (1.70, BODY_HALF_LENGTH)] {
+        paint.cuboid(Vec3::new(-BODY_HALF_WIDTH, 0.40, front), Vec3::new(BODY_HALF_WIDTH, WHEEL_WELL_TOP + 0.02, rear));
+    }
+
+    // Sunk below the belt line (y ≥ 0.90 there), so no gap opens at its foot.
+    let corners = |y: f32, half_width: f32, front: f32, rear: f32| {
+        [
+            Vec3::new(-half_width, y, front),
+            Vec3::new(half_width, y, front),
+            Vec3::new(half_width, y, rear),
+            Vec3::new(-half_width, y, rear),
+        ]
+    };
+    let cabin = Cabin { bottom: corners(0.88, 0.8, -0.7, 1.2), top: corners(1.4, 0.66, -0.05, 0.85) };
+    paint.loft(&cabin.bottom, &cabin.top, Sides::Flat);
+    (paint, cabin)
+}
+
+/// Twice the area times the unit normal of a planar polygon, counter-clockwise seen from its tip.
+fn newell_normal(corners: &[Vec3]) -> Vec3 {
+    (0..corners.len()).map(|i| corners[i].cross(corners[(i + 1) % corners.len()])).sum()
+}
+
+/// The unit normal along `direction`'s side of the plane.
+fn outward(normal: Vec3, direction: Vec3) -> Vec3 {
+    let unit = normal.normalize();
+    if unit.dot(direction) < 0.0 { -unit } else { unit }
+}
+
+fn f32_bytes(values: impl Iterator<Item = f32>) -> Vec<u8> {
+    values.flat_map(f32::to_le_bytes).collect()
+}
+
+fn centroid(points: &[Vec3]) -> Vec3 {
+    points.iter().sum::<Vec3>() / points.len() as f32
+}
+
+/// Metres on the axis plane the surface faces most, so a tiling texture keeps one scale everywhere.
+fn box_mapped_uv(position: Vec3, normal: Vec3) -> Vec2 {
+    let n = normal.abs();
+    if n.x >= n.y && n.x >= n.z {
+        Vec2::new(position.z, -position.y)
+    } else if n.y >= n.z {
+        Vec2::new(position.x, position.z)
+    } else {
+        Vec2::new(position.x, -position.y)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn generator_is_deterministic() {
+        assert!(Car::build().to_glb() == Car::build().to_glb(), "two runs of the car generator differ");
+    }
+
+    #[test]
+    fn checked_in_asset_matches_generator() {
+        let path = asset_path();
+        let on_disk = std::fs::read(&path)
+            .unwrap_or_else(|e| panic!("{}: {e}; run `cargo xtask car` to generate it", path.display()));
+        assert!(
+            on_disk == Car::build().to_glb(),
+            "{} differs from its generator; run `cargo xtask car` and commit the result",
+            path.display()
+        );
+    }
+
+    #[test]
+    fn triangles_face_outward_along_their_normals() {
+        for mesh in &Car::build().meshes {
+            for primitive in &mesh.primitives {
+                for triangle in primitive.indices.chunks(3) {
+                    let [a, b, c] = [0, 1, 2].map(|k| primitive.positions[usize::from(triangle[k])]);
+                    let winding = (b - a).cross(c - a);
+                    for &k in triangle {
+                        let normal = primitive.normals[usize::from(k)];
+                        assert!((normal.length() - 1.0).abs() < 1e-5, "{}: normal not unit", mesh.name);
+                        assert!(winding.dot(normal) > 0.0, "{}: a triangle winds against its normals", mesh.name);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn car_fits_the_book_car_slot() {
+        let car = Car::build();
+        let (min, max) = car.nodes.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(min, max), node| {
+            let positions = car.meshes[node.mesh].primitives.iter().flat_map(|p| &p.positions);
+            positions.fold((min, max), |(min, max), &p| (min.min(p + node.translation), max.max(p + node.translation)))
+        });
+        assert_eq!(min.y, 0.0, "the wheels stand on the ground");
+        let size = max - min;
+        assert!((4.1..4.3).contains(&size.z) && (1.75..1.9).contains(&size.x) && (1.35..1.45).contains(&size.y));
+        assert!(car.triangles_drawn() < 3000);
+    }
+}
