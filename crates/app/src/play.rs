@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use nvmc_core::offscreen;
 use nvmc_core::race_view;
-use nvmc_core::{Gpu, RenderSettings, Renderer};
+use nvmc_core::{DepthPrecision, Gpu, RenderSettings, Renderer};
 use nvmc_scene::Race;
 use nvmc_scene::camera::{CameraKind, Cameras, Key, ObserverMode};
 use nvmc_scene::sim::{self, Car};
@@ -308,7 +308,20 @@ impl App {
             if ui.checkbox(&mut trackball, "observer trackball (T)").changed() {
                 self.cameras.observer.set_mode(if trackball { ObserverMode::Trackball } else { ObserverMode::Fly });
             }
-            ui.checkbox(&mut self.settings.edges, "edges");
+            // The quality knobs of `nvmc render`, live: the frame-time graph shows what each costs.
+            ui.separator();
+            ui.checkbox(&mut self.settings.edges, "edges (book §2.5.3)");
+            ui.horizontal(|ui| {
+                ui.label("MSAA");
+                ui.radio_value(&mut self.settings.msaa, 1, "1");
+                ui.radio_value(&mut self.settings.msaa, 4, "4");
+            });
+            ui.horizontal(|ui| {
+                ui.label("depth");
+                ui.radio_value(&mut self.settings.depth, DepthPrecision::Fixed24, "24-bit");
+                ui.radio_value(&mut self.settings.depth, DepthPrecision::Float32, "f32");
+                ui.checkbox(&mut self.settings.reversed_z, "reversed-Z");
+            });
             ui.label(format!(
                 "{} draws, {} triangles",
                 plan.passes.iter().map(|p| p.draws.len()).sum::<usize>(),
