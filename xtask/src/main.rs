@@ -157,20 +157,20 @@ fn bench() -> Result<(), String> {
         };
         let shot = Shot::new(renderer, race, case.camera, TIME, &settings);
         let floor_plan = FramePlan::depth_only(&renderer.scene(), case.camera, &settings, renderer.capabilities());
-        let mut run = |plan: &FramePlan| -> Result<Vec<f64>, String> {
-            let output = plan.targets.color.map(|_| target.view());
-            let mut times = Vec::with_capacity(FRAMES);
-            for frame in 0..WARM_UP_FRAMES + FRAMES {
-                let ms = timer.time_frame(&gpu, renderer, plan, &shot.frame, output).map_err(|e| e.to_string())?;
-                if frame >= WARM_UP_FRAMES {
-                    times.push(ms);
-                }
+        // Floor and frame alternate frame by frame, so drifting machine load (large on a shared
+        // 2-core VM) hits both alike and their ratio stays meaningful.
+        let (mut floor, mut frames) = (Vec::with_capacity(FRAMES), Vec::with_capacity(FRAMES));
+        for frame in 0..WARM_UP_FRAMES + FRAMES {
+            let floor_ms =
+                timer.time_frame(&gpu, renderer, &floor_plan, &shot.frame, None).map_err(|e| e.to_string())?;
+            let frame_ms = timer
+                .time_frame(&gpu, renderer, &shot.plan, &shot.frame, Some(target.view()))
+                .map_err(|e| e.to_string())?;
+            if frame >= WARM_UP_FRAMES {
+                floor.push(floor_ms);
+                frames.push(frame_ms);
             }
-            Ok(times)
-        };
-        // Floor and frame alternate per case so drifting machine load hits both alike.
-        let floor = run(&floor_plan)?;
-        let frames = run(&shot.plan)?;
+        }
         results.push(Measured {
             case,
             median: percentile(&frames, 0.5),
