@@ -88,14 +88,29 @@ fn sample_json(buffer_uri: Option<&str>) -> Value {
     })
 }
 
-/// A fresh, empty folder for one test.
-fn test_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("nvmc-model-tests-{}", std::process::id())).join(name);
+/// A fresh, empty folder for one test, removed when the test ends.
+struct TestDir(PathBuf);
+
+impl std::ops::Deref for TestDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TestDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn test_dir(name: &str) -> TestDir {
+    let dir = std::env::temp_dir().join(format!("nvmc-model-test-{}-{name}", std::process::id()));
     if dir.exists() {
         std::fs::remove_dir_all(&dir).expect("clear the test folder");
     }
     std::fs::create_dir_all(&dir).expect("create the test folder");
-    dir
+    TestDir(dir)
 }
 
 fn write(path: &Path, bytes: &[u8]) {
