@@ -319,7 +319,8 @@ fn expect_gltf_error(name: &str, change: impl FnOnce(&mut Value, &mut Vec<u8>), 
 }
 
 fn expect_glb_error(name: &str, glb: &[u8], field: &str) -> ModelError {
-    let path = test_dir(name).join("model.glb");
+    let dir = test_dir(name);
+    let path = dir.join("model.glb");
     write(&path, glb);
     expect_error(&path, field)
 }
