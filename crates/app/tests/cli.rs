@@ -237,3 +237,31 @@ fn bad_race_files_are_rejected_naming_the_file() {
     let cut = |scratch: &Scratch| vec!["--race".into(), path_arg(&scratch.write("cut.ron", &truncated))];
     assert_render_rejected("race-truncated", cut, &["cut.ron"]);
 }
+
+#[test]
+fn every_car_renders() {
+    render_ok("car-box", &["--car", "box"]);
+    render_ok("car-default", &["--car", "default"]);
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/car.glb");
+    render_ok("car-file", &["--car", model]);
+}
+
+#[test]
+fn bad_car_models_are_rejected_naming_the_file() {
+    let missing = |scratch: &Scratch| vec!["--car".into(), path_arg(&scratch.join("absent.glb"))];
+    assert_render_rejected("car-missing", missing, &["absent.glb"]);
+
+    let model = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/car.glb")).expect("our car");
+    let truncated = move |scratch: &Scratch| {
+        let path = scratch.join("cut.glb");
+        std::fs::write(&path, &model[..model.len() / 2]).unwrap();
+        vec!["--car".into(), path_arg(&path)]
+    };
+    assert_render_rejected("car-truncated", truncated, &["cut.glb"]);
+
+    let escaping = |scratch: &Scratch| {
+        let gltf = r#"{"asset":{"version":"2.0"},"buffers":[{"uri":"../outside.bin","byteLength":4}]}"#;
+        vec!["--car".into(), path_arg(&scratch.write("escape.gltf", gltf))]
+    };
+    assert_render_rejected("car-escape", escaping, &["escape.gltf", "buffers[0]"]);
+}
