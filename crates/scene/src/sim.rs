@@ -141,8 +141,8 @@ impl Car {
     }
 }
 
-/// The fixed scripted driver behind `nvmc render --time`: it holds the accelerator and steers
-/// towards a point of the track's centreline a few metres ahead. Its only inputs are the race and
+/// The fixed scripted driver behind `nvmc render --time`: it drives along the track's
+/// centreline, aiming a few metres ahead and slowing for sharp corners. Its only inputs are the race and
 /// the car state, so a given race and time always give the same picture.
 ///
 /// It is built once per race: the centreline sits in a grid over the ground, so that each step
@@ -162,18 +162,61 @@ impl ScriptedDriver {
         ScriptedDriver { grid: CentreGrid::new(&centre), centre, dead_band: race.car.steer_rate * STEP }
     }
 
-    /// What the driver does in `state`.
+    /// What the driver does in `state`: steer for the centreline point a fixed distance ahead
+    /// of the car's place on it (so coarse tracks, like the book's four-point square, are
+    /// followed as well as dense ones), and ease off or brake when that point lies far to a side.
     pub fn controls(&self, state: &PhysicsDynamic) -> Controls {
-        const LOOK_AHEAD: usize = 2;
-        let nearest = self.nearest_centre_index(state.position);
-        let target = self.centre[(nearest + LOOK_AHEAD) % self.centre.len()];
+        /// How far ahead along the centreline the driver aims.
+        const LOOK_AHEAD: f32 = 8.0;
+        /// Off the throttle above this angle to the aim point, and braking above the second,
+        /// unless already slower than `CORNER_SPEED` (m/s): the steering's 5 rad/s then turns the
+        /// car on a radius below 2 m, tight enough for the book's square corners.
+        const EASE_OFF: f32 = 35f32.to_radians();
+        const BRAKE: f32 = 60f32.to_radians();
+        const CORNER_SPEED: f32 = 8.0;
+        let target = self.point_ahead(state.position, LOOK_AHEAD);
         let to_target = target - state.position;
         let forward = state.forward();
         // Positive when the target is to the left (counter-clockwise seen from above).
         let side = forward.cross(to_target).y;
         let angle = side.atan2(forward.dot(to_target));
+        let speed = state.speed();
         let dead_band = self.dead_band;
-        Controls { accelerate: true, brake: false, steer_left: angle > dead_band, steer_right: angle < -dead_band }
+        Controls {
+            accelerate: angle.abs() < EASE_OFF || speed < CORNER_SPEED,
+            brake: angle.abs() > BRAKE && speed > CORNER_SPEED,
+            steer_left: angle > dead_band,
+            steer_right: angle < -dead_band,
+        }
+    }
+
+    /// The centreline point `distance` metres ahead (in index order) of `position`'s projection
+    /// on the centreline near it.
+    fn point_ahead(&self, position: Vec3, distance: f32) -> Vec3 {
+        let n = self.centre.len();
+        let nearest = self.nearest_centre_index(position);
+        // The projection on whichever of the two segments meeting at the nearest point is closer.
+        let project = |start: usize| {
+            let (a, b) = (self.centre[start], self.centre[(start + 1) % n]);
+            let t = ((position - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+            (start, t, position.distance_squared(a.lerp(b, t)))
+        };
+        let (before, after) = (project((nearest + n - 1) % n), project(nearest));
+        let (mut segment, mut t, _) = if before.2 < after.2 { before } else { after };
+        let mut remaining = distance;
+        // Validation rejects repeated curb points, so every segment has a length; one lap at most.
+        for _ in 0..n {
+            let (a, b) = (self.centre[segment], self.centre[(segment + 1) % n]);
+            let length = a.distance(b);
+            let left_on_segment = (1.0 - t) * length;
+            if remaining <= left_on_segment {
+                return a.lerp(b, t + remaining / length);
+            }
+            remaining -= left_on_segment;
+            segment = (segment + 1) % n;
+            t = 0.0;
+        }
+        self.centre[segment]
     }
 
     /// The index of the centreline point nearest to `position` (in 3D), the lowest of equally

@@ -342,16 +342,20 @@ fn scripted_driver_stays_on_the_default_road_and_laps() {
     assert!(laps >= 1.0, "completed only {laps:.2} laps in 60 s");
 }
 
+/// Every book race: the chapter-2 and chapter-4 circuits and the four-point square of
+/// `nvmc-config.js`, whose 5 m road turns through right angles.
 #[test]
-fn scripted_driver_stays_on_the_chapter4_road_and_laps() {
+fn scripted_driver_stays_on_every_book_road_and_laps() {
     let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/nvmc-book");
     if !folder.is_dir() {
-        println!("note: {} is absent; skipping the chapter-4 drive", folder.display());
+        println!("note: {} is absent; skipping the book's races", folder.display());
         return;
     }
-    let race = load_race(&folder.join("race-chapter4.js")).unwrap_or_else(|e| panic!("{e}"));
-    let laps = laps_of_scripted_driving(&race);
-    assert!(laps >= 1.0, "completed only {laps:.2} laps in 60 s");
+    for file in ["race-chapter2.js", "race-chapter4.js", "nvmc-config.js"] {
+        let race = load_race(&folder.join(file)).unwrap_or_else(|e| panic!("{e}"));
+        let laps = laps_of_scripted_driving(&race);
+        assert!(laps >= 1.0, "{file}: completed only {laps:.2} laps in 60 s");
+    }
 }
 
 fn chapter4_race() -> Option<Race> {
@@ -414,32 +418,13 @@ fn scripted_driver_finds_the_nearest_centre_point_a_full_scan_finds() {
     }
 }
 
-/// The scripted driver as it was before it kept a grid: a full scan every step.
-fn scan_driver_controls(race: &Race, state: &PhysicsDynamic) -> Controls {
-    let centre = centreline_3d(&race.track);
-    let target = centre[(nearest_by_scan(&centre, state.position) + 2) % centre.len()];
-    let to_target = target - state.position;
-    let forward = state.forward();
-    let angle = forward.cross(to_target).y.atan2(forward.dot(to_target));
-    let dead_band = race.car.steer_rate * STEP;
-    Controls { accelerate: true, brake: false, steer_left: angle > dead_band, steer_right: angle < -dead_band }
-}
-
 #[test]
-fn simulate_scripted_gives_the_states_of_a_full_scan_driver() {
-    let mut races = vec![default_race()];
-    races.extend(chapter4_race());
-    for race in &races {
-        let mut car = Car::on_start(race);
-        let mut step = 0;
-        // The golden images are taken at 1, 3 and 4 s; 60 s covers more than a lap.
-        for seconds in [1.0, 3.0, 4.0, 60.0] {
-            while step < steps_for(seconds) {
-                car.step(scan_driver_controls(race, &car.state));
-                step += 1;
-            }
-            let simulated = simulate_scripted(race, seconds);
-            assert_eq!(state_bits(&simulated.state), state_bits(&car.state), "{} at {seconds} s", race.name);
-        }
+fn simulate_scripted_steps_the_scripted_driver_from_the_start() {
+    let race = default_race();
+    let driver = ScriptedDriver::new(&race);
+    let mut car = Car::on_start(&race);
+    for _ in 0..steps_for(3.0) {
+        car.step(driver.controls(&car.state));
     }
+    assert_eq!(state_bits(&simulate_scripted(&race, 3.0).state), state_bits(&car.state));
 }
