@@ -12,7 +12,7 @@ use nvmc_core::race_view;
 use nvmc_core::{DepthPrecision, Gpu, RenderSettings, Renderer};
 use nvmc_scene::Race;
 use nvmc_scene::camera::{CameraKind, Cameras, Key, ObserverMode};
-use nvmc_scene::sim::{self, Car};
+use nvmc_scene::sim::{self, Car, StepClock};
 use nvmc_scene::world::Drawable;
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, WindowEvent};
@@ -25,8 +25,6 @@ use crate::cli::PlayArgs;
 
 /// Frame times kept for the graph.
 const FRAME_HISTORY: usize = 240;
-/// At most this many simulation steps per frame, so a stall does not snowball.
-const MAX_STEPS_PER_FRAME: u32 = 10;
 const LOG_LINES: usize = 50;
 
 pub fn run(args: &PlayArgs) -> Result<(), Failure> {
@@ -63,8 +61,7 @@ struct App {
     windowed: Option<Windowed>,
     frames_drawn: u64,
     sim_time: f64,
-    /// Wall time the simulation owes steps for; it runs behind it by less than one step.
-    wall_time: f64,
+    clock: StepClock,
     last_frame: Option<Instant>,
     frame_ms: VecDeque<f32>,
     log: VecDeque<String>,
@@ -85,7 +82,7 @@ impl App {
             windowed: None,
             frames_drawn: 0,
             sim_time: 0.0,
-            wall_time: 0.0,
+            clock: StepClock::default(),
             last_frame: None,
             frame_ms: VecDeque::with_capacity(FRAME_HISTORY),
             log: VecDeque::new(),
@@ -167,17 +164,7 @@ impl App {
         if elapsed > 0.0 {
             self.frame_ms.push_back(elapsed * 1000.0);
         }
-        let steps = if self.args.frames.is_some() {
-            1
-        } else {
-            self.wall_time += elapsed as f64;
-            let due = ((self.wall_time - self.sim_time) / sim::STEP as f64).floor() as u32;
-            if due > MAX_STEPS_PER_FRAME {
-                // After a stall, drop the backlog instead of racing to catch up.
-                self.wall_time = self.sim_time + (MAX_STEPS_PER_FRAME as f64) * sim::STEP as f64;
-            }
-            due.min(MAX_STEPS_PER_FRAME)
-        };
+        let steps = if self.args.frames.is_some() { 1 } else { self.clock.advance(elapsed as f64) };
         for _ in 0..steps {
             self.car.step(self.cameras.car_controls());
             self.sim_time += sim::STEP as f64;

@@ -141,6 +141,35 @@ impl Car {
     }
 }
 
+/// Turns wall-clock frame times into whole fixed steps for an interactive client, carrying the
+/// remainder from frame to frame so the race runs at real speed at any frame rate.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepClock {
+    /// Seconds of wall time not yet simulated, always less than one step after `advance`.
+    owed: f64,
+}
+
+impl StepClock {
+    /// At most this many steps per frame: after a stall the backlog is dropped rather than
+    /// simulated in a burst.
+    pub const MAX_STEPS_PER_FRAME: u32 = 10;
+
+    /// How many steps to run for a frame that took `elapsed` seconds.
+    pub fn advance(&mut self, elapsed: f64) -> u32 {
+        // A frame of exactly one step must give one step, whatever the rounding of 1/60.
+        const SLACK: f64 = 1e-9;
+        self.owed += elapsed.max(0.0);
+        let step = STEP as f64;
+        let due = ((self.owed + SLACK) / step).floor();
+        if due > Self::MAX_STEPS_PER_FRAME as f64 {
+            self.owed = 0.0;
+            return Self::MAX_STEPS_PER_FRAME;
+        }
+        self.owed = (self.owed - due * step).max(0.0);
+        due as u32
+    }
+}
+
 /// The fixed scripted driver behind `nvmc render --time`: it drives along the track's
 /// centreline, aiming a few metres ahead and slowing for sharp corners. Its only inputs are the race and
 /// the car state, so a given race and time always give the same picture.

@@ -428,3 +428,25 @@ fn simulate_scripted_steps_the_scripted_driver_from_the_start() {
     }
     assert_eq!(state_bits(&simulate_scripted(&race, 3.0).state), state_bits(&car.state));
 }
+
+#[test]
+fn the_step_clock_runs_the_race_at_wall_speed_at_any_frame_rate() {
+    let steps = |frame_seconds: f64, frames: usize| {
+        let mut clock = nvmc_scene::sim::StepClock::default();
+        (0..frames).map(|_| clock.advance(frame_seconds)).collect::<Vec<u32>>()
+    };
+    // 60 Hz frames: one step each, in spite of 1/60 not being exact in binary.
+    assert!(steps(1.0 / 60.0, 600).iter().all(|&n| n == 1));
+    // 144 Hz: most frames step nothing, yet 10 s of frames make 10 s of race.
+    let fast = steps(1.0 / 144.0, 1440);
+    assert!(fast.contains(&0));
+    assert!((fast.iter().sum::<u32>() as i64 - 600).abs() <= 1, "{}", fast.iter().sum::<u32>());
+    // 25 Hz: the remainder carries, 2 or 3 steps a frame, 60 per second.
+    let slow = steps(1.0 / 25.0, 250);
+    assert!(slow.iter().all(|&n| n == 2 || n == 3));
+    assert!((slow.iter().sum::<u32>() as i64 - 600).abs() <= 1);
+    // A 2 s stall runs at most the cap and forgets the rest.
+    let mut clock = nvmc_scene::sim::StepClock::default();
+    assert_eq!(clock.advance(2.0), nvmc_scene::sim::StepClock::MAX_STEPS_PER_FRAME);
+    assert_eq!(clock.advance(1.0 / 60.0), 1);
+}
