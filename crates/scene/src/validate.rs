@@ -245,14 +245,7 @@ impl Checker<'_> {
         self.position(race.bbox.min, || "bbox.min".into())?;
         self.position(race.bbox.max, || "bbox.max".into())?;
         let car = &race.car;
-        for (name, value) in [
-            ("mass", car.mass),
-            ("forward_force", car.forward_force),
-            ("backward_force", car.backward_force),
-            ("braking_friction", car.braking_friction),
-            ("linear_friction", car.linear_friction),
-            ("steer_rate", car.steer_rate),
-        ] {
+        for (name, value) in car_constants(car) {
             self.finite(value, || format!("car.{name}"))?;
         }
         Ok(())
@@ -436,13 +429,8 @@ impl Checker<'_> {
         if car.mass < MIN_CAR_MASS {
             return self.fail("car.mass", format!("is {} kg; a car must weigh at least {MIN_CAR_MASS} kg", car.mass));
         }
-        for (name, value) in [
-            ("forward_force", car.forward_force),
-            ("backward_force", car.backward_force),
-            ("braking_friction", car.braking_friction),
-            ("linear_friction", car.linear_friction),
-            ("steer_rate", car.steer_rate),
-        ] {
+        // Mass is checked above; the rest are forces, frictions and a rate.
+        for (name, value) in car_constants(car).into_iter().skip(1) {
             let field = format!("car.{name}");
             self.non_negative(value, &field)?;
             if value > MAX_CAR_CONSTANT {
@@ -518,4 +506,16 @@ impl Checker<'_> {
         let grounded = Vec3::new(observer.x, observer.y.min(bbox.max.y), observer.z);
         inside(grounded, &|| "observer_position".into())
     }
+}
+
+/// The car's constants by field name, mass first.
+fn car_constants(car: &crate::sim::PhysicsStatic) -> [(&'static str, f32); 6] {
+    [
+        ("mass", car.mass),
+        ("forward_force", car.forward_force),
+        ("backward_force", car.backward_force),
+        ("braking_friction", car.braking_friction),
+        ("linear_friction", car.linear_friction),
+        ("steer_rate", car.steer_rate),
+    ]
 }
