@@ -20,10 +20,14 @@ pub fn pipeline(
     let module = shaders::FLAT.module(device);
     // Edges lie exactly on their triangles, so they pass on equal depth; nothing drawn after them
     // needs their depth, so they do not write it.
-    let (masked, topology, fragment, bias, edge) = match id {
-        PipelineId::Fill { masked } => (masked, wgpu::PrimitiveTopology::TriangleList, Some("fs_fill"), true, false),
-        PipelineId::Edges { masked } => (masked, wgpu::PrimitiveTopology::LineList, Some("fs_edge"), false, true),
-        PipelineId::DepthOnly => (false, wgpu::PrimitiveTopology::TriangleList, None, false, false),
+    let (masked, topology, vertex, fragment, bias, edge) = match id {
+        PipelineId::Fill { masked } => {
+            (masked, wgpu::PrimitiveTopology::TriangleList, "vs_fill", Some("fs_fill"), true, false)
+        }
+        PipelineId::Edges { masked } => {
+            (masked, wgpu::PrimitiveTopology::LineList, "vs_position", Some("fs_edge"), false, true)
+        }
+        PipelineId::DepthOnly => (false, wgpu::PrimitiveTopology::TriangleList, "vs_position", None, false, false),
         other => unreachable!("{other:?} is not a flat-pass pipeline"),
     };
     // book §2.5.3: polygon offset (factor 1, units 1) pushes the fill behind its own edges;
@@ -45,7 +49,7 @@ pub fn pipeline(
         layout: Some(layout),
         vertex: wgpu::VertexState {
             module: &module,
-            entry_point: Some("vs_main"),
+            entry_point: Some(vertex),
             compilation_options: Default::default(),
             buffers: &[Some(wgpu::VertexBufferLayout {
                 array_stride: VERTEX_STRIDE,

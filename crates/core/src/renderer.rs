@@ -20,9 +20,6 @@ use crate::plan::{Capabilities, Draw, FramePlan, MeshSummary, PipelineId, Placem
 use crate::settings::RenderSettings;
 use nvmc_scene::camera::CameraKind;
 
-/// Line colour of the book's wireframe overlay.
-const EDGE_COLOR: [f32; 4] = [0.0, 0.0, 0.0, 1.0];
-
 /// Uniform slots are addressed with dynamic offsets, which must be 256-byte aligned.
 const OBJECT_SLOT: u64 = 256;
 
@@ -37,7 +34,6 @@ struct FrameUniforms {
 struct ObjectUniforms {
     model: [[f32; 4]; 4],
     fill_color: [f32; 4],
-    edge_color: [f32; 4],
 }
 
 struct GpuMesh {
@@ -274,8 +270,7 @@ impl Renderer {
                 Placement::World => Mat4::IDENTITY,
                 Placement::Car => frame.car_frame,
             };
-            let object =
-                ObjectUniforms { model: model.to_cols_array_2d(), fill_color: mesh.color, edge_color: EDGE_COLOR };
+            let object = ObjectUniforms { model: model.to_cols_array_2d(), fill_color: mesh.color };
             let start = index * OBJECT_SLOT as usize;
             slots[start..start + std::mem::size_of::<ObjectUniforms>()].copy_from_slice(bytemuck::bytes_of(&object));
         }

@@ -11,7 +11,7 @@ pub struct ShaderSource {
 pub const FLAT: ShaderSource = ShaderSource {
     name: "flat.wgsl",
     source: include_str!("../../../shaders/flat.wgsl"),
-    vertex_entries: &["vs_main"],
+    vertex_entries: &["vs_fill", "vs_position"],
     fragment_entries: &["fs_fill", "fs_edge"],
 };
 
