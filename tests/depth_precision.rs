@@ -54,7 +54,7 @@ impl Walls {
         reversed_z: bool,
         gap: f32,
     ) -> bool {
-        let settings = RenderSettings { width: 4, height: 4, msaa: 1, depth, reversed_z, edges: false };
+        let settings = RenderSettings { width: 4, height: 4, msaa: 1, depth, reversed_z, edges: false, lighting: None };
         let plan = self.renderer.plan(CameraKind::Chase, &settings, nvmc_core::offscreen::FORMAT);
         assert!(
             matches!(plan.passes[0].draws[..], [Draw::Mesh { mesh: 1, .. }, Draw::Mesh { mesh: 0, .. }]),
@@ -66,6 +66,7 @@ impl Walls {
         let frame = FrameState {
             view_proj: projection.matrix(1.0, reversed_z),
             car_frame: Mat4::from_translation(Vec3::new(0.0, 0.0, far_wall)),
+            camera_position: Vec3::ZERO,
         };
         let image = target.render(gpu, &mut self.renderer, &plan, &frame).expect("render");
         let centre = &image.rgba[(2 * 4 + 2) * 4..][..4];

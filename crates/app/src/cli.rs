@@ -2,17 +2,25 @@
 
 use std::path::PathBuf;
 
-use nvmc_core::{DepthPrecision, RenderSettings};
+use nvmc_core::settings::EXPOSURE_RANGE;
+use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
 use nvmc_scene::camera::CameraKind;
+use nvmc_scene::lights::TimeOfDay;
+use nvmc_scene::material::ShadingModel;
 use nvmc_scene::world::CarChoice;
 
 pub const USAGE: &str = "usage:
   nvmc render [--race FILE] [--car box|default|FILE] [--camera top|chase|photographer|observer|driver]
               [--time SECONDS] [--size WxH] [--msaa 1|4] [--depth 24|32f] [--reversed-z on|off]
               [--edges on|off] [--out FILE.png] [--explain]
+              [--shading flat|gouraud|phong|blinn-phong|cook-torrance|ggx|oren-nayar|minnaert]
+              [--time-of-day HH:MM] [--headlights on|off] [--area-lights book|exact]
+              [--tonemap clamp|reinhard|aces] [--exposure X]
   nvmc play   [--race FILE] [--car box|default|FILE] [--msaa 1|4] [--frames N --screenshot FILE.png]
 
 race files: ours (.ron, .json) or the book's (.js); without --race the built-in default race
+lighting (book chapter 6): any of --shading, --time-of-day, --headlights, --area-lights, --tonemap
+and --exposure lights the frame in linear HDR; without them it has the chapters 2-5 flat look
 cars: the book's chapter-4 box, our glTF car (the default), or a .glb/.gltf file";
 
 /// A bad command line: the message names the flag and what was wrong.
@@ -119,10 +127,53 @@ fn parse_render(args: &[String]) -> Result<RenderArgs, UsageError> {
                 out.out = path;
             }
             "--explain" => out.explain = true,
+            "--shading" | "--time-of-day" | "--headlights" | "--area-lights" | "--tonemap" | "--exposure" => {
+                let value = flags.value(flag)?;
+                parse_lighting(flag, value, out.settings.lighting.get_or_insert_with(Lighting::default))?
+            }
             other => return Err(UsageError(format!("unknown flag '{other}' for render"))),
         }
     }
     Ok(out)
+}
+
+/// One lighting flag (book chapter 6) into `lighting`.
+fn parse_lighting(flag: &str, value: &str, lighting: &mut Lighting) -> Result<(), UsageError> {
+    match flag {
+        "--shading" => {
+            lighting.model = ShadingModel::parse(value).ok_or_else(|| {
+                let names: Vec<&str> = ShadingModel::ALL.iter().map(|m| m.name()).collect();
+                UsageError(format!("--shading: expected one of {}, got '{value}'", names.join(", ")))
+            })?
+        }
+        "--time-of-day" => {
+            lighting.lights.time_of_day =
+                TimeOfDay::parse(value).map_err(|e| UsageError(format!("--time-of-day: {e}")))?
+        }
+        "--headlights" => lighting.lights.headlights = parse_switch(flag, value)?,
+        "--area-lights" => {
+            lighting.area = match value {
+                "book" => AreaMode::Book,
+                "exact" => AreaMode::Exact,
+                other => return Err(UsageError(format!("--area-lights: expected book or exact, got '{other}'"))),
+            }
+        }
+        "--tonemap" => {
+            lighting.tone_mapper = ToneMapper::parse(value)
+                .ok_or_else(|| UsageError(format!("--tonemap: expected clamp, reinhard or aces, got '{value}'")))?
+        }
+        "--exposure" => {
+            lighting.exposure = value.parse::<f32>().ok().filter(|e| EXPOSURE_RANGE.contains(e)).ok_or_else(|| {
+                UsageError(format!(
+                    "--exposure: expected a number from {} to {}, got '{value}'",
+                    EXPOSURE_RANGE.start(),
+                    EXPOSURE_RANGE.end()
+                ))
+            })?
+        }
+        other => unreachable!("{other} is not a lighting flag"),
+    }
+    Ok(())
 }
 
 fn parse_play(args: &[String]) -> Result<PlayArgs, UsageError> {

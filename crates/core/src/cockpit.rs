@@ -55,22 +55,27 @@ pub fn pipeline(device: &wgpu::Device, id: PipelineId, targets: &TargetPlan) -> 
         bind_group_layouts: &[],
         immediate_size: 0,
     });
-    let (stencil, blend) = match id {
-        PipelineId::CockpitMask => {
-            // The depth buffer is clear, so every cabin fragment passes and writes 1.
-            let face = wgpu::StencilFaceState {
-                compare: wgpu::CompareFunction::Always,
-                fail_op: wgpu::StencilOperation::Replace,
-                depth_fail_op: wgpu::StencilOperation::Replace,
-                pass_op: wgpu::StencilOperation::Replace,
-            };
-            (wgpu::StencilState { front: face, back: face, read_mask: 0xff, write_mask: 0xff }, None)
+    // The depth buffer is clear, so every cabin fragment passes and writes 1.
+    let write_cabin = {
+        let face = wgpu::StencilFaceState {
+            compare: wgpu::CompareFunction::Always,
+            fail_op: wgpu::StencilOperation::Replace,
+            depth_fail_op: wgpu::StencilOperation::Replace,
+            pass_op: wgpu::StencilOperation::Replace,
+        };
+        wgpu::StencilState { front: face, back: face, read_mask: 0xff, write_mask: 0xff }
+    };
+    let (stencil, blend, write_mask) = match id {
+        PipelineId::CockpitMask => (write_cabin, None, wgpu::ColorWrites::ALL),
+        // A lit frame's cabin colour is a display value: it is drawn after tone mapping.
+        PipelineId::CabinStencil => (write_cabin, None, wgpu::ColorWrites::empty()),
+        PipelineId::CabinOverlay => (wgpu::StencilState::default(), None, wgpu::ColorWrites::ALL),
+        PipelineId::Windshield => {
+            (wgpu::StencilState::default(), Some(wgpu::BlendState::ALPHA_BLENDING), wgpu::ColorWrites::ALL)
         }
-        PipelineId::Windshield => (wgpu::StencilState::default(), Some(wgpu::BlendState::ALPHA_BLENDING)),
         other => unreachable!("{other:?} is not a cockpit pipeline"),
     };
-    let color_targets =
-        [targets.color.map(|format| wgpu::ColorTargetState { format, blend, write_mask: wgpu::ColorWrites::ALL })];
+    let color_targets = [targets.color.map(|format| wgpu::ColorTargetState { format, blend, write_mask })];
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(&format!("{id:?}")),
         layout: Some(&layout),
@@ -85,8 +90,8 @@ pub fn pipeline(device: &wgpu::Device, id: PipelineId, targets: &TargetPlan) -> 
             })],
         },
         primitive: wgpu::PrimitiveState::default(),
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: targets.depth,
+        depth_stencil: targets.depth.map(|format| wgpu::DepthStencilState {
+            format,
             depth_write_enabled: Some(false),
             depth_compare: Some(wgpu::CompareFunction::Always),
             stencil,

@@ -63,8 +63,8 @@ pub fn pipeline(
             cull_mode: Some(wgpu::Face::Back),
             ..Default::default()
         },
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: targets.depth,
+        depth_stencil: targets.depth.map(|format| wgpu::DepthStencilState {
+            format,
             depth_write_enabled: Some(!edge),
             depth_compare: Some(depth_compare(targets.reversed_z, edge)),
             stencil,

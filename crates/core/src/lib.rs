@@ -4,6 +4,7 @@
 pub mod cockpit;
 pub mod flat;
 pub mod gpu;
+pub mod lit;
 pub mod offscreen;
 pub mod plan;
 pub mod race_view;
@@ -11,8 +12,9 @@ pub mod renderer;
 pub mod settings;
 pub mod shaders;
 pub mod timing;
+pub mod tonemap;
 
 pub use gpu::{Gpu, GpuError};
 pub use plan::FramePlan;
 pub use renderer::{FrameState, Renderer};
-pub use settings::{DepthPrecision, RenderSettings};
+pub use settings::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};

@@ -1,12 +1,18 @@
-//! The frame plan: which targets, pipelines and draws a frame needs, derived from the scene, the
-//! camera and the settings before anything executes. The renderer creates only what a plan names.
+//! The frame plan: which passes, targets, pipelines and draws a frame needs, derived from the
+//! scene, the camera, the lights and the settings before anything executes. The renderer creates
+//! only what a plan names.
 
 use std::fmt;
 
+use glam::{Mat4, Vec3};
 use nvmc_scene::camera::CameraKind;
+use nvmc_scene::lights::{LightKinds, LightList, SceneLights};
+use nvmc_scene::material::ShadingModel;
+use nvmc_scene::race::Aabb;
 use nvmc_scene::world::Part;
 
-use crate::settings::{DepthPrecision, RenderSettings};
+use crate::lit::LitVariant;
+use crate::settings::{DepthPrecision, Lighting, RenderSettings, ToneMapper};
 
 /// A render pipeline the renderer may need. Each maps to one WGSL entry-point pair.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -16,12 +22,20 @@ pub enum PipelineId {
     Fill { masked: bool },
     /// The book's edge list drawn as lines over the solids.
     Edges { masked: bool },
-    /// The cabin drawn in screen space, writing stencil 1 (book §5.3.4).
+    /// The cabin drawn in screen space, writing its colour and stencil 1 (book §5.3.4).
     CockpitMask,
+    /// The cabin writing stencil 1 only: the lit pass shades nothing behind it.
+    CabinStencil,
+    /// The cabin's colour over the tone-mapped frame, where display colours belong.
+    CabinOverlay,
     /// The windshield band, alpha-blended over everything (book §5.3.4).
     Windshield,
     /// Depth only, no colour: the floor the benchmark compares against.
     DepthOnly,
+    /// Lit solids in linear HDR (book chapter 6).
+    Lit(LitVariant),
+    /// HDR to display colours.
+    Tonemap(ToneMapper),
 }
 
 /// Where a draw's model matrix comes from.
@@ -34,60 +48,98 @@ pub enum Placement {
 }
 
 /// One mesh of the scene as the planner sees it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeshSummary {
     pub part: Part,
     pub placement: Placement,
     pub triangles: u32,
+    /// In the mesh's own space; None for an empty mesh.
+    pub bounds: Option<Aabb>,
+    /// The material's own reflection model, if it names one.
+    pub model: Option<ShadingModel>,
 }
 
 /// What a frame will draw with which pipeline. `mesh` indexes the scene's meshes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Draw {
-    Mesh { pipeline: PipelineId, mesh: usize },
-    Cabin,
+    Mesh {
+        pipeline: PipelineId,
+        mesh: usize,
+    },
+    /// The cockpit's cabin: `CockpitMask`, `CabinStencil` or `CabinOverlay`.
+    Cabin {
+        pipeline: PipelineId,
+    },
     Windshield,
+    /// A full-screen triangle that reads the HDR target.
+    Tonemap(ToneMapper),
 }
 
 impl Draw {
     pub fn pipeline(&self) -> PipelineId {
         match *self {
-            Draw::Mesh { pipeline, .. } => pipeline,
-            Draw::Cabin => PipelineId::CockpitMask,
+            Draw::Mesh { pipeline, .. } | Draw::Cabin { pipeline } => pipeline,
             Draw::Windshield => PipelineId::Windshield,
+            Draw::Tonemap(operator) => PipelineId::Tonemap(operator),
         }
     }
 }
 
-/// The render targets of a frame.
+/// The attachments of one pass.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct TargetPlan {
     pub width: u32,
     pub height: u32,
     pub samples: u32,
-    /// None for a depth-only frame.
+    /// None for a depth-only pass.
     pub color: Option<wgpu::TextureFormat>,
-    pub depth: wgpu::TextureFormat,
-    /// A multisampled colour target resolved into the output.
+    /// None for a pass that only draws in screen space.
+    pub depth: Option<wgpu::TextureFormat>,
+    /// A multisampled colour target resolved into the pass's output.
     pub resolve: bool,
     pub reversed_z: bool,
 }
+
+/// Where a pass's colour ends up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PassOutput {
+    /// The caller's target: the offscreen image or the window.
+    Frame,
+    /// The renderer's 16-bit float target, read by the tone-mapping pass.
+    Hdr,
+}
+
+/// The colour format lit passes shade into (linear, beyond 1).
+pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 /// One render pass and its draws, in order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PassPlan {
     pub name: &'static str,
+    pub targets: TargetPlan,
+    pub output: PassOutput,
     pub clear_color: Option<[f64; 4]>,
     pub draws: Vec<Draw>,
+}
+
+/// What a lit frame uploads besides meshes: the lights, which of them reach each mesh, and the
+/// tone-mapping parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightingPlan {
+    pub settings: Lighting,
+    pub lights: SceneLights,
+    /// Per scene mesh (same index as `FramePlan::meshes`).
+    pub reaching: Vec<LightList>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct FramePlan {
     pub camera: CameraKind,
-    pub targets: TargetPlan,
     pub passes: Vec<PassPlan>,
     /// A copy of the scene summary, so `--explain` can name what each draw is.
     pub meshes: Vec<MeshSummary>,
+    /// None for the chapters 2–5 look.
+    pub lighting: Option<LightingPlan>,
 }
 
 /// What the device can do that changes a plan.
@@ -96,8 +148,18 @@ pub struct Capabilities {
     pub depth32_stencil8: bool,
 }
 
-/// The sky colour of the chapters 2–5 clients.
+/// The sky colour of the chapters 2–5 clients (display values).
 pub const CLEAR_COLOR: [f64; 4] = [0.4, 0.6, 0.8, 1.0];
+
+/// The sky of a lit frame (linear): the book's blue by day, fading to a dark blue at night.
+pub fn sky_color(lights: &SceneLights) -> [f64; 4] {
+    let day = nvmc_scene::material::srgb_to_linear;
+    let blue = Vec3::new(day(CLEAR_COLOR[0] as f32), day(CLEAR_COLOR[1] as f32), day(CLEAR_COLOR[2] as f32));
+    let night = Vec3::new(0.004, 0.006, 0.015);
+    let daylight = lights.sun.map_or(0.0, |sun| (sun.color.max_element() / 0.9).clamp(0.0, 1.0));
+    let sky = night.lerp(blue, daylight);
+    [sky.x as f64, sky.y as f64, sky.z as f64, 1.0]
+}
 
 impl FramePlan {
     /// Plans the chapters 2–5 look: flat solids, their edges, and for the driver camera the
@@ -112,12 +174,9 @@ impl FramePlan {
         let cockpit = camera == CameraKind::Driver;
         let mut draws = Vec::new();
         if cockpit {
-            draws.push(Draw::Cabin);
+            draws.push(Draw::Cabin { pipeline: PipelineId::CockpitMask });
         }
-        // The driver sits inside the car: drawing its own body would cover the view.
-        let visible = |m: &MeshSummary| !(cockpit && m.placement == Placement::Car) && m.triangles > 0;
-        let mut order: Vec<usize> = (0..scene.len()).filter(|&i| visible(&scene[i])).collect();
-        order.sort_by_key(|&i| front_to_back_rank(scene[i].part));
+        let order = visible_front_to_back(scene, cockpit);
         for &index in &order {
             draws.push(Draw::Mesh { pipeline: PipelineId::Fill { masked: cockpit }, mesh: index });
         }
@@ -131,17 +190,97 @@ impl FramePlan {
         }
         FramePlan {
             camera,
-            targets: TargetPlan {
-                width: settings.width,
-                height: settings.height,
-                samples: settings.msaa,
-                color: Some(color_format),
-                depth: depth_format(settings.depth, cockpit, caps),
-                resolve: settings.msaa > 1,
-                reversed_z: settings.reversed_z,
-            },
-            passes: vec![PassPlan { name: "main", clear_color: Some(CLEAR_COLOR), draws }],
+            passes: vec![PassPlan {
+                name: "main",
+                targets: TargetPlan {
+                    width: settings.width,
+                    height: settings.height,
+                    samples: settings.msaa,
+                    color: Some(color_format),
+                    depth: Some(depth_format(settings.depth, cockpit, caps)),
+                    resolve: settings.msaa > 1,
+                    reversed_z: settings.reversed_z,
+                },
+                output: PassOutput::Frame,
+                clear_color: Some(CLEAR_COLOR),
+                draws,
+            }],
             meshes: scene.to_vec(),
+            lighting: None,
+        }
+    }
+
+    /// Plans a lit frame (book chapter 6): every visible mesh shaded in linear HDR by the lights
+    /// that reach it, then tone-mapped into `color_format`. Pipelines carry only the light kinds
+    /// the scene has; the cockpit's cabin masks the lit pass and is drawn over the result.
+    #[allow(clippy::too_many_arguments)]
+    pub fn lit(
+        scene: &[MeshSummary],
+        camera: CameraKind,
+        settings: &RenderSettings,
+        lighting: &Lighting,
+        caps: Capabilities,
+        color_format: wgpu::TextureFormat,
+        lights: SceneLights,
+        car_frame: Mat4,
+    ) -> FramePlan {
+        let cockpit = camera == CameraKind::Driver;
+        let kinds = lights.kinds();
+        let reaching: Vec<LightList> = scene
+            .iter()
+            .map(|mesh| match (mesh.bounds, mesh.placement) {
+                (None, _) => LightList::default(),
+                (Some(bounds), Placement::World) => lights.reaching(&bounds),
+                (Some(bounds), Placement::Car) => lights.reaching(&transformed_bounds(&bounds, car_frame)),
+            })
+            .collect();
+        let mut draws = Vec::new();
+        if cockpit {
+            draws.push(Draw::Cabin { pipeline: PipelineId::CabinStencil });
+        }
+        for index in visible_front_to_back(scene, cockpit) {
+            let model = scene[index].model.unwrap_or(lighting.model);
+            let variant = LitVariant::new(model, kinds, lighting.area, cockpit);
+            draws.push(Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: index });
+        }
+        let size = |samples, color, depth, resolve| TargetPlan {
+            width: settings.width,
+            height: settings.height,
+            samples,
+            color: Some(color),
+            depth,
+            resolve,
+            reversed_z: settings.reversed_z,
+        };
+        let mut overlay = vec![Draw::Tonemap(lighting.tone_mapper)];
+        if cockpit {
+            overlay.extend([Draw::Cabin { pipeline: PipelineId::CabinOverlay }, Draw::Windshield]);
+        }
+        FramePlan {
+            camera,
+            passes: vec![
+                PassPlan {
+                    name: "lit",
+                    targets: size(
+                        settings.msaa,
+                        HDR_FORMAT,
+                        Some(depth_format(settings.depth, cockpit, caps)),
+                        settings.msaa > 1,
+                    ),
+                    output: PassOutput::Hdr,
+                    clear_color: Some(sky_color(&lights)),
+                    draws,
+                },
+                PassPlan {
+                    name: "tonemap",
+                    targets: size(1, color_format, None, false),
+                    output: PassOutput::Frame,
+                    clear_color: None,
+                    draws: overlay,
+                },
+            ],
+            meshes: scene.to_vec(),
+            lighting: Some(LightingPlan { settings: *lighting, lights, reaching }),
         }
     }
 
@@ -153,17 +292,28 @@ impl FramePlan {
         caps: Capabilities,
     ) -> FramePlan {
         let mut plan = FramePlan::flat(scene, camera, settings, caps, wgpu::TextureFormat::Rgba8UnormSrgb);
-        let mut draws = Vec::new();
-        for draw in &plan.passes[0].draws {
-            if let Draw::Mesh { pipeline: PipelineId::Fill { .. }, mesh } = *draw {
-                draws.push(Draw::Mesh { pipeline: PipelineId::DepthOnly, mesh });
-            }
-        }
-        plan.targets.color = None;
-        plan.targets.resolve = false;
-        plan.targets.depth = depth_format(settings.depth, false, caps);
-        plan.passes = vec![PassPlan { name: "depth-only", clear_color: None, draws }];
+        let pass = &mut plan.passes[0];
+        pass.draws = pass
+            .draws
+            .iter()
+            .filter_map(|draw| match *draw {
+                Draw::Mesh { pipeline: PipelineId::Fill { .. }, mesh } => {
+                    Some(Draw::Mesh { pipeline: PipelineId::DepthOnly, mesh })
+                }
+                _ => None,
+            })
+            .collect();
+        pass.name = "depth-only";
+        pass.clear_color = None;
+        pass.targets.color = None;
+        pass.targets.resolve = false;
+        pass.targets.depth = Some(depth_format(settings.depth, false, caps));
         plan
+    }
+
+    /// The first pass's targets: the size and sample count of the frame.
+    pub fn main_targets(&self) -> &TargetPlan {
+        &self.passes[0].targets
     }
 
     /// Every pipeline the plan uses, sorted, without repeats.
@@ -175,26 +325,61 @@ impl FramePlan {
     }
 
     pub fn uses_stencil(&self) -> bool {
-        self.targets.depth.has_stencil_aspect()
+        self.passes.iter().any(|p| p.targets.depth.is_some_and(|d| d.has_stencil_aspect()))
     }
 
     pub fn uses_cockpit(&self) -> bool {
-        self.pipelines().iter().any(|p| matches!(p, PipelineId::CockpitMask | PipelineId::Windshield))
+        self.passes.iter().flat_map(|p| &p.draws).any(|d| matches!(d, Draw::Cabin { .. } | Draw::Windshield))
     }
 
-    /// Triangles rasterised by fill and depth draws.
+    pub fn uses_hdr(&self) -> bool {
+        self.passes.iter().any(|p| p.output == PassOutput::Hdr)
+    }
+
+    /// Triangles rasterised by fill, lit and depth draws.
     pub fn triangles(&self) -> u64 {
         self.passes
             .iter()
             .flat_map(|p| &p.draws)
             .filter_map(|d| match *d {
-                Draw::Mesh { pipeline: PipelineId::Fill { .. } | PipelineId::DepthOnly, mesh } => {
+                Draw::Mesh { pipeline: PipelineId::Fill { .. } | PipelineId::DepthOnly | PipelineId::Lit(_), mesh } => {
                     Some(self.meshes[mesh].triangles as u64)
                 }
                 _ => None,
             })
             .sum()
     }
+
+    /// The light kinds the lit pipelines were built for (none for the chapters 2–5 look).
+    pub fn light_kinds(&self) -> LightKinds {
+        self.lighting.as_ref().map_or_else(LightKinds::default, |l| l.lights.kinds())
+    }
+}
+
+/// The scene's meshes a camera sees, front to back. The driver sits inside the car: drawing its
+/// own body would cover the view.
+fn visible_front_to_back(scene: &[MeshSummary], cockpit: bool) -> Vec<usize> {
+    let visible = |m: &MeshSummary| !(cockpit && m.placement == Placement::Car) && m.triangles > 0;
+    let mut order: Vec<usize> = (0..scene.len()).filter(|&i| visible(&scene[i])).collect();
+    order.sort_by_key(|&i| front_to_back_rank(scene[i].part));
+    order
+}
+
+/// The box around `bounds` moved by `m` (its eight corners).
+fn transformed_bounds(bounds: &Aabb, m: Mat4) -> Aabb {
+    let (mut min, mut max) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for corner in 0..8 {
+        let pick = |bit: u32, lo: f32, hi: f32| if corner & bit == 0 { lo } else { hi };
+        let p = Vec3::new(
+            pick(1, bounds.min.x, bounds.max.x),
+            pick(2, bounds.min.y, bounds.max.y),
+            pick(4, bounds.min.z, bounds.max.z),
+        );
+        let q = m.transform_point3(p);
+        min = min.min(q);
+        max = max.max(q);
+    }
+    Aabb { min, max }
 }
 
 /// Opaque draws go roughly front to back: the car and small things beside the road first, the
@@ -224,36 +409,60 @@ fn depth_format(precision: DepthPrecision, stencil: bool, caps: Capabilities) ->
 
 impl fmt::Display for FramePlan {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let t = &self.targets;
+        let t = self.main_targets();
         writeln!(f, "frame plan: camera {:?}, {}x{}, {} sample(s)", self.camera, t.width, t.height, t.samples)?;
-        match t.color {
-            Some(c) => {
-                writeln!(f, "  colour target: {c:?}{}", if t.resolve { ", multisampled, resolved" } else { "" })?
-            }
-            None => writeln!(f, "  colour target: none")?,
+        if let Some(lighting) = &self.lighting {
+            let l = &lighting.lights;
+            writeln!(
+                f,
+                "  lights: sun {}, {} point, {} spot, {} area ({}); shading {}; tone mapping {}, exposure {}",
+                if l.sun.is_some() { "on" } else { "off" },
+                l.points.len(),
+                l.spots.len(),
+                l.rects.len(),
+                lighting.settings.area.name(),
+                lighting.settings.model,
+                lighting.settings.tone_mapper.name(),
+                lighting.settings.exposure,
+            )?;
         }
-        let z = if t.reversed_z { "reversed-Z" } else { "standard Z" };
-        writeln!(
-            f,
-            "  depth target: {:?} ({z}{})",
-            t.depth,
-            if self.uses_stencil() { ", stencil for the cockpit" } else { "" }
-        )?;
         writeln!(f, "  pipelines: {:?}", self.pipelines())?;
         for pass in &self.passes {
-            writeln!(f, "  pass {:?}: {} draw(s)", pass.name, pass.draws.len())?;
+            let t = &pass.targets;
+            write!(f, "  pass {:?} into {:?}: ", pass.name, pass.output)?;
+            match t.color {
+                Some(c) => write!(f, "colour {c:?}{}", if t.resolve { " (multisampled, resolved)" } else { "" })?,
+                None => write!(f, "no colour")?,
+            }
+            match t.depth {
+                Some(d) => {
+                    let z = if t.reversed_z { "reversed-Z" } else { "standard Z" };
+                    let stencil = if d.has_stencil_aspect() { ", stencil for the cockpit" } else { "" };
+                    writeln!(f, ", depth {d:?} ({z}{stencil}), {} draw(s)", pass.draws.len())?
+                }
+                None => writeln!(f, ", no depth, {} draw(s)", pass.draws.len())?,
+            }
             for draw in &pass.draws {
                 match *draw {
                     Draw::Mesh { pipeline, mesh } => {
                         let m = &self.meshes[mesh];
-                        writeln!(
-                            f,
-                            "    {pipeline:?} {:?} ({:?} space, {} triangles)",
-                            m.part, m.placement, m.triangles
-                        )?
+                        write!(f, "    {pipeline:?} {:?} ({:?} space, {} triangles", m.part, m.placement, m.triangles)?;
+                        match self.lighting.as_ref().map(|l| &l.reaching[mesh]) {
+                            Some(list) => writeln!(
+                                f,
+                                ", evaluates {} light(s): sun {}, {} point, {} spot, {} area)",
+                                list.len(),
+                                if list.sun { 1 } else { 0 },
+                                list.points.len(),
+                                list.spots.len(),
+                                list.rects.len()
+                            )?,
+                            None => writeln!(f, ")")?,
+                        }
                     }
-                    Draw::Cabin => writeln!(f, "    CockpitMask cabin (screen space, writes stencil 1)")?,
+                    Draw::Cabin { pipeline } => writeln!(f, "    {pipeline:?} cabin (screen space)")?,
                     Draw::Windshield => writeln!(f, "    Windshield (screen space, alpha-blended)")?,
+                    Draw::Tonemap(operator) => writeln!(f, "    Tonemap {} (full screen)", operator.name())?,
                 }
             }
         }
@@ -270,10 +479,15 @@ mod tests {
 
     fn scene() -> Vec<MeshSummary> {
         vec![
-            MeshSummary { part: Part::Ground, placement: Placement::World, triangles: 2 },
-            MeshSummary { part: Part::Road, placement: Placement::World, triangles: 160 },
-            MeshSummary { part: Part::CarBody, placement: Placement::Car, triangles: 12 },
+            summary(Part::Ground, Placement::World, 2),
+            summary(Part::Road, Placement::World, 160),
+            summary(Part::CarBody, Placement::Car, 12),
         ]
+    }
+
+    fn summary(part: Part, placement: Placement, triangles: u32) -> MeshSummary {
+        let bounds = Some(Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) });
+        MeshSummary { part, placement, triangles, bounds, model: None }
     }
 
     fn plan(camera: CameraKind, settings: RenderSettings) -> FramePlan {
@@ -284,7 +498,7 @@ mod tests {
     fn no_stencil_or_cockpit_without_the_driver_camera() {
         for camera in [CameraKind::Top, CameraKind::Chase, CameraKind::Photographer, CameraKind::Observer] {
             let p = plan(camera, RenderSettings::default());
-            assert!(!p.uses_stencil(), "{camera:?}: {:?}", p.targets.depth);
+            assert!(!p.uses_stencil(), "{camera:?}: {:?}", p.main_targets().depth);
             assert!(!p.uses_cockpit(), "{camera:?}");
             assert!(
                 p.pipelines()
@@ -298,9 +512,13 @@ mod tests {
     fn the_driver_camera_masks_the_scene_with_the_cabin() {
         let p = plan(CameraKind::Driver, RenderSettings::default());
         assert!(p.uses_stencil());
-        assert_eq!(p.targets.depth, wgpu::TextureFormat::Depth32FloatStencil8);
+        assert_eq!(p.main_targets().depth, Some(wgpu::TextureFormat::Depth32FloatStencil8));
         let draws = &p.passes[0].draws;
-        assert_eq!(draws.first(), Some(&Draw::Cabin), "the cabin writes the stencil before anything else");
+        assert_eq!(
+            draws.first(),
+            Some(&Draw::Cabin { pipeline: PipelineId::CockpitMask }),
+            "the cabin writes the stencil before anything else"
+        );
         assert_eq!(draws.last(), Some(&Draw::Windshield), "the windshield blends over everything");
         assert!(
             draws[1..draws.len() - 1].iter().all(|d| matches!(
@@ -318,7 +536,7 @@ mod tests {
             Capabilities { depth32_stencil8: false },
             FORMAT,
         );
-        assert_eq!(fallback.targets.depth, wgpu::TextureFormat::Depth24PlusStencil8);
+        assert_eq!(fallback.main_targets().depth, Some(wgpu::TextureFormat::Depth24PlusStencil8));
     }
 
     #[test]
@@ -327,12 +545,12 @@ mod tests {
             CameraKind::Chase,
             RenderSettings { depth: DepthPrecision::Fixed24, msaa: 4, edges: false, ..Default::default() },
         );
-        assert_eq!(p.targets.depth, wgpu::TextureFormat::Depth24Plus);
-        assert_eq!((p.targets.samples, p.targets.resolve), (4, true));
+        assert_eq!(p.main_targets().depth, Some(wgpu::TextureFormat::Depth24Plus));
+        assert_eq!((p.main_targets().samples, p.main_targets().resolve), (4, true));
         assert_eq!(p.pipelines(), vec![PipelineId::Fill { masked: false }]);
         let single = plan(CameraKind::Chase, RenderSettings::default());
-        assert!(!single.targets.resolve);
-        assert_eq!(single.targets.depth, wgpu::TextureFormat::Depth32Float);
+        assert!(!single.main_targets().resolve);
+        assert_eq!(single.main_targets().depth, Some(wgpu::TextureFormat::Depth32Float));
         assert_eq!(single.passes[0].draws.len(), 6, "a fill and an edge draw per mesh");
     }
 
@@ -355,7 +573,7 @@ mod tests {
         for camera in CameraKind::ALL {
             let full = plan(camera, RenderSettings::default());
             let floor = FramePlan::depth_only(&scene(), camera, &RenderSettings::default(), CAPS);
-            assert_eq!(floor.targets.color, None);
+            assert_eq!(floor.main_targets().color, None);
             assert_eq!(floor.pipelines(), vec![PipelineId::DepthOnly]);
             assert_eq!(floor.triangles(), full.triangles(), "{camera:?}");
             assert!(!floor.uses_stencil());

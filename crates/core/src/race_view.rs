@@ -4,7 +4,7 @@
 use nvmc_scene::camera::{CameraKind, CameraView, Cameras};
 use nvmc_scene::sim::Car;
 use nvmc_scene::world::Drawable;
-use nvmc_scene::{Race, sim, world};
+use nvmc_scene::{Race, lights, sim, world};
 
 use crate::gpu::{Gpu, GpuError};
 use crate::offscreen::{self, Image, OffscreenTarget};
@@ -12,9 +12,10 @@ use crate::plan::FramePlan;
 use crate::renderer::{FrameState, Renderer};
 use crate::settings::RenderSettings;
 
-/// Uploads the race's static world and the car (`world::car_choice_drawables`).
+/// Uploads the race's static world and the car (`world::car_choice_drawables`). The world is
+/// cut into cells of `world::LIGHTING_CELL`, so that a lit draw evaluates only the lights near it.
 pub fn renderer_for(gpu: &Gpu, race: &Race, car: &[Drawable]) -> Renderer {
-    Renderer::new(gpu, &world::static_drawables(race), car)
+    Renderer::new(gpu, &world::chunked(&world::static_drawables(race), world::LIGHTING_CELL), car)
 }
 
 /// The matrices of one frame seen through `view`.
@@ -22,6 +23,26 @@ pub fn frame_state(view: &CameraView, car: &Car, settings: &RenderSettings) -> F
     FrameState {
         view_proj: view.projection.matrix(settings.aspect(), settings.reversed_z) * view.view,
         car_frame: car.state.frame(),
+        camera_position: view.view.inverse().w_axis.truncate(),
+    }
+}
+
+/// The plan of one frame: the chapters 2–5 look, or lit by the race's lights when the settings
+/// ask for lighting.
+pub fn plan_frame(
+    renderer: &Renderer,
+    race: &Race,
+    camera: CameraKind,
+    settings: &RenderSettings,
+    color_format: wgpu::TextureFormat,
+    frame: &FrameState,
+) -> FramePlan {
+    match &settings.lighting {
+        None => renderer.plan(camera, settings, color_format),
+        Some(lighting) => {
+            let lights = lights::scene_lights(race, frame.car_frame, &lighting.lights);
+            renderer.plan_lit(camera, settings, lighting, color_format, lights, frame.car_frame)
+        }
     }
 }
 
@@ -48,15 +69,13 @@ impl Shot {
         let car = sim::simulate_scripted(race, time);
         let cameras = headless_cameras(race, camera, &car);
         let view = cameras.view(car.state.frame(), race, settings.aspect());
-        Shot {
-            plan: renderer.plan(camera, settings, offscreen::FORMAT),
-            frame: frame_state(&view, &car, settings),
-            car,
-        }
+        let frame = frame_state(&view, &car, settings);
+        Shot { plan: plan_frame(renderer, race, camera, settings, offscreen::FORMAT, &frame), frame, car }
     }
 
     pub fn render(&self, gpu: &Gpu, renderer: &mut Renderer) -> Result<Image, GpuError> {
-        let target = OffscreenTarget::new(gpu, self.plan.targets.width, self.plan.targets.height);
+        let size = self.plan.main_targets();
+        let target = OffscreenTarget::new(gpu, size.width, size.height);
         target.render(gpu, renderer, &self.plan, &self.frame)
     }
 }

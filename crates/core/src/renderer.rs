@@ -10,15 +10,22 @@
 use std::collections::HashMap;
 
 use bytemuck::{Pod, Zeroable};
-use glam::Mat4;
+use glam::{Mat4, Vec3};
+use nvmc_scene::camera::CameraKind;
+use nvmc_scene::lights::SceneLights;
+use nvmc_scene::material::Material;
+use nvmc_scene::mesh::Mesh;
 use nvmc_scene::world::Drawable;
 use wgpu::util::DeviceExt;
 
 use crate::cockpit::{self, CockpitGeometry};
 use crate::gpu::Gpu;
-use crate::plan::{Capabilities, Draw, FramePlan, MeshSummary, PipelineId, Placement, TargetPlan};
-use crate::settings::RenderSettings;
-use nvmc_scene::camera::CameraKind;
+use crate::lit::{self, LitResources};
+use crate::plan::{
+    Capabilities, Draw, FramePlan, HDR_FORMAT, MeshSummary, PassOutput, PipelineId, Placement, TargetPlan,
+};
+use crate::settings::{Lighting, RenderSettings};
+use crate::tonemap::{self, ToneMapResources};
 
 /// Uniform slots are addressed with dynamic offsets, which must be 256-byte aligned.
 const OBJECT_SLOT: u64 = 256;
@@ -39,12 +46,24 @@ struct ObjectUniforms {
 struct GpuMesh {
     summary: MeshSummary,
     color: [f32; 4],
+    material: Material,
+    /// Kept for the lit pass, which needs smoothed normals (uploaded on first use).
+    source: Mesh,
+    lit: Option<LitMesh>,
     vertices: wgpu::Buffer,
     triangles: wgpu::Buffer,
     triangle_indices: u32,
     /// The edge list, uploaded only once a plan draws edges.
     edge_list: Vec<u32>,
     edges: Option<wgpu::Buffer>,
+}
+
+/// A mesh with normals smoothed at one crease angle (book §6.6), position and normal interleaved.
+struct LitMesh {
+    crease_degrees: f32,
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
 }
 
 /// What changes from frame to frame.
@@ -54,13 +73,21 @@ pub struct FrameState {
     pub view_proj: Mat4,
     /// The car's frame (car space to world space).
     pub car_frame: Mat4,
+    /// Where the eye is, in world space (lighting needs the view vector).
+    pub camera_position: Vec3,
 }
 
-/// The offscreen or window-sized attachments of a plan.
+/// The window- or image-sized attachments of one pass's targets.
 struct Attachments {
-    key: TargetPlan,
-    depth: wgpu::TextureView,
+    depth: Option<wgpu::TextureView>,
     multisampled_color: Option<wgpu::TextureView>,
+}
+
+/// The lit passes' 16-bit float target and the tone-mapping bind group that reads it.
+struct HdrTarget {
+    size: (u32, u32),
+    view: wgpu::TextureView,
+    tonemap: wgpu::BindGroup,
 }
 
 pub struct Renderer {
@@ -71,7 +98,10 @@ pub struct Renderer {
     layout: wgpu::PipelineLayout,
     pipelines: HashMap<(PipelineId, TargetPlan), wgpu::RenderPipeline>,
     cockpit: Option<CockpitGeometry>,
-    attachments: Option<Attachments>,
+    attachments: HashMap<TargetPlan, Attachments>,
+    hdr: Option<HdrTarget>,
+    lit: Option<LitResources>,
+    tonemap: Option<ToneMapResources>,
     caps: Capabilities,
 }
 
@@ -100,8 +130,17 @@ impl Renderer {
                 device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
             };
             meshes.push(GpuMesh {
-                summary: MeshSummary { part: drawable.part, placement, triangles: mesh.triangle_count() as u32 },
+                summary: MeshSummary {
+                    part: drawable.part,
+                    placement,
+                    triangles: mesh.triangle_count() as u32,
+                    bounds: mesh.bounds(),
+                    model: drawable.material.model,
+                },
                 color: drawable.color,
+                material: drawable.material,
+                source: mesh.clone(),
+                lit: None,
                 vertices: buffer("vertices", bytemuck::cast_slice(&positions), wgpu::BufferUsages::VERTEX),
                 triangles: buffer("triangles", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
                 triangle_indices: mesh.indices.len() as u32,
@@ -163,7 +202,10 @@ impl Renderer {
             layout,
             pipelines: HashMap::new(),
             cockpit: None,
-            attachments: None,
+            attachments: HashMap::new(),
+            hdr: None,
+            lit: None,
+            tonemap: None,
             caps: Capabilities { depth32_stencil8: gpu.has(wgpu::Features::DEPTH32FLOAT_STENCIL8) },
         }
     }
@@ -180,6 +222,24 @@ impl Renderer {
     /// Plans the chapters 2–5 look for this scene.
     pub fn plan(&self, camera: CameraKind, settings: &RenderSettings, color_format: wgpu::TextureFormat) -> FramePlan {
         FramePlan::flat(&self.scene(), camera, settings, self.caps, color_format)
+    }
+
+    /// Plans a lit frame (book chapter 6) for this scene under `lights`.
+    pub fn plan_lit(
+        &self,
+        camera: CameraKind,
+        settings: &RenderSettings,
+        lighting: &Lighting,
+        color_format: wgpu::TextureFormat,
+        lights: SceneLights,
+        car_frame: Mat4,
+    ) -> FramePlan {
+        FramePlan::lit(&self.scene(), camera, settings, lighting, self.caps, color_format, lights, car_frame)
+    }
+
+    /// Whether the lit pass's GPU resources (light buffers, bind group) exist.
+    pub fn has_lit_resources(&self) -> bool {
+        self.lit.is_some()
     }
 
     /// Pipelines created so far, for tests that check nothing beyond the plan was built.
@@ -202,51 +262,91 @@ impl Renderer {
     /// Creates what `plan` needs and is not there yet.
     fn prepare(&mut self, gpu: &Gpu, plan: &FramePlan) {
         let device = &gpu.device;
-        let targets = plan.targets;
-        for id in plan.pipelines() {
-            let layout = &self.layout;
-            self.pipelines.entry((id, targets)).or_insert_with(|| match id {
-                PipelineId::CockpitMask | PipelineId::Windshield => cockpit::pipeline(device, id, &targets),
-                _ => crate::flat::pipeline(device, layout, id, &targets),
-            });
+        if plan.lighting.is_some() && self.lit.is_none() {
+            self.lit = Some(LitResources::new(device, self.meshes.len()));
+        }
+        let tone_maps = plan.pipelines().iter().any(|p| matches!(p, PipelineId::Tonemap(_)));
+        if tone_maps && self.tonemap.is_none() {
+            self.tonemap = Some(ToneMapResources::new(device));
+        }
+        for pass in &plan.passes {
+            let targets = pass.targets;
+            for draw in &pass.draws {
+                let id = draw.pipeline();
+                let (flat_layout, lit, tone) = (&self.layout, &self.lit, &self.tonemap);
+                self.pipelines.entry((id, targets)).or_insert_with(|| match id {
+                    PipelineId::CockpitMask
+                    | PipelineId::CabinStencil
+                    | PipelineId::CabinOverlay
+                    | PipelineId::Windshield => cockpit::pipeline(device, id, &targets),
+                    PipelineId::Lit(variant) => {
+                        lit::pipeline(device, &lit.as_ref().expect("created above").layout, variant, &targets)
+                    }
+                    PipelineId::Tonemap(operator) => {
+                        tonemap::pipeline(device, &tone.as_ref().expect("created above").layout, operator, &targets)
+                    }
+                    PipelineId::Fill { .. } | PipelineId::Edges { .. } | PipelineId::DepthOnly => {
+                        crate::flat::pipeline(device, flat_layout, id, &targets)
+                    }
+                });
+            }
         }
         for draw in plan.passes.iter().flat_map(|p| &p.draws) {
-            if let Draw::Mesh { pipeline: PipelineId::Edges { .. }, mesh } = *draw {
-                let m = &mut self.meshes[mesh];
-                m.edges.get_or_insert_with(|| {
-                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("edges"),
-                        contents: bytemuck::cast_slice(&m.edge_list),
-                        usage: wgpu::BufferUsages::INDEX,
-                    })
-                });
+            match *draw {
+                Draw::Mesh { pipeline: PipelineId::Edges { .. }, mesh } => {
+                    let m = &mut self.meshes[mesh];
+                    m.edges.get_or_insert_with(|| {
+                        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                            label: Some("edges"),
+                            contents: bytemuck::cast_slice(&m.edge_list),
+                            usage: wgpu::BufferUsages::INDEX,
+                        })
+                    });
+                }
+                Draw::Mesh { pipeline: PipelineId::Lit(_), mesh } => {
+                    let crease = plan.lighting.as_ref().expect("lit draws come with lighting").settings.crease_degrees;
+                    let m = &mut self.meshes[mesh];
+                    if m.lit.as_ref().is_none_or(|l| l.crease_degrees != crease) {
+                        m.lit = Some(upload_lit_mesh(device, &m.source, crease));
+                    }
+                }
+                _ => {}
             }
         }
         if plan.uses_cockpit() && self.cockpit.is_none() {
             self.cockpit = Some(CockpitGeometry::new(device));
         }
-        if self.attachments.as_ref().is_none_or(|a| a.key != targets) {
-            let size = wgpu::Extent3d { width: targets.width, height: targets.height, depth_or_array_layers: 1 };
-            let texture = |label: &str, format| {
-                device
-                    .create_texture(&wgpu::TextureDescriptor {
-                        label: Some(label),
-                        size,
-                        mip_level_count: 1,
-                        sample_count: targets.samples,
-                        dimension: wgpu::TextureDimension::D2,
+        self.attachments.retain(|key, _| plan.passes.iter().any(|p| p.targets == *key));
+        for pass in &plan.passes {
+            let targets = pass.targets;
+            self.attachments.entry(targets).or_insert_with(|| {
+                let texture = |label: &str, format| {
+                    sized_texture(
+                        device,
+                        label,
+                        &targets,
+                        targets.samples,
                         format,
-                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                        view_formats: &[],
-                    })
-                    .create_view(&Default::default())
-            };
-            let multisampled_color = match (targets.resolve, targets.color) {
-                (true, Some(format)) => Some(texture("multisampled colour", format)),
-                _ => None,
-            };
-            self.attachments =
-                Some(Attachments { key: targets, depth: texture("depth", targets.depth), multisampled_color });
+                        wgpu::TextureUsages::RENDER_ATTACHMENT,
+                    )
+                };
+                Attachments {
+                    depth: targets.depth.map(|format| texture("depth", format)),
+                    multisampled_color: match (targets.resolve, targets.color) {
+                        (true, Some(format)) => Some(texture("multisampled colour", format)),
+                        _ => None,
+                    },
+                }
+            });
+        }
+        if plan.uses_hdr() {
+            let main = *plan.main_targets();
+            if self.hdr.as_ref().is_none_or(|h| h.size != (main.width, main.height)) {
+                let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+                let view = sized_texture(device, "hdr colour", &main, 1, HDR_FORMAT, usage);
+                let tonemap = self.tonemap.as_ref().expect("an HDR plan tone-maps").bind_group(device, &view);
+                self.hdr = Some(HdrTarget { size: (main.width, main.height), view, tonemap });
+            }
         }
     }
 
@@ -262,29 +362,41 @@ impl Renderer {
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         self.prepare(gpu, plan);
+        let model_of = |placement| match placement {
+            Placement::World => Mat4::IDENTITY,
+            Placement::Car => frame.car_frame,
+        };
+        if let Some(lighting) = &plan.lighting {
+            let lit = self.lit.as_mut().expect("prepared above");
+            lit.upload(gpu, lighting, frame, self.meshes.iter().map(|m| (model_of(m.summary.placement), m.material)));
+            if let Some(tonemap) = &self.tonemap {
+                tonemap.upload(gpu, lighting.settings.exposure);
+            }
+        }
         let uniforms = FrameUniforms { view_proj: frame.view_proj.to_cols_array_2d() };
         gpu.queue.write_buffer(&self.frame_uniforms, 0, bytemuck::bytes_of(&uniforms));
         let mut slots = vec![0u8; self.object_uniforms.size() as usize];
         for (index, mesh) in self.meshes.iter().enumerate() {
-            let model = match mesh.summary.placement {
-                Placement::World => Mat4::IDENTITY,
-                Placement::Car => frame.car_frame,
-            };
-            let object = ObjectUniforms { model: model.to_cols_array_2d(), fill_color: mesh.color };
+            let object =
+                ObjectUniforms { model: model_of(mesh.summary.placement).to_cols_array_2d(), fill_color: mesh.color };
             let start = index * OBJECT_SLOT as usize;
             slots[start..start + std::mem::size_of::<ObjectUniforms>()].copy_from_slice(bytemuck::bytes_of(&object));
         }
         gpu.queue.write_buffer(&self.object_uniforms, 0, &slots);
 
-        let attachments = self.attachments.as_ref().expect("prepared above");
-        let depth_clear = if plan.targets.reversed_z { 0.0 } else { 1.0 };
-        let mut timestamps = timestamps;
-        for pass_plan in &plan.passes {
-            let color_attachment = match (plan.targets.color, output) {
-                (Some(_), Some(output)) => Some(wgpu::RenderPassColorAttachment {
-                    view: attachments.multisampled_color.as_ref().unwrap_or(output),
+        let last_pass = plan.passes.len().saturating_sub(1);
+        for (pass_index, pass_plan) in plan.passes.iter().enumerate() {
+            let targets = &pass_plan.targets;
+            let attachments = &self.attachments[targets];
+            let destination = match pass_plan.output {
+                PassOutput::Frame => output,
+                PassOutput::Hdr => self.hdr.as_ref().map(|h| &h.view),
+            };
+            let color_attachment = match (targets.color, destination) {
+                (Some(_), Some(destination)) => Some(wgpu::RenderPassColorAttachment {
+                    view: attachments.multisampled_color.as_ref().unwrap_or(destination),
                     depth_slice: None,
-                    resolve_target: attachments.multisampled_color.as_ref().map(|_| output),
+                    resolve_target: attachments.multisampled_color.as_ref().map(|_| destination),
                     ops: wgpu::Operations {
                         load: match pass_plan.clear_color {
                             Some([r, g, b, a]) => wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
@@ -295,9 +407,22 @@ impl Renderer {
                 }),
                 _ => None,
             };
-            let stencil_ops = plan
-                .uses_stencil()
-                .then_some(wgpu::Operations { load: wgpu::LoadOp::Clear(0), store: wgpu::StoreOp::Discard });
+            let depth_stencil_attachment = targets.depth.map(|format| wgpu::RenderPassDepthStencilAttachment {
+                view: attachments.depth.as_ref().expect("prepared with the targets"),
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(if targets.reversed_z { 0.0 } else { 1.0 }),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: format
+                    .has_stencil_aspect()
+                    .then_some(wgpu::Operations { load: wgpu::LoadOp::Clear(0), store: wgpu::StoreOp::Discard }),
+            });
+            // The timer brackets the whole frame: it starts with the first pass, ends with the last.
+            let timestamp_writes = timestamps.as_ref().map(|t| wgpu::RenderPassTimestampWrites {
+                query_set: t.query_set,
+                beginning_of_pass_write_index: if pass_index == 0 { t.beginning_of_pass_write_index } else { None },
+                end_of_pass_write_index: if pass_index == last_pass { t.end_of_pass_write_index } else { None },
+            });
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some(pass_plan.name),
                 // A depth-only pipeline has no colour target at all, not an empty slot.
@@ -306,22 +431,26 @@ impl Renderer {
                 } else {
                     &[]
                 },
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &attachments.depth,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(depth_clear),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops,
-                }),
-                timestamp_writes: timestamps.take(),
+                depth_stencil_attachment,
+                timestamp_writes,
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
             for draw in &pass_plan.draws {
-                let pipeline = &self.pipelines[&(draw.pipeline(), plan.targets)];
+                let pipeline = &self.pipelines[&(draw.pipeline(), *targets)];
                 pass.set_pipeline(pipeline);
                 match *draw {
+                    Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh } => {
+                        let lit = self.lit.as_ref().expect("prepared above");
+                        let m = self.meshes[mesh].lit.as_ref().expect("prepared above");
+                        if variant.masked {
+                            pass.set_stencil_reference(0);
+                        }
+                        pass.set_bind_group(0, &lit.bind_group, &[LitResources::object_offset(mesh)]);
+                        pass.set_vertex_buffer(0, m.vertices.slice(..));
+                        pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+                        pass.draw_indexed(0..m.index_count, 0, 0..1);
+                    }
                     Draw::Mesh { pipeline: id, mesh } => {
                         let m = &self.meshes[mesh];
                         if matches!(id, PipelineId::Fill { masked: true } | PipelineId::Edges { masked: true }) {
@@ -338,7 +467,7 @@ impl Renderer {
                             pass.draw_indexed(0..m.triangle_indices, 0, 0..1);
                         }
                     }
-                    Draw::Cabin => {
+                    Draw::Cabin { .. } => {
                         let c = self.cockpit.as_ref().expect("prepared above");
                         pass.set_stencil_reference(cockpit::CABIN_STENCIL);
                         pass.set_vertex_buffer(0, c.cabin.slice(..));
@@ -349,8 +478,49 @@ impl Renderer {
                         pass.set_vertex_buffer(0, c.windshield.slice(..));
                         pass.draw(0..c.windshield_vertices, 0..1);
                     }
+                    Draw::Tonemap(_) => {
+                        pass.set_bind_group(0, &self.hdr.as_ref().expect("prepared above").tonemap, &[]);
+                        pass.draw(0..3, 0..1);
+                    }
                 }
             }
         }
+    }
+}
+
+fn sized_texture(
+    device: &wgpu::Device,
+    label: &str,
+    targets: &TargetPlan,
+    samples: u32,
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d { width: targets.width, height: targets.height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: samples,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
+        .create_view(&Default::default())
+}
+
+fn upload_lit_mesh(device: &wgpu::Device, mesh: &Mesh, crease_degrees: f32) -> LitMesh {
+    let smooth = nvmc_scene::normals::smooth_normals(mesh, crease_degrees);
+    let vertices: Vec<[f32; 6]> =
+        smooth.positions.iter().zip(&smooth.normals).map(|(p, n)| [p.x, p.y, p.z, n.x, n.y, n.z]).collect();
+    let buffer = |label: &str, contents: &[u8], usage| {
+        device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+    };
+    LitMesh {
+        crease_degrees,
+        vertices: buffer("lit vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX),
+        indices: buffer("lit triangles", bytemuck::cast_slice(&smooth.indices), wgpu::BufferUsages::INDEX),
+        index_count: smooth.indices.len() as u32,
     }
 }

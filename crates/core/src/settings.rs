@@ -1,5 +1,8 @@
 //! Quality settings of a frame: the knobs users trade speed for accuracy with.
 
+use nvmc_scene::lights::LightSettings;
+use nvmc_scene::material::ShadingModel;
+
 /// How depth is stored (book §5.2: fixed point loses precision away from the near plane).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum DepthPrecision {
@@ -9,7 +12,90 @@ pub enum DepthPrecision {
     Float32,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// How a tunnel's rectangular area light is evaluated per fragment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum AreaMode {
+    /// The book's 3 × 2 point samples (book §6.7.7): cheap, blotchy close to the light.
+    Book,
+    /// The polygon's exact diffuse integral, clipped to the horizon.
+    Exact,
+    /// `n × n` samples weighted by both cosines: the reference of the accuracy table.
+    Reference(u32),
+}
+
+impl AreaMode {
+    pub fn name(self) -> String {
+        match self {
+            AreaMode::Book => "book".into(),
+            AreaMode::Exact => "exact".into(),
+            AreaMode::Reference(n) => format!("reference-{n}x{n}"),
+        }
+    }
+}
+
+/// The operator that maps linear HDR colours into 0..1 before display encoding.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ToneMapper {
+    /// Clip at 1: what the book's 8-bit canvas does.
+    Clamp,
+    /// x / (1 + x).
+    Reinhard,
+    /// Narkowicz's fit of the ACES filmic curve.
+    Aces,
+}
+
+impl ToneMapper {
+    pub const ALL: [ToneMapper; 3] = [ToneMapper::Clamp, ToneMapper::Reinhard, ToneMapper::Aces];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ToneMapper::Clamp => "clamp",
+            ToneMapper::Reinhard => "reinhard",
+            ToneMapper::Aces => "aces",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<ToneMapper> {
+        ToneMapper::ALL.into_iter().find(|t| t.name() == text)
+    }
+
+    /// The shader's `OPERATOR` constant.
+    pub fn index(self) -> u32 {
+        self as u32
+    }
+}
+
+/// The exposure range the settings accept: beyond it every pixel is black or white.
+pub const EXPOSURE_RANGE: std::ops::RangeInclusive<f32> = 1.0 / 1024.0..=1024.0;
+
+/// Lighting (book chapter 6): everything a lit frame adds to the chapters 2–5 look.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lighting {
+    /// The global reflection model; a material may name its own.
+    pub model: ShadingModel,
+    pub lights: LightSettings,
+    pub area: AreaMode,
+    pub tone_mapper: ToneMapper,
+    /// Multiplies the linear colour before tone mapping.
+    pub exposure: f32,
+    /// Dihedral angle in degrees above which vertex normals are split (book §6.6).
+    pub crease_degrees: f32,
+}
+
+impl Default for Lighting {
+    fn default() -> Self {
+        Lighting {
+            model: ShadingModel::Phong,
+            lights: LightSettings::default(),
+            area: AreaMode::Book,
+            tone_mapper: ToneMapper::Aces,
+            exposure: 1.0,
+            crease_degrees: nvmc_scene::normals::DEFAULT_CREASE_DEGREES,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
     pub width: u32,
     pub height: u32,
@@ -18,8 +104,10 @@ pub struct RenderSettings {
     pub depth: DepthPrecision,
     /// Near maps to depth 1 and far to 0; with a float buffer this spreads precision evenly.
     pub reversed_z: bool,
-    /// Draw every triangle's edges over the solids (book §2.5.3).
+    /// Draw every triangle's edges over the solids (book §2.5.3); the chapters 2–5 look only.
     pub edges: bool,
+    /// None: the chapters 2–5 look, flat colours with no lights. Some: lit in linear HDR.
+    pub lighting: Option<Lighting>,
 }
 
 impl Default for RenderSettings {
@@ -31,6 +119,7 @@ impl Default for RenderSettings {
             depth: DepthPrecision::Float32,
             reversed_z: true,
             edges: true,
+            lighting: None,
         }
     }
 }

@@ -22,8 +22,15 @@ pub const COCKPIT: ShaderSource = ShaderSource {
     fragment_entries: &["fs_main"],
 };
 
-/// Every shader of the renderer; the validation test walks this list.
+/// Every self-contained shader of the renderer; the validation test walks this list.
 pub const ALL: &[ShaderSource] = &[FLAT, COCKPIT];
+
+/// The reflection models, one function each (book chapter 6); prepended to the lit pass.
+pub const LIGHTING_LIBRARY: &str = include_str!("../../../shaders/lighting.wgsl");
+/// The lit pass; compiled per `lit::LitVariant`, whose constants come first.
+pub const LIT: &str = include_str!("../../../shaders/lit.wgsl");
+/// The tone-mapping pass; compiled per `settings::ToneMapper`.
+pub const TONEMAP: &str = include_str!("../../../shaders/tonemap.wgsl");
 
 impl ShaderSource {
     pub fn module(&self, device: &wgpu::Device) -> wgpu::ShaderModule {
@@ -58,6 +65,55 @@ mod tests {
                 );
             }
         }
+    }
+
+    fn validate(name: &str, source: &str, entries: &[&str]) {
+        let module = naga::front::wgsl::parse_str(source)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(source, name)));
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(source, name)));
+        for entry in entries {
+            assert!(module.entry_points.iter().any(|e| e.name == *entry), "{name}: entry point {entry} is missing");
+        }
+    }
+
+    /// Every lit permutation (model × light kinds × area mode) is its own WGSL text: each one
+    /// must parse and validate, and its entry points exist.
+    #[test]
+    fn every_lit_variant_validates() {
+        let variants = crate::lit::LitVariant::all();
+        assert_eq!(variants.len(), 8 * (8 + 8 * 3));
+        for variant in variants {
+            let (vertex, fragment) = variant.entry_points();
+            validate(&format!("lit.wgsl {variant:?}"), &variant.source(), &[vertex, fragment]);
+        }
+    }
+
+    #[test]
+    fn every_tone_mapper_validates() {
+        for operator in crate::settings::ToneMapper::ALL {
+            validate(&format!("tonemap.wgsl {operator:?}"), &operator.source(), &["vs_fullscreen", "fs_tonemap"]);
+        }
+    }
+
+    /// A scene lit by the sun alone compiles no lamp, spot or area-light code.
+    #[test]
+    fn a_variant_names_only_its_light_kinds() {
+        use nvmc_scene::lights::LightKinds;
+        let sun_only = LightKinds { sun: true, ..Default::default() };
+        let variant = crate::lit::LitVariant::new(
+            nvmc_scene::material::ShadingModel::Phong,
+            sun_only,
+            crate::settings::AreaMode::Exact,
+            false,
+        );
+        let source = variant.source();
+        for line in ["const HAS_POINT: bool = false;", "const HAS_SPOT: bool = false;", "const HAS_RECT: bool = false;"]
+        {
+            assert!(source.contains(line), "missing {line}");
+        }
+        assert_eq!(variant.area, crate::settings::AreaMode::Book, "no area mode without area lights");
     }
 
     /// A broken shader must give a readable message naming the file and line.

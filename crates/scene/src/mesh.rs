@@ -17,6 +17,14 @@ impl Mesh {
         self.indices.len() / 3
     }
 
+    /// The box around the finite positions, or `None` when there are none.
+    pub fn bounds(&self) -> Option<crate::race::Aabb> {
+        let mut finite = self.positions.iter().copied().filter(|p| p.is_finite());
+        let first = finite.next()?;
+        let (min, max) = finite.fold((first, first), |(min, max), p| (min.min(p), max.max(p)));
+        Some(crate::race::Aabb { min, max })
+    }
+
     /// Appends `other`, re-basing its indices.
     pub fn append(&mut self, other: &Mesh) {
         let base = self.positions.len() as u32;
@@ -26,9 +34,9 @@ impl Mesh {
         self.indices.extend(other.indices.iter().map(|i| i + base));
     }
 
-    /// A copy with positions moved by `m` and normals by its inverse transpose.
+    /// A copy with positions moved by `m` and normals by its inverse transpose (book §6.6).
     pub fn transformed(&self, m: Mat4) -> Mesh {
-        let normal_matrix = glam::Mat3::from_mat4(m).inverse().transpose();
+        let normal_matrix = crate::normals::normal_matrix(m);
         let flips = m.determinant() < 0.0;
         let mut indices = self.indices.clone();
         if flips {

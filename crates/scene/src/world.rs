@@ -1,10 +1,13 @@
 //! The race turned into meshes: static world geometry in world space, grouped by part so that
 //! each part is one draw, and the chapter-4 car in car space.
 
+use std::collections::{BTreeMap, HashMap};
+
 use glam::{Mat4, Vec2, Vec3};
 
 use crate::Race;
 use crate::geom;
+use crate::material::Material;
 use crate::mesh::{Mesh, cone, cube, cylinder};
 use crate::race::{Building, Lamp, Track, Tree, Tunnel};
 
@@ -23,7 +26,7 @@ pub enum Part {
 }
 
 impl Part {
-    /// Flat colours of the chapters 2–5 clients (linear RGBA).
+    /// Flat colours of the chapters 2–5 clients (display sRGB, RGBA).
     pub fn color(self) -> [f32; 4] {
         match self {
             Part::Ground => [0.3, 0.7, 0.2, 1.0],
@@ -39,18 +42,19 @@ impl Part {
     }
 }
 
-/// A mesh, what it is, and its flat colour (display RGBA).
+/// A mesh, what it is, its flat colour (display RGBA) and its material for lit views.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Drawable {
     pub part: Part,
     pub mesh: Mesh,
     pub color: [f32; 4],
+    pub material: Material,
 }
 
 impl Drawable {
-    /// A drawable in its part's colour.
+    /// A drawable in its part's colour and material.
     pub fn new(part: Part, mesh: Mesh) -> Drawable {
-        Drawable { part, mesh, color: part.color() }
+        Drawable { part, mesh, color: part.color(), material: Material::for_part(part) }
     }
 }
 
@@ -106,12 +110,84 @@ pub fn car_choice_drawables(choice: &CarChoice) -> Result<Vec<Drawable>, crate::
 /// alpha is dropped until a pass blends.
 pub fn model_drawables(model: &crate::model::CarModel) -> Vec<Drawable> {
     (0..model.materials.len())
-        .filter_map(|material| {
-            let mesh = merged(model.parts.iter().filter(|p| p.material == material).map(|p| p.mesh.clone()));
-            let [r, g, b, _] = model.materials[material].base_color;
-            (mesh.triangle_count() > 0).then_some(Drawable { part: Part::CarBody, mesh, color: [r, g, b, 1.0] })
+        .filter_map(|index| {
+            let mesh = merged(model.parts.iter().filter(|p| p.material == index).map(|p| p.mesh.clone()));
+            let [r, g, b, _] = model.materials[index].base_color;
+            let material = Material::from_gltf(&model.materials[index]);
+            (mesh.triangle_count() > 0).then_some(Drawable {
+                part: Part::CarBody,
+                mesh,
+                color: [r, g, b, 1.0],
+                material,
+            })
         })
         .collect()
+}
+
+/// Side of the XZ cells that [`chunked`] splits the world into, in metres. A draw may only
+/// evaluate the lights that reach it, so draws must be spatially compact: a smaller cell means
+/// fewer lights per draw but more draw calls. 40 m is a little more than the spacing of the
+/// default race's lamps (about 33 m), so a few lamps reach each cell, and its 200 m square makes
+/// at most 5 × 5 draws per part.
+pub const LIGHTING_CELL: f32 = 40.0;
+
+/// Splits each drawable's triangles by the XZ grid cell (side `cell` metres) of their centroid,
+/// keeping part, colour and material; cells with no triangles are dropped; unreferenced vertices
+/// are dropped and indices re-based. Chunks keep the input order, and a drawable's chunks come by
+/// cell, x then z. A drawable that already fits in one cell comes back unchanged, and so does
+/// everything when `cell` is not a positive finite size, and a mesh whose attributes or indices
+/// do not match its positions (splitting cannot mend it; the renderer reports it).
+pub fn chunked(drawables: &[Drawable], cell: f32) -> Vec<Drawable> {
+    if !(cell.is_finite() && cell > 0.0) {
+        return drawables.to_vec();
+    }
+    drawables.iter().flat_map(|drawable| cell_chunks(drawable, cell)).collect()
+}
+
+/// One drawable split as [`chunked`] describes.
+fn cell_chunks(drawable: &Drawable, cell: f32) -> Vec<Drawable> {
+    let mesh = &drawable.mesh;
+    let vertex_count = mesh.positions.len();
+    let consistent = mesh.normals.len() == vertex_count
+        && mesh.uvs.len() == vertex_count
+        && mesh.indices.len().is_multiple_of(3)
+        && mesh.indices.iter().all(|&i| (i as usize) < vertex_count);
+    if !consistent {
+        return vec![drawable.clone()];
+    }
+    let mut cells: BTreeMap<(i32, i32), Vec<&[u32]>> = BTreeMap::new();
+    for triangle in mesh.indices.chunks_exact(3) {
+        let [a, b, c] = [0, 1, 2].map(|k| mesh.positions[triangle[k] as usize]);
+        let centroid = (a + b + c) / 3.0;
+        // `as` saturates and turns NaN into 0, so far-away and broken triangles still get a cell.
+        let key = ((centroid.x / cell).floor() as i32, (centroid.z / cell).floor() as i32);
+        cells.entry(key).or_default().push(triangle);
+    }
+    if cells.len() <= 1 {
+        return vec![drawable.clone()];
+    }
+    cells
+        .into_values()
+        .map(|triangles| Drawable {
+            part: drawable.part,
+            mesh: sub_mesh(mesh, &triangles),
+            color: drawable.color,
+            material: drawable.material,
+        })
+        .collect()
+}
+
+/// The given triangles of `mesh` with only the vertices they use, in first-use order.
+fn sub_mesh(mesh: &Mesh, triangles: &[&[u32]]) -> Mesh {
+    let mut new_index = HashMap::new();
+    let mut part = Mesh::default();
+    for &old in triangles.iter().flat_map(|triangle| triangle.iter()) {
+        let i = old as usize;
+        let index =
+            *new_index.entry(old).or_insert_with(|| part.push_vertex(mesh.positions[i], mesh.normals[i], mesh.uvs[i]));
+        part.indices.push(index);
+    }
+    part
 }
 
 /// Sides of the round parts: more look smoother, but each costs 2 (cone) or 4 (cylinder)
@@ -392,4 +468,154 @@ pub fn car_wheels_mesh() -> Mesh {
             * Mat4::from_translation(Vec3::new(0.0, -1.0, 0.0)),
     );
     merged(WHEEL_CENTRES.map(|centre| wheel.transformed(Mat4::from_translation(centre))))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::format::default_race;
+
+    /// Every triangle as its three positions (bit patterns, so they sort and compare exactly).
+    fn sorted_triangles<'a>(drawables: impl IntoIterator<Item = &'a Drawable>) -> Vec<[[u32; 3]; 3]> {
+        let mut triangles: Vec<_> = drawables
+            .into_iter()
+            .flat_map(|d| {
+                d.mesh.indices.chunks_exact(3).map(|t| corners(&d.mesh, t).map(|p| p.to_array().map(f32::to_bits)))
+            })
+            .collect();
+        triangles.sort_unstable();
+        triangles
+    }
+
+    fn corners(mesh: &Mesh, triangle: &[u32]) -> [Vec3; 3] {
+        [0, 1, 2].map(|k| mesh.positions[triangle[k] as usize])
+    }
+
+    fn cell_of(p: Vec3, cell: f32) -> (i32, i32) {
+        ((p.x / cell).floor() as i32, (p.z / cell).floor() as i32)
+    }
+
+    /// A cube of side 2 centred on `centre`, plus one vertex that no triangle uses.
+    fn cube_at(centre: Vec3) -> Drawable {
+        let mut mesh = cube().transformed(Mat4::from_translation(centre));
+        mesh.push_vertex(Vec3::ZERO, Vec3::Y, Vec2::ZERO);
+        Drawable::new(Part::Buildings, mesh)
+    }
+
+    #[test]
+    fn chunks_keep_every_triangle_and_only_used_vertices() {
+        let world = static_drawables(&default_race());
+        for cell in [LIGHTING_CELL, 10.0, 1000.0] {
+            let chunks = chunked(&world, cell);
+            for part in world.iter().map(|d| d.part) {
+                let whole = world.iter().filter(|d| d.part == part);
+                let split = chunks.iter().filter(|d| d.part == part);
+                assert_eq!(sorted_triangles(split), sorted_triangles(whole), "{part:?} at {cell} m");
+            }
+            for chunk in chunks.iter().filter(|c| !world.contains(c)) {
+                let mesh = &chunk.mesh;
+                assert!(mesh.triangle_count() > 0);
+                assert_eq!((mesh.normals.len(), mesh.uvs.len()), (mesh.positions.len(), mesh.positions.len()));
+                let mut used = vec![false; mesh.positions.len()];
+                mesh.indices.iter().for_each(|&i| used[i as usize] = true);
+                assert!(used.iter().all(|&u| u), "a {:?} chunk keeps a vertex it does not use", chunk.part);
+                let original = world.iter().find(|d| d.part == chunk.part).unwrap();
+                assert_eq!((chunk.color, chunk.material), (original.color, original.material));
+            }
+        }
+    }
+
+    #[test]
+    fn each_chunk_lies_in_its_cell() {
+        let world = static_drawables(&default_race());
+        let chunks = chunked(&world, LIGHTING_CELL);
+        for chunk in chunks.iter().filter(|c| !world.contains(c)) {
+            let mesh = &chunk.mesh;
+            let triangles: Vec<[Vec3; 3]> = mesh.indices.chunks_exact(3).map(|t| corners(mesh, t)).collect();
+            let (cx, cz) = cell_of((triangles[0][0] + triangles[0][1] + triangles[0][2]) / 3.0, LIGHTING_CELL);
+            let mut reach = 0.0f32;
+            for [a, b, c] in &triangles {
+                assert_eq!(cell_of((*a + *b + *c) / 3.0, LIGHTING_CELL), (cx, cz));
+                reach = reach.max(a.distance(*b)).max(b.distance(*c)).max(c.distance(*a));
+            }
+            // A triangle overhangs its centroid's cell by less than its longest side.
+            let bounds = mesh.bounds().unwrap();
+            let (low_x, low_z) = (cx as f32 * LIGHTING_CELL - reach, cz as f32 * LIGHTING_CELL - reach);
+            let (high_x, high_z) = (low_x + LIGHTING_CELL + 2.0 * reach, low_z + LIGHTING_CELL + 2.0 * reach);
+            assert!(bounds.min.x >= low_x && bounds.min.z >= low_z, "{:?} {bounds:?}", chunk.part);
+            assert!(bounds.max.x <= high_x && bounds.max.z <= high_z, "{:?} {bounds:?}", chunk.part);
+        }
+    }
+
+    #[test]
+    fn the_default_road_splits_into_several_chunks() {
+        let world = static_drawables(&default_race());
+        let road_chunks = chunked(&world, LIGHTING_CELL).into_iter().filter(|d| d.part == Part::Road).count();
+        assert!(road_chunks >= 4, "{road_chunks} road chunks");
+    }
+
+    #[test]
+    fn a_drawable_inside_one_cell_comes_back_unchanged() {
+        let inside = cube_at(Vec3::new(20.0, 1.0, 20.0));
+        assert_eq!(chunked(std::slice::from_ref(&inside), LIGHTING_CELL), vec![inside.clone()]);
+        // The same cube across the x = 40 m line splits, and loses the unused vertex.
+        let across = cube_at(Vec3::new(40.0, 1.0, 20.0));
+        let halves = chunked(std::slice::from_ref(&across), LIGHTING_CELL);
+        assert_eq!(halves.len(), 2);
+        assert!(halves.iter().all(|d| !d.mesh.positions.contains(&Vec3::ZERO)));
+    }
+
+    #[test]
+    fn unusable_cell_sizes_and_broken_meshes_do_not_panic() {
+        let world = static_drawables(&default_race());
+        for cell in [0.0, -40.0, f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            assert_eq!(chunked(&world, cell), world, "cell {cell}");
+        }
+        assert_eq!(chunked(&world, f32::MIN_POSITIVE).iter().map(|d| d.mesh.triangle_count()).sum::<usize>(), {
+            world.iter().map(|d| d.mesh.triangle_count()).sum::<usize>()
+        });
+        let mut broken = cube_at(Vec3::new(40.0, 0.0, 40.0));
+        broken.mesh.indices.push(999);
+        assert_eq!(chunked(std::slice::from_ref(&broken), LIGHTING_CELL), vec![broken.clone()]);
+        let mut not_finite = cube_at(Vec3::new(40.0, 0.0, 40.0));
+        not_finite.mesh.positions[0] = Vec3::NAN;
+        let pieces = chunked(std::slice::from_ref(&not_finite), LIGHTING_CELL);
+        assert_eq!(pieces.iter().map(|d| d.mesh.triangle_count()).sum::<usize>(), 12);
+    }
+
+    #[test]
+    fn chunking_is_deterministic_and_keeps_the_input_order() {
+        let world = static_drawables(&default_race());
+        let chunks = chunked(&world, LIGHTING_CELL);
+        assert_eq!(chunked(&world, LIGHTING_CELL), chunks);
+        let mut parts: Vec<Part> = chunks.iter().map(|d| d.part).collect();
+        parts.dedup();
+        assert_eq!(parts, world.iter().map(|d| d.part).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn bounds_skip_non_finite_positions() {
+        assert_eq!(Mesh::default().bounds(), None);
+        let mut mesh = Mesh::default();
+        for p in [Vec3::new(1.0, -2.0, 3.0), Vec3::NAN, Vec3::new(-1.0, 5.0, 0.0), Vec3::INFINITY] {
+            mesh.push_vertex(p, Vec3::Y, Vec2::ZERO);
+        }
+        let bounds = mesh.bounds().unwrap();
+        assert_eq!((bounds.min, bounds.max), (Vec3::new(-1.0, -2.0, 0.0), Vec3::new(1.0, 5.0, 3.0)));
+        mesh.positions.retain(|p| !p.is_finite());
+        assert_eq!(mesh.bounds(), None);
+    }
+
+    #[test]
+    fn drawables_carry_their_material() {
+        let road = Drawable::new(Part::Road, Mesh::default());
+        assert_eq!(road.material, Material::for_part(Part::Road));
+        let model = crate::model::default_car().unwrap();
+        let drawables = model_drawables(&model);
+        assert!(!drawables.is_empty());
+        for drawable in &drawables {
+            let source = model.materials.iter().map(Material::from_gltf).find(|m| *m == drawable.material);
+            assert!(source.is_some(), "{:?}", drawable.material);
+        }
+    }
 }

@@ -1,0 +1,324 @@
+// Lit solids in linear HDR (book chapter 6): the sun, street lamps, headlights and tunnel area
+// lights, through one reflection model of lighting.wgsl. Lighting is done in world space (the
+// book's clients move every light into view space on the CPU; the result is the same).
+//
+// The renderer prepends the variant's constants (see `lit::LitVariant::source`):
+//   SHADING_MODEL (ShadingModel::index), HAS_SUN, HAS_POINT, HAS_SPOT, HAS_RECT, AREA_MODE
+//   (0 the book's 3 × 2 points, 1 the exact polygon integral, 2 AREA_SAMPLES² reference samples),
+// so a frame with only the sun compiles no lamp, spot or area-light code at all.
+
+const MODEL_FLAT: u32 = 0u;
+const MODEL_GOURAUD: u32 = 1u;
+const MODEL_PHONG: u32 = 2u;
+const MODEL_BLINN_PHONG: u32 = 3u;
+const MODEL_COOK_TORRANCE: u32 = 4u;
+const MODEL_GGX: u32 = 5u;
+const MODEL_OREN_NAYAR: u32 = 6u;
+const MODEL_MINNAERT: u32 = 7u;
+
+const AREA_BOOK: u32 = 0u;
+const AREA_EXACT: u32 = 1u;
+
+// book §6.7.7: each book sample adds N·L / (0.01·3.14²·r²), i.e. an intensity of 1/0.098596 per
+// unit colour; the exact and reference evaluations give the rectangle that intensity along its
+// normal (radiance × area), so the three agree straight below a light.
+const BOOK_AREA_FACTOR: f32 = 0.098596;
+
+struct Frame {
+    view_proj: mat4x4<f32>,
+    camera_position: vec4<f32>,
+    // xyz towards the sun.
+    sun_direction: vec4<f32>,
+    sun_color: vec4<f32>,
+    ambient: vec4<f32>,
+    // constant, linear, quadratic (book §6.7.4 lamps), unused.
+    attenuation: vec4<f32>,
+};
+
+struct Object {
+    model: mat4x4<f32>,
+    // The inverse transpose of the model's 3 × 3 (book §6.6.2), one column per vec4.
+    normal_matrix: mat3x3<f32>,
+    material0: vec4<f32>,
+    material1: vec4<f32>,
+    material2: vec4<f32>,
+    // The lights that reach this draw (light assignment): first index into `light_indices`,
+    // then how many points, spots and rectangles follow there in that order.
+    lights: vec4<u32>,
+};
+
+// A lamp (cos_cutoff −2: no cone) or a headlight.
+struct PointSpot {
+    // xyz, range.
+    position: vec4<f32>,
+    // xyz unit axis, cosine of the cutoff half-angle.
+    direction: vec4<f32>,
+    // rgb, fall-off exponent (book eq. 6.41).
+    color: vec4<f32>,
+};
+
+struct Rect {
+    // xyz, range.
+    center: vec4<f32>,
+    half_u: vec4<f32>,
+    half_v: vec4<f32>,
+    // The lit side: a point p is lit where dot(p − center, normal) > 0.
+    normal: vec4<f32>,
+    color: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<uniform> object: Object;
+@group(0) @binding(2) var<storage, read> point_spots: array<PointSpot>;
+@group(0) @binding(3) var<storage, read> rects: array<Rect>;
+@group(0) @binding(4) var<storage, read> light_indices: array<u32>;
+
+fn reflect_model(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
+    switch SHADING_MODEL {
+        case MODEL_BLINN_PHONG: { return reflect_blinn_phong(n, l, v, m); }
+        case MODEL_COOK_TORRANCE: { return reflect_cook_torrance(n, l, v, m); }
+        case MODEL_GGX: { return reflect_ggx(n, l, v, m); }
+        case MODEL_OREN_NAYAR: { return reflect_oren_nayar(n, l, v, m); }
+        case MODEL_MINNAERT: { return reflect_minnaert(n, l, v, m); }
+        // Flat and Gouraud are shading techniques (book §6.8) over the Phong model.
+        default: { return reflect_phong(n, l, v, m); }
+    }
+}
+
+// Smoothly reaches 0 at `range` (Karis 2013), so a light culled beyond its range is exact.
+fn range_window(distance: f32, range: f32) -> f32 {
+    let x = distance / max(range, EPSILON);
+    let w = clamp(1.0 - x * x * x * x, 0.0, 1.0);
+    return w * w;
+}
+
+fn attenuation(distance: f32, range: f32) -> f32 {
+    let a = frame.attenuation.xyz;
+    return range_window(distance, range) / max(a.x + a.y * distance + a.z * distance * distance, EPSILON);
+}
+
+fn point_spot_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
+    let to_light = light.position.xyz - p;
+    let distance = length(to_light);
+    let l = safe_normalize(to_light, n);
+    var cone = 1.0;
+    if light.direction.w > -1.5 {
+        // book eq. 6.42: (cos α)^f inside the cutoff, nothing outside.
+        let cos_axis = dot(-l, light.direction.xyz);
+        if cos_axis < light.direction.w {
+            return vec3<f32>(0.0);
+        }
+        cone = pow(max(cos_axis, 0.0), light.color.w);
+    }
+    return reflect_model(n, l, v, m) * light.color.rgb * (cone * attenuation(distance, light.position.w));
+}
+
+// The book's approximation: the corners and long-edge midpoints of the rectangle as 6 point
+// lights, each counted only on the lit side (book §6.7.7).
+fn rect_book(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
+    var sum = vec3<f32>(0.0);
+    for (var iy = 0; iy < 3; iy++) {
+        for (var ix = 0; ix < 2; ix++) {
+            let sample = light.center.xyz + light.half_u.xyz * f32(2 * ix - 1) + light.half_v.xyz * f32(iy - 1);
+            let to_sample = sample - p;
+            if dot(-to_sample, light.normal.xyz) > 0.0 {
+                let distance_squared = max(dot(to_sample, to_sample), EPSILON);
+                let l = safe_normalize(to_sample, n);
+                sum += reflect_model(n, l, v, m) / (BOOK_AREA_FACTOR * distance_squared);
+            }
+        }
+    }
+    return sum / 6.0;
+}
+
+// The rectangle's corners relative to p, clipped to the half-space above p's tangent plane
+// (Sutherland-Hodgman against one plane: a quad gives at most 5 corners).
+struct Polygon {
+    corners: array<vec3<f32>, 5>,
+    count: u32,
+};
+
+fn clipped_rect(light: Rect, p: vec3<f32>, n: vec3<f32>) -> Polygon {
+    let c = light.center.xyz - p;
+    let u = light.half_u.xyz;
+    let w = light.half_v.xyz;
+    var quad = array<vec3<f32>, 4>(c - u - w, c + u - w, c + u + w, c - u + w);
+    var out: Polygon;
+    out.count = 0u;
+    for (var i = 0u; i < 4u; i++) {
+        let a = quad[i];
+        let b = quad[(i + 1u) % 4u];
+        let da = dot(a, n);
+        let db = dot(b, n);
+        if da >= 0.0 {
+            out.corners[out.count] = a;
+            out.count += 1u;
+        }
+        if (da >= 0.0) != (db >= 0.0) {
+            out.corners[out.count] = mix(a, b, da / (da - db));
+            out.count += 1u;
+        }
+    }
+    return out;
+}
+
+// The exact diffuse integral of a uniformly emitting polygon (Lambert's vector form factor):
+// F = Σ θᵢ · unit(vᵢ × vᵢ₊₁) / 2π, irradiance = π · radiance · |n · F|. Other models take the
+// BRDF along F's direction, the light's centre of mass as p sees it.
+fn rect_exact(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, radiance: vec3<f32>) -> vec3<f32> {
+    let polygon = clipped_rect(light, p, n);
+    if polygon.count < 3u {
+        return vec3<f32>(0.0);
+    }
+    var form_factor = vec3<f32>(0.0);
+    for (var i = 0u; i < polygon.count; i++) {
+        let a = safe_normalize(polygon.corners[i], n);
+        let b = safe_normalize(polygon.corners[(i + 1u) % polygon.count], n);
+        let edge_normal = cross(a, b);
+        let sine = length(edge_normal);
+        if sine > EPSILON {
+            form_factor += edge_normal * (atan2(sine, dot(a, b)) / sine);
+        }
+    }
+    form_factor /= 2.0 * PI;
+    let cosine = abs(dot(n, form_factor));
+    let l = safe_normalize(form_factor * sign(dot(n, form_factor)), n);
+    let n_dot_l = max(dot(n, l), EPSILON);
+    return reflect_model(n, l, v, m) / n_dot_l * radiance * cosine;
+}
+
+// Many samples at cell centres, each weighted by both cosines: the reference the accuracy
+// table compares the book's approximation and the exact integral against.
+fn rect_reference(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, radiance: vec3<f32>) -> vec3<f32> {
+    let cells = f32(AREA_SAMPLES);
+    let cell_area = 4.0 * length(cross(light.half_u.xyz, light.half_v.xyz)) / (cells * cells);
+    var sum = vec3<f32>(0.0);
+    for (var iy = 0u; iy < AREA_SAMPLES; iy++) {
+        for (var ix = 0u; ix < AREA_SAMPLES; ix++) {
+            let s = (vec2<f32>(f32(ix), f32(iy)) + 0.5) / cells * 2.0 - 1.0;
+            let to_sample = light.center.xyz + light.half_u.xyz * s.x + light.half_v.xyz * s.y - p;
+            let distance_squared = max(dot(to_sample, to_sample), EPSILON);
+            let l = safe_normalize(to_sample, n);
+            let emitter_cosine = max(dot(-l, light.normal.xyz), 0.0);
+            sum += reflect_model(n, l, v, m) * (emitter_cosine / distance_squared);
+        }
+    }
+    return sum * radiance * (cell_area / PI);
+}
+
+fn rect_light(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
+    let from_center = p - light.center.xyz;
+    if dot(from_center, light.normal.xyz) <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    let window = range_window(length(from_center), light.center.w);
+    if AREA_MODE == AREA_BOOK {
+        return rect_book(light, p, n, v, m) * light.color.rgb * window;
+    }
+    let area = 4.0 * length(cross(light.half_u.xyz, light.half_v.xyz));
+    if area <= EPSILON {
+        return vec3<f32>(0.0);
+    }
+    let radiance = light.color.rgb / (BOOK_AREA_FACTOR * area);
+    if AREA_MODE == AREA_EXACT {
+        return rect_exact(light, p, n, v, m, radiance) * window;
+    }
+    return rect_reference(light, p, n, v, m, radiance) * window;
+}
+
+fn unpack_material(m0: vec4<f32>, m1: vec4<f32>, m2: vec4<f32>) -> Material {
+    return Material(m0.rgb, m0.a, m1.x, m1.y, m1.z, m1.w, m2.x, m2.y, m2.z, m2.w);
+}
+
+// Everything that reaches point p with normal n, seen along v, clamped to the f16 range.
+fn shade(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, lights: vec4<u32>) -> vec3<f32> {
+    // book eq. 6.58: the ambient term once, not once per light.
+    var color = m.base_color * (m.ambient * frame.ambient.rgb);
+    if HAS_SUN {
+        color += reflect_model(n, frame.sun_direction.xyz, v, m) * frame.sun_color.rgb;
+    }
+    var index = lights.x;
+    if HAS_POINT || HAS_SPOT {
+        for (var i = 0u; i < lights.y + lights.z; i++) {
+            color += point_spot_light(point_spots[light_indices[index + i]], p, n, v, m);
+        }
+    }
+    index += lights.y + lights.z;
+    if HAS_RECT {
+        for (var i = 0u; i < lights.w; i++) {
+            color += rect_light(rects[light_indices[index + i]], p, n, v, m);
+        }
+    }
+    return min(color, vec3<f32>(MAX_HALF));
+}
+
+struct Vertex {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+};
+
+struct Varyings {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world_position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    // Per-draw values as flat varyings: on llvmpipe a uniform read per fragment is not hoisted.
+    @location(2) @interpolate(flat) material0: vec4<f32>,
+    @location(3) @interpolate(flat) material1: vec4<f32>,
+    @location(4) @interpolate(flat) material2: vec4<f32>,
+    @location(5) @interpolate(flat) lights: vec4<u32>,
+};
+
+@vertex
+fn vs_lit(vertex: Vertex) -> Varyings {
+    let world = object.model * vec4<f32>(vertex.position, 1.0);
+    var out: Varyings;
+    out.clip = frame.view_proj * world;
+    out.world_position = world.xyz;
+    out.normal = object.normal_matrix * vertex.normal;
+    out.material0 = object.material0;
+    out.material1 = object.material1;
+    out.material2 = object.material2;
+    out.lights = object.lights;
+    return out;
+}
+
+// Per-fragment lighting (Phong shading, book §6.8), or per face for the flat model.
+@fragment
+fn fs_lit(in: Varyings) -> @location(0) vec4<f32> {
+    let v = safe_normalize(frame.camera_position.xyz - in.world_position, vec3<f32>(0.0, 1.0, 0.0));
+    // The face's own normal, turned towards the viewer: the flat model's normal, and the
+    // fallback where an interpolated normal has no length (degenerate input).
+    var face = safe_normalize(cross(dpdx(in.world_position), dpdy(in.world_position)), v);
+    if dot(face, v) < 0.0 {
+        face = -face;
+    }
+    var n = safe_normalize(in.normal, face);
+    if SHADING_MODEL == MODEL_FLAT {
+        n = face;
+    }
+    let m = unpack_material(in.material0, in.material1, in.material2);
+    return vec4<f32>(shade(in.world_position, n, v, m, in.lights), 1.0);
+}
+
+struct GouraudVaryings {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) color: vec3<f32>,
+};
+
+// Gouraud shading (book §6.8): the same lighting at the vertices, colours interpolated.
+@vertex
+fn vs_gouraud(vertex: Vertex) -> GouraudVaryings {
+    let world = object.model * vec4<f32>(vertex.position, 1.0);
+    let v = safe_normalize(frame.camera_position.xyz - world.xyz, vec3<f32>(0.0, 1.0, 0.0));
+    let n = safe_normalize(object.normal_matrix * vertex.normal, vec3<f32>(0.0, 1.0, 0.0));
+    let m = unpack_material(object.material0, object.material1, object.material2);
+    var out: GouraudVaryings;
+    out.clip = frame.view_proj * world;
+    out.color = shade(world.xyz, n, v, m, object.lights);
+    return out;
+}
+
+@fragment
+fn fs_gouraud(in: GouraudVaryings) -> @location(0) vec4<f32> {
+    return vec4<f32>(in.color, 1.0);
+}
