@@ -86,9 +86,18 @@ fn slope_alpha(m: Material) -> f32 {
     return r * r;
 }
 
+// The diffuse lobe under a specular one: Lambert, less what Fresnel reflects on the way in and
+// on the way out, so that the two lobes together never return more than they receive (the
+// white-furnace test; plain Lambert + specular gives up to 1.9 at grazing views).
+fn diffuse_lobe(m: Material, n_dot_l: f32, n_dot_v: f32) -> vec3<f32> {
+    let f0 = specular_color(m);
+    let through = (vec3<f32>(1.0) - fresnel_schlick(f0, n_dot_l)) * (vec3<f32>(1.0) - fresnel_schlick(f0, n_dot_v));
+    return through * (1.0 - m.metalness) * m.base_color / PI;
+}
+
 // Cook-Torrance (eq. 6.60) with the book's choices: Beckmann distribution, Torrance-Sparrow
 // V-cavity geometry and Schlick's Fresnel, each corrected (spec §2.9). The book gives no diffuse
-// term; a Lambertian lobe weighted by 1 − F keeps the sum within the light received.
+// term; `diffuse_lobe` is ours.
 fn reflect_cook_torrance(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
     let n_dot_l = dot(n, l);
     if n_dot_l <= 0.0 {
@@ -100,19 +109,20 @@ fn reflect_cook_torrance(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, m: Material) 
     let v_dot_h = max(dot(v, h), EPSILON);
     let alpha_squared = slope_alpha(m) * slope_alpha(m);
     // Beckmann: exp(−tan²α / m²) / (π m² cos⁴α); the book's eq. 6.61 drops the square and π.
+    // sin² from the cross product: 1 − cos² cancels in fp32 where m² is tiny.
     let cos_squared = n_dot_h * n_dot_h;
-    let tan_squared = (1.0 - cos_squared) / cos_squared;
+    let n_cross_h = cross(n, h);
+    let tan_squared = dot(n_cross_h, n_cross_h) / cos_squared;
     let d = exp(-tan_squared / alpha_squared) / (PI * alpha_squared * cos_squared * cos_squared);
     // Masking and shadowing both carry the factor 2 (the book's shadowing term lacks it).
     let g = min(1.0, 2.0 * n_dot_h * min(n_dot_v, n_dot_l) / v_dot_h);
     let f = fresnel_schlick(specular_color(m), v_dot_h);
     let specular = f * (d * g / (4.0 * n_dot_l * n_dot_v));
-    let diffuse = (vec3<f32>(1.0) - f) * (1.0 - m.metalness) * m.base_color / PI;
-    return PI * (diffuse + specular) * n_dot_l;
+    return PI * (diffuse_lobe(m, n_dot_l, n_dot_v) + specular) * n_dot_l;
 }
 
 // GGX distribution with the height-correlated Smith visibility and Schlick's Fresnel, as
-// Filament documents it, over a Lambertian diffuse lobe.
+// Filament documents it, over `diffuse_lobe` (Filament's plain Lambert gains energy).
 fn reflect_ggx(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
     let n_dot_l = dot(n, l);
     if n_dot_l <= 0.0 {
@@ -124,13 +134,14 @@ fn reflect_ggx(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f3
     let l_dot_h = clamp(dot(l, h), 0.0, 1.0);
     let a = slope_alpha(m);
     let a2 = a * a;
-    let k = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0;
-    let d = a2 / (PI * k * k);
+    // Filament's form: 1 − (n·h)² from the cross product, which does not cancel in fp32.
+    let n_cross_h = cross(n, h);
+    let k = a / (dot(n_cross_h, n_cross_h) + n_dot_h * n_dot_h * a2);
+    let d = k * k / PI;
     let visibility = 0.5 / (n_dot_l * sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2)
         + n_dot_v * sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2));
     let f = fresnel_schlick(specular_color(m), l_dot_h);
-    let diffuse = (1.0 - m.metalness) * m.base_color / PI;
-    return PI * (diffuse + f * (d * visibility)) * n_dot_l;
+    return PI * (diffuse_lobe(m, n_dot_l, n_dot_v) + f * (d * visibility)) * n_dot_l;
 }
 
 // Oren-Nayar for rough diffuse surfaces (eq. 6.67–6.71) with the original model's choices the

@@ -108,7 +108,8 @@ fn point_spot_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, 
         if cos_axis < light.direction.w {
             return vec3<f32>(0.0);
         }
-        cone = pow(max(cos_axis, 0.0), light.color.w);
+        // pow(0, 0) is undefined in WGSL: a fall-off of 0 means no fall-off at all.
+        cone = select(pow(max(cos_axis, 0.0), light.color.w), 1.0, light.color.w <= 0.0);
     }
     return reflect_model(n, l, v, m) * light.color.rgb * (cone * attenuation(distance, light.position.w));
 }
@@ -184,7 +185,8 @@ fn rect_exact(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material
     let cosine = abs(dot(n, form_factor));
     let l = safe_normalize(form_factor * sign(dot(n, form_factor)), n);
     let n_dot_l = max(dot(n, l), EPSILON);
-    return reflect_model(n, l, v, m) / n_dot_l * radiance * cosine;
+    // E/π in the lights' units, which are the book's (intensity/π): see `rect_light`.
+    return reflect_model(n, l, v, m) / n_dot_l * radiance * (PI * cosine);
 }
 
 // Many samples at cell centres, each weighted by both cosines: the reference the accuracy
@@ -203,7 +205,7 @@ fn rect_reference(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Mate
             sum += reflect_model(n, l, v, m) * (emitter_cosine / distance_squared);
         }
     }
-    return sum * radiance * (cell_area / PI);
+    return sum * radiance * cell_area;
 }
 
 fn rect_light(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
@@ -219,6 +221,9 @@ fn rect_light(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material
     if area <= EPSILON {
         return vec3<f32>(0.0);
     }
+    // Light colours are in the book's units: a point light of colour c adds reflect · c / r²,
+    // i.e. its intensity over π. A rectangle of this "radiance" has intensity radiance · area
+    // along its normal, the book's 1/0.098596 per unit colour.
     let radiance = light.color.rgb / (BOOK_AREA_FACTOR * area);
     if AREA_MODE == AREA_EXACT {
         return rect_exact(light, p, n, v, m, radiance) * window;

@@ -1,6 +1,8 @@
 //! `cargo xtask bench`: milliseconds per frame of the default race at 1280×720 for every camera
-//! with MSAA 1 and 4, and of the book's chapter-4 race from the chase camera, each beside a
-//! depth-only floor of the same geometry measured in the same run. Writes `target/bench.json`.
+//! with MSAA 1 and 4, lit frames (book chapter 6), and the book's chapter-4 race from the chase
+//! camera, each beside a depth-only floor of the same geometry measured in the same run; then
+//! speed against accuracy of the lighting knobs inside a tunnel at night, each knob's FLIP error
+//! against a reference render of the same frame. Writes `target/bench.json`.
 //!
 //! `cargo xtask car`: regenerates `assets/car.glb`, our own car model (see `car_model`).
 
@@ -12,11 +14,14 @@ use nvmc_core::offscreen::OffscreenTarget;
 use nvmc_core::plan::FramePlan;
 use nvmc_core::race_view::{self, Shot};
 use nvmc_core::timing::FrameTimer;
-use nvmc_core::{Gpu, RenderSettings, Renderer};
+use nvmc_core::{AreaMode, Gpu, Lighting, RenderSettings, Renderer};
 use nvmc_scene::Race;
 use nvmc_scene::camera::CameraKind;
+use nvmc_scene::lights::TimeOfDay;
+use nvmc_scene::material::ShadingModel;
 use nvmc_scene::world::{self, CarChoice};
 
+mod accuracy;
 mod car_model;
 
 const WIDTH: u32 = 1280;
@@ -33,6 +38,18 @@ struct Case {
     msaa: u32,
     /// The book's wireframe overlay (§2.5.3): a quality knob with its own cost.
     edges: bool,
+    /// None: the chapters 2–5 look.
+    lighting: Option<Lighting>,
+}
+
+/// Dusk: the sun is still up and the lamps and headlights are on, so a frame has every kind of
+/// light (the book's Phong client evaluates them all).
+const ALL_LIGHTS: TimeOfDay = TimeOfDay::DUSK;
+
+fn lit(model: ShadingModel, time_of_day: TimeOfDay, area: AreaMode) -> Option<Lighting> {
+    let mut lighting = Lighting { model, area, ..Lighting::default() };
+    lighting.lights.time_of_day = time_of_day;
+    Some(lighting)
 }
 
 struct Measured {
@@ -52,6 +69,8 @@ struct Goal {
 enum Limit {
     TimesFloor(f64),
     Milliseconds(f64),
+    /// Within this factor of another case's median.
+    TimesCase(f64, &'static str),
 }
 
 const GOALS: &[Goal] = &[
@@ -65,12 +84,27 @@ const GOALS: &[Goal] = &[
         case: "book-chapter4/chase/msaa1",
         limit: Limit::Milliseconds(7.0),
     },
+    Goal {
+        description: "every light, Phong, within 2x the flat-shaded frame",
+        case: "default/chase/phong/all-lights",
+        limit: Limit::TimesCase(2.0, "default/chase/msaa1"),
+    },
+    Goal {
+        description: "book chapter-4 race, Phong, every light, book area lights, at most 25 ms (book client: 196 ms)",
+        case: "book-chapter4/chase/phong/book-area",
+        limit: Limit::Milliseconds(25.0),
+    },
+    Goal {
+        description: "book chapter-4 race, Phong, every light, exact area lights, at most 65 ms",
+        case: "book-chapter4/chase/phong/exact-area",
+        limit: Limit::Milliseconds(65.0),
+    },
 ];
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
-        Some("bench") => match bench() {
+        Some("bench") => match bench(args.get(1).map(String::as_str)) {
             Ok(()) => ExitCode::SUCCESS,
             Err(message) => {
                 eprintln!("error: {message}");
@@ -88,7 +122,7 @@ fn main() -> ExitCode {
             }
         },
         _ => {
-            eprintln!("usage: cargo xtask bench | cargo xtask car");
+            eprintln!("usage: cargo xtask bench [CASE-FILTER | accuracy] | cargo xtask car");
             ExitCode::from(2)
         }
     }
@@ -98,7 +132,9 @@ fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask/ is inside the workspace").to_path_buf()
 }
 
-fn bench() -> Result<(), String> {
+/// `filter`: only the cases whose name contains it, and the accuracy table only if it is
+/// "accuracy"; everything without it.
+fn bench(filter: Option<&str>) -> Result<(), String> {
     let book_race = workspace_root().join("../shared/nvmc-book/race-chapter4.js");
     let book = if book_race.is_file() {
         Some(nvmc_scene::format::load_race(&book_race).map_err(|e| e.to_string())?)
@@ -111,26 +147,39 @@ fn bench() -> Result<(), String> {
     for camera in CameraKind::ALL {
         for msaa in [1, 4] {
             let name = format!("default/{}/msaa{msaa}", format!("{camera:?}").to_lowercase());
-            cases.push(Case { name, race: "default", camera, msaa, edges: true });
+            cases.push(Case { name, race: "default", camera, msaa, edges: true, lighting: None });
         }
     }
-    cases.push(Case {
-        name: "default/chase/msaa1/no-edges".into(),
-        race: "default",
+    let chase = |name: &str, race: &'static str, edges, lighting| Case {
+        name: name.into(),
+        race,
         camera: CameraKind::Chase,
         msaa: 1,
-        edges: false,
-    });
+        edges,
+        lighting,
+    };
+    cases.push(chase("default/chase/msaa1/no-edges", "default", false, None));
+    cases.push(chase(
+        "default/chase/phong/all-lights",
+        "default",
+        false,
+        lit(ShadingModel::Phong, ALL_LIGHTS, AreaMode::Book),
+    ));
+    cases.push(chase(
+        "default/chase/phong/night",
+        "default",
+        false,
+        lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book),
+    ));
     if book.is_some() {
-        cases.push(Case {
-            name: "book-chapter4/chase/msaa1".into(),
-            race: "book-chapter4",
-            camera: CameraKind::Chase,
-            msaa: 1,
-            edges: true,
-        });
+        cases.push(chase("book-chapter4/chase/msaa1", "book-chapter4", true, None));
+        for (name, area) in [("book-area", AreaMode::Book), ("exact-area", AreaMode::Exact)] {
+            let lighting = lit(ShadingModel::Phong, ALL_LIGHTS, area);
+            cases.push(chase(&format!("book-chapter4/chase/phong/{name}"), "book-chapter4", false, lighting));
+        }
     }
 
+    cases.retain(|case| filter.is_none_or(|f| case.name.contains(f)));
     let car = world::car_choice_drawables(&CarChoice::Default).map_err(|e| e.to_string())?;
     let gpu = Gpu::headless().map_err(|e| e.to_string())?;
     let timer = FrameTimer::new(&gpu);
@@ -153,6 +202,7 @@ fn bench() -> Result<(), String> {
             height: HEIGHT,
             msaa: case.msaa,
             edges: case.edges,
+            lighting: case.lighting,
             ..RenderSettings::default()
         };
         let shot = Shot::new(renderer, race, case.camera, TIME, &settings);
@@ -180,7 +230,12 @@ fn bench() -> Result<(), String> {
         progress.inc(1);
     }
     progress.finish_and_clear();
-    report(&gpu, &timer, &results)
+    let (_, race, renderer) = renderers.iter_mut().find(|(name, _, _)| *name == "default").expect("default race");
+    let accuracy = match filter {
+        None | Some("accuracy") => accuracy::measure(&gpu, &timer, renderer, race, &target)?,
+        Some(_) => Vec::new(),
+    };
+    report(&gpu, &timer, &results, &accuracy)
 }
 
 fn percentile(values: &[f64], p: f64) -> f64 {
@@ -189,7 +244,7 @@ fn percentile(values: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
-fn report(gpu: &Gpu, timer: &FrameTimer, results: &[Measured]) -> Result<(), String> {
+fn report(gpu: &Gpu, timer: &FrameTimer, results: &[Measured], accuracy: &[accuracy::Row]) -> Result<(), String> {
     println!("{:<30} {:>10} {:>10} {:>10} {:>8}", "case", "median ms", "p95 ms", "floor ms", "ratio");
     for r in results {
         println!(
@@ -209,6 +264,10 @@ fn report(gpu: &Gpu, timer: &FrameTimer, results: &[Measured]) -> Result<(), Str
                 (r.median <= k * r.floor_median, format!("{:.2}x floor", r.median / r.floor_median))
             }
             Limit::Milliseconds(ms) => (r.median <= ms, format!("{:.2} ms", r.median)),
+            Limit::TimesCase(k, other) => {
+                let Some(base) = results.iter().find(|b| b.case.name == other) else { continue };
+                (r.median <= k * base.median, format!("{:.2}x {other}", r.median / base.median))
+            }
         };
         println!("goal {}: {} ({measured})", goal.description, if met { "met" } else { "NOT met" });
         goals
@@ -227,7 +286,9 @@ fn report(gpu: &Gpu, timer: &FrameTimer, results: &[Measured]) -> Result<(), Str
             "ratio_to_floor": r.median / r.floor_median,
         })).collect::<Vec<_>>(),
         "goals": goals,
+        "speed_against_accuracy": accuracy::to_json(accuracy),
     });
+    accuracy::print(accuracy);
     let path = workspace_root().join("target/bench.json");
     std::fs::create_dir_all(path.parent().expect("target/ has a parent")).map_err(|e| e.to_string())?;
     std::fs::write(&path, serde_json::to_string_pretty(&json).expect("JSON of plain values"))

@@ -17,6 +17,8 @@ pub const USAGE: &str = "usage:
               [--time-of-day HH:MM] [--headlights on|off] [--area-lights book|exact]
               [--tonemap clamp|reinhard|aces] [--exposure X]
   nvmc play   [--race FILE] [--car box|default|FILE] [--msaa 1|4] [--frames N --screenshot FILE.png]
+              [--shading MODEL] [--time-of-day HH:MM] [--headlights on|off] [--area-lights book|exact]
+              [--tonemap clamp|reinhard|aces] [--exposure X]
 
 race files: ours (.ron, .json) or the book's (.js); without --race the built-in default race
 lighting (book chapter 6): any of --shading, --time-of-day, --headlights, --area-lights, --tonemap
@@ -45,6 +47,8 @@ pub struct PlayArgs {
     pub msaa: u32,
     pub frames: Option<u64>,
     pub screenshot: Option<PathBuf>,
+    /// The lighting the window starts with; the Lighting panel changes it.
+    pub lighting: Option<Lighting>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -127,7 +131,7 @@ fn parse_render(args: &[String]) -> Result<RenderArgs, UsageError> {
                 out.out = path;
             }
             "--explain" => out.explain = true,
-            "--shading" | "--time-of-day" | "--headlights" | "--area-lights" | "--tonemap" | "--exposure" => {
+            _ if LIGHTING_FLAGS.contains(&flag) => {
                 let value = flags.value(flag)?;
                 parse_lighting(flag, value, out.settings.lighting.get_or_insert_with(Lighting::default))?
             }
@@ -136,6 +140,10 @@ fn parse_render(args: &[String]) -> Result<RenderArgs, UsageError> {
     }
     Ok(out)
 }
+
+/// The flags `parse_lighting` reads; any of them turns lighting on.
+const LIGHTING_FLAGS: [&str; 6] =
+    ["--shading", "--time-of-day", "--headlights", "--area-lights", "--tonemap", "--exposure"];
 
 /// One lighting flag (book chapter 6) into `lighting`.
 fn parse_lighting(flag: &str, value: &str, lighting: &mut Lighting) -> Result<(), UsageError> {
@@ -177,7 +185,8 @@ fn parse_lighting(flag: &str, value: &str, lighting: &mut Lighting) -> Result<()
 }
 
 fn parse_play(args: &[String]) -> Result<PlayArgs, UsageError> {
-    let mut out = PlayArgs { race: None, car: CarChoice::Default, msaa: 1, frames: None, screenshot: None };
+    let mut out =
+        PlayArgs { race: None, car: CarChoice::Default, msaa: 1, frames: None, screenshot: None, lighting: None };
     let mut flags = Flags { args: args.iter() };
     while let Some(flag) = flags.next_flag() {
         match flag {
@@ -194,6 +203,10 @@ fn parse_play(args: &[String]) -> Result<PlayArgs, UsageError> {
                 );
             }
             "--screenshot" => out.screenshot = Some(PathBuf::from(flags.value(flag)?)),
+            _ if LIGHTING_FLAGS.contains(&flag) => {
+                let value = flags.value(flag)?;
+                parse_lighting(flag, value, out.lighting.get_or_insert_with(Lighting::default))?
+            }
             other => return Err(UsageError(format!("unknown flag '{other}' for play"))),
         }
     }
@@ -304,9 +317,29 @@ mod tests {
             ("render --bogus", "--bogus"),
             ("play --frames 0", "--frames"),
             ("play --screenshot a.png", "--screenshot"),
+            ("play --shading toon", "--shading"),
+            ("play --time-of-day 24:00", "--time-of-day"),
+            ("play --exposure 0", "--exposure"),
         ] {
             let UsageError(message) = parse(&args(line)).expect_err(line);
             assert!(message.contains(flag), "{line}: {message}");
         }
+    }
+
+    #[test]
+    fn lighting_flags_light_play_as_they_light_render() {
+        let Command::Play(p) = parse(&args("play --frames 2")).unwrap() else { panic!() };
+        assert_eq!(p.lighting, None, "no lighting flag: the chapters 2-5 look");
+        let line =
+            "--shading ggx --time-of-day 23:00 --headlights off --area-lights exact --tonemap clamp --exposure 2";
+        let Command::Play(p) = parse(&args(&format!("play {line}"))).unwrap() else { panic!() };
+        let Command::Render(r) = parse(&args(&format!("render {line}"))).unwrap() else { panic!() };
+        let lighting = p.lighting.expect("lighting flags turn lighting on");
+        assert_eq!(Some(lighting), r.settings.lighting);
+        assert_eq!(
+            (lighting.model, lighting.lights.time_of_day, lighting.lights.headlights, lighting.area),
+            (ShadingModel::Ggx, TimeOfDay::NIGHT, false, AreaMode::Exact)
+        );
+        assert_eq!((lighting.tone_mapper, lighting.exposure), (ToneMapper::Clamp, 2.0));
     }
 }

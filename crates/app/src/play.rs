@@ -9,9 +9,13 @@ use std::time::Instant;
 
 use nvmc_core::offscreen;
 use nvmc_core::race_view;
-use nvmc_core::{DepthPrecision, Gpu, RenderSettings, Renderer};
+use nvmc_core::renderer::MaterialGroup;
+use nvmc_core::settings::EXPOSURE_RANGE;
+use nvmc_core::{AreaMode, DepthPrecision, Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
 use nvmc_scene::Race;
 use nvmc_scene::camera::{CameraKind, Cameras, Key, ObserverMode};
+use nvmc_scene::lights::TimeOfDay;
+use nvmc_scene::material::{MAX_MINNAERT_K, MAX_SHININESS, MIN_ROUGHNESS, Material, ShadingModel};
 use nvmc_scene::sim::{self, Car, StepClock};
 use nvmc_scene::world::Drawable;
 use winit::application::ApplicationHandler;
@@ -26,6 +30,8 @@ use crate::cli::PlayArgs;
 /// Frame times kept for the graph.
 const FRAME_HISTORY: usize = 240;
 const LOG_LINES: usize = 50;
+/// 23:59, the time-of-day slider's end.
+const LAST_MINUTE: u32 = 24 * 60 - 1;
 
 pub fn run(args: &PlayArgs) -> Result<(), Failure> {
     let race = crate::load_race(args.race.as_deref())?;
@@ -57,7 +63,12 @@ struct App {
     car_drawables: Vec<Drawable>,
     car: Car,
     cameras: Cameras,
+    /// Everything but the lighting, which `lit` and `lighting` decide.
     settings: RenderSettings,
+    /// Lit (book chapter 6) or the chapters 2–5 look.
+    lit: bool,
+    /// The Lighting panel's values, kept while the frame is unlit so switching back restores them.
+    lighting: Lighting,
     windowed: Option<Windowed>,
     frames_drawn: u64,
     sim_time: f64,
@@ -77,6 +88,8 @@ impl App {
             cameras: Cameras::new(&race),
             race,
             car_drawables,
+            lit: args.lighting.is_some(),
+            lighting: args.lighting.unwrap_or_default(),
             args,
             settings,
             windowed: None,
@@ -90,7 +103,7 @@ impl App {
             failure: None,
         };
         app.log(format!("nvmc {} on race {:?}", env!("CARGO_PKG_VERSION"), app.race.name));
-        app.log("drive: arrows (W/A/S/D unless observing); cameras: 1-5 or C; T: trackball".into());
+        app.log("drive: arrows (W/A/S/D unless observing); cameras: 1-5 or C; T: trackball; H: headlights".into());
         app
     }
 
@@ -174,6 +187,15 @@ impl App {
     }
 
     fn key(&mut self, code: KeyCode, pressed: bool) {
+        if code == KeyCode::KeyH {
+            if pressed {
+                let headlights = &mut self.lighting.lights.headlights;
+                *headlights = !*headlights;
+                let state = if *headlights { "on" } else { "off" };
+                self.log(format!("headlights {state}{}", if self.lit { "" } else { " (seen when lit)" }));
+            }
+            return;
+        }
         let Some(key) = map_key(code) else { return };
         let (camera, mode) = (self.cameras.active, self.cameras.observer.mode);
         self.cameras.key(key, pressed);
@@ -212,14 +234,20 @@ impl App {
             wgpu::CurrentSurfaceTexture::Validation => return Err("the window surface failed validation".into()),
         };
         let view = texture.texture.create_view(&Default::default());
-        let settings = RenderSettings { width: w.config.width, height: w.config.height, ..self.settings };
-        let plan = w.renderer.plan(self.cameras.active, &settings, w.config.format);
+        let settings = RenderSettings {
+            width: w.config.width,
+            height: w.config.height,
+            lighting: self.lit.then_some(self.lighting),
+            ..self.settings
+        };
         let camera_view = self.cameras.view(self.car.state.frame(), &self.race, settings.aspect());
         let frame = race_view::frame_state(&camera_view, &self.car, &settings);
+        let plan =
+            race_view::plan_frame(&w.renderer, &self.race, self.cameras.active, &settings, w.config.format, &frame);
 
         let raw_input = w.egui_state.take_egui_input(&w.window);
         let ctx = w.egui_state.egui_ctx().clone();
-        let full_output = ctx.run_ui(raw_input, |ui| self.panels(ui.ctx(), &plan));
+        let full_output = ctx.run_ui(raw_input, |ui| self.panels(ui.ctx(), &plan, &mut w.renderer));
         w.egui_state.handle_platform_output(&w.window, full_output.platform_output);
         let jobs = ctx.tessellate(full_output.shapes, full_output.pixels_per_point);
         let screen = egui_wgpu::ScreenDescriptor {
@@ -281,7 +309,7 @@ impl App {
         if last { self.args.screenshot.clone() } else { None }
     }
 
-    fn panels(&mut self, ctx: &egui::Context, plan: &nvmc_core::FramePlan) {
+    fn panels(&mut self, ctx: &egui::Context, plan: &nvmc_core::FramePlan, renderer: &mut Renderer) {
         egui::Window::new("Camera").default_pos([10.0, 10.0]).show(ctx, |ui| {
             let mut active = self.cameras.active;
             for kind in CameraKind::ALL {
@@ -323,6 +351,17 @@ impl App {
             ui.label(format!("speed     {:8.2} m/s", s.speed()));
             ui.label(format!("race time {:8.2} s", self.sim_time));
         });
+        // Collapsed at first, so the scene (and the screenshot) is not hidden behind them.
+        egui::Window::new("Lighting")
+            .default_pos([1020.0, 290.0])
+            .default_open(false)
+            .show(ctx, |ui| lighting_panel(ui, &mut self.lit, &mut self.lighting, plan));
+        egui::Window::new("Materials")
+            .default_pos([360.0, 10.0])
+            .default_open(false)
+            .vscroll(true)
+            .max_height(360.0)
+            .show(ctx, |ui| materials_panel(ui, renderer));
         egui::Window::new("Log").default_pos([10.0, 540.0]).show(ctx, |ui| {
             egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
                 for line in &self.log {
@@ -331,6 +370,112 @@ impl App {
             });
         });
     }
+}
+
+/// The chapter 6 switches: the chapters 2–5 look or lit, and the lit frame's knobs.
+fn lighting_panel(ui: &mut egui::Ui, lit: &mut bool, lighting: &mut Lighting, plan: &nvmc_core::FramePlan) {
+    ui.horizontal(|ui| {
+        ui.radio_value(lit, false, "chapters 2–5 (unlit)");
+        ui.radio_value(lit, true, "lit (chapter 6)");
+    });
+    ui.add_enabled_ui(*lit, |ui| {
+        egui::ComboBox::from_label("shading model").selected_text(lighting.model.name()).show_ui(ui, |ui| {
+            for model in ShadingModel::ALL {
+                ui.selectable_value(&mut lighting.model, model, model.name());
+            }
+        });
+        let lights = &mut lighting.lights;
+        let mut minutes = lights.time_of_day.minutes();
+        ui.add(
+            egui::Slider::new(&mut minutes, 0..=LAST_MINUTE)
+                .text("time of day")
+                .custom_formatter(|m, _| TimeOfDay::from_minutes(m as u32).map_or_else(String::new, |t| t.to_string()))
+                .custom_parser(|text| TimeOfDay::parse(text).ok().map(|t| t.minutes() as f64)),
+        );
+        // The book's day-time presets (spec §9).
+        ui.horizontal(|ui| {
+            for (name, preset) in [("noon", TimeOfDay::NOON), ("dusk", TimeOfDay::DUSK), ("night", TimeOfDay::NIGHT)] {
+                if ui.button(name).clicked() {
+                    minutes = preset.minutes();
+                }
+            }
+        });
+        lights.time_of_day = TimeOfDay::from_minutes(minutes).unwrap_or(lights.time_of_day);
+        ui.checkbox(&mut lights.headlights, "headlights (H)");
+        ui.horizontal(|ui| {
+            ui.label("tunnel area lights (§6.7.7)");
+            ui.radio_value(&mut lighting.area, AreaMode::Book, "book 3×2 samples");
+            ui.radio_value(&mut lighting.area, AreaMode::Exact, "exact");
+        });
+        egui::ComboBox::from_label("tone mapper").selected_text(lighting.tone_mapper.name()).show_ui(ui, |ui| {
+            for mapper in ToneMapper::ALL {
+                ui.selectable_value(&mut lighting.tone_mapper, mapper, mapper.name());
+            }
+        });
+        ui.add(egui::Slider::new(&mut lighting.exposure, EXPOSURE_RANGE).logarithmic(true).text("exposure"));
+        ui.add(egui::Slider::new(&mut lighting.crease_degrees, 0.0..=180.0).suffix("°").text("crease angle (§6.6)"));
+        ui.separator();
+        ui.add(egui::Slider::new(&mut lights.lamp_range, 1.0..=100.0).suffix(" m").text("lamp range"));
+        ui.add(egui::Slider::new(&mut lights.spot_cutoff_degrees, 0.0..=90.0).suffix("°").text("spot cutoff"));
+        ui.add(egui::Slider::new(&mut lights.spot_falloff, 0.0..=128.0).text("spot fall-off f (eq. 6.41)"));
+        ui.label("attenuation 1 / (c + l·d + q·d²)");
+        let attenuation = &mut lights.attenuation;
+        // c stays positive: at 0 the factor is infinite at the light.
+        ui.add(egui::Slider::new(&mut attenuation.constant, 0.01..=10.0).logarithmic(true).text("c"));
+        ui.add(egui::Slider::new(&mut attenuation.linear, 0.0..=2.0).text("l"));
+        ui.add(egui::Slider::new(&mut attenuation.quadratic, 0.0..=1.0).text("q"));
+        if let Some(lit_plan) = &plan.lighting {
+            let l = &lit_plan.lights;
+            ui.label(format!(
+                "this frame: sun {}, {} point, {} spot, {} area light(s)",
+                if l.sun.is_some() { "on" } else { "off" },
+                l.points.len(),
+                l.spots.len(),
+                l.rects.len()
+            ));
+        }
+    });
+}
+
+/// One entry per material group of the scene. The list is read anew every frame, because a
+/// group is found by its material and an edit changes it; one pointer edits at most one value a
+/// frame, so the rest of this frame's list stays valid.
+fn materials_panel(ui: &mut egui::Ui, renderer: &mut Renderer) {
+    ui.label("used when lit; colours are linear RGB");
+    for group in renderer.material_groups() {
+        let MaterialGroup { label, material: before, .. } = &group;
+        let mut material = *before;
+        ui.collapsing(label, |ui| material_editor(ui, &mut material));
+        if material != *before {
+            renderer.set_group_material(&group, material);
+        }
+    }
+}
+
+fn material_editor(ui: &mut egui::Ui, material: &mut Material) {
+    let name = |model: Option<ShadingModel>| model.map_or("global (Lighting panel)", ShadingModel::name);
+    egui::ComboBox::from_label("model").selected_text(name(material.model)).show_ui(ui, |ui| {
+        for model in std::iter::once(None).chain(ShadingModel::ALL.map(Some)) {
+            ui.selectable_value(&mut material.model, model, name(model));
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.color_edit_button_rgb(&mut material.base_color);
+        ui.label("base colour");
+    });
+    ui.label("Phong (§6.8)");
+    ui.add(egui::Slider::new(&mut material.ambient, 0.0..=1.0).text("ambient kA"));
+    ui.add(egui::Slider::new(&mut material.diffuse, 0.0..=1.0).text("diffuse kD"));
+    ui.add(egui::Slider::new(&mut material.specular, 0.0..=1.0).text("specular kS"));
+    ui.add(egui::Slider::new(&mut material.shininess, 1.0..=MAX_SHININESS).logarithmic(true).text("shininess ns"));
+    ui.label("microfacets (§6.10.1)");
+    ui.add(egui::Slider::new(&mut material.roughness, MIN_ROUGHNESS..=1.0).text("roughness"));
+    ui.add(egui::Slider::new(&mut material.metalness, 0.0..=1.0).text("metalness"));
+    ui.add(egui::Slider::new(&mut material.f0, 0.0..=1.0).text("F0"));
+    ui.label("rough diffuse (§6.10.2–3)");
+    let quarter_turn = std::f32::consts::FRAC_PI_2;
+    ui.add(egui::Slider::new(&mut material.oren_nayar_sigma, 0.0..=quarter_turn).suffix(" rad").text("Oren-Nayar σ"));
+    ui.add(egui::Slider::new(&mut material.minnaert_k, 0.0..=MAX_MINNAERT_K).text("Minnaert K"));
 }
 
 /// A small line graph of recent frame times with its median.

@@ -265,3 +265,68 @@ fn bad_car_models_are_rejected_naming_the_file() {
     };
     assert_render_rejected("car-escape", escaping, &["escape.gltf", "buffers[0]"]);
 }
+
+/// Renders `flags` at 64×48 and returns the picture's mean channel value, 0..=255.
+fn mean_brightness(test_name: &str, flags: &[&str]) -> f64 {
+    let scratch = Scratch::new(test_name);
+    let out = scratch.join("frame.png");
+    let mut args = vec!["render".to_owned(), "--size".into(), "64x48".into(), "--out".into(), path_arg(&out)];
+    args.extend(flags.iter().map(|s| s.to_string()));
+    let output = nvmc(&args);
+    assert!(output.status.success(), "{args:?} failed with {}: {}", output.status, text(&output.stderr));
+    let rgb = image::open(&out).unwrap_or_else(|e| panic!("{args:?}: {e}")).to_rgb8();
+    rgb.as_raw().iter().map(|&c| f64::from(c)).sum::<f64>() / rgb.as_raw().len() as f64
+}
+
+#[test]
+fn every_shading_model_renders() {
+    for model in nvmc_scene::material::ShadingModel::ALL {
+        render_ok(&format!("shading-{model}"), &["--shading", model.name()]);
+    }
+}
+
+#[test]
+fn bad_lighting_flags_are_rejected_by_name() {
+    let cases: &[(&str, &[&str], &str)] = &[
+        ("shading-unknown", &["--shading", "toon"], "--shading"),
+        ("time-of-day-25", &["--time-of-day", "25:00"], "--time-of-day"),
+        ("time-of-day-word", &["--time-of-day", "noon"], "--time-of-day"),
+        ("headlights-maybe", &["--headlights", "maybe"], "--headlights"),
+        ("area-lights-x", &["--area-lights", "x"], "--area-lights"),
+        ("tonemap-x", &["--tonemap", "x"], "--tonemap"),
+        ("exposure-zero", &["--exposure", "0"], "--exposure"),
+        ("exposure-nan", &["--exposure", "nan"], "--exposure"),
+        ("exposure-missing", &["--exposure"], "--exposure"),
+    ];
+    for &(case, bad, needle) in cases {
+        assert_render_rejected(case, just_flags(bad), &[needle]);
+    }
+    // play reads the same flags; a bad one fails before any window opens.
+    assert_input_error("play-shading", &nvmc(&["play", "--shading", "toon"]), &["--shading", "toon"]);
+}
+
+#[test]
+fn explain_at_night_lists_the_lights_each_draw_evaluates() {
+    let night =
+        text(&render_ok("explain-night", &["--shading", "phong", "--time-of-day", "23:00", "--explain"]).stdout);
+    assert!(night.contains("lights: sun off") && night.contains("shading phong"), "{night}");
+    let draws: Vec<&str> = night.lines().filter(|line| line.contains(" space, ")).collect();
+    assert!(!draws.is_empty(), "no mesh draws in: {night}");
+    for draw in &draws {
+        assert!(draw.contains(" light(s): sun 0,"), "a draw evaluates the sun at night: {draw}");
+        let count = draw.split("evaluates ").nth(1).and_then(|rest| rest.split(' ').next());
+        assert!(count.is_some_and(|n| n.parse::<usize>().is_ok()), "no light count in: {draw}");
+    }
+    // The headlights are on by default and light what is in front of the car.
+    assert!(draws.iter().any(|d| !d.contains(" 0 spot")), "no draw evaluates a headlight: {night}");
+
+    let unlit = text(&render_ok("explain-unlit", &["--explain"]).stdout);
+    assert!(!unlit.contains("evaluates") && !unlit.contains("lights:"), "unlit frames evaluate no lights: {unlit}");
+}
+
+#[test]
+fn night_is_darker_than_noon() {
+    let noon = mean_brightness("noon", &["--shading", "phong", "--time-of-day", "12:00"]);
+    let night = mean_brightness("night", &["--shading", "phong", "--time-of-day", "23:00"]);
+    assert!(night < noon * 0.8, "mean brightness at night {night:.1}, at noon {noon:.1}");
+}

@@ -38,6 +38,26 @@ pub enum PipelineId {
     Tonemap(ToneMapper),
 }
 
+impl fmt::Display for PipelineId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PipelineId::Lit(v) => {
+                let k = v.lights;
+                let kinds: Vec<&str> = [(k.sun, "sun"), (k.point, "point"), (k.spot, "spot"), (k.rect, "area")]
+                    .into_iter()
+                    .filter_map(|(on, name)| on.then_some(name))
+                    .collect();
+                let kinds = if kinds.is_empty() { "ambient only".to_owned() } else { kinds.join("+") };
+                let area = if k.rect { format!(", area {}", v.area.name()) } else { String::new() };
+                let masked = if v.masked { ", masked" } else { "" };
+                write!(f, "Lit({}, {kinds}{area}{masked})", v.model)
+            }
+            PipelineId::Tonemap(operator) => write!(f, "Tonemap({})", operator.name()),
+            other => write!(f, "{other:?}"),
+        }
+    }
+}
+
 /// Where a draw's model matrix comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Placement {
@@ -426,7 +446,8 @@ impl fmt::Display for FramePlan {
                 lighting.settings.exposure,
             )?;
         }
-        writeln!(f, "  pipelines: {:?}", self.pipelines())?;
+        let pipelines: Vec<String> = self.pipelines().iter().map(PipelineId::to_string).collect();
+        writeln!(f, "  pipelines: {}", pipelines.join(", "))?;
         for pass in &self.passes {
             let t = &pass.targets;
             write!(f, "  pass {:?} into {:?}: ", pass.name, pass.output)?;
@@ -446,7 +467,7 @@ impl fmt::Display for FramePlan {
                 match *draw {
                     Draw::Mesh { pipeline, mesh } => {
                         let m = &self.meshes[mesh];
-                        write!(f, "    {pipeline:?} {:?} ({:?} space, {} triangles", m.part, m.placement, m.triangles)?;
+                        write!(f, "    {pipeline} {:?} ({:?} space, {} triangles", m.part, m.placement, m.triangles)?;
                         match self.lighting.as_ref().map(|l| &l.reaching[mesh]) {
                             Some(list) => writeln!(
                                 f,
@@ -460,7 +481,7 @@ impl fmt::Display for FramePlan {
                             None => writeln!(f, ")")?,
                         }
                     }
-                    Draw::Cabin { pipeline } => writeln!(f, "    {pipeline:?} cabin (screen space)")?,
+                    Draw::Cabin { pipeline } => writeln!(f, "    {pipeline} cabin (screen space)")?,
                     Draw::Windshield => writeln!(f, "    Windshield (screen space, alpha-blended)")?,
                     Draw::Tonemap(operator) => writeln!(f, "    Tonemap {} (full screen)", operator.name())?,
                 }
@@ -588,5 +609,58 @@ mod tests {
         {
             assert!(text.contains(needle), "missing {needle:?} in:\n{text}");
         }
+    }
+
+    fn lit_plan(camera: CameraKind, lights: SceneLights, car_frame: Mat4) -> FramePlan {
+        let settings = RenderSettings::default();
+        FramePlan::lit(&scene(), camera, &settings, &Lighting::default(), CAPS, FORMAT, lights, car_frame)
+    }
+
+    fn lamp_at(position: Vec3) -> nvmc_scene::lights::PointLight {
+        nvmc_scene::lights::PointLight { position, color: Vec3::ONE, range: 5.0 }
+    }
+
+    #[test]
+    fn a_lit_frame_shades_into_hdr_then_tone_maps() {
+        let lights = SceneLights { points: vec![lamp_at(Vec3::ZERO)], ..Default::default() };
+        let p = lit_plan(CameraKind::Chase, lights, Mat4::IDENTITY);
+        assert_eq!(p.passes.len(), 2);
+        let (lit, tonemap) = (&p.passes[0], &p.passes[1]);
+        assert_eq!((lit.output, lit.targets.color), (PassOutput::Hdr, Some(HDR_FORMAT)));
+        assert!(lit.targets.depth.is_some());
+        assert_eq!((tonemap.output, tonemap.targets.depth, tonemap.targets.samples), (PassOutput::Frame, None, 1));
+        assert_eq!(tonemap.draws, vec![Draw::Tonemap(Lighting::default().tone_mapper)]);
+        // One lamp and no sun: the pipelines carry the point-light path only.
+        let only_points = LightKinds { point: true, ..Default::default() };
+        assert_eq!(p.light_kinds(), only_points);
+        assert!(p.pipelines().iter().all(|id| match id {
+            PipelineId::Lit(v) => v.lights == only_points,
+            PipelineId::Tonemap(_) => true,
+            _ => false,
+        }));
+        assert!(p.to_string().contains("Lit(phong, point)"), "{p}");
+    }
+
+    #[test]
+    fn the_lit_driver_view_masks_the_hdr_pass_and_draws_the_cabin_after_tone_mapping() {
+        let p = lit_plan(CameraKind::Driver, SceneLights::default(), Mat4::IDENTITY);
+        assert_eq!(p.passes[0].draws.first(), Some(&Draw::Cabin { pipeline: PipelineId::CabinStencil }));
+        assert!(p.passes[0].targets.depth.is_some_and(|d| d.has_stencil_aspect()));
+        let overlay = &p.passes[1].draws;
+        assert_eq!(overlay[1..], [Draw::Cabin { pipeline: PipelineId::CabinOverlay }, Draw::Windshield]);
+        assert!(!p.pipelines().contains(&PipelineId::CockpitMask));
+    }
+
+    /// Car meshes are in car space: a lamp reaches the car only where the car's frame puts it.
+    #[test]
+    fn car_meshes_are_assigned_lights_where_the_car_is() {
+        let lights = SceneLights { points: vec![lamp_at(Vec3::new(100.0, 0.0, 0.0))], ..Default::default() };
+        let car = 2;
+        let at_origin = lit_plan(CameraKind::Chase, lights.clone(), Mat4::IDENTITY);
+        assert!(at_origin.lighting.as_ref().unwrap().reaching[car].points.is_empty());
+        let moved = lit_plan(CameraKind::Chase, lights, Mat4::from_translation(Vec3::new(98.0, 0.0, 0.0)));
+        let lighting = moved.lighting.as_ref().unwrap();
+        assert_eq!(lighting.reaching[car].points, vec![0]);
+        assert!(lighting.reaching[0].points.is_empty(), "the world's ground near the origin stays unlit");
     }
 }

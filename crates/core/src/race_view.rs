@@ -12,10 +12,9 @@ use crate::plan::FramePlan;
 use crate::renderer::{FrameState, Renderer};
 use crate::settings::RenderSettings;
 
-/// Uploads the race's static world and the car (`world::car_choice_drawables`). The world is
-/// cut into cells of `world::LIGHTING_CELL`, so that a lit draw evaluates only the lights near it.
+/// Uploads the race's static world and the car (`world::car_choice_drawables`).
 pub fn renderer_for(gpu: &Gpu, race: &Race, car: &[Drawable]) -> Renderer {
-    Renderer::new(gpu, &world::chunked(&world::static_drawables(race), world::LIGHTING_CELL), car)
+    Renderer::new(gpu, &world::static_drawables(race), car)
 }
 
 /// The matrices of one frame seen through `view`.

@@ -15,7 +15,7 @@ use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::SceneLights;
 use nvmc_scene::material::Material;
 use nvmc_scene::mesh::Mesh;
-use nvmc_scene::world::Drawable;
+use nvmc_scene::world::{self, Drawable};
 use wgpu::util::DeviceExt;
 
 use crate::cockpit::{self, CockpitGeometry};
@@ -46,16 +46,29 @@ struct ObjectUniforms {
 struct GpuMesh {
     summary: MeshSummary,
     color: [f32; 4],
-    material: Material,
-    /// Kept for the lit pass, which needs smoothed normals (uploaded on first use).
-    source: Mesh,
-    lit: Option<LitMesh>,
     vertices: wgpu::Buffer,
     triangles: wgpu::Buffer,
     triangle_indices: u32,
     /// The edge list, uploaded only once a plan draws edges.
     edge_list: Vec<u32>,
     edges: Option<wgpu::Buffer>,
+}
+
+/// Meshes that share a part and a material, edited together.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialGroup {
+    pub label: String,
+    pub part: nvmc_scene::world::Part,
+    pub material: Material,
+}
+
+/// A mesh of the lit scene: the world cut into lighting cells, and the car. Its GPU buffers are
+/// made the first time a lit plan draws it.
+struct LitSource {
+    summary: MeshSummary,
+    material: Material,
+    mesh: Mesh,
+    gpu: Option<LitMesh>,
 }
 
 /// A mesh with normals smoothed at one crease angle (book §6.6), position and normal interleaved.
@@ -92,6 +105,7 @@ struct HdrTarget {
 
 pub struct Renderer {
     meshes: Vec<GpuMesh>,
+    lit_meshes: Vec<LitSource>,
     frame_uniforms: wgpu::Buffer,
     object_uniforms: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
@@ -117,9 +131,18 @@ pub fn depth_compare(reversed_z: bool, or_equal: bool) -> wgpu::CompareFunction 
 }
 
 impl Renderer {
-    /// Uploads the static world (world space) and the car (car space).
+    /// Uploads the static world (world space) and the car (car space) for the chapters 2–5 look,
+    /// and prepares the lit scene: the same world cut into cells of `world::LIGHTING_CELL`, so a
+    /// lit draw evaluates only the lights near it (uploaded on first use).
     pub fn new(gpu: &Gpu, world: &[Drawable], car: &[Drawable]) -> Renderer {
         let device = &gpu.device;
+        let summary = |drawable: &Drawable, placement| MeshSummary {
+            part: drawable.part,
+            placement,
+            triangles: drawable.mesh.triangle_count() as u32,
+            bounds: drawable.mesh.bounds(),
+            model: drawable.material.model,
+        };
         let mut meshes = Vec::new();
         let placed = world.iter().map(|d| (d, Placement::World)).chain(car.iter().map(|d| (d, Placement::Car)));
         for (drawable, placement) in placed {
@@ -130,17 +153,8 @@ impl Renderer {
                 device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
             };
             meshes.push(GpuMesh {
-                summary: MeshSummary {
-                    part: drawable.part,
-                    placement,
-                    triangles: mesh.triangle_count() as u32,
-                    bounds: mesh.bounds(),
-                    model: drawable.material.model,
-                },
+                summary: summary(drawable, placement),
                 color: drawable.color,
-                material: drawable.material,
-                source: mesh.clone(),
-                lit: None,
                 vertices: buffer("vertices", bytemuck::cast_slice(&positions), wgpu::BufferUsages::VERTEX),
                 triangles: buffer("triangles", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
                 triangle_indices: mesh.indices.len() as u32,
@@ -148,6 +162,16 @@ impl Renderer {
                 edges: None,
             });
         }
+        let cells = world::chunked(world, world::LIGHTING_CELL);
+        let lit_placed = cells.iter().map(|d| (d, Placement::World)).chain(car.iter().map(|d| (d, Placement::Car)));
+        let lit_meshes = lit_placed
+            .map(|(drawable, placement)| LitSource {
+                summary: summary(drawable, placement),
+                material: drawable.material,
+                mesh: drawable.mesh.clone(),
+                gpu: None,
+            })
+            .collect();
         let frame_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniforms"),
             size: std::mem::size_of::<FrameUniforms>() as u64,
@@ -196,6 +220,7 @@ impl Renderer {
         });
         Renderer {
             meshes,
+            lit_meshes,
             frame_uniforms,
             object_uniforms,
             bind_group,
@@ -234,7 +259,37 @@ impl Renderer {
         lights: SceneLights,
         car_frame: Mat4,
     ) -> FramePlan {
-        FramePlan::lit(&self.scene(), camera, settings, lighting, self.caps, color_format, lights, car_frame)
+        let scene: Vec<MeshSummary> = self.lit_meshes.iter().map(|m| m.summary).collect();
+        FramePlan::lit(&scene, camera, settings, lighting, self.caps, color_format, lights, car_frame)
+    }
+
+    /// The scene's materials, one entry per distinct (part, material) pair: what a materials
+    /// panel edits. Chunks of one part share an entry.
+    pub fn material_groups(&self) -> Vec<MaterialGroup> {
+        let mut groups: Vec<MaterialGroup> = Vec::new();
+        for mesh in &self.lit_meshes {
+            let (part, material) = (mesh.summary.part, mesh.material);
+            if !groups.iter().any(|g| g.part == part && g.material == material) {
+                let same_part = groups.iter().filter(|g| g.part == part).count();
+                let label = if same_part == 0 { format!("{part:?}") } else { format!("{part:?} {}", same_part + 1) };
+                groups.push(MaterialGroup { label, part, material });
+            }
+        }
+        groups
+    }
+
+    /// Replaces the material of every mesh in `group` (as returned by `material_groups`) with
+    /// `material`, sanitized; takes effect from the next frame. Returns false for a stale group.
+    pub fn set_group_material(&mut self, group: &MaterialGroup, material: Material) -> bool {
+        let material = material.sanitized();
+        let mut found = false;
+        for mesh in self.lit_meshes.iter_mut().filter(|m| m.summary.part == group.part && m.material == group.material)
+        {
+            mesh.material = material;
+            mesh.summary.model = material.model;
+            found = true;
+        }
+        found
     }
 
     /// Whether the lit pass's GPU resources (light buffers, bind group) exist.
@@ -263,7 +318,7 @@ impl Renderer {
     fn prepare(&mut self, gpu: &Gpu, plan: &FramePlan) {
         let device = &gpu.device;
         if plan.lighting.is_some() && self.lit.is_none() {
-            self.lit = Some(LitResources::new(device, self.meshes.len()));
+            self.lit = Some(LitResources::new(device, self.lit_meshes.len()));
         }
         let tone_maps = plan.pipelines().iter().any(|p| matches!(p, PipelineId::Tonemap(_)));
         if tone_maps && self.tonemap.is_none() {
@@ -305,9 +360,9 @@ impl Renderer {
                 }
                 Draw::Mesh { pipeline: PipelineId::Lit(_), mesh } => {
                     let crease = plan.lighting.as_ref().expect("lit draws come with lighting").settings.crease_degrees;
-                    let m = &mut self.meshes[mesh];
-                    if m.lit.as_ref().is_none_or(|l| l.crease_degrees != crease) {
-                        m.lit = Some(upload_lit_mesh(device, &m.source, crease));
+                    let m = &mut self.lit_meshes[mesh];
+                    if m.gpu.as_ref().is_none_or(|l| l.crease_degrees != crease) {
+                        m.gpu = Some(upload_lit_mesh(device, &m.mesh, crease));
                     }
                 }
                 _ => {}
@@ -368,7 +423,8 @@ impl Renderer {
         };
         if let Some(lighting) = &plan.lighting {
             let lit = self.lit.as_mut().expect("prepared above");
-            lit.upload(gpu, lighting, frame, self.meshes.iter().map(|m| (model_of(m.summary.placement), m.material)));
+            let meshes = self.lit_meshes.iter().map(|m| (model_of(m.summary.placement), m.material));
+            lit.upload(gpu, lighting, frame, meshes);
             if let Some(tonemap) = &self.tonemap {
                 tonemap.upload(gpu, lighting.settings.exposure);
             }
@@ -442,7 +498,7 @@ impl Renderer {
                 match *draw {
                     Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh } => {
                         let lit = self.lit.as_ref().expect("prepared above");
-                        let m = self.meshes[mesh].lit.as_ref().expect("prepared above");
+                        let m = self.lit_meshes[mesh].gpu.as_ref().expect("prepared above");
                         if variant.masked {
                             pass.set_stencil_reference(0);
                         }

@@ -30,6 +30,22 @@ fn on_segment(a: Vec2, b: Vec2, p: Vec2) -> bool {
 }
 
 /// True when the closed segments `a0-a1` and `b0-b1` share at least one point.
+/// Whether `p`, seen from above, lies on the open strip of quads between `left[i]`, `left[i+1]`,
+/// `right[i+1]` and `right[i]` (a tunnel or a stretch of road).
+pub fn inside_strip_xz(left: &[Vec3], right: &[Vec3], p: Vec3) -> bool {
+    let q = ground_xy(p);
+    let count = left.len().min(right.len());
+    let inside_triangle = |a: Vec2, b: Vec2, c: Vec2| {
+        let side = |u: Vec2, v: Vec2| (v - u).perp_dot(q - u);
+        let (d0, d1, d2) = (side(a, b), side(b, c), side(c, a));
+        (d0 >= 0.0 && d1 >= 0.0 && d2 >= 0.0) || (d0 <= 0.0 && d1 <= 0.0 && d2 <= 0.0)
+    };
+    (1..count).any(|i| {
+        let [l0, l1, r0, r1] = [left[i - 1], left[i], right[i - 1], right[i]].map(ground_xy);
+        inside_triangle(l0, l1, r1) || inside_triangle(l0, r1, r0)
+    })
+}
+
 pub fn segments_intersect(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> bool {
     let d1 = orient(b0, b1, a0);
     let d2 = orient(b0, b1, a1);

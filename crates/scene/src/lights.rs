@@ -23,9 +23,10 @@ pub struct TimeOfDay {
 
 impl TimeOfDay {
     pub const NOON: TimeOfDay = TimeOfDay { minutes: 12 * 60 };
-    /// 18:30: the sun has set and the sky still glows.
-    pub const DUSK: TimeOfDay = TimeOfDay { minutes: 18 * 60 + 30 };
+    /// 17:30: the sun is low and warm, and the lamps and headlights are on.
+    pub const DUSK: TimeOfDay = TimeOfDay { minutes: 17 * 60 + 30 };
     pub const NIGHT: TimeOfDay = TimeOfDay { minutes: 23 * 60 };
+
 
     /// Reads `HH:MM`. A one-digit hour (`7:05`) is accepted as well; minutes always take two digits.
     pub fn parse(text: &str) -> Result<TimeOfDay, String> {
@@ -508,7 +509,7 @@ mod tests {
         assert_eq!(at("12:00"), TimeOfDay::NOON);
         assert_eq!(at("00:00").minutes(), 0);
         assert_eq!(at("23:59").minutes(), 1439);
-        assert_eq!(at("18:30"), TimeOfDay::DUSK);
+        assert_eq!(at("17:30"), TimeOfDay::DUSK);
         assert_eq!(at("23:00"), TimeOfDay::NIGHT);
         assert_eq!(at("7:05").minutes(), 7 * 60 + 5);
         assert_eq!(at("07:05"), at("7:05"));
@@ -529,7 +530,7 @@ mod tests {
         assert_eq!(at("7:05").to_string(), "07:05");
         assert_eq!(TimeOfDay::from_minutes(1439).map(|t| t.to_string()), Some("23:59".into()));
         assert_eq!(TimeOfDay::from_minutes(1440), None);
-        assert_eq!(TimeOfDay::DUSK.hours(), 18.5);
+        assert_eq!(TimeOfDay::DUSK.hours(), 17.5);
     }
 
     #[test]

@@ -383,3 +383,21 @@ pub fn simulate_scripted(race: &crate::Race, seconds: f32) -> Car {
     }
     car
 }
+
+/// The first whole number of simulated seconds, up to `max_seconds`, after which the scripted
+/// car is inside a tunnel: where the tunnel's area lights are seen (goldens, benchmark).
+pub fn scripted_seconds_in_tunnel(race: &crate::Race, max_seconds: u32) -> Option<u32> {
+    let driver = ScriptedDriver::new(race);
+    let mut car = Car::on_start(race);
+    let steps_per_second = (1.0 / STEP).round() as u32;
+    for second in 1..=max_seconds {
+        for _ in 0..steps_per_second {
+            let controls = driver.controls(&car.state);
+            car.step(controls);
+        }
+        if race.tunnels.iter().any(|t| crate::geom::inside_strip_xz(&t.left, &t.right, car.state.position)) {
+            return Some(second);
+        }
+    }
+    None
+}

@@ -132,7 +132,8 @@ pub fn model_drawables(model: &crate::model::CarModel) -> Vec<Drawable> {
 pub const LIGHTING_CELL: f32 = 40.0;
 
 /// Splits each drawable's triangles by the XZ grid cell (side `cell` metres) of their centroid,
-/// keeping part, colour and material; cells with no triangles are dropped; unreferenced vertices
+/// keeping part, colour and material; triangles wider than a cell (the ground's two) are first
+/// bisected along their longest edge until they fit, or no light could be culled from them; cells with no triangles are dropped; unreferenced vertices
 /// are dropped and indices re-based. Chunks keep the input order, and a drawable's chunks come by
 /// cell, x then z. A drawable that already fits in one cell comes back unchanged, and so does
 /// everything when `cell` is not a positive finite size, and a mesh whose attributes or indices
@@ -155,6 +156,8 @@ fn cell_chunks(drawable: &Drawable, cell: f32) -> Vec<Drawable> {
     if !consistent {
         return vec![drawable.clone()];
     }
+    let split = subdivided(mesh, cell);
+    let mesh = split.as_ref().unwrap_or(mesh);
     let mut cells: BTreeMap<(i32, i32), Vec<&[u32]>> = BTreeMap::new();
     for triangle in mesh.indices.chunks_exact(3) {
         let [a, b, c] = [0, 1, 2].map(|k| mesh.positions[triangle[k] as usize]);
@@ -164,7 +167,7 @@ fn cell_chunks(drawable: &Drawable, cell: f32) -> Vec<Drawable> {
         cells.entry(key).or_default().push(triangle);
     }
     if cells.len() <= 1 {
-        return vec![drawable.clone()];
+        return vec![Drawable { mesh: mesh.clone(), ..drawable.clone() }];
     }
     cells
         .into_values()
@@ -175,6 +178,64 @@ fn cell_chunks(drawable: &Drawable, cell: f32) -> Vec<Drawable> {
             material: drawable.material,
         })
         .collect()
+}
+
+/// Most halvings of one input triangle: 2¹² pieces, enough to cut a 2 km triangle into 40 m ones.
+const MAX_BISECTIONS: u32 = 12;
+/// Most triangles bisection may add to one mesh, so a hostile race cannot blow memory up.
+const MAX_ADDED_TRIANGLES: usize = 16384;
+
+/// `mesh` with every triangle wider than `cell` in x or z bisected at the midpoint of its longest
+/// edge, recursively; None when no triangle is that wide. Triangles that share their longest
+/// edge (the two halves of a quad) split it at the same point, so the ground stays crack-free.
+fn subdivided(mesh: &Mesh, cell: f32) -> Option<Mesh> {
+    let wide = |t: [u32; 3]| {
+        let p = t.map(|i| mesh.positions[i as usize]);
+        let (min, max) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
+        (max.x - min.x).max(max.z - min.z) > cell
+    };
+    let triangles: Vec<[u32; 3]> = mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+    if !triangles.iter().any(|&t| wide(t)) {
+        return None;
+    }
+    let mut out = Mesh {
+        positions: mesh.positions.clone(),
+        normals: mesh.normals.clone(),
+        uvs: mesh.uvs.clone(),
+        indices: vec![],
+    };
+    let mut midpoints: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut stack: Vec<([u32; 3], u32)> = triangles.into_iter().rev().map(|t| (t, 0)).collect();
+    while let Some((t, depth)) = stack.pop() {
+        let p = t.map(|i| out.positions[i as usize]);
+        let (min, max) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
+        let fits = (max.x - min.x).max(max.z - min.z) <= cell;
+        let budget_spent = out.indices.len() / 3 + stack.len() >= mesh.triangle_count() + MAX_ADDED_TRIANGLES;
+        if fits || budget_spent || depth >= MAX_BISECTIONS || !min.is_finite() || !max.is_finite() {
+            out.indices.extend_from_slice(&t);
+            continue;
+        }
+        // The longest edge (k, k + 1), split at a midpoint shared with the neighbour across it.
+        let k = (0..3).max_by(|&i, &j| {
+            let length = |e: usize| p[e].distance_squared(p[(e + 1) % 3]);
+            length(i).total_cmp(&length(j))
+        });
+        let k = k.unwrap_or(0);
+        let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+        let key = (a.min(b), a.max(b));
+        let m = *midpoints.entry(key).or_insert_with(|| {
+            let (i, j) = (a as usize, b as usize);
+            out.push_vertex(
+                0.5 * (out.positions[i] + out.positions[j]),
+                (out.normals[i] + out.normals[j]).normalize_or_zero(),
+                0.5 * (out.uvs[i] + out.uvs[j]),
+            )
+        });
+        // Same winding as the parent: (a, m, c) and (m, b, c).
+        stack.push(([m, b, c], depth + 1));
+        stack.push(([a, m, c], depth + 1));
+    }
+    Some(out)
 }
 
 /// The given triangles of `mesh` with only the vertices they use, in first-use order.
@@ -487,6 +548,47 @@ mod tests {
         triangles
     }
 
+    fn area<'a>(drawables: impl Iterator<Item = &'a Drawable>) -> f64 {
+        drawables
+            .flat_map(|d| d.mesh.indices.chunks_exact(3).map(|t| corners(&d.mesh, t)))
+            .map(|[a, b, c]| 0.5 * (b - a).cross(c - a).length() as f64)
+            .sum()
+    }
+
+    /// The default race's 200 m ground quad is cut into pieces no wider than a cell, and the
+    /// halves of each split edge share their midpoint (no T-junction, so no cracks).
+    #[test]
+    fn the_ground_is_bisected_into_cells_without_cracks() {
+        let world = static_drawables(&default_race());
+        let ground: Vec<Drawable> =
+            chunked(&world, LIGHTING_CELL).into_iter().filter(|d| d.part == Part::Ground).collect();
+        assert!(ground.len() >= 16, "{} ground chunks", ground.len());
+        let mut edges: HashMap<[[u32; 3]; 2], u32> = HashMap::new();
+        for chunk in &ground {
+            for t in chunk.mesh.indices.chunks_exact(3) {
+                let [a, b, c] = corners(&chunk.mesh, t);
+                let (min, max) = (a.min(b).min(c), a.max(b).max(c));
+                assert!((max.x - min.x).max(max.z - min.z) <= LIGHTING_CELL + 1e-3);
+                for (p, q) in [(a, b), (b, c), (c, a)] {
+                    let key = |v: Vec3| v.to_array().map(f32::to_bits);
+                    let edge = if key(p) <= key(q) { [key(p), key(q)] } else { [key(q), key(p)] };
+                    *edges.entry(edge).or_default() += 1;
+                }
+            }
+        }
+        // Inside the ground every edge is shared by exactly two triangles; only the border's are not.
+        let bbox = default_race().bbox;
+        let on_border = |v: [u32; 3]| {
+            let p = Vec3::from_array(v.map(f32::from_bits));
+            [p.x - bbox.min.x, bbox.max.x - p.x, p.z - bbox.min.z, bbox.max.z - p.z].iter().any(|d| d.abs() < 1e-3)
+        };
+        for (edge, count) in edges {
+            if !(on_border(edge[0]) && on_border(edge[1])) {
+                assert_eq!(count, 2, "interior edge {edge:?} has {count} triangle(s): a T-junction");
+            }
+        }
+    }
+
     fn corners(mesh: &Mesh, triangle: &[u32]) -> [Vec3; 3] {
         [0, 1, 2].map(|k| mesh.positions[triangle[k] as usize])
     }
@@ -510,7 +612,15 @@ mod tests {
             for part in world.iter().map(|d| d.part) {
                 let whole = world.iter().filter(|d| d.part == part);
                 let split = chunks.iter().filter(|d| d.part == part);
-                assert_eq!(sorted_triangles(split), sorted_triangles(whole), "{part:?} at {cell} m");
+                let wide = whole.clone().any(|d| subdivided(&d.mesh, cell).is_some());
+                if wide {
+                    // Bisected (the ground): the same surface in more, smaller triangles.
+                    assert!(split.clone().count() > 1, "{part:?} at {cell} m");
+                    let (before, after) = (area(whole), area(split));
+                    assert!((before - after).abs() <= 1e-4 * before, "{part:?} at {cell} m: {before} vs {after}");
+                } else {
+                    assert_eq!(sorted_triangles(split), sorted_triangles(whole), "{part:?} at {cell} m");
+                }
             }
             for chunk in chunks.iter().filter(|c| !world.contains(c)) {
                 let mesh = &chunk.mesh;
@@ -571,9 +681,11 @@ mod tests {
         for cell in [0.0, -40.0, f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
             assert_eq!(chunked(&world, cell), world, "cell {cell}");
         }
-        assert_eq!(chunked(&world, f32::MIN_POSITIVE).iter().map(|d| d.mesh.triangle_count()).sum::<usize>(), {
-            world.iter().map(|d| d.mesh.triangle_count()).sum::<usize>()
-        });
+        // Every triangle is wider than the smallest cell: bisection stops at its budget.
+        let tiny = chunked(&world, f32::MIN_POSITIVE);
+        let before: usize = world.iter().map(|d| d.mesh.triangle_count()).sum();
+        let after: usize = tiny.iter().map(|d| d.mesh.triangle_count()).sum();
+        assert!(after >= before && after <= before + world.len() * (MAX_ADDED_TRIANGLES + 1), "{before} -> {after}");
         let mut broken = cube_at(Vec3::new(40.0, 0.0, 40.0));
         broken.mesh.indices.push(999);
         assert_eq!(chunked(std::slice::from_ref(&broken), LIGHTING_CELL), vec![broken.clone()]);

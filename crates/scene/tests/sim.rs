@@ -450,3 +450,26 @@ fn the_step_clock_runs_the_race_at_wall_speed_at_any_frame_rate() {
     assert_eq!(clock.advance(2.0), nvmc_scene::sim::StepClock::MAX_STEPS_PER_FRAME);
     assert_eq!(clock.advance(1.0 / 60.0), 1);
 }
+
+#[test]
+fn a_point_is_inside_a_strip_only_between_its_sides() {
+    let left = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 10.0), Vec3::new(0.0, 0.0, 20.0)];
+    let right = [Vec3::new(4.0, 0.0, 0.0), Vec3::new(4.0, 0.0, 10.0), Vec3::new(4.0, 0.0, 20.0)];
+    assert!(nvmc_scene::geom::inside_strip_xz(&left, &right, Vec3::new(2.0, 3.0, 15.0)));
+    assert!(!nvmc_scene::geom::inside_strip_xz(&left, &right, Vec3::new(5.0, 0.0, 15.0)));
+    assert!(!nvmc_scene::geom::inside_strip_xz(&left, &right, Vec3::new(2.0, 0.0, 25.0)));
+    assert!(!nvmc_scene::geom::inside_strip_xz(&left[..1], &right[..1], Vec3::new(2.0, 0.0, 0.0)));
+}
+
+#[test]
+fn the_scripted_car_reaches_the_default_race_tunnel() {
+    let race = nvmc_scene::format::default_race();
+    let seconds = nvmc_scene::sim::scripted_seconds_in_tunnel(&race, 120).expect("the drive passes the tunnel");
+    let car = nvmc_scene::sim::simulate_scripted(&race, seconds as f32);
+    let tunnel = &race.tunnels[0];
+    assert!(nvmc_scene::geom::inside_strip_xz(&tunnel.left, &tunnel.right, car.state.position));
+    // A race without tunnels never gets there.
+    let mut open = race.clone();
+    open.tunnels.clear();
+    assert_eq!(nvmc_scene::sim::scripted_seconds_in_tunnel(&open, 30), None);
+}

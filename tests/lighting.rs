@@ -1,0 +1,223 @@
+//! Lit frames (book chapter 6): golden images of every shading model, noon and night, inside a
+//! tunnel with both area-light evaluations and from the driver's seat; light assignment that
+//! builds only the code paths a scene needs; determinism and HDR overflow.
+//!
+//! Update the references with `NVMC_UPDATE_GOLDEN=1 cargo test --release -p nvmc-tests --test lighting`.
+
+use nvmc_core::offscreen::Image;
+use nvmc_core::plan::{Draw, PipelineId};
+use nvmc_core::race_view::{self, Shot};
+use nvmc_core::{AreaMode, Gpu, Lighting, RenderSettings, Renderer};
+use nvmc_scene::Race;
+use nvmc_scene::camera::CameraKind;
+use nvmc_scene::lights::{LightKinds, TimeOfDay};
+use nvmc_scene::material::ShadingModel;
+use nvmc_tests::{Tolerance, assert_golden};
+
+const WIDTH: u32 = 480;
+const HEIGHT: u32 = 270;
+const TIME: f32 = 3.0;
+/// Lit frames are smooth gradients with few hard edges; lavapipe is deterministic and the margin
+/// absorbs rasteriser and LLVM changes across Mesa versions.
+const LIT_VIEW: Tolerance = Tolerance { mean: 0.01, visible_share: 0.005 };
+
+fn lit(model: ShadingModel, time_of_day: TimeOfDay, area: AreaMode) -> RenderSettings {
+    let mut lighting = Lighting { model, area, ..Lighting::default() };
+    lighting.lights.time_of_day = time_of_day;
+    RenderSettings { width: WIDTH, height: HEIGHT, edges: false, lighting: Some(lighting), ..RenderSettings::default() }
+}
+
+fn render(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    race: &Race,
+    camera: CameraKind,
+    time: f32,
+    settings: &RenderSettings,
+) -> Image {
+    Shot::new(renderer, race, camera, time, settings).render(gpu, renderer).expect("render")
+}
+
+fn mean_luminance(image: &Image) -> f64 {
+    let sum: f64 =
+        image.rgba.chunks_exact(4).map(|p| 0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64).sum();
+    sum / (image.width * image.height) as f64
+}
+
+#[test]
+fn every_shading_model_at_noon() {
+    let gpu = Gpu::headless().expect("a GPU (lavapipe in CI)");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let mut images: Vec<Image> = Vec::new();
+    for model in ShadingModel::ALL {
+        let image =
+            render(&gpu, &mut renderer, &race, CameraKind::Chase, TIME, &lit(model, TimeOfDay::NOON, AreaMode::Book));
+        assert_golden(&format!("lit-{}-noon", model.name()), &image, LIT_VIEW);
+        images.push(image);
+    }
+    // Each model is its own function: no two give the same picture.
+    for i in 0..images.len() {
+        for j in i + 1..images.len() {
+            assert!(images[i] != images[j], "{} and {} render alike", ShadingModel::ALL[i], ShadingModel::ALL[j]);
+        }
+    }
+}
+
+#[test]
+fn noon_dusk_and_night() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let mut brightness = Vec::new();
+    for (name, time) in [("noon", TimeOfDay::NOON), ("dusk", TimeOfDay::DUSK), ("night", TimeOfDay::NIGHT)] {
+        let settings = lit(ShadingModel::Phong, time, AreaMode::Book);
+        let image = render(&gpu, &mut renderer, &race, CameraKind::Chase, TIME, &settings);
+        assert_golden(&format!("lit-phong-{name}"), &image, LIT_VIEW);
+        brightness.push(mean_luminance(&image));
+    }
+    assert!(brightness[0] > brightness[1] && brightness[1] > brightness[2], "noon > dusk > night: {brightness:?}");
+    // The night is lit by the lamps and the headlights: switching the headlights off darkens it.
+    let mut dark = lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book);
+    dark.lighting.as_mut().unwrap().lights.headlights = false;
+    let image = render(&gpu, &mut renderer, &race, CameraKind::Chase, TIME, &dark);
+    assert!(mean_luminance(&image) < brightness[2], "headlights off must be darker");
+}
+
+#[test]
+fn inside_the_tunnel_at_night() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let seconds = nvmc_scene::sim::scripted_seconds_in_tunnel(&race, 120).expect("the drive enters the tunnel");
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let mut images = Vec::new();
+    for area in [AreaMode::Book, AreaMode::Exact] {
+        let settings = lit(ShadingModel::Phong, TimeOfDay::NIGHT, area);
+        let shot = Shot::new(&renderer, &race, CameraKind::Chase, seconds as f32, &settings);
+        let lights = shot.plan.lighting.as_ref().expect("a lit plan");
+        // The car's own draws are reached by the tunnel's area lights.
+        let reached = shot.plan.passes[0].draws.iter().any(|d| match *d {
+            Draw::Mesh { mesh, .. } => !lights.reaching[mesh].rects.is_empty(),
+            _ => false,
+        });
+        assert!(reached, "no draw inside the tunnel evaluates an area light");
+        let image = shot.render(&gpu, &mut renderer).expect("render");
+        assert_golden(&format!("lit-tunnel-{}", area.name()), &image, LIT_VIEW);
+        images.push(image);
+    }
+    assert!(images[0] != images[1], "the book's samples and the exact integral give the same picture");
+}
+
+#[test]
+fn the_driver_sees_a_lit_frame_through_the_cockpit() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let settings = lit(ShadingModel::BlinnPhong, TimeOfDay::NIGHT, AreaMode::Book);
+    let shot = Shot::new(&renderer, &race, CameraKind::Driver, TIME, &settings);
+    let pipelines = shot.plan.pipelines();
+    assert!(pipelines.contains(&PipelineId::CabinStencil) && pipelines.contains(&PipelineId::CabinOverlay));
+    assert!(!pipelines.contains(&PipelineId::CockpitMask), "the display-colour cabin is not drawn into HDR");
+    let image = shot.render(&gpu, &mut renderer).expect("render");
+    assert_golden("lit-driver-night", &image, LIT_VIEW);
+}
+
+/// A race with no lamps and no tunnels, headlights off, at noon: only the sun. The plan's lit
+/// pipelines carry no point, spot or area-light code, and every draw evaluates one light.
+#[test]
+fn a_sunlit_scene_builds_only_the_sun() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut race = nvmc_scene::format::default_race();
+    race.lamps.clear();
+    race.area_lights.clear();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let mut settings = lit(ShadingModel::Ggx, TimeOfDay::NOON, AreaMode::Exact);
+    settings.lighting.as_mut().unwrap().lights.headlights = false;
+    let shot = Shot::new(&renderer, &race, CameraKind::Chase, TIME, &settings);
+    assert_eq!(shot.plan.light_kinds(), LightKinds { sun: true, ..Default::default() });
+    for id in shot.plan.pipelines() {
+        if let PipelineId::Lit(variant) = id {
+            assert_eq!(variant.lights, LightKinds { sun: true, ..Default::default() });
+            assert_eq!(variant.area, AreaMode::Book, "no area-light mode without area lights");
+            let source = variant.source();
+            assert!(
+                source.contains("const HAS_POINT: bool = false;") && source.contains("const HAS_RECT: bool = false;")
+            );
+        }
+    }
+    let lists = &shot.plan.lighting.as_ref().unwrap().reaching;
+    assert!(lists.iter().all(|l| l.sun && l.len() == 1));
+    let text = shot.plan.to_string();
+    assert!(text.contains("evaluates 1 light(s)"), "{text}");
+    shot.render(&gpu, &mut renderer).expect("render");
+    assert_eq!(renderer.created_pipelines(), shot.plan.pipelines());
+    // At night the same scene has no light but the ambient term.
+    let night = Shot::new(&renderer, &race, CameraKind::Chase, TIME, &{
+        let mut s = settings;
+        s.lighting.as_mut().unwrap().lights.time_of_day = TimeOfDay::NIGHT;
+        s
+    });
+    assert_eq!(night.plan.light_kinds(), LightKinds::default());
+}
+
+/// Light assignment: in the lamp-lit default race at night no draw evaluates every lamp, and
+/// the far side of the track does not evaluate the headlights.
+#[test]
+fn draws_evaluate_only_the_lights_that_reach_them() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let shot =
+        Shot::new(&renderer, &race, CameraKind::Top, TIME, &lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book));
+    let lighting = shot.plan.lighting.as_ref().unwrap();
+    let lamps = lighting.lights.points.len();
+    assert!(lamps >= 4);
+    let drawn: Vec<usize> = shot.plan.passes[0]
+        .draws
+        .iter()
+        .filter_map(|d| if let Draw::Mesh { mesh, .. } = *d { Some(mesh) } else { None })
+        .collect();
+    assert!(drawn.iter().all(|&m| lighting.reaching[m].points.len() < lamps), "some draw evaluates every lamp");
+    assert!(drawn.iter().any(|&m| lighting.reaching[m].spots.is_empty()), "every draw evaluates the headlights");
+    let total: usize = drawn.iter().map(|&m| lighting.reaching[m].len()).sum();
+    let everything = drawn.len() * (lamps + lighting.lights.spots.len() + lighting.lights.rects.len());
+    assert!(total * 3 < everything, "assignment keeps {total} of {everything} light evaluations");
+}
+
+#[test]
+fn the_same_lit_inputs_give_identical_pixels() {
+    let race = nvmc_scene::format::default_race();
+    let settings = lit(ShadingModel::CookTorrance, TimeOfDay::DUSK, AreaMode::Exact);
+    let shots: Vec<Image> = (0..2)
+        .map(|_| {
+            let gpu = Gpu::headless().expect("a GPU");
+            let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+            render(&gpu, &mut renderer, &race, CameraKind::Chase, TIME, &settings)
+        })
+        .collect();
+    assert!(shots[0] == shots[1], "two lit renders of the same inputs differ");
+}
+
+/// Lamps a billion times too bright: the HDR target saturates at the 16-bit float maximum instead
+/// of storing infinity, and tone mapping turns that into white, not black or garbage.
+#[test]
+fn light_beyond_the_half_float_range_saturates_to_white() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let mut settings = lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Exact);
+    let lighting = settings.lighting.as_mut().unwrap();
+    lighting.lights.lamp_color = glam::Vec3::splat(1e9);
+    let image = render(&gpu, &mut renderer, &race, CameraKind::Top, TIME, &settings);
+    let white = image.rgba.chunks_exact(4).filter(|p| p[..3] == [255, 255, 255]).count();
+    assert!(white > 1000, "only {white} white pixels under blinding lamps");
+    let normal = render(
+        &gpu,
+        &mut renderer,
+        &race,
+        CameraKind::Top,
+        TIME,
+        &lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Exact),
+    );
+    assert!(mean_luminance(&image) > 2.0 * mean_luminance(&normal));
+}
