@@ -47,7 +47,7 @@ struct Object {
     lights: vec4<u32>,
 };
 
-// A lamp (cos_cutoff −2: no cone) or a headlight.
+// A lamp (its direction is unused) or a headlight.
 struct PointSpot {
     // xyz, range.
     position: vec4<f32>,
@@ -97,21 +97,23 @@ fn attenuation(distance: f32, range: f32) -> f32 {
     return range_window(distance, range) / max(a.x + a.y * distance + a.z * distance * distance, EPSILON);
 }
 
-fn point_spot_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
+fn point_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
     let to_light = light.position.xyz - p;
-    let distance = length(to_light);
     let l = safe_normalize(to_light, n);
-    var cone = 1.0;
-    if light.direction.w > -1.5 {
-        // book eq. 6.42: (cos α)^f inside the cutoff, nothing outside.
-        let cos_axis = dot(-l, light.direction.xyz);
-        if cos_axis < light.direction.w {
-            return vec3<f32>(0.0);
-        }
-        // pow(0, 0) is undefined in WGSL: a fall-off of 0 means no fall-off at all.
-        cone = select(pow(max(cos_axis, 0.0), light.color.w), 1.0, light.color.w <= 0.0);
+    return reflect_model(n, l, v, m) * light.color.rgb * attenuation(length(to_light), light.position.w);
+}
+
+fn spot_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
+    let to_light = light.position.xyz - p;
+    let l = safe_normalize(to_light, n);
+    // book eq. 6.42: (cos α)^f inside the cutoff, nothing outside.
+    let cos_axis = dot(-l, light.direction.xyz);
+    if cos_axis < light.direction.w {
+        return vec3<f32>(0.0);
     }
-    return reflect_model(n, l, v, m) * light.color.rgb * (cone * attenuation(distance, light.position.w));
+    // pow(0, 0) is undefined in WGSL: a fall-off of 0 means no fall-off at all.
+    let cone = select(pow(max(cos_axis, 0.0), light.color.w), 1.0, light.color.w <= 0.0);
+    return reflect_model(n, l, v, m) * light.color.rgb * (cone * attenuation(length(to_light), light.position.w));
 }
 
 // The book's approximation: the corners and long-edge midpoints of the rectangle as 6 point
@@ -242,13 +244,21 @@ fn shade(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, lights: vec4<u32
     if HAS_SUN {
         color += reflect_model(n, frame.sun_direction.xyz, v, m) * frame.sun_color.rgb;
     }
+    // Points and spots have loops of their own: llvmpipe runs every branch of a loop body, so a
+    // lamp would pay for the headlights' cone.
     var index = lights.x;
-    if HAS_POINT || HAS_SPOT {
-        for (var i = 0u; i < lights.y + lights.z; i++) {
-            color += point_spot_light(point_spots[light_indices[index + i]], p, n, v, m);
+    if HAS_POINT {
+        for (var i = 0u; i < lights.y; i++) {
+            color += point_light(point_spots[light_indices[index + i]], p, n, v, m);
         }
     }
-    index += lights.y + lights.z;
+    index += lights.y;
+    if HAS_SPOT {
+        for (var i = 0u; i < lights.z; i++) {
+            color += spot_light(point_spots[light_indices[index + i]], p, n, v, m);
+        }
+    }
+    index += lights.z;
     if HAS_RECT {
         for (var i = 0u; i < lights.w; i++) {
             color += rect_light(rects[light_indices[index + i]], p, n, v, m);

@@ -391,7 +391,7 @@ fn every_reflection_model_is_finite_and_non_negative_at_the_extremes() {
 
 const LIT_KERNEL: &str = r#"
 struct LitCase {
-    // x: 0 point_spot_light, 1 rect_light, 2 shade; y: the light's index.
+    // x: 0 point_light or spot_light (by NO_CONE), 1 rect_light, 2 shade; y: the light's index.
     call: vec4<u32>,
     lights: vec4<u32>,
     position: vec4<f32>,
@@ -417,7 +417,10 @@ fn lit_case(@builtin(global_invocation_id) id: vec3<u32>) {
     let v = c.view.xyz;
     var color: vec3<f32>;
     switch c.call.x {
-        case 0u: { color = point_spot_light(point_spots[c.call.y], p, n, v, m); }
+        case 0u: {
+            let light = point_spots[c.call.y];
+            if light.direction.w < -1.5 { color = point_light(light, p, n, v, m); } else { color = spot_light(light, p, n, v, m); }
+        }
         case 1u: { color = rect_light(rects[c.call.y], p, n, v, m); }
         default: { color = shade(p, n, v, m, c.lights); }
     }
@@ -438,6 +441,7 @@ struct PointSpot {
     falloff: f32,
 }
 
+/// Marks a test light as a point light, so the test calls `point_light` rather than `spot_light`.
 const NO_CONE: f32 = -2.0;
 
 /// lit.wgsl's `Rect`.

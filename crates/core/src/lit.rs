@@ -176,13 +176,10 @@ struct GpuRect {
     color: [f32; 4],
 }
 
-/// `cos_cutoff` of a point light: below every cosine, so the shader skips the cone.
-const NO_CONE: f32 = -2.0;
-
 fn point_light(p: &PointLight) -> GpuPointSpot {
     GpuPointSpot {
         position: p.position.extend(p.range).to_array(),
-        direction: [0.0, -1.0, 0.0, NO_CONE],
+        direction: [0.0; 4],
         color: p.color.extend(0.0).to_array(),
     }
 }

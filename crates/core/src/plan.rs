@@ -231,8 +231,9 @@ impl FramePlan {
     }
 
     /// Plans a lit frame (book chapter 6): every visible mesh shaded in linear HDR by the lights
-    /// that reach it, then tone-mapped into `color_format`. Pipelines carry only the light kinds
-    /// the scene has; the cockpit's cabin masks the lit pass and is drawn over the result.
+    /// that reach it, then tone-mapped into `color_format`. A draw's pipeline carries only the
+    /// light kinds that reach that draw; the cockpit's cabin masks the lit pass and is drawn over
+    /// the result.
     #[allow(clippy::too_many_arguments)]
     pub fn lit(
         scene: &[MeshSummary],
@@ -245,7 +246,6 @@ impl FramePlan {
         car_frame: Mat4,
     ) -> FramePlan {
         let cockpit = camera == CameraKind::Driver;
-        let kinds = lights.kinds();
         let reaching: Vec<LightList> = scene
             .iter()
             .map(|mesh| match (mesh.bounds, mesh.placement) {
@@ -260,7 +260,9 @@ impl FramePlan {
         }
         for index in visible_front_to_back(scene, cockpit) {
             let model = scene[index].model.unwrap_or(lighting.model);
-            let variant = LitVariant::new(model, kinds, lighting.area, cockpit);
+            // Each draw's pipeline has the code of the light kinds that reach it and no other:
+            // llvmpipe runs both sides of a divergent branch, so unused light code still costs.
+            let variant = LitVariant::new(model, reaching[index].kinds(), lighting.area, cockpit);
             draws.push(Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: index });
         }
         let size = |samples, color, depth, resolve| TargetPlan {

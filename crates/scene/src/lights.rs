@@ -27,7 +27,6 @@ impl TimeOfDay {
     pub const DUSK: TimeOfDay = TimeOfDay { minutes: 17 * 60 + 30 };
     pub const NIGHT: TimeOfDay = TimeOfDay { minutes: 23 * 60 };
 
-
     /// Reads `HH:MM`. A one-digit hour (`7:05`) is accepted as well; minutes always take two digits.
     pub fn parse(text: &str) -> Result<TimeOfDay, String> {
         let invalid = || format!("expected HH:MM with HH 00–23 and MM 00–59, got {text:?}");
