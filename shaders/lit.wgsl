@@ -134,56 +134,71 @@ fn rect_book(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material)
     return sum / 6.0;
 }
 
-// The rectangle's corners relative to p, clipped to the half-space above p's tangent plane
-// (Sutherland-Hodgman against one plane: a quad gives at most 5 corners).
-struct Polygon {
-    corners: array<vec3<f32>, 5>,
+// Lambert's vector form factor of a polygon seen from the origin, F = Σ θᵢ · unit(vᵢ × vᵢ₊₁) / 2π,
+// accumulated edge by edge while the rectangle is clipped to the half-space above the tangent
+// plane (Sutherland-Hodgman against one plane, streamed): no arrays, whose per-lane indexing
+// made this path 3x slower than 16 point samples on llvmpipe.
+struct Clip {
+    form_factor: vec3<f32>,
+    first: vec3<f32>,
+    last: vec3<f32>,
     count: u32,
 };
 
-fn clipped_rect(light: Rect, p: vec3<f32>, n: vec3<f32>) -> Polygon {
+fn edge_form_factor(a: vec3<f32>, b: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let u = safe_normalize(a, n);
+    let w = safe_normalize(b, n);
+    let edge_normal = cross(u, w);
+    let sine = length(edge_normal);
+    return select(vec3<f32>(0.0), edge_normal * (atan2(sine, dot(u, w)) / max(sine, EPSILON)), sine > EPSILON);
+}
+
+fn emit(clip: Clip, q: vec3<f32>, n: vec3<f32>) -> Clip {
+    var next = clip;
+    if clip.count == 0u {
+        next.first = q;
+    } else {
+        next.form_factor += edge_form_factor(clip.last, q, n);
+    }
+    next.last = q;
+    next.count += 1u;
+    return next;
+}
+
+// One edge a → b of the rectangle: keep a if it is above the plane, and the crossing if the
+// edge crosses it.
+fn clip_edge(clip: Clip, a: vec3<f32>, b: vec3<f32>, n: vec3<f32>) -> Clip {
+    let da = dot(a, n);
+    let db = dot(b, n);
+    var next = clip;
+    if da >= 0.0 {
+        next = emit(next, a, n);
+    }
+    if (da >= 0.0) != (db >= 0.0) {
+        next = emit(next, mix(a, b, da / (da - db)), n);
+    }
+    return next;
+}
+
+// The exact diffuse integral of a uniformly emitting rectangle: irradiance = π · radiance ·
+// |n · F|. Other models take the BRDF along F's direction, the light's centre of mass as p sees it.
+fn rect_exact(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, radiance: vec3<f32>) -> vec3<f32> {
     let c = light.center.xyz - p;
     let u = light.half_u.xyz;
     let w = light.half_v.xyz;
-    var quad = array<vec3<f32>, 4>(c - u - w, c + u - w, c + u + w, c - u + w);
-    var out: Polygon;
-    out.count = 0u;
-    for (var i = 0u; i < 4u; i++) {
-        let a = quad[i];
-        let b = quad[(i + 1u) % 4u];
-        let da = dot(a, n);
-        let db = dot(b, n);
-        if da >= 0.0 {
-            out.corners[out.count] = a;
-            out.count += 1u;
-        }
-        if (da >= 0.0) != (db >= 0.0) {
-            out.corners[out.count] = mix(a, b, da / (da - db));
-            out.count += 1u;
-        }
-    }
-    return out;
-}
-
-// The exact diffuse integral of a uniformly emitting polygon (Lambert's vector form factor):
-// F = Σ θᵢ · unit(vᵢ × vᵢ₊₁) / 2π, irradiance = π · radiance · |n · F|. Other models take the
-// BRDF along F's direction, the light's centre of mass as p sees it.
-fn rect_exact(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, radiance: vec3<f32>) -> vec3<f32> {
-    let polygon = clipped_rect(light, p, n);
-    if polygon.count < 3u {
+    let c0 = c - u - w;
+    let c1 = c + u - w;
+    let c2 = c + u + w;
+    let c3 = c - u + w;
+    var clip = Clip(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), 0u);
+    clip = clip_edge(clip, c0, c1, n);
+    clip = clip_edge(clip, c1, c2, n);
+    clip = clip_edge(clip, c2, c3, n);
+    clip = clip_edge(clip, c3, c0, n);
+    if clip.count < 3u {
         return vec3<f32>(0.0);
     }
-    var form_factor = vec3<f32>(0.0);
-    for (var i = 0u; i < polygon.count; i++) {
-        let a = safe_normalize(polygon.corners[i], n);
-        let b = safe_normalize(polygon.corners[(i + 1u) % polygon.count], n);
-        let edge_normal = cross(a, b);
-        let sine = length(edge_normal);
-        if sine > EPSILON {
-            form_factor += edge_normal * (atan2(sine, dot(a, b)) / sine);
-        }
-    }
-    form_factor /= 2.0 * PI;
+    let form_factor = (clip.form_factor + edge_form_factor(clip.last, clip.first, n)) / (2.0 * PI);
     let cosine = abs(dot(n, form_factor));
     let l = safe_normalize(form_factor * sign(dot(n, form_factor)), n);
     let n_dot_l = max(dot(n, l), EPSILON);
@@ -301,15 +316,12 @@ fn vs_lit(vertex: Vertex) -> Varyings {
 @fragment
 fn fs_lit(in: Varyings) -> @location(0) vec4<f32> {
     let v = safe_normalize(frame.camera_position.xyz - in.world_position, vec3<f32>(0.0, 1.0, 0.0));
-    // The face's own normal, turned towards the viewer: the flat model's normal, and the
-    // fallback where an interpolated normal has no length (degenerate input).
-    var face = safe_normalize(cross(dpdx(in.world_position), dpdy(in.world_position)), v);
-    if dot(face, v) < 0.0 {
-        face = -face;
-    }
-    var n = safe_normalize(in.normal, face);
+    // An interpolated normal with no length (degenerate input) faces the viewer.
+    var n = safe_normalize(in.normal, v);
     if SHADING_MODEL == MODEL_FLAT {
-        n = face;
+        // The face's own normal, turned towards the viewer.
+        let face = safe_normalize(cross(dpdx(in.world_position), dpdy(in.world_position)), n);
+        n = select(face, -face, dot(face, v) < 0.0);
     }
     let m = unpack_material(in.material0, in.material1, in.material2);
     return vec4<f32>(shade(in.world_position, n, v, m, in.lights), 1.0);
