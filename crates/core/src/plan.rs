@@ -665,4 +665,21 @@ mod tests {
         assert_eq!(lighting.reaching[car].points, vec![0]);
         assert!(lighting.reaching[0].points.is_empty(), "the world's ground near the origin stays unlit");
     }
+
+    /// A draw's pipeline holds only the light kinds that reach that draw.
+    #[test]
+    fn each_draw_compiles_only_the_lights_that_reach_it() {
+        let lights = SceneLights { points: vec![lamp_at(Vec3::new(100.0, 0.0, 0.0))], ..Default::default() };
+        let moved = Mat4::from_translation(Vec3::new(98.0, 0.0, 0.0));
+        let p = lit_plan(CameraKind::Chase, lights, moved);
+        let kinds_of = |mesh: usize| {
+            p.passes[0].draws.iter().find_map(|d| match *d {
+                Draw::Mesh { pipeline: PipelineId::Lit(v), mesh: m } if m == mesh => Some(v.lights),
+                _ => None,
+            })
+        };
+        assert_eq!(kinds_of(2), Some(LightKinds { point: true, ..Default::default() }), "the car is near the lamp");
+        assert_eq!(kinds_of(0), Some(LightKinds::default()), "the ground at the origin has no light code");
+        assert_eq!(p.light_kinds(), LightKinds { point: true, ..Default::default() });
+    }
 }
