@@ -654,3 +654,35 @@ fn static_drawables_omit_missing_parts() {
         assert!(drawable.mesh.indices.iter().all(|&i| (i as usize) < drawable.mesh.positions.len()));
     }
 }
+
+// ---------------------------------------------------------------- normals at the default crease
+
+/// How far each corner's vertex normal turns from its own face's normal, in degrees.
+fn corner_deviations(mesh: &Mesh) -> Vec<f32> {
+    mesh.indices
+        .chunks_exact(3)
+        .flat_map(|t| {
+            let face = face_normal([0, 1, 2].map(|k| mesh.positions[t[k] as usize]));
+            t.iter().map(move |&i| mesh.normals[i as usize].angle_between(face).to_degrees())
+        })
+        .collect()
+}
+
+/// book §6.6: buildings keep their sharp corners at the default crease angle, while the round
+/// parts of the car are smoothed across their facets.
+#[test]
+fn at_the_default_crease_buildings_stay_sharp_and_the_car_turns_smooth() {
+    let crease = nvmc_scene::normals::DEFAULT_CREASE_DEGREES;
+    let building = Building { footprint: u_footprint(), heights: vec![12.0; u_footprint().len()] };
+    let sharp = nvmc_scene::normals::smooth_normals(&building_mesh(&building), crease);
+    let worst = corner_deviations(&sharp).into_iter().fold(0.0f32, f32::max);
+    assert!(worst < 0.1, "a building corner normal turns {worst}° from its face");
+
+    let car = nvmc_scene::model::default_car().expect("the built-in car loads");
+    let mut smoothed_corners = 0;
+    for part in &car.parts {
+        let smooth = nvmc_scene::normals::smooth_normals(&part.mesh, crease);
+        smoothed_corners += corner_deviations(&smooth).into_iter().filter(|&d| d > 1.0).count();
+    }
+    assert!(smoothed_corners > 100, "only {smoothed_corners} car corners are smoothed");
+}
