@@ -421,6 +421,7 @@ impl Renderer {
             Placement::World => Mat4::IDENTITY,
             Placement::Car => frame.car_frame,
         };
+        // A frame is either lit or in the chapters 2–5 look: only its own uniforms are written.
         if let Some(lighting) = &plan.lighting {
             let lit = self.lit.as_mut().expect("prepared above");
             let meshes = self.lit_meshes.iter().map(|m| (model_of(m.summary.placement), m.material));
@@ -428,17 +429,19 @@ impl Renderer {
             if let Some(tonemap) = &self.tonemap {
                 tonemap.upload(gpu, lighting.settings.exposure);
             }
+        } else {
+            let uniforms = FrameUniforms { view_proj: frame.view_proj.to_cols_array_2d() };
+            gpu.queue.write_buffer(&self.frame_uniforms, 0, bytemuck::bytes_of(&uniforms));
+            let mut slots = vec![0u8; self.object_uniforms.size() as usize];
+            for (index, mesh) in self.meshes.iter().enumerate() {
+                let model = model_of(mesh.summary.placement).to_cols_array_2d();
+                let object = ObjectUniforms { model, fill_color: mesh.color };
+                let start = index * OBJECT_SLOT as usize;
+                slots[start..start + std::mem::size_of::<ObjectUniforms>()]
+                    .copy_from_slice(bytemuck::bytes_of(&object));
+            }
+            gpu.queue.write_buffer(&self.object_uniforms, 0, &slots);
         }
-        let uniforms = FrameUniforms { view_proj: frame.view_proj.to_cols_array_2d() };
-        gpu.queue.write_buffer(&self.frame_uniforms, 0, bytemuck::bytes_of(&uniforms));
-        let mut slots = vec![0u8; self.object_uniforms.size() as usize];
-        for (index, mesh) in self.meshes.iter().enumerate() {
-            let object =
-                ObjectUniforms { model: model_of(mesh.summary.placement).to_cols_array_2d(), fill_color: mesh.color };
-            let start = index * OBJECT_SLOT as usize;
-            slots[start..start + std::mem::size_of::<ObjectUniforms>()].copy_from_slice(bytemuck::bytes_of(&object));
-        }
-        gpu.queue.write_buffer(&self.object_uniforms, 0, &slots);
 
         let last_pass = plan.passes.len().saturating_sub(1);
         for (pass_index, pass_plan) in plan.passes.iter().enumerate() {
