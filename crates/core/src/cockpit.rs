@@ -36,13 +36,13 @@ impl CockpitGeometry {
 
 /// Stencil state of the scene's pipelines under the cockpit: draw only where stencil is 0.
 pub fn scene_stencil() -> wgpu::StencilState {
-    let face = wgpu::StencilFaceState {
-        compare: wgpu::CompareFunction::Equal,
-        fail_op: wgpu::StencilOperation::Keep,
-        depth_fail_op: wgpu::StencilOperation::Keep,
-        pass_op: wgpu::StencilOperation::Keep,
-    };
-    wgpu::StencilState { front: face, back: face, read_mask: 0xff, write_mask: 0 }
+    stencil(wgpu::CompareFunction::Equal, wgpu::StencilOperation::Keep, 0)
+}
+
+/// The same test and operation on both faces, whatever the depth test says.
+fn stencil(compare: wgpu::CompareFunction, op: wgpu::StencilOperation, write_mask: u32) -> wgpu::StencilState {
+    let face = wgpu::StencilFaceState { compare, fail_op: op, depth_fail_op: op, pass_op: op };
+    wgpu::StencilState { front: face, back: face, read_mask: 0xff, write_mask }
 }
 
 /// The stencil reference each cockpit pipeline is drawn with.
@@ -56,15 +56,7 @@ pub fn pipeline(device: &wgpu::Device, id: PipelineId, targets: &TargetPlan) -> 
         immediate_size: 0,
     });
     // The depth buffer is clear, so every cabin fragment passes and writes 1.
-    let write_cabin = {
-        let face = wgpu::StencilFaceState {
-            compare: wgpu::CompareFunction::Always,
-            fail_op: wgpu::StencilOperation::Replace,
-            depth_fail_op: wgpu::StencilOperation::Replace,
-            pass_op: wgpu::StencilOperation::Replace,
-        };
-        wgpu::StencilState { front: face, back: face, read_mask: 0xff, write_mask: 0xff }
-    };
+    let write_cabin = stencil(wgpu::CompareFunction::Always, wgpu::StencilOperation::Replace, 0xff);
     let (stencil, blend, write_mask) = match id {
         PipelineId::CockpitMask => (write_cabin, None, wgpu::ColorWrites::ALL),
         // A lit frame's cabin colour is a display value: it is drawn after tone mapping.
@@ -75,7 +67,7 @@ pub fn pipeline(device: &wgpu::Device, id: PipelineId, targets: &TargetPlan) -> 
         }
         other => unreachable!("{other:?} is not a cockpit pipeline"),
     };
-    let color_targets = [targets.color.map(|format| wgpu::ColorTargetState { format, blend, write_mask })];
+    let color_targets = targets.color_targets(blend, write_mask);
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(&format!("{id:?}")),
         layout: Some(&layout),

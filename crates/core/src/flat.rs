@@ -39,11 +39,7 @@ pub fn pipeline(
         wgpu::DepthBiasState::default()
     };
     let stencil = if masked { crate::cockpit::scene_stencil() } else { wgpu::StencilState::default() };
-    let color_targets = [targets.color.map(|format| wgpu::ColorTargetState {
-        format,
-        blend: None,
-        write_mask: wgpu::ColorWrites::ALL,
-    })];
+    let color_targets = targets.color_targets(None, wgpu::ColorWrites::ALL);
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(&format!("{id:?}")),
         layout: Some(layout),

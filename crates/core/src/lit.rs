@@ -96,11 +96,7 @@ pub fn pipeline(
     });
     let (vertex, fragment) = variant.entry_points();
     let stencil = if variant.masked { crate::cockpit::scene_stencil() } else { wgpu::StencilState::default() };
-    let color_targets = [targets.color.map(|format| wgpu::ColorTargetState {
-        format,
-        blend: None,
-        write_mask: wgpu::ColorWrites::ALL,
-    })];
+    let color_targets = targets.color_targets(None, wgpu::ColorWrites::ALL);
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(&format!("{variant:?}")),
         layout: Some(layout),

@@ -120,6 +120,17 @@ pub struct TargetPlan {
     pub reversed_z: bool,
 }
 
+impl TargetPlan {
+    /// The one colour target of a pipeline drawn into these targets (none for a depth-only pass).
+    pub fn color_targets(
+        &self,
+        blend: Option<wgpu::BlendState>,
+        write_mask: wgpu::ColorWrites,
+    ) -> [Option<wgpu::ColorTargetState>; 1] {
+        [self.color.map(|format| wgpu::ColorTargetState { format, blend, write_mask })]
+    }
+}
+
 /// Where a pass's colour ends up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum PassOutput {

@@ -94,11 +94,7 @@ pub fn pipeline(
         label: Some("tonemap.wgsl"),
         source: wgpu::ShaderSource::Wgsl(operator.source().into()),
     });
-    let color_targets = [targets.color.map(|format| wgpu::ColorTargetState {
-        format,
-        blend: None,
-        write_mask: wgpu::ColorWrites::ALL,
-    })];
+    let color_targets = targets.color_targets(None, wgpu::ColorWrites::ALL);
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(&format!("tonemap {}", operator.name())),
         layout: Some(layout),
