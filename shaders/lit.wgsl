@@ -42,12 +42,12 @@ struct Object {
     material0: vec4<f32>,
     material1: vec4<f32>,
     material2: vec4<f32>,
-    // The lights that reach this draw (light assignment): first index into `light_indices`,
-    // then how many points, spots and rectangles follow there in that order.
+    // The lights that reach this draw (light assignment), in `draw_lights`: the word they start
+    // at, then how many points, spots and rectangles follow there in that order.
     lights: vec4<u32>,
 };
 
-// A lamp (its direction is unused) or a headlight.
+// A lamp (its direction is unused) or a headlight: 3 words of `draw_lights`.
 struct PointSpot {
     // xyz, range.
     position: vec4<f32>,
@@ -57,6 +57,7 @@ struct PointSpot {
     color: vec4<f32>,
 };
 
+// A tunnel's area light: 5 words of `draw_lights`.
 struct Rect {
     // xyz, range.
     center: vec4<f32>,
@@ -69,9 +70,18 @@ struct Rect {
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<uniform> object: Object;
-@group(0) @binding(2) var<storage, read> point_spots: array<PointSpot>;
-@group(0) @binding(3) var<storage, read> rects: array<Rect>;
-@group(0) @binding(4) var<storage, read> light_indices: array<u32>;
+// Each draw's own copy of the lights that reach it, bound at a dynamic offset. A uniform, not a
+// storage array: llvmpipe reads storage at a per-lane index one lane at a time behind a bounds
+// check and a branch, uniforms with one gather.
+@group(0) @binding(2) var<uniform> draw_lights: array<vec4<f32>, LIGHT_WORDS>;
+
+fn point_spot_at(word: u32) -> PointSpot {
+    return PointSpot(draw_lights[word], draw_lights[word + 1u], draw_lights[word + 2u]);
+}
+
+fn rect_at(word: u32) -> Rect {
+    return Rect(draw_lights[word], draw_lights[word + 1u], draw_lights[word + 2u], draw_lights[word + 3u], draw_lights[word + 4u]);
+}
 
 fn reflect_model(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
     switch SHADING_MODEL {
@@ -261,22 +271,22 @@ fn shade(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, lights: vec4<u32
     }
     // Points and spots have loops of their own: llvmpipe runs every branch of a loop body, so a
     // lamp would pay for the headlights' cone.
-    var index = lights.x;
+    var word = lights.x;
     if HAS_POINT {
         for (var i = 0u; i < lights.y; i++) {
-            color += point_light(point_spots[light_indices[index + i]], p, n, v, m);
+            color += point_light(point_spot_at(word + 3u * i), p, n, v, m);
         }
     }
-    index += lights.y;
+    word += 3u * lights.y;
     if HAS_SPOT {
         for (var i = 0u; i < lights.z; i++) {
-            color += spot_light(point_spots[light_indices[index + i]], p, n, v, m);
+            color += spot_light(point_spot_at(word + 3u * i), p, n, v, m);
         }
     }
-    index += lights.z;
+    word += 3u * lights.z;
     if HAS_RECT {
         for (var i = 0u; i < lights.w; i++) {
-            color += rect_light(rects[light_indices[index + i]], p, n, v, m);
+            color += rect_light(rect_at(word + 5u * i), p, n, v, m);
         }
     }
     return min(color, vec3<f32>(MAX_HALF));

@@ -9,7 +9,7 @@ use std::f32::consts::FRAC_PI_2;
 use std::sync::OnceLock;
 
 use glam::Vec3;
-use nvmc_core::lit::LitVariant;
+use nvmc_core::lit::{LIGHT_WORDS, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
 use nvmc_core::shaders::{LIGHTING_LIBRARY, LIT};
 use nvmc_core::{AreaMode, Gpu};
 use nvmc_scene::lights::LightKinds;
@@ -94,6 +94,8 @@ impl Material {
 struct LitBindings {
     layout: wgpu::BindGroupLayout,
     bind_group: wgpu::BindGroup,
+    /// The first rectangle's word in the light window.
+    rect_base: u32,
 }
 
 /// Runs `entry` of `source` over `invocations` threads. Each input is a read-only storage buffer
@@ -185,8 +187,8 @@ fn dispatch(
             encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(entry), timestamp_writes: None });
         pass.set_pipeline(&pipeline);
         if let Some(lit) = lit {
-            // The object uniform has a dynamic offset; the kernels never read it.
-            pass.set_bind_group(0, &lit.bind_group, &[0]);
+            // The object uniform and the light window have dynamic offsets; both windows start at 0.
+            pass.set_bind_group(0, &lit.bind_group, &[0, 0]);
         }
         pass.set_bind_group(lit.is_some() as u32, &io, &[]);
         pass.dispatch_workgroups(workgroups, 1, 1);
@@ -391,7 +393,8 @@ fn every_reflection_model_is_finite_and_non_negative_at_the_extremes() {
 
 const LIT_KERNEL: &str = r#"
 struct LitCase {
-    // x: 0 point_light or spot_light (by NO_CONE), 1 rect_light, 2 shade; y: the light's index.
+    // x: 0 point_light or spot_light (by NO_CONE), 1 rect_light, 2 shade; y: the light's first
+    // word in the light window.
     call: vec4<u32>,
     lights: vec4<u32>,
     position: vec4<f32>,
@@ -418,10 +421,10 @@ fn lit_case(@builtin(global_invocation_id) id: vec3<u32>) {
     var color: vec3<f32>;
     switch c.call.x {
         case 0u: {
-            let light = point_spots[c.call.y];
+            let light = point_spot_at(c.call.y);
             if light.direction.w < -1.5 { color = point_light(light, p, n, v, m); } else { color = spot_light(light, p, n, v, m); }
         }
-        case 1u: { color = rect_light(rects[c.call.y], p, n, v, m); }
+        case 1u: { color = rect_light(rect_at(c.call.y), p, n, v, m); }
         default: { color = shade(p, n, v, m, c.lights); }
     }
     lit_results[3u * id.x] = color.r;
@@ -459,7 +462,7 @@ struct Rect {
 enum Call {
     PointSpot(u32),
     Rect(u32),
-    /// `shade` with lit.wgsl's light list: first index, points, spots, rectangles.
+    /// `shade` with lit.wgsl's light list: first word, points, spots, rectangles.
     Shade([u32; 4]),
 }
 
@@ -483,20 +486,12 @@ struct LitCase {
     expect: Expect,
 }
 
+/// A draw's light window: the point and spot lights, then the rectangles.
 struct LitScene {
     point_spots: Vec<PointSpot>,
     rects: Vec<Rect>,
-    light_indices: Vec<u32>,
     /// frame.attenuation: constant, linear, quadratic.
     attenuation: [f32; 3],
-}
-
-/// One-element arrays at least: WebGPU binds no empty buffer.
-fn non_empty(mut bytes: Vec<u8>, element: usize) -> Vec<u8> {
-    if bytes.is_empty() {
-        bytes.resize(element, 0);
-    }
-    bytes
 }
 
 fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
@@ -519,22 +514,22 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
     push_uvec4(&mut object, [0; 4]);
     assert_eq!(object.len(), 176, "lit.wgsl's Object");
 
-    let mut point_spots = Vec::new();
+    let mut window = Vec::new();
     for light in &scene.point_spots {
-        push_vec4(&mut point_spots, light.position.extend(light.range).to_array());
-        push_vec4(&mut point_spots, light.direction.extend(light.cos_cutoff).to_array());
-        push_vec4(&mut point_spots, light.color.extend(light.falloff).to_array());
+        push_vec4(&mut window, light.position.extend(light.range).to_array());
+        push_vec4(&mut window, light.direction.extend(light.cos_cutoff).to_array());
+        push_vec4(&mut window, light.color.extend(light.falloff).to_array());
     }
-    assert_eq!(point_spots.len(), 48 * scene.point_spots.len(), "lit.wgsl's PointSpot");
-    let mut rects = Vec::new();
+    assert_eq!(window.len(), 16 * POINT_SPOT_WORDS * scene.point_spots.len(), "lit.wgsl's PointSpot");
     for light in &scene.rects {
-        push_vec4(&mut rects, light.center.extend(light.range).to_array());
+        push_vec4(&mut window, light.center.extend(light.range).to_array());
         for v in [light.half_u, light.half_v, light.normal, light.color] {
-            push_vec4(&mut rects, v.extend(0.0).to_array());
+            push_vec4(&mut window, v.extend(0.0).to_array());
         }
     }
-    assert_eq!(rects.len(), 80 * scene.rects.len(), "lit.wgsl's Rect");
-    let indices: Vec<u8> = scene.light_indices.iter().flat_map(|i| i.to_le_bytes()).collect();
+    assert_eq!(window.len(), 16 * (POINT_SPOT_WORDS * scene.point_spots.len() + RECT_WORDS * scene.rects.len()));
+    // lit.wgsl binds a whole window.
+    window.resize(16 * LIGHT_WORDS, 0);
 
     let buffer = |contents: &[u8], usage| {
         device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("lit test"), contents, usage })
@@ -542,8 +537,7 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
     let frame = buffer(&frame, wgpu::BufferUsages::UNIFORM);
     object.resize(256, 0);
     let object = buffer(&object, wgpu::BufferUsages::UNIFORM);
-    let storage = [non_empty(point_spots, 48), non_empty(rects, 80), non_empty(indices, 4)]
-        .map(|bytes| buffer(&bytes, wgpu::BufferUsages::STORAGE));
+    let window = buffer(&window, wgpu::BufferUsages::UNIFORM);
 
     let entry =
         |binding, ty| wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None };
@@ -552,20 +546,9 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
         has_dynamic_offset: dynamic,
         min_binding_size: None,
     };
-    let read_only = wgpu::BindingType::Buffer {
-        ty: wgpu::BufferBindingType::Storage { read_only: true },
-        has_dynamic_offset: false,
-        min_binding_size: None,
-    };
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("lit test"),
-        entries: &[
-            entry(0, uniform(false)),
-            entry(1, uniform(true)),
-            entry(2, read_only),
-            entry(3, read_only),
-            entry(4, read_only),
-        ],
+        entries: &[entry(0, uniform(false)), entry(1, uniform(true)), entry(2, uniform(true))],
     });
     let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("lit test"),
@@ -580,12 +563,10 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
                     size: wgpu::BufferSize::new(176),
                 }),
             },
-            wgpu::BindGroupEntry { binding: 2, resource: storage[0].as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 3, resource: storage[1].as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 4, resource: storage[2].as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 2, resource: window.as_entire_binding() },
         ],
     });
-    LitBindings { layout, bind_group }
+    LitBindings { layout, bind_group, rect_base: (POINT_SPOT_WORDS * scene.point_spots.len()) as u32 }
 }
 
 const ALL_LIGHTS: LightKinds = LightKinds { sun: true, point: true, spot: true, rect: true };
@@ -595,8 +576,8 @@ fn run_lit(gpu: &Gpu, bindings: &LitBindings, variant: LitVariant, cases: &[LitC
     let mut bytes = Vec::new();
     for case in cases {
         let (call, light, lights) = match case.call {
-            Call::PointSpot(i) => (0, i, [0; 4]),
-            Call::Rect(i) => (1, i, [0; 4]),
+            Call::PointSpot(i) => (0, POINT_SPOT_WORDS as u32 * i, [0; 4]),
+            Call::Rect(i) => (1, bindings.rect_base + RECT_WORDS as u32 * i, [0; 4]),
             Call::Shade(list) => (2, 0, list),
         };
         push_uvec4(&mut bytes, [call, light, 0, 0]);
@@ -651,8 +632,6 @@ fn degenerate_scene() -> LitScene {
             spot(Vec3::ZERO, 0.0, 0.0),
         ],
         rects: vec![rect(0.5, 0.5, 1.0), rect(0.0, 0.0, 1.0), rect(0.5, 0.0, 1.0), rect(0.5, 0.5, 1e6)],
-        // Points 0–1, spots 2–6, rectangles 0–3.
-        light_indices: vec![0, 1, 2, 3, 4, 5, 6, 0, 1, 2, 3],
         // Pure inverse square, so a lamp at the shaded point meets the EPSILON floor.
         attenuation: [0.0, 0.0, 1.0],
     }
@@ -702,6 +681,7 @@ fn degenerate_lit_cases() -> Vec<LitCase> {
         ("one corner below the horizon", below_light, Vec3::new(1.0, 0.6, 0.3).normalize(), false),
         ("all below the horizon", below_light, Vec3::NEG_Y, true),
     ];
+    // From word 0: points 0–1, spots 2–6, then rectangles 0–3.
     let all = [0, 2, 5, 4];
     let mut cases = Vec::new();
     for (material_name, material) in [("generic", generic), ("extreme", extreme)] {
@@ -838,7 +818,6 @@ fn rect_agreement() -> &'static [RectSample] {
                 normal: Vec3::NEG_Y,
                 color: Vec3::ONE,
             }],
-            light_indices: vec![0],
             attenuation: [0.0, 0.0, 1.0],
         };
         let bindings = lit_bindings(&gpu, &scene);

@@ -12,6 +12,7 @@ use nvmc_scene::Race;
 use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::{LightKinds, TimeOfDay};
 use nvmc_scene::material::ShadingModel;
+use nvmc_scene::race::Lamp;
 use nvmc_tests::{Tolerance, assert_golden};
 
 const WIDTH: u32 = 480;
@@ -220,4 +221,25 @@ fn light_beyond_the_half_float_range_saturates_to_white() {
         &lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Exact),
     );
     assert!(mean_luminance(&image) > 2.0 * mean_luminance(&normal));
+}
+
+/// More lamps on one spot than a draw's light window holds: the frame still renders, each draw
+/// keeps its nearest lamps, and the plan says how many it left out.
+#[test]
+fn a_crowd_of_lamps_renders_with_the_nearest_kept() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut race = nvmc_scene::format::default_race();
+    let start = race.lamps[0].position;
+    let crowd = nvmc_core::lit::MAX_POINT_SPOTS_PER_DRAW + 100;
+    race.lamps.extend((0..crowd).map(|i| Lamp { position: start + glam::Vec3::X * (0.01 * i as f32), height: 5.0 }));
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let settings = lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book);
+    let shot = Shot::new(&renderer, &race, CameraKind::Top, TIME, &settings);
+    let left_out = shot.plan.lighting.as_ref().expect("a lit plan").left_out;
+    assert!(left_out >= 100, "left out {left_out}");
+    let image = shot.render(&gpu, &mut renderer).expect("the crowded frame renders");
+    let plain = nvmc_scene::format::default_race();
+    let mut plain_renderer = race_view::renderer_for(&gpu, &plain, &nvmc_tests::default_car());
+    let normal = render(&gpu, &mut plain_renderer, &plain, CameraKind::Top, TIME, &settings);
+    assert!(mean_luminance(&image) > mean_luminance(&normal), "a thousand more lamps light the frame");
 }

@@ -42,7 +42,7 @@ impl LitVariant {
         format!(
             "// Variant: {self:?}\nconst SHADING_MODEL: u32 = {}u;\nconst HAS_SUN: bool = {};\nconst HAS_POINT: bool = {};\n\
              const HAS_SPOT: bool = {};\nconst HAS_RECT: bool = {};\nconst AREA_MODE: u32 = {area_mode}u;\n\
-             const AREA_SAMPLES: u32 = {area_samples}u;\n\n{}\n{}",
+             const AREA_SAMPLES: u32 = {area_samples}u;\nconst LIGHT_WORDS: u32 = {LIGHT_WORDS}u;\n\n{}\n{}",
             self.model.index(),
             k.sun,
             k.point,
@@ -154,48 +154,28 @@ struct ObjectUniforms {
     lights: [u32; 4],
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct GpuPointSpot {
-    position: [f32; 4],
-    direction: [f32; 4],
-    color: [f32; 4],
+/// lit.wgsl's `PointSpot`: position and range; unit axis and cosine of the cutoff; colour and fall-off.
+fn point_light(p: &PointLight) -> [[f32; 4]; POINT_SPOT_WORDS] {
+    [p.position.extend(p.range).to_array(), [0.0; 4], p.color.extend(0.0).to_array()]
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct GpuRect {
-    center: [f32; 4],
-    half_u: [f32; 4],
-    half_v: [f32; 4],
-    normal: [f32; 4],
-    color: [f32; 4],
+fn spot_light(s: &SpotLight) -> [[f32; 4]; POINT_SPOT_WORDS] {
+    [
+        s.position.extend(s.range).to_array(),
+        s.direction.extend(s.cos_cutoff).to_array(),
+        s.color.extend(s.falloff).to_array(),
+    ]
 }
 
-fn point_light(p: &PointLight) -> GpuPointSpot {
-    GpuPointSpot {
-        position: p.position.extend(p.range).to_array(),
-        direction: [0.0; 4],
-        color: p.color.extend(0.0).to_array(),
-    }
-}
-
-fn spot_light(s: &SpotLight) -> GpuPointSpot {
-    GpuPointSpot {
-        position: s.position.extend(s.range).to_array(),
-        direction: s.direction.extend(s.cos_cutoff).to_array(),
-        color: s.color.extend(s.falloff).to_array(),
-    }
-}
-
-fn rect_light(r: &RectLight) -> GpuRect {
-    GpuRect {
-        center: r.center.extend(r.range).to_array(),
-        half_u: r.half_u.extend(0.0).to_array(),
-        half_v: r.half_v.extend(0.0).to_array(),
-        normal: r.normal.extend(0.0).to_array(),
-        color: r.color.extend(0.0).to_array(),
-    }
+/// lit.wgsl's `Rect`: centre and range, the two half edges, the lit side's normal, colour.
+fn rect_light(r: &RectLight) -> [[f32; 4]; RECT_WORDS] {
+    [
+        r.center.extend(r.range).to_array(),
+        r.half_u.extend(0.0).to_array(),
+        r.half_v.extend(0.0).to_array(),
+        r.normal.extend(0.0).to_array(),
+        r.color.extend(0.0).to_array(),
+    ]
 }
 
 fn packed_material(m: &Material) -> [[f32; 4]; 3] {
@@ -210,35 +190,16 @@ fn packed_material(m: &Material) -> [[f32; 4]; 3] {
 /// Uniform slots are addressed with dynamic offsets, which must be 256-byte aligned.
 const OBJECT_SLOT: u64 = 256;
 
-/// A storage buffer that grows to fit; never smaller than one element of any light array, which WebGPU requires of a binding.
-struct StorageArray {
-    buffer: wgpu::Buffer,
-    label: &'static str,
-}
-
-impl StorageArray {
-    fn new(device: &wgpu::Device, label: &'static str, bytes: u64) -> StorageArray {
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: bytes.max(256).next_power_of_two(),
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        StorageArray { buffer, label }
-    }
-
-    /// Writes `data`; returns true when the buffer had to be replaced (bind groups go stale).
-    fn write(&mut self, gpu: &crate::Gpu, data: &[u8]) -> bool {
-        let grown = data.len() as u64 > self.buffer.size();
-        if grown {
-            *self = StorageArray::new(&gpu.device, self.label, data.len() as u64);
-        }
-        if !data.is_empty() {
-            gpu.queue.write_buffer(&self.buffer, 0, data);
-        }
-        grown
-    }
-}
+/// The words (vec4s) of one draw's light window in lit.wgsl, WebGPU's default 64 KiB uniform binding.
+pub const LIGHT_WORDS: usize = 4096;
+/// Words per point or spot light and per area light in a draw's window.
+pub const POINT_SPOT_WORDS: usize = 3;
+pub const RECT_WORDS: usize = 5;
+const LIGHT_WINDOW_BYTES: u64 = (LIGHT_WORDS * 16) as u64;
+/// The most lights one draw evaluates; the plan keeps the nearest (`LightList::keep_nearest`).
+pub const MAX_POINT_SPOTS_PER_DRAW: usize = 1024;
+pub const MAX_RECTS_PER_DRAW: usize = 200;
+const _: () = assert!(POINT_SPOT_WORDS * MAX_POINT_SPOTS_PER_DRAW + RECT_WORDS * MAX_RECTS_PER_DRAW <= LIGHT_WORDS);
 
 /// The GPU side of lighting: created the first time a plan is lit.
 pub struct LitResources {
@@ -246,9 +207,10 @@ pub struct LitResources {
     pub layout: wgpu::PipelineLayout,
     frame: wgpu::Buffer,
     objects: wgpu::Buffer,
-    point_spots: StorageArray,
-    rects: StorageArray,
-    indices: StorageArray,
+    /// Every draw's light window, one after the other; grows to fit.
+    draw_lights: wgpu::Buffer,
+    /// Where each mesh's window starts in `draw_lights`.
+    light_offsets: Vec<u32>,
     pub bind_group: wgpu::BindGroup,
 }
 
@@ -265,20 +227,9 @@ impl LitResources {
             has_dynamic_offset: dynamic,
             min_binding_size: None,
         };
-        let storage = wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only: true },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        };
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("lit"),
-            entries: &[
-                entry(0, uniform(false)),
-                entry(1, uniform(true)),
-                entry(2, storage),
-                entry(3, storage),
-                entry(4, storage),
-            ],
+            entries: &[entry(0, uniform(false)), entry(1, uniform(true)), entry(2, uniform(true))],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("lit"),
@@ -295,16 +246,14 @@ impl LitResources {
         };
         let frame = uniform_buffer("lit frame", std::mem::size_of::<FrameUniforms>() as u64);
         let objects = uniform_buffer("lit objects", OBJECT_SLOT * mesh_count.max(1) as u64);
-        let point_spots = StorageArray::new(device, "point and spot lights", 0);
-        let rects = StorageArray::new(device, "area lights", 0);
-        let indices = StorageArray::new(device, "light indices", 0);
-        let bind_group = bind_group(device, &bind_group_layout, &frame, &objects, [&point_spots, &rects, &indices]);
-        LitResources { bind_group_layout, layout, frame, objects, point_spots, rects, indices, bind_group }
+        let draw_lights = light_windows(device, 0);
+        let bind_group = bind_group(device, &bind_group_layout, &frame, &objects, &draw_lights);
+        LitResources { bind_group_layout, layout, frame, objects, draw_lights, light_offsets: Vec::new(), bind_group }
     }
 
-    /// The dynamic offset of mesh `index`'s object slot.
-    pub fn object_offset(index: usize) -> u32 {
-        (index as u64 * OBJECT_SLOT) as u32
+    /// The dynamic offsets of mesh `index`'s object slot and light window.
+    pub fn offsets(&self, index: usize) -> [u32; 2] {
+        [(index as u64 * OBJECT_SLOT) as u32, self.light_offsets[index]]
     }
 
     /// Uploads the frame's lights, each mesh's light list, model matrix and material.
@@ -328,44 +277,50 @@ impl LitResources {
         };
         gpu.queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&uniforms));
 
-        // Spots follow points in one array, so a spot's index is offset by the point count.
-        let gpu_lights: Vec<GpuPointSpot> =
-            lights.points.iter().map(point_light).chain(lights.spots.iter().map(spot_light)).collect();
-        let gpu_rects: Vec<GpuRect> = lights.rects.iter().map(rect_light).collect();
-        let spot_base = lights.points.len() as u32;
-        let mut indices: Vec<u32> = Vec::new();
+        let mut windows: Vec<[f32; 4]> = Vec::new();
+        self.light_offsets.clear();
         let mut slots = vec![0u8; OBJECT_SLOT as usize * meshes.len()];
         for (index, (model, material)) in meshes.enumerate() {
             let list = &lighting.reaching[index];
-            let first = indices.len() as u32;
-            indices.extend(&list.points);
-            indices.extend(list.spots.iter().map(|s| s + spot_base));
-            indices.extend(&list.rects);
+            // Windows start at the dynamic-offset alignment: 16 words.
+            windows.resize(windows.len().next_multiple_of(16), [0.0; 4]);
+            self.light_offsets.push((windows.len() * 16) as u32);
+            let points = list.points.iter().map(|&i| point_light(&lights.points[i as usize]));
+            let spots = list.spots.iter().map(|&i| spot_light(&lights.spots[i as usize]));
+            windows.extend(points.chain(spots).flatten());
+            windows.extend(list.rects.iter().flat_map(|&i| rect_light(&lights.rects[i as usize])));
             let normal = nvmc_scene::normals::normal_matrix(model);
             let object = ObjectUniforms {
                 model: model.to_cols_array_2d(),
                 normal_matrix: [normal.x_axis.extend(0.0), normal.y_axis.extend(0.0), normal.z_axis.extend(0.0)]
                     .map(|c| c.to_array()),
                 material: packed_material(&material),
-                lights: [first, list.points.len() as u32, list.spots.len() as u32, list.rects.len() as u32],
+                lights: [0, list.points.len() as u32, list.spots.len() as u32, list.rects.len() as u32],
             };
             let start = index * OBJECT_SLOT as usize;
             slots[start..start + std::mem::size_of::<ObjectUniforms>()].copy_from_slice(bytemuck::bytes_of(&object));
         }
         gpu.queue.write_buffer(&self.objects, 0, &slots);
-        let grown = self.point_spots.write(gpu, bytemuck::cast_slice(&gpu_lights))
-            | self.rects.write(gpu, bytemuck::cast_slice(&gpu_rects))
-            | self.indices.write(gpu, bytemuck::cast_slice(&indices));
-        if grown {
-            self.bind_group = bind_group(
-                &gpu.device,
-                &self.bind_group_layout,
-                &self.frame,
-                &self.objects,
-                [&self.point_spots, &self.rects, &self.indices],
-            );
+        // The last window is bound in full, so the buffer reaches a whole window past its start.
+        let needed = self.light_offsets.last().map_or(0, |&o| o as u64) + LIGHT_WINDOW_BYTES;
+        if needed > self.draw_lights.size() {
+            self.draw_lights = light_windows(&gpu.device, needed);
+            self.bind_group =
+                bind_group(&gpu.device, &self.bind_group_layout, &self.frame, &self.objects, &self.draw_lights);
+        }
+        if !windows.is_empty() {
+            gpu.queue.write_buffer(&self.draw_lights, 0, bytemuck::cast_slice(&windows));
         }
     }
+}
+
+fn light_windows(device: &wgpu::Device, bytes: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("draw lights"),
+        size: bytes.max(LIGHT_WINDOW_BYTES).next_power_of_two(),
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
 }
 
 fn bind_group(
@@ -373,9 +328,11 @@ fn bind_group(
     layout: &wgpu::BindGroupLayout,
     frame: &wgpu::Buffer,
     objects: &wgpu::Buffer,
-    storage: [&StorageArray; 3],
+    draw_lights: &wgpu::Buffer,
 ) -> wgpu::BindGroup {
-    let [point_spots, rects, indices] = storage;
+    let window = |buffer, bytes: u64| {
+        wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer, offset: 0, size: wgpu::BufferSize::new(bytes) })
+    };
     device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("lit"),
         layout,
@@ -383,15 +340,9 @@ fn bind_group(
             wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() },
             wgpu::BindGroupEntry {
                 binding: 1,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: objects,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(std::mem::size_of::<ObjectUniforms>() as u64),
-                }),
+                resource: window(objects, std::mem::size_of::<ObjectUniforms>() as u64),
             },
-            wgpu::BindGroupEntry { binding: 2, resource: point_spots.buffer.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 3, resource: rects.buffer.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 4, resource: indices.buffer.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 2, resource: window(draw_lights, LIGHT_WINDOW_BYTES) },
         ],
     })
 }

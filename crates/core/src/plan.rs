@@ -11,7 +11,7 @@ use nvmc_scene::material::ShadingModel;
 use nvmc_scene::race::Aabb;
 use nvmc_scene::world::Part;
 
-use crate::lit::LitVariant;
+use crate::lit::{self, LitVariant};
 use crate::settings::{DepthPrecision, Lighting, RenderSettings, ToneMapper};
 
 /// A render pipeline the renderer may need. Each maps to one WGSL entry-point pair.
@@ -161,6 +161,8 @@ pub struct LightingPlan {
     pub lights: SceneLights,
     /// Per scene mesh (same index as `FramePlan::meshes`).
     pub reaching: Vec<LightList>,
+    /// Lights that reach a draw but did not fit its light window: the farthest ones.
+    pub left_out: usize,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -257,12 +259,20 @@ impl FramePlan {
         car_frame: Mat4,
     ) -> FramePlan {
         let cockpit = camera == CameraKind::Driver;
+        let mut left_out = 0;
         let reaching: Vec<LightList> = scene
             .iter()
-            .map(|mesh| match (mesh.bounds, mesh.placement) {
-                (None, _) => LightList::default(),
-                (Some(bounds), Placement::World) => lights.reaching(&bounds),
-                (Some(bounds), Placement::Car) => lights.reaching(&transformed_bounds(&bounds, car_frame)),
+            .map(|mesh| {
+                let Some(bounds) = mesh.bounds else { return LightList::default() };
+                let bounds = match mesh.placement {
+                    Placement::World => bounds,
+                    Placement::Car => transformed_bounds(&bounds, car_frame),
+                };
+                let mut list = lights.reaching(&bounds);
+                // Each draw's lights must fit its uniform window (see `lit::LIGHT_WORDS`).
+                left_out +=
+                    list.keep_nearest(&lights, bounds.center(), lit::MAX_POINT_SPOTS_PER_DRAW, lit::MAX_RECTS_PER_DRAW);
+                list
             })
             .collect();
         let mut draws = Vec::new();
@@ -313,7 +323,7 @@ impl FramePlan {
                 },
             ],
             meshes: scene.to_vec(),
-            lighting: Some(LightingPlan { settings: *lighting, lights, reaching }),
+            lighting: Some(LightingPlan { settings: *lighting, lights, reaching, left_out }),
         }
     }
 
@@ -458,6 +468,15 @@ impl fmt::Display for FramePlan {
                 lighting.settings.tone_mapper.name(),
                 lighting.settings.exposure,
             )?;
+            if lighting.left_out > 0 {
+                writeln!(
+                    f,
+                    "  {} light(s) left out where a draw is reached by more than {} point and spot lights or {} area lights",
+                    lighting.left_out,
+                    lit::MAX_POINT_SPOTS_PER_DRAW,
+                    lit::MAX_RECTS_PER_DRAW
+                )?;
+            }
         }
         let pipelines: Vec<String> = self.pipelines().iter().map(PipelineId::to_string).collect();
         writeln!(f, "  pipelines: {}", pipelines.join(", "))?;
@@ -692,5 +711,29 @@ mod tests {
         assert_eq!(kinds_of(2), Some(LightKinds { point: true, ..Default::default() }), "the car is near the lamp");
         assert_eq!(kinds_of(0), Some(LightKinds::default()), "the ground at the origin has no light code");
         assert_eq!(p.light_kinds(), LightKinds { point: true, ..Default::default() });
+    }
+
+    /// A draw's lights fit its uniform window: beyond the limit the farthest are left out, and
+    /// `--explain` says so.
+    #[test]
+    fn a_draw_reached_by_too_many_lamps_keeps_the_nearest() {
+        let extra = 5;
+        let lamps = (0..lit::MAX_POINT_SPOTS_PER_DRAW + extra).map(|i| lamp_at(Vec3::new(0.001 * i as f32, 0.0, 0.0)));
+        let lights = SceneLights { points: lamps.collect(), ..Default::default() };
+        let p = lit_plan(CameraKind::Chase, lights, Mat4::IDENTITY);
+        let lighting = p.lighting.as_ref().unwrap();
+        assert!(lighting.reaching.iter().all(|list| list.points.len() <= lit::MAX_POINT_SPOTS_PER_DRAW));
+        let kept = &lighting.reaching[0].points;
+        assert_eq!(kept.len(), lit::MAX_POINT_SPOTS_PER_DRAW);
+        assert_eq!(*kept, (0..lit::MAX_POINT_SPOTS_PER_DRAW as u32).collect::<Vec<_>>(), "the nearest, in order");
+        assert_eq!(lighting.left_out, extra * lighting.reaching.len());
+        assert!(p.to_string().contains(&format!("{} light(s) left out", lighting.left_out)), "{p}");
+        let within = lit_plan(
+            CameraKind::Chase,
+            SceneLights { points: vec![lamp_at(Vec3::ZERO)], ..Default::default() },
+            Mat4::IDENTITY,
+        );
+        assert_eq!(within.lighting.as_ref().unwrap().left_out, 0);
+        assert!(!within.to_string().contains("left out"));
     }
 }

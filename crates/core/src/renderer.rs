@@ -505,7 +505,7 @@ impl Renderer {
                         if variant.masked {
                             pass.set_stencil_reference(0);
                         }
-                        pass.set_bind_group(0, &lit.bind_group, &[LitResources::object_offset(mesh)]);
+                        pass.set_bind_group(0, &lit.bind_group, &lit.offsets(mesh));
                         pass.set_vertex_buffer(0, m.vertices.slice(..));
                         pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
                         pass.draw_indexed(0..m.index_count, 0, 0..1);

@@ -224,6 +224,42 @@ impl LightList {
             rect: !self.rects.is_empty(),
         }
     }
+
+    /// Cuts the list to at most `max_point_spots` points and spots together and `max_rects`
+    /// rectangles, keeping those nearest `centre` in their listed order; returns how many lights
+    /// it left out. A list within both limits is unchanged.
+    pub fn keep_nearest(
+        &mut self,
+        lights: &SceneLights,
+        centre: Vec3,
+        max_point_spots: usize,
+        max_rects: usize,
+    ) -> usize {
+        let before = self.len();
+        let distance = |position: Vec3| position.distance_squared(centre);
+        if self.points.len() + self.spots.len() > max_point_spots {
+            let mut by_distance: Vec<(f32, bool, u32)> = (self.points.iter())
+                .map(|&i| (distance(lights.points[i as usize].position), false, i))
+                .chain(self.spots.iter().map(|&i| (distance(lights.spots[i as usize].position), true, i)))
+                .collect();
+            by_distance.sort_by(|a, b| a.0.total_cmp(&b.0));
+            by_distance.truncate(max_point_spots);
+            let kept = |spot: bool| {
+                let mut kept: Vec<u32> = by_distance.iter().filter(|l| l.1 == spot).map(|l| l.2).collect();
+                kept.sort_unstable();
+                kept
+            };
+            (self.points, self.spots) = (kept(false), kept(true));
+        }
+        if self.rects.len() > max_rects {
+            let mut by_distance: Vec<(f32, u32)> =
+                self.rects.iter().map(|&i| (distance(lights.rects[i as usize].center), i)).collect();
+            by_distance.sort_by(|a, b| a.0.total_cmp(&b.0));
+            self.rects = by_distance[..max_rects].iter().map(|r| r.1).collect();
+            self.rects.sort_unstable();
+        }
+        before - self.len()
+    }
 }
 
 /// The book's sun colour (0.9, 0.9, 0.9) [L5961], reached once the sun stands high.
@@ -818,6 +854,31 @@ mod tests {
         assert!(lights.reaching(&cube_at(Vec3::new(15.0, 0.0, -20.0))).spots.is_empty(), "beside the cone");
         assert!(lights.reaching(&cube_at(Vec3::new(0.0, 0.0, -45.0))).is_empty(), "beyond both ranges");
         assert_eq!(lights.reaching(&cube_at(Vec3::new(0.0, 0.0, 5.0))).points, vec![0]);
+    }
+
+    #[test]
+    fn keep_nearest_cuts_a_long_list_to_the_nearest_lights_in_order() {
+        let lamp = |x: f32| PointLight { position: Vec3::new(x, 0.0, 0.0), color: Vec3::ONE, range: 10.0 };
+        let rect = |x: f32| RectLight {
+            center: Vec3::new(x, 4.0, 0.0),
+            half_u: Vec3::X,
+            half_v: Vec3::Z,
+            normal: Vec3::NEG_Y,
+            color: Vec3::ONE,
+            range: 12.0,
+        };
+        let lights = SceneLights {
+            points: [5.0, -1.0, 3.0, 0.5].map(lamp).to_vec(),
+            rects: [-9.0, 2.0, 8.0].map(rect).to_vec(),
+            ..SceneLights::default()
+        };
+        let full = LightList { sun: true, points: vec![0, 1, 2, 3], spots: vec![], rects: vec![0, 1, 2] };
+        let mut within = full.clone();
+        assert_eq!(within.keep_nearest(&lights, Vec3::ZERO, 4, 3), 0);
+        assert_eq!(within, full, "a list within its limits is left alone");
+        let mut cut = full.clone();
+        assert_eq!(cut.keep_nearest(&lights, Vec3::ZERO, 2, 1), 4);
+        assert_eq!(cut, LightList { sun: true, points: vec![1, 3], spots: vec![], rects: vec![1] });
     }
 
     /// SplitMix64: a small deterministic generator for the property tests.
