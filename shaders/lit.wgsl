@@ -49,7 +49,7 @@ struct Object {
 
 // A lamp (its direction is unused) or a headlight: 3 words of `draw_lights`.
 struct PointSpot {
-    // xyz, range.
+    // xyz, 1 / range².
     position: vec4<f32>,
     // xyz unit axis, cosine of the cutoff half-angle.
     direction: vec4<f32>,
@@ -59,7 +59,7 @@ struct PointSpot {
 
 // A tunnel's area light: 5 words of `draw_lights`.
 struct Rect {
-    // xyz, range.
+    // xyz, 1 / range².
     center: vec4<f32>,
     half_u: vec4<f32>,
     half_v: vec4<f32>,
@@ -95,35 +95,48 @@ fn reflect_model(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<
     }
 }
 
-// Smoothly reaches 0 at `range` (Karis 2013), so a light culled beyond its range is exact.
-fn range_window(distance: f32, range: f32) -> f32 {
-    let x = distance / max(range, EPSILON);
-    let w = clamp(1.0 - x * x * x * x, 0.0, 1.0);
+// Smoothly reaches 0 at the light's range (Karis 2013), so a light culled beyond its range is
+// exact. From squared distances: no square root or division per light.
+fn range_window(distance_squared: f32, inverse_range_squared: f32) -> f32 {
+    let x2 = distance_squared * inverse_range_squared;
+    let w = clamp(1.0 - x2 * x2, 0.0, 1.0);
     return w * w;
 }
 
-fn attenuation(distance: f32, range: f32) -> f32 {
+// The unit direction towards a lamp or headlight and its attenuation 1/(c + l·d + q·d²) (book
+// §6.7.4) with the range window, from one inverse square root and one division.
+struct Incidence {
+    l: vec3<f32>,
+    attenuation: f32,
+};
+
+fn incidence(light: PointSpot, p: vec3<f32>, n: vec3<f32>) -> Incidence {
+    let to_light = light.position.xyz - p;
+    let distance_squared = dot(to_light, to_light);
+    let inverse_distance = inverseSqrt(max(distance_squared, EPSILON * EPSILON));
+    // A light at the shaded point shines along the normal.
+    let l = select(n, to_light * inverse_distance, distance_squared > EPSILON * EPSILON);
+    let distance = distance_squared * inverse_distance;
     let a = frame.attenuation.xyz;
-    return range_window(distance, range) / max(a.x + a.y * distance + a.z * distance * distance, EPSILON);
+    let falloff = max(a.x + a.y * distance + a.z * distance_squared, EPSILON);
+    return Incidence(l, range_window(distance_squared, light.position.w) / falloff);
 }
 
 fn point_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
-    let to_light = light.position.xyz - p;
-    let l = safe_normalize(to_light, n);
-    return reflect_model(n, l, v, m) * light.color.rgb * attenuation(length(to_light), light.position.w);
+    let i = incidence(light, p, n);
+    return reflect_model(n, i.l, v, m) * light.color.rgb * i.attenuation;
 }
 
 fn spot_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
-    let to_light = light.position.xyz - p;
-    let l = safe_normalize(to_light, n);
+    let i = incidence(light, p, n);
     // book eq. 6.42: (cos α)^f inside the cutoff, nothing outside.
-    let cos_axis = dot(-l, light.direction.xyz);
+    let cos_axis = dot(-i.l, light.direction.xyz);
     if cos_axis < light.direction.w {
         return vec3<f32>(0.0);
     }
     // pow(0, 0) is undefined in WGSL: a fall-off of 0 means no fall-off at all.
     let cone = select(pow(max(cos_axis, 0.0), light.color.w), 1.0, light.color.w <= 0.0);
-    return reflect_model(n, l, v, m) * light.color.rgb * (cone * attenuation(length(to_light), light.position.w));
+    return reflect_model(n, i.l, v, m) * light.color.rgb * (cone * i.attenuation);
 }
 
 // The book's approximation: the corners and long-edge midpoints of the rectangle as 6 point
@@ -240,7 +253,7 @@ fn rect_light(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material
     if dot(from_center, light.normal.xyz) <= 0.0 {
         return vec3<f32>(0.0);
     }
-    let window = range_window(length(from_center), light.center.w);
+    let window = range_window(dot(from_center, from_center), light.center.w);
     if AREA_MODE == AREA_BOOK {
         return rect_book(light, p, n, v, m) * light.color.rgb * window;
     }

@@ -9,7 +9,7 @@ use std::f32::consts::FRAC_PI_2;
 use std::sync::OnceLock;
 
 use glam::Vec3;
-use nvmc_core::lit::{LIGHT_WORDS, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
+use nvmc_core::lit::{LIGHT_WORDS, LitVariant, POINT_SPOT_WORDS, RECT_WORDS, inverse_range_squared};
 use nvmc_core::shaders::{LIGHTING_LIBRARY, LIT};
 use nvmc_core::{AreaMode, Gpu};
 use nvmc_scene::lights::LightKinds;
@@ -516,13 +516,13 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
 
     let mut window = Vec::new();
     for light in &scene.point_spots {
-        push_vec4(&mut window, light.position.extend(light.range).to_array());
+        push_vec4(&mut window, light.position.extend(inverse_range_squared(light.range)).to_array());
         push_vec4(&mut window, light.direction.extend(light.cos_cutoff).to_array());
         push_vec4(&mut window, light.color.extend(light.falloff).to_array());
     }
     assert_eq!(window.len(), 16 * POINT_SPOT_WORDS * scene.point_spots.len(), "lit.wgsl's PointSpot");
     for light in &scene.rects {
-        push_vec4(&mut window, light.center.extend(light.range).to_array());
+        push_vec4(&mut window, light.center.extend(inverse_range_squared(light.range)).to_array());
         for v in [light.half_u, light.half_v, light.normal, light.color] {
             push_vec4(&mut window, v.extend(0.0).to_array());
         }

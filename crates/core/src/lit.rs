@@ -154,23 +154,29 @@ struct ObjectUniforms {
     lights: [u32; 4],
 }
 
-/// lit.wgsl's `PointSpot`: position and range; unit axis and cosine of the cutoff; colour and fall-off.
+/// What lit.wgsl's range window takes: 1 / range², finite (a light without range is culled).
+pub fn inverse_range_squared(range: f32) -> f32 {
+    if range > 0.0 { (1.0 / (range * range)).min(f32::MAX) } else { f32::MAX }
+}
+
+/// lit.wgsl's `PointSpot`: position and 1 / range²; unit axis and cosine of the cutoff; colour
+/// and fall-off.
 fn point_light(p: &PointLight) -> [[f32; 4]; POINT_SPOT_WORDS] {
-    [p.position.extend(p.range).to_array(), [0.0; 4], p.color.extend(0.0).to_array()]
+    [p.position.extend(inverse_range_squared(p.range)).to_array(), [0.0; 4], p.color.extend(0.0).to_array()]
 }
 
 fn spot_light(s: &SpotLight) -> [[f32; 4]; POINT_SPOT_WORDS] {
     [
-        s.position.extend(s.range).to_array(),
+        s.position.extend(inverse_range_squared(s.range)).to_array(),
         s.direction.extend(s.cos_cutoff).to_array(),
         s.color.extend(s.falloff).to_array(),
     ]
 }
 
-/// lit.wgsl's `Rect`: centre and range, the two half edges, the lit side's normal, colour.
+/// lit.wgsl's `Rect`: centre and 1 / range², the two half edges, the lit side's normal, colour.
 fn rect_light(r: &RectLight) -> [[f32; 4]; RECT_WORDS] {
     [
-        r.center.extend(r.range).to_array(),
+        r.center.extend(inverse_range_squared(r.range)).to_array(),
         r.half_u.extend(0.0).to_array(),
         r.half_v.extend(0.0).to_array(),
         r.normal.extend(0.0).to_array(),
