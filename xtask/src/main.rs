@@ -171,6 +171,13 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         false,
         lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book),
     ));
+    // The lit frame's own cost, every light out of reach: linear HDR, tone mapping, normals.
+    let mut unlit = lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book);
+    if let Some(lighting) = unlit.as_mut() {
+        let lights = &mut lighting.lights;
+        (lights.lamp_range, lights.area_range, lights.headlights) = (0.0, 0.0, false);
+    }
+    cases.push(chase("default/chase/phong/unlit", "default", false, unlit));
     if book.is_some() {
         cases.push(chase("book-chapter4/chase/msaa1", "book-chapter4", true, None));
         for (name, area) in [("book-area", AreaMode::Book), ("exact-area", AreaMode::Exact)] {
