@@ -264,11 +264,10 @@ impl FramePlan {
             .iter()
             .map(|mesh| {
                 let Some(bounds) = mesh.bounds else { return LightList::default() };
-                let bounds = match mesh.placement {
-                    Placement::World => bounds,
-                    Placement::Car => transformed_bounds(&bounds, car_frame),
+                let mut list = match mesh.placement {
+                    Placement::World => lights.reaching(&bounds),
+                    Placement::Car => lights.reaching_placed(&bounds, car_frame),
                 };
-                let mut list = lights.reaching(&bounds);
                 // Each draw's lights must fit its uniform window (see `lit::LIGHT_WORDS`).
                 left_out +=
                     list.keep_nearest(&lights, bounds.center(), lit::MAX_POINT_SPOTS_PER_DRAW, lit::MAX_RECTS_PER_DRAW);
@@ -406,23 +405,6 @@ fn visible_front_to_back(scene: &[MeshSummary], cockpit: bool) -> Vec<usize> {
     let mut order: Vec<usize> = (0..scene.len()).filter(|&i| visible(&scene[i])).collect();
     order.sort_by_key(|&i| front_to_back_rank(scene[i].part));
     order
-}
-
-/// The box around `bounds` moved by `m` (its eight corners).
-fn transformed_bounds(bounds: &Aabb, m: Mat4) -> Aabb {
-    let (mut min, mut max) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for corner in 0..8 {
-        let pick = |bit: u32, lo: f32, hi: f32| if corner & bit == 0 { lo } else { hi };
-        let p = Vec3::new(
-            pick(1, bounds.min.x, bounds.max.x),
-            pick(2, bounds.min.y, bounds.max.y),
-            pick(4, bounds.min.z, bounds.max.z),
-        );
-        let q = m.transform_point3(p);
-        min = min.min(q);
-        max = max.max(q);
-    }
-    Aabb { min, max }
 }
 
 /// Opaque draws go roughly front to back: the car and small things beside the road first, the

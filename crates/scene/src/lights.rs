@@ -429,6 +429,25 @@ impl SceneLights {
     }
 }
 
+impl SceneLights {
+    /// The lights that can reach a box given in a mesh's own space, placed in the world by the
+    /// rigid `frame`: `reaching` of the placed box, and a spot must also reach the box in the
+    /// mesh's own space. There the car's body stays behind its own headlights however the car
+    /// turns, while the world box around the turned car takes in the lamps' apexes.
+    pub fn reaching_placed(&self, bounds: &Aabb, frame: Mat4) -> LightList {
+        let mut list = self.reaching(&bounds.transformed(frame));
+        let to_local = frame.inverse();
+        list.spots.retain(|&i| {
+            let spot = &self.spots[i as usize];
+            let direction = to_local.transform_vector3(spot.direction);
+            let local = SpotLight { position: to_local.transform_point3(spot.position), direction, ..*spot };
+            // Only a rigid frame keeps the cone's angle and range as they are.
+            !direction.is_finite() || (direction.length() - 1.0).abs() > 1e-3 || spot_reaches(&local, bounds)
+        });
+        list
+    }
+}
+
 fn indices_where<T>(lights: &[T], reaches: impl Fn(&T) -> bool) -> Vec<u32> {
     (0..lights.len() as u32).filter(|&i| reaches(&lights[i as usize])).collect()
 }
@@ -1034,5 +1053,41 @@ mod tests {
         // The test means something only if both outcomes happen often.
         assert!(lit_samples.iter().all(|&n| n > 2000), "{lit_samples:?}");
         assert!(culled.iter().all(|&n| n > 1000), "{culled:?}");
+    }
+
+    /// A turned car: the world box around it takes in its headlights, its own box does not.
+    #[test]
+    fn a_cars_body_is_not_lit_by_its_own_headlights() {
+        let frame = Mat4::from_rotation_translation(glam::Quat::from_rotation_y(0.7), Vec3::new(30.0, 0.0, -12.0));
+        let lights = SceneLights { spots: headlights(frame, &LightSettings::default()), ..SceneLights::default() };
+        // Our glTF car's body, in car space (xtask/src/car_model.rs).
+        let body = Aabb { min: Vec3::new(-0.9, 0.0, -2.1), max: Vec3::new(0.9, 1.3, 2.1) };
+        assert_eq!(lights.reaching(&body.transformed(frame)).spots, vec![0, 1], "the world box holds both apexes");
+        assert!(lights.reaching_placed(&body, frame).spots.is_empty());
+        let road_ahead = Aabb { min: Vec3::new(-2.0, -0.1, -14.0), max: Vec3::new(2.0, 0.0, -6.0) };
+        assert_eq!(lights.reaching_placed(&road_ahead, frame).spots, vec![0, 1]);
+    }
+
+    #[test]
+    fn reaching_placed_never_drops_a_spot_that_lights_the_placed_box() {
+        let mut random = Random(0x0DD_CA75);
+        let (mut lit_samples, mut culled) = (0usize, 0usize);
+        for _ in 0..400 {
+            let lights = SceneLights { spots: vec![random_spot(&mut random)], ..SceneLights::default() };
+            let rotation = glam::Quat::from_axis_angle(random.direction(), random.between(0.0, 7.0));
+            let frame = Mat4::from_rotation_translation(rotation, random.vector(-10.0, 10.0));
+            for _ in 0..25 {
+                let bounds = random_box(&mut random);
+                let kept = !lights.reaching_placed(&bounds, frame).spots.is_empty();
+                culled += usize::from(!kept);
+                for _ in 0..40 {
+                    let p = frame.transform_point3(point_in(&mut random, &bounds));
+                    let lit = spot_lights_up(&lights.spots[0], p);
+                    assert!(!lit || kept, "the spot lights {p} of {bounds:?} placed by {frame:?} but was culled");
+                    lit_samples += usize::from(lit);
+                }
+            }
+        }
+        assert!(lit_samples > 2000 && culled > 1000, "lit {lit_samples}, culled {culled}");
     }
 }

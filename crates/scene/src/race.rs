@@ -48,6 +48,22 @@ impl Aabb {
     pub fn size(&self) -> Vec3 {
         self.max - self.min
     }
+    /// The box around this box's eight corners moved by `m`.
+    pub fn transformed(&self, m: glam::Mat4) -> Aabb {
+        let (mut min, mut max) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for corner in 0..8 {
+            let pick = |bit: u32, lo: f32, hi: f32| if corner & bit == 0 { lo } else { hi };
+            let p = Vec3::new(
+                pick(1, self.min.x, self.max.x),
+                pick(2, self.min.y, self.max.y),
+                pick(4, self.min.z, self.max.z),
+            );
+            let q = m.transform_point3(p);
+            min = min.min(q);
+            max = max.max(q);
+        }
+        Aabb { min, max }
+    }
 }
 
 /// The road: point `i` of `left` faces point `i` of `right`. The loop is closed: the last pair
