@@ -55,12 +55,6 @@ impl Walls {
         gap: f32,
     ) -> bool {
         let settings = RenderSettings { width: 4, height: 4, msaa: 1, depth, reversed_z, edges: false, lighting: None };
-        let plan = self.renderer.plan(CameraKind::Chase, &settings, nvmc_core::offscreen::FORMAT);
-        assert!(
-            matches!(plan.passes[0].draws[..], [Draw::Mesh { mesh: 1, .. }, Draw::Mesh { mesh: 0, .. }]),
-            "the far wall (mesh 1) must be drawn first: {:?}",
-            plan.passes[0].draws
-        );
         let projection = Projection::Perspective { fov_y: 45f32.to_radians(), near: NEAR, far: FAR };
         let far_wall = -(self.near_wall as f64 + gap as f64) as f32;
         let frame = FrameState {
@@ -68,6 +62,12 @@ impl Walls {
             car_frame: Mat4::from_translation(Vec3::new(0.0, 0.0, far_wall)),
             camera_position: Vec3::ZERO,
         };
+        let plan = self.renderer.plan(CameraKind::Chase, &frame.view(), &settings, nvmc_core::offscreen::FORMAT);
+        assert!(
+            matches!(plan.passes[0].draws[..], [Draw::Mesh { mesh: 1, .. }, Draw::Mesh { mesh: 0, .. }]),
+            "the far wall (mesh 1) must be drawn first: {:?}",
+            plan.passes[0].draws
+        );
         let image = target.render(gpu, &mut self.renderer, &plan, &frame).expect("render");
         let centre = &image.rgba[(2 * 4 + 2) * 4..][..4];
         centre[1] > 2 * centre[0].max(1) // the near wall is the green ground, the far one red

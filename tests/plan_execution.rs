@@ -53,8 +53,13 @@ fn every_pipeline_variant_validates() {
                         let settings = RenderSettings { depth, reversed_z, edges, ..small(msaa) };
                         let shot = Shot::new(&renderer, &race, camera, 1.0, &settings);
                         shot.render(&gpu, &mut renderer).unwrap_or_else(|e| panic!("{camera:?} {settings:?}: {e}"));
-                        let floor =
-                            FramePlan::depth_only(&renderer.scene(), camera, &settings, renderer.capabilities());
+                        let floor = FramePlan::depth_only(
+                            &renderer.scene(),
+                            camera,
+                            &shot.frame.view(),
+                            &settings,
+                            renderer.capabilities(),
+                        );
                         let mut encoder = gpu.device.create_command_encoder(&Default::default());
                         renderer.encode(&gpu, &mut encoder, &floor, &shot.frame, None, None);
                         gpu.queue.submit([encoder.finish()]);

@@ -194,12 +194,50 @@ pub fn sky_color(lights: &SceneLights) -> [f64; 4] {
     [sky.x as f64, sky.y as f64, sky.z as f64, 1.0]
 }
 
+/// Where a frame is seen from: draws wholly outside its view are not planned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    /// World to clip space.
+    pub view_proj: Mat4,
+    /// Car space to world space.
+    pub car_frame: Mat4,
+}
+
+impl View {
+    /// Whether some of `mesh` may lie inside the view volume's four sides and in front of the
+    /// eye. Each side is a plane in clip space (x = ±w, y = ±w, w = 0); a box is culled only when
+    /// all eight corners lie beyond the same one, so the test never drops a visible mesh.
+    pub fn may_see(&self, mesh: &MeshSummary) -> bool {
+        let Some(bounds) = mesh.bounds else { return true };
+        let to_clip = match mesh.placement {
+            Placement::World => self.view_proj,
+            Placement::Car => self.view_proj * self.car_frame,
+        };
+        let mut outside = [true; 5];
+        for corner in 0..8 {
+            let pick = |bit: u32, lo: f32, hi: f32| if corner & bit == 0 { lo } else { hi };
+            let p = Vec3::new(
+                pick(1, bounds.min.x, bounds.max.x),
+                pick(2, bounds.min.y, bounds.max.y),
+                pick(4, bounds.min.z, bounds.max.z),
+            );
+            let c = to_clip * p.extend(1.0);
+            let beyond = [c.x > c.w, c.x < -c.w, c.y > c.w, c.y < -c.w, c.w <= 0.0];
+            for (side, b) in outside.iter_mut().zip(beyond) {
+                *side &= b;
+            }
+        }
+        !outside.contains(&true)
+    }
+}
+
 impl FramePlan {
     /// Plans the chapters 2–5 look: flat solids, their edges, and for the driver camera the
     /// stencil-masked cockpit.
     pub fn flat(
         scene: &[MeshSummary],
         camera: CameraKind,
+        view: &View,
         settings: &RenderSettings,
         caps: Capabilities,
         color_format: wgpu::TextureFormat,
@@ -209,7 +247,7 @@ impl FramePlan {
         if cockpit {
             draws.push(Draw::Cabin { pipeline: PipelineId::CockpitMask });
         }
-        let order = visible_front_to_back(scene, cockpit);
+        let order = visible_front_to_back(scene, cockpit, view);
         for &index in &order {
             draws.push(Draw::Mesh { pipeline: PipelineId::Fill { masked: cockpit }, mesh: index });
         }
@@ -251,12 +289,12 @@ impl FramePlan {
     pub fn lit(
         scene: &[MeshSummary],
         camera: CameraKind,
+        view: &View,
         settings: &RenderSettings,
         lighting: &Lighting,
         caps: Capabilities,
         color_format: wgpu::TextureFormat,
         lights: SceneLights,
-        car_frame: Mat4,
     ) -> FramePlan {
         let cockpit = camera == CameraKind::Driver;
         let mut left_out = 0;
@@ -266,7 +304,7 @@ impl FramePlan {
                 let Some(bounds) = mesh.bounds else { return LightList::default() };
                 let mut list = match mesh.placement {
                     Placement::World => lights.reaching(&bounds),
-                    Placement::Car => lights.reaching_placed(&bounds, car_frame),
+                    Placement::Car => lights.reaching_placed(&bounds, view.car_frame),
                 };
                 // Each draw's lights must fit its uniform window (see `lit::LIGHT_WORDS`).
                 left_out +=
@@ -278,7 +316,7 @@ impl FramePlan {
         if cockpit {
             draws.push(Draw::Cabin { pipeline: PipelineId::CabinStencil });
         }
-        for index in visible_front_to_back(scene, cockpit) {
+        for index in visible_front_to_back(scene, cockpit, view) {
             let model = scene[index].model.unwrap_or(lighting.model);
             // Each draw's pipeline has the code of the light kinds that reach it and no other:
             // llvmpipe runs both sides of a divergent branch, so unused light code still costs.
@@ -330,10 +368,11 @@ impl FramePlan {
     pub fn depth_only(
         scene: &[MeshSummary],
         camera: CameraKind,
+        view: &View,
         settings: &RenderSettings,
         caps: Capabilities,
     ) -> FramePlan {
-        let mut plan = FramePlan::flat(scene, camera, settings, caps, wgpu::TextureFormat::Rgba8UnormSrgb);
+        let mut plan = FramePlan::flat(scene, camera, view, settings, caps, wgpu::TextureFormat::Rgba8UnormSrgb);
         let pass = &mut plan.passes[0];
         pass.draws = pass
             .draws
@@ -400,8 +439,8 @@ impl FramePlan {
 
 /// The scene's meshes a camera sees, front to back. The driver sits inside the car: drawing its
 /// own body would cover the view.
-fn visible_front_to_back(scene: &[MeshSummary], cockpit: bool) -> Vec<usize> {
-    let visible = |m: &MeshSummary| !(cockpit && m.placement == Placement::Car) && m.triangles > 0;
+fn visible_front_to_back(scene: &[MeshSummary], cockpit: bool, view: &View) -> Vec<usize> {
+    let visible = |m: &MeshSummary| !(cockpit && m.placement == Placement::Car) && m.triangles > 0 && view.may_see(m);
     let mut order: Vec<usize> = (0..scene.len()).filter(|&i| visible(&scene[i])).collect();
     order.sort_by_key(|&i| front_to_back_rank(scene[i].part));
     order
@@ -525,8 +564,13 @@ mod tests {
         MeshSummary { part, placement, triangles, bounds, model: None }
     }
 
+    /// A view that takes in every test mesh: the whole scene shrunk into the middle of clip space.
+    fn everything() -> View {
+        View { view_proj: Mat4::from_scale(Vec3::splat(1e-3)), car_frame: Mat4::IDENTITY }
+    }
+
     fn plan(camera: CameraKind, settings: RenderSettings) -> FramePlan {
-        FramePlan::flat(&scene(), camera, &settings, CAPS, FORMAT)
+        FramePlan::flat(&scene(), camera, &everything(), &settings, CAPS, FORMAT)
     }
 
     #[test]
@@ -567,6 +611,7 @@ mod tests {
         let fallback = FramePlan::flat(
             &scene(),
             CameraKind::Driver,
+            &everything(),
             &RenderSettings::default(),
             Capabilities { depth32_stencil8: false },
             FORMAT,
@@ -593,11 +638,11 @@ mod tests {
     fn only_meshes_the_scene_has_are_drawn() {
         let mut meshes = scene();
         meshes[1].triangles = 0;
-        let p = FramePlan::flat(&meshes, CameraKind::Chase, &RenderSettings::default(), CAPS, FORMAT);
+        let p = FramePlan::flat(&meshes, CameraKind::Chase, &everything(), &RenderSettings::default(), CAPS, FORMAT);
         assert!(!p.passes[0].draws.iter().any(|d| matches!(d, Draw::Mesh { mesh: 1, .. })));
         assert_eq!(p.triangles(), 14);
         assert!(
-            FramePlan::flat(&[], CameraKind::Chase, &RenderSettings::default(), CAPS, FORMAT).passes[0]
+            FramePlan::flat(&[], CameraKind::Chase, &everything(), &RenderSettings::default(), CAPS, FORMAT).passes[0]
                 .draws
                 .is_empty()
         );
@@ -607,7 +652,7 @@ mod tests {
     fn the_depth_only_floor_draws_the_same_triangles_without_colour() {
         for camera in CameraKind::ALL {
             let full = plan(camera, RenderSettings::default());
-            let floor = FramePlan::depth_only(&scene(), camera, &RenderSettings::default(), CAPS);
+            let floor = FramePlan::depth_only(&scene(), camera, &everything(), &RenderSettings::default(), CAPS);
             assert_eq!(floor.main_targets().color, None);
             assert_eq!(floor.pipelines(), vec![PipelineId::DepthOnly]);
             assert_eq!(floor.triangles(), full.triangles(), "{camera:?}");
@@ -627,7 +672,8 @@ mod tests {
 
     fn lit_plan(camera: CameraKind, lights: SceneLights, car_frame: Mat4) -> FramePlan {
         let settings = RenderSettings::default();
-        FramePlan::lit(&scene(), camera, &settings, &Lighting::default(), CAPS, FORMAT, lights, car_frame)
+        let view = View { car_frame, ..everything() };
+        FramePlan::lit(&scene(), camera, &view, &settings, &Lighting::default(), CAPS, FORMAT, lights)
     }
 
     fn lamp_at(position: Vec3) -> nvmc_scene::lights::PointLight {
@@ -717,5 +763,39 @@ mod tests {
         );
         assert_eq!(within.lighting.as_ref().unwrap().left_out, 0);
         assert!(!within.to_string().contains("left out"));
+    }
+
+    /// Draws wholly behind the eye or beside the view are not planned; anything that reaches
+    /// into the view is, even when all its corners lie outside it.
+    #[test]
+    fn draws_outside_the_view_are_culled() {
+        let projection = glam::camera::rh::proj::directx::perspective(60f32.to_radians(), 16.0 / 9.0, 0.1, 1000.0);
+        let look = glam::camera::rh::view::look_at_mat4(Vec3::ZERO, Vec3::NEG_Z, Vec3::Y);
+        let view = View { view_proj: projection * look, car_frame: Mat4::from_translation(Vec3::new(0.0, 0.0, 20.0)) };
+        let at = |centre: Vec3, half: Vec3, placement| MeshSummary {
+            part: Part::Buildings,
+            placement,
+            triangles: 12,
+            bounds: Some(Aabb { min: centre - half, max: centre + half }),
+            model: None,
+        };
+        let cube = Vec3::ONE;
+        assert!(view.may_see(&at(Vec3::new(0.0, 0.0, -10.0), cube, Placement::World)), "ahead");
+        assert!(!view.may_see(&at(Vec3::new(0.0, 0.0, 10.0), cube, Placement::World)), "behind the eye");
+        assert!(!view.may_see(&at(Vec3::new(50.0, 0.0, -10.0), cube, Placement::World)), "far to the right");
+        assert!(!view.may_see(&at(Vec3::new(0.0, 40.0, -10.0), cube, Placement::World)), "far above");
+        // A wall across the whole view, its corners all outside it.
+        assert!(view.may_see(&at(Vec3::new(0.0, 0.0, -5.0), Vec3::new(100.0, 100.0, 0.1), Placement::World)));
+        // A ground plane under the eye reaching far ahead and behind.
+        assert!(view.may_see(&at(Vec3::new(0.0, -1.5, 0.0), Vec3::new(500.0, 0.0, 500.0), Placement::World)));
+        // The car's frame puts its box 20 m behind the eye.
+        assert!(!view.may_see(&at(Vec3::ZERO, cube, Placement::Car)));
+        assert!(view.may_see(&at(Vec3::new(0.0, 0.0, -30.0), cube, Placement::Car)));
+        let scene = [
+            at(Vec3::new(0.0, 0.0, -10.0), cube, Placement::World),
+            at(Vec3::new(0.0, 0.0, 10.0), cube, Placement::World),
+        ];
+        let p = FramePlan::flat(&scene, CameraKind::Chase, &view, &RenderSettings::default(), CAPS, FORMAT);
+        assert!(p.passes[0].draws.iter().all(|d| matches!(d, Draw::Mesh { mesh: 0, .. })), "{p}");
     }
 }

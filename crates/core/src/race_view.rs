@@ -37,10 +37,10 @@ pub fn plan_frame(
     frame: &FrameState,
 ) -> FramePlan {
     match &settings.lighting {
-        None => renderer.plan(camera, settings, color_format),
+        None => renderer.plan(camera, &frame.view(), settings, color_format),
         Some(lighting) => {
             let lights = lights::scene_lights(race, frame.car_frame, &lighting.lights);
-            renderer.plan_lit(camera, settings, lighting, color_format, lights, frame.car_frame)
+            renderer.plan_lit(camera, &frame.view(), settings, lighting, color_format, lights)
         }
     }
 }

@@ -22,7 +22,7 @@ use crate::cockpit::{self, CockpitGeometry};
 use crate::gpu::Gpu;
 use crate::lit::{self, LitResources};
 use crate::plan::{
-    Capabilities, Draw, FramePlan, HDR_FORMAT, MeshSummary, PassOutput, PipelineId, Placement, TargetPlan,
+    Capabilities, Draw, FramePlan, HDR_FORMAT, MeshSummary, PassOutput, PipelineId, Placement, TargetPlan, View,
 };
 use crate::settings::{Lighting, RenderSettings};
 use crate::tonemap::{self, ToneMapResources};
@@ -88,6 +88,12 @@ pub struct FrameState {
     pub car_frame: Mat4,
     /// Where the eye is, in world space (lighting needs the view vector).
     pub camera_position: Vec3,
+}
+
+impl FrameState {
+    pub fn view(&self) -> View {
+        View { view_proj: self.view_proj, car_frame: self.car_frame }
+    }
 }
 
 /// The window- or image-sized attachments of one pass's targets.
@@ -245,22 +251,28 @@ impl Renderer {
     }
 
     /// Plans the chapters 2–5 look for this scene.
-    pub fn plan(&self, camera: CameraKind, settings: &RenderSettings, color_format: wgpu::TextureFormat) -> FramePlan {
-        FramePlan::flat(&self.scene(), camera, settings, self.caps, color_format)
+    pub fn plan(
+        &self,
+        camera: CameraKind,
+        view: &View,
+        settings: &RenderSettings,
+        color_format: wgpu::TextureFormat,
+    ) -> FramePlan {
+        FramePlan::flat(&self.scene(), camera, view, settings, self.caps, color_format)
     }
 
     /// Plans a lit frame (book chapter 6) for this scene under `lights`.
     pub fn plan_lit(
         &self,
         camera: CameraKind,
+        view: &View,
         settings: &RenderSettings,
         lighting: &Lighting,
         color_format: wgpu::TextureFormat,
         lights: SceneLights,
-        car_frame: Mat4,
     ) -> FramePlan {
         let scene: Vec<MeshSummary> = self.lit_meshes.iter().map(|m| m.summary).collect();
-        FramePlan::lit(&scene, camera, settings, lighting, self.caps, color_format, lights, car_frame)
+        FramePlan::lit(&scene, camera, view, settings, lighting, self.caps, color_format, lights)
     }
 
     /// The scene's materials, one entry per distinct (part, material) pair: what a materials
