@@ -52,6 +52,16 @@ fn lit(model: ShadingModel, time_of_day: TimeOfDay, area: AreaMode) -> Option<Li
     Some(lighting)
 }
 
+/// The lit frame's own cost, every light out of reach: linear HDR, tone mapping, normals.
+fn unlit() -> Option<Lighting> {
+    let mut unlit = lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book);
+    if let Some(lighting) = unlit.as_mut() {
+        let lights = &mut lighting.lights;
+        (lights.lamp_range, lights.area_range, lights.headlights) = (0.0, 0.0, false);
+    }
+    unlit
+}
+
 struct Measured {
     case: Case,
     median: f64,
@@ -171,19 +181,14 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         false,
         lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book),
     ));
-    // The lit frame's own cost, every light out of reach: linear HDR, tone mapping, normals.
-    let mut unlit = lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book);
-    if let Some(lighting) = unlit.as_mut() {
-        let lights = &mut lighting.lights;
-        (lights.lamp_range, lights.area_range, lights.headlights) = (0.0, 0.0, false);
-    }
-    cases.push(chase("default/chase/phong/unlit", "default", false, unlit));
+    cases.push(chase("default/chase/phong/unlit", "default", false, unlit()));
     if book.is_some() {
         cases.push(chase("book-chapter4/chase/msaa1", "book-chapter4", true, None));
         for (name, area) in [("book-area", AreaMode::Book), ("exact-area", AreaMode::Exact)] {
             let lighting = lit(ShadingModel::Phong, ALL_LIGHTS, area);
             cases.push(chase(&format!("book-chapter4/chase/phong/{name}"), "book-chapter4", false, lighting));
         }
+        cases.push(chase("book-chapter4/chase/phong/unlit", "book-chapter4", false, unlit()));
     }
 
     cases.retain(|case| filter.is_none_or(|f| case.name.contains(f)));
