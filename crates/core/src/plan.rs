@@ -214,13 +214,7 @@ impl View {
             Placement::Car => self.view_proj * self.car_frame,
         };
         let mut outside = [true; 5];
-        for corner in 0..8 {
-            let pick = |bit: u32, lo: f32, hi: f32| if corner & bit == 0 { lo } else { hi };
-            let p = Vec3::new(
-                pick(1, bounds.min.x, bounds.max.x),
-                pick(2, bounds.min.y, bounds.max.y),
-                pick(4, bounds.min.z, bounds.max.z),
-            );
+        for p in bounds.corners() {
             let c = to_clip * p.extend(1.0);
             let beyond = [c.x > c.w, c.x < -c.w, c.y > c.w, c.y < -c.w, c.w <= 0.0];
             for (side, b) in outside.iter_mut().zip(beyond) {

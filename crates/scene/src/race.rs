@@ -48,20 +48,18 @@ impl Aabb {
     pub fn size(&self) -> Vec3 {
         self.max - self.min
     }
+    /// The eight corners; bit 0 of the index picks max x, bit 1 max y, bit 2 max z.
+    pub fn corners(&self) -> [Vec3; 8] {
+        std::array::from_fn(|corner| {
+            let pick = |bit: usize, lo: f32, hi: f32| if corner & bit == 0 { lo } else { hi };
+            Vec3::new(pick(1, self.min.x, self.max.x), pick(2, self.min.y, self.max.y), pick(4, self.min.z, self.max.z))
+        })
+    }
     /// The box around this box's eight corners moved by `m`.
     pub fn transformed(&self, m: glam::Mat4) -> Aabb {
-        let (mut min, mut max) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-        for corner in 0..8 {
-            let pick = |bit: u32, lo: f32, hi: f32| if corner & bit == 0 { lo } else { hi };
-            let p = Vec3::new(
-                pick(1, self.min.x, self.max.x),
-                pick(2, self.min.y, self.max.y),
-                pick(4, self.min.z, self.max.z),
-            );
-            let q = m.transform_point3(p);
-            min = min.min(q);
-            max = max.max(q);
-        }
+        let moved = self.corners().map(|p| m.transform_point3(p));
+        let min = moved.iter().fold(Vec3::splat(f32::INFINITY), |a, &p| a.min(p));
+        let max = moved.iter().fold(Vec3::splat(f32::NEG_INFINITY), |a, &p| a.max(p));
         Aabb { min, max }
     }
 }

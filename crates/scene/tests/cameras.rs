@@ -114,13 +114,7 @@ fn top_view_sees_the_whole_bbox_centred_with_north_up() {
         for aspect in [0.25, 1.0, 4.0] {
             let view = top_view(&bbox, aspect);
             assert_rigid(view.view, "top");
-            for i in 0..8 {
-                let pick = |bit: usize, lo: f32, hi: f32| if i & bit == 0 { lo } else { hi };
-                let corner = Vec3::new(
-                    pick(1, bbox.min.x, bbox.max.x),
-                    pick(2, bbox.min.y, bbox.max.y),
-                    pick(4, bbox.min.z, bbox.max.z),
-                );
+            for corner in bbox.corners() {
                 let (ndc, inside) = project(&view, aspect, corner);
                 assert!(inside, "corner {corner} of {bbox:?} at aspect {aspect}: ndc {ndc}");
             }
