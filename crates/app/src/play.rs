@@ -433,6 +433,9 @@ fn lighting_panel(ui: &mut egui::Ui, lit: &mut bool, lighting: &mut Lighting, pl
                 l.spots.len(),
                 l.rects.len()
             ));
+            if lit_plan.left_out > 0 {
+                ui.label(format!("{} light(s) left out: a draw keeps its nearest", lit_plan.left_out));
+            }
         }
     });
 }
