@@ -3,8 +3,9 @@
 // book's clients move every light into view space on the CPU; the result is the same).
 //
 // The renderer prepends the variant's constants (see `lit::LitVariant::source`):
-//   SHADING_MODEL (ShadingModel::index), HAS_SUN, HAS_POINT, HAS_SPOT, HAS_RECT, AREA_MODE
-//   (0 the book's 3 × 2 points, 1 the exact polygon integral, 2 AREA_SAMPLES² reference samples),
+//   SHADING_MODEL (ShadingModel::index), HAS_SUN, the draw's POINT_COUNT, SPOT_COUNT and
+//   RECT_COUNT, AREA_MODE (0 the book's 3 × 2 points, 1 the exact polygon integral, 2
+//   AREA_SAMPLES² reference samples) and LIGHT_WORDS, the size of a draw's light window,
 // so a frame with only the sun compiles no lamp, spot or area-light code at all.
 
 const MODEL_FLAT: u32 = 0u;
@@ -42,9 +43,6 @@ struct Object {
     material0: vec4<f32>,
     material1: vec4<f32>,
     material2: vec4<f32>,
-    // The lights that reach this draw (light assignment), in `draw_lights`: the word they start
-    // at, then how many points, spots and rectangles follow there in that order.
-    lights: vec4<u32>,
 };
 
 // A lamp (its direction is unused) or a headlight: 3 words of `draw_lights`.
@@ -275,32 +273,28 @@ fn unpack_material(m0: vec4<f32>, m1: vec4<f32>, m2: vec4<f32>) -> Material {
     return Material(m0.rgb, m0.a, m1.x, m1.y, m1.z, m1.w, m2.x, m2.y, m2.z, m2.w);
 }
 
-// Everything that reaches point p with normal n, seen along v, clamped to the f16 range.
-fn shade(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, lights: vec4<u32>) -> vec3<f32> {
+// Everything that reaches point p with normal n, seen along v, clamped to the f16 range. The
+// draw's POINT_COUNT points, SPOT_COUNT spots and RECT_COUNT rectangles follow one another in
+// `draw_lights` from `first_word` on. The counts are constants, so the loops unroll: llvmpipe
+// runs a loop over a count read at run time at about 1.4 times the cost of straight-line code.
+fn shade(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, first_word: u32) -> vec3<f32> {
     // book eq. 6.58: the ambient term once, not once per light.
     var color = m.base_color * (m.ambient * frame.ambient.rgb);
     if HAS_SUN {
         color += reflect_model(n, frame.sun_direction.xyz, v, m) * frame.sun_color.rgb;
     }
-    // Points and spots have loops of their own: llvmpipe runs every branch of a loop body, so a
-    // lamp would pay for the headlights' cone.
-    var word = lights.x;
-    if HAS_POINT {
-        for (var i = 0u; i < lights.y; i++) {
-            color += point_light(point_spot_at(word + 3u * i), p, n, v, m);
-        }
+    var word = first_word;
+    for (var i = 0u; i < POINT_COUNT; i++) {
+        color += point_light(point_spot_at(word), p, n, v, m);
+        word += 3u;
     }
-    word += 3u * lights.y;
-    if HAS_SPOT {
-        for (var i = 0u; i < lights.z; i++) {
-            color += spot_light(point_spot_at(word + 3u * i), p, n, v, m);
-        }
+    for (var i = 0u; i < SPOT_COUNT; i++) {
+        color += spot_light(point_spot_at(word), p, n, v, m);
+        word += 3u;
     }
-    word += 3u * lights.z;
-    if HAS_RECT {
-        for (var i = 0u; i < lights.w; i++) {
-            color += rect_light(rect_at(word + 5u * i), p, n, v, m);
-        }
+    for (var i = 0u; i < RECT_COUNT; i++) {
+        color += rect_light(rect_at(word), p, n, v, m);
+        word += 5u;
     }
     return min(color, vec3<f32>(MAX_HALF));
 }
@@ -318,7 +312,6 @@ struct Varyings {
     @location(2) @interpolate(flat) material0: vec4<f32>,
     @location(3) @interpolate(flat) material1: vec4<f32>,
     @location(4) @interpolate(flat) material2: vec4<f32>,
-    @location(5) @interpolate(flat) lights: vec4<u32>,
 };
 
 @vertex
@@ -331,7 +324,6 @@ fn vs_lit(vertex: Vertex) -> Varyings {
     out.material0 = object.material0;
     out.material1 = object.material1;
     out.material2 = object.material2;
-    out.lights = object.lights;
     return out;
 }
 
@@ -347,7 +339,8 @@ fn fs_lit(in: Varyings) -> @location(0) vec4<f32> {
         n = select(face, -face, dot(face, v) < 0.0);
     }
     let m = unpack_material(in.material0, in.material1, in.material2);
-    return vec4<f32>(shade(in.world_position, n, v, m, in.lights), 1.0);
+    // A draw's own window starts at word 0.
+    return vec4<f32>(shade(in.world_position, n, v, m, 0u), 1.0);
 }
 
 struct GouraudVaryings {
@@ -364,7 +357,7 @@ fn vs_gouraud(vertex: Vertex) -> GouraudVaryings {
     let m = unpack_material(object.material0, object.material1, object.material2);
     var out: GouraudVaryings;
     out.clip = frame.view_proj * world;
-    out.color = shade(world.xyz, n, v, m, object.lights);
+    out.color = shade(world.xyz, n, v, m, 0u);
     return out;
 }
 

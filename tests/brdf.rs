@@ -12,7 +12,7 @@ use glam::Vec3;
 use nvmc_core::lit::{LIGHT_WORDS, LitVariant, POINT_SPOT_WORDS, RECT_WORDS, inverse_range_squared};
 use nvmc_core::shaders::{LIGHTING_LIBRARY, LIT};
 use nvmc_core::{AreaMode, Gpu};
-use nvmc_scene::lights::LightKinds;
+use nvmc_scene::lights::LightCounts;
 use nvmc_scene::material::ShadingModel;
 use wgpu::util::DeviceExt;
 
@@ -425,7 +425,7 @@ fn lit_case(@builtin(global_invocation_id) id: vec3<u32>) {
             if light.direction.w < -1.5 { color = point_light(light, p, n, v, m); } else { color = spot_light(light, p, n, v, m); }
         }
         case 1u: { color = rect_light(rect_at(c.call.y), p, n, v, m); }
-        default: { color = shade(p, n, v, m, c.lights); }
+        default: { color = shade(p, n, v, m, c.lights.x); }
     }
     lit_results[3u * id.x] = color.r;
     lit_results[3u * id.x + 1u] = color.g;
@@ -511,8 +511,7 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
     identity.iter().for_each(|column| push_vec4(&mut object, *column));
     [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]].iter().for_each(|c| push_vec4(&mut object, *c));
     Material::LAMBERT.push(&mut object);
-    push_uvec4(&mut object, [0; 4]);
-    assert_eq!(object.len(), 176, "lit.wgsl's Object");
+    assert_eq!(object.len(), 160, "lit.wgsl's Object");
 
     let mut window = Vec::new();
     for light in &scene.point_spots {
@@ -560,7 +559,7 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
                 resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                     buffer: &object,
                     offset: 0,
-                    size: wgpu::BufferSize::new(176),
+                    size: wgpu::BufferSize::new(160),
                 }),
             },
             wgpu::BindGroupEntry { binding: 2, resource: window.as_entire_binding() },
@@ -569,27 +568,49 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
     LitBindings { layout, bind_group, rect_base: (POINT_SPOT_WORDS * scene.point_spots.len()) as u32 }
 }
 
-const ALL_LIGHTS: LightKinds = LightKinds { sun: true, point: true, spot: true, rect: true };
+/// Every kind of light, for the calls of single light functions; `shade` calls get the counts
+/// of their own list (`run_lit`).
+const ALL_LIGHTS: LightCounts = LightCounts { sun: true, points: 1, spots: 1, rects: 1 };
 
-/// Each case's colour under `variant`.
+/// Each case's colour under `variant`; a `shade` case runs under the variant compiled for its
+/// own list's counts, as a draw's pipeline is.
 fn run_lit(gpu: &Gpu, bindings: &LitBindings, variant: LitVariant, cases: &[LitCase]) -> Vec<[f32; 3]> {
-    let mut bytes = Vec::new();
-    for case in cases {
-        let (call, light, lights) = match case.call {
-            Call::PointSpot(i) => (0, POINT_SPOT_WORDS as u32 * i, [0; 4]),
-            Call::Rect(i) => (1, bindings.rect_base + RECT_WORDS as u32 * i, [0; 4]),
-            Call::Shade(list) => (2, 0, list),
-        };
-        push_uvec4(&mut bytes, [call, light, 0, 0]);
-        push_uvec4(&mut bytes, lights);
-        for v in [case.position, case.normal, case.view] {
-            push_vec4(&mut bytes, v.extend(0.0).to_array());
+    let counts_of = |case: &LitCase| match case.call {
+        Call::Shade([_, points, spots, rects]) => {
+            LightCounts { sun: variant.lights.sun, points: points as u16, spots: spots as u16, rects: rects as u16 }
         }
-        case.material.push(&mut bytes);
+        _ => variant.lights,
+    };
+    let mut results = vec![[0.0; 3]; cases.len()];
+    let mut groups: Vec<LightCounts> = cases.iter().map(counts_of).collect();
+    groups.sort();
+    groups.dedup();
+    for counts in groups {
+        let members: Vec<usize> = (0..cases.len()).filter(|&i| counts_of(&cases[i]) == counts).collect();
+        let mut bytes = Vec::new();
+        for &i in &members {
+            let case = &cases[i];
+            let (call, light, lights) = match case.call {
+                Call::PointSpot(i) => (0, POINT_SPOT_WORDS as u32 * i, [0; 4]),
+                Call::Rect(i) => (1, bindings.rect_base + RECT_WORDS as u32 * i, [0; 4]),
+                Call::Shade(list) => (2, 0, list),
+            };
+            push_uvec4(&mut bytes, [call, light, 0, 0]);
+            push_uvec4(&mut bytes, lights);
+            for v in [case.position, case.normal, case.view] {
+                push_vec4(&mut bytes, v.extend(0.0).to_array());
+            }
+            case.material.push(&mut bytes);
+        }
+        let group_variant = LitVariant::new(variant.model, counts, variant.area, variant.masked);
+        let source = format!("{}{}{LIT_KERNEL}", header(), group_variant.source());
+        let values =
+            dispatch(gpu, &source, "lit_case", Some(bindings), &[&bytes], 3 * members.len(), members.len() as u32);
+        for (&i, c) in members.iter().zip(values.chunks_exact(3)) {
+            results[i] = [c[0], c[1], c[2]];
+        }
     }
-    let source = format!("{}{}{LIT_KERNEL}", header(), variant.source());
-    let values = dispatch(gpu, &source, "lit_case", Some(bindings), &[&bytes], 3 * cases.len(), cases.len() as u32);
-    values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+    results
 }
 
 /// Lamps, spots and rectangles at their degenerate settings, and where they light the points

@@ -138,12 +138,12 @@ fn a_sunlit_scene_builds_only_the_sun() {
     assert_eq!(shot.plan.light_kinds(), LightKinds { sun: true, ..Default::default() });
     for id in shot.plan.pipelines() {
         if let PipelineId::Lit(variant) = id {
-            assert_eq!(variant.lights, LightKinds { sun: true, ..Default::default() });
+            assert_eq!(variant.lights.kinds(), LightKinds { sun: true, ..Default::default() });
             assert_eq!(variant.area, AreaMode::Book, "no area-light mode without area lights");
             let source = variant.source();
-            assert!(
-                source.contains("const HAS_POINT: bool = false;") && source.contains("const HAS_RECT: bool = false;")
-            );
+            for count in ["POINT_COUNT", "SPOT_COUNT", "RECT_COUNT"] {
+                assert!(source.contains(&format!("const {count}: u32 = 0u;")), "{count}");
+            }
         }
     }
     let lists = &shot.plan.lighting.as_ref().unwrap().reaching;

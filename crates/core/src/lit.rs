@@ -1,13 +1,13 @@
 //! The lit pass (book chapter 6): solids shaded in linear HDR by the sun, the street lamps, the
 //! headlights and the tunnel area lights through one reflection model of `lighting.wgsl`.
 //!
-//! Each pipeline is compiled for one `LitVariant`: the model and the kinds of light the scene
-//! has are constants prepended to the WGSL, so a frame lit only by the sun contains no lamp,
-//! spot or area-light code, and the model switch folds away.
+//! Each pipeline is compiled for one `LitVariant`: the model and how many lights of each kind
+//! reach the draw are constants prepended to the WGSL, so a frame lit only by the sun contains no
+//! lamp, spot or area-light code, the model switch folds away and the light loops unroll.
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
-use nvmc_scene::lights::{LightKinds, PointLight, RectLight, SpotLight};
+use nvmc_scene::lights::{LightCounts, PointLight, RectLight, SpotLight};
 use nvmc_scene::material::{Material, ShadingModel};
 
 use crate::plan::{LightingPlan, TargetPlan};
@@ -19,7 +19,7 @@ use crate::shaders;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct LitVariant {
     pub model: ShadingModel,
-    pub lights: LightKinds,
+    pub lights: LightCounts,
     /// Only meaningful with area lights; `Book` otherwise, so no duplicate pipelines exist.
     pub area: AreaMode,
     /// Only where the cockpit stencil is 0.
@@ -27,8 +27,8 @@ pub struct LitVariant {
 }
 
 impl LitVariant {
-    pub fn new(model: ShadingModel, lights: LightKinds, area: AreaMode, masked: bool) -> LitVariant {
-        LitVariant { model, lights, area: if lights.rect { area } else { AreaMode::Book }, masked }
+    pub fn new(model: ShadingModel, lights: LightCounts, area: AreaMode, masked: bool) -> LitVariant {
+        LitVariant { model, lights, area: if lights.rects > 0 { area } else { AreaMode::Book }, masked }
     }
 
     /// The WGSL of this variant: its constants, the lighting library and the lit pass.
@@ -38,16 +38,16 @@ impl LitVariant {
             AreaMode::Exact => (1, 1),
             AreaMode::Reference(n) => (2, n.max(1)),
         };
-        let k = self.lights;
+        let c = self.lights;
         format!(
-            "// Variant: {self:?}\nconst SHADING_MODEL: u32 = {}u;\nconst HAS_SUN: bool = {};\nconst HAS_POINT: bool = {};\n\
-             const HAS_SPOT: bool = {};\nconst HAS_RECT: bool = {};\nconst AREA_MODE: u32 = {area_mode}u;\n\
+            "// Variant: {self:?}\nconst SHADING_MODEL: u32 = {}u;\nconst HAS_SUN: bool = {};\nconst POINT_COUNT: u32 = {}u;\n\
+             const SPOT_COUNT: u32 = {}u;\nconst RECT_COUNT: u32 = {}u;\nconst AREA_MODE: u32 = {area_mode}u;\n\
              const AREA_SAMPLES: u32 = {area_samples}u;\nconst LIGHT_WORDS: u32 = {LIGHT_WORDS}u;\n\n{}\n{}",
             self.model.index(),
-            k.sun,
-            k.point,
-            k.spot,
-            k.rect,
+            c.sun,
+            c.points,
+            c.spots,
+            c.rects,
             shaders::LIGHTING_LIBRARY,
             shaders::LIT
         )
@@ -66,9 +66,14 @@ impl LitVariant {
         let mut variants = Vec::new();
         for model in ShadingModel::ALL {
             for bits in 0..16u32 {
-                let lights =
-                    LightKinds { sun: bits & 1 != 0, point: bits & 2 != 0, spot: bits & 4 != 0, rect: bits & 8 != 0 };
-                let areas: &[AreaMode] = if lights.rect {
+                // One light of each kind present, and two spots, as the headlights come.
+                let lights = LightCounts {
+                    sun: bits & 1 != 0,
+                    points: (bits >> 1 & 1) as u16,
+                    spots: 2 * (bits >> 2 & 1) as u16,
+                    rects: (bits >> 3 & 1) as u16,
+                };
+                let areas: &[AreaMode] = if lights.rects > 0 {
                     &[AreaMode::Book, AreaMode::Exact, AreaMode::Reference(4)]
                 } else {
                     &[AreaMode::Book]
@@ -151,7 +156,6 @@ struct ObjectUniforms {
     model: [[f32; 4]; 4],
     normal_matrix: [[f32; 4]; 3],
     material: [[f32; 4]; 3],
-    lights: [u32; 4],
 }
 
 /// What lit.wgsl's range window takes: 1 / range², finite (a light without range is culled).
@@ -301,7 +305,6 @@ impl LitResources {
                 normal_matrix: [normal.x_axis.extend(0.0), normal.y_axis.extend(0.0), normal.z_axis.extend(0.0)]
                     .map(|c| c.to_array()),
                 material: packed_material(&material),
-                lights: [0, list.points.len() as u32, list.spots.len() as u32, list.rects.len() as u32],
             };
             let start = index * OBJECT_SLOT as usize;
             slots[start..start + std::mem::size_of::<ObjectUniforms>()].copy_from_slice(bytemuck::bytes_of(&object));

@@ -42,13 +42,15 @@ impl fmt::Display for PipelineId {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             PipelineId::Lit(v) => {
-                let k = v.lights;
-                let kinds: Vec<&str> = [(k.sun, "sun"), (k.point, "point"), (k.spot, "spot"), (k.rect, "area")]
+                let c = v.lights;
+                let sun = c.sun.then(|| "sun".to_owned());
+                let counted = [(c.points, "point"), (c.spots, "spot"), (c.rects, "area")]
                     .into_iter()
-                    .filter_map(|(on, name)| on.then_some(name))
-                    .collect();
-                let kinds = if kinds.is_empty() { "ambient only".to_owned() } else { kinds.join("+") };
-                let area = if k.rect { format!(", area {}", v.area.name()) } else { String::new() };
+                    .filter(|&(n, _)| n > 0)
+                    .map(|(n, name)| format!("{n} {name}"));
+                let kinds: Vec<String> = sun.into_iter().chain(counted).collect();
+                let kinds = if kinds.is_empty() { "ambient only".to_owned() } else { kinds.join(" + ") };
+                let area = if c.rects > 0 { format!(", area {}", v.area.name()) } else { String::new() };
                 let masked = if v.masked { ", masked" } else { "" };
                 write!(f, "Lit({}, {kinds}{area}{masked})", v.model)
             }
@@ -314,7 +316,7 @@ impl FramePlan {
             let model = scene[index].model.unwrap_or(lighting.model);
             // Each draw's pipeline has the code of the light kinds that reach it and no other:
             // llvmpipe runs both sides of a divergent branch, so unused light code still costs.
-            let variant = LitVariant::new(model, reaching[index].kinds(), lighting.area, cockpit);
+            let variant = LitVariant::new(model, reaching[index].counts(), lighting.area, cockpit);
             draws.push(Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: index });
         }
         let size = |samples, color, depth, resolve| TargetPlan {
@@ -688,11 +690,11 @@ mod tests {
         let only_points = LightKinds { point: true, ..Default::default() };
         assert_eq!(p.light_kinds(), only_points);
         assert!(p.pipelines().iter().all(|id| match id {
-            PipelineId::Lit(v) => v.lights == only_points,
+            PipelineId::Lit(v) => v.lights.kinds() == only_points,
             PipelineId::Tonemap(_) => true,
             _ => false,
         }));
-        assert!(p.to_string().contains("Lit(phong, point)"), "{p}");
+        assert!(p.to_string().contains("Lit(phong, 1 point)"), "{p}");
     }
 
     #[test]
@@ -726,7 +728,7 @@ mod tests {
         let p = lit_plan(CameraKind::Chase, lights, moved);
         let kinds_of = |mesh: usize| {
             p.passes[0].draws.iter().find_map(|d| match *d {
-                Draw::Mesh { pipeline: PipelineId::Lit(v), mesh: m } if m == mesh => Some(v.lights),
+                Draw::Mesh { pipeline: PipelineId::Lit(v), mesh: m } if m == mesh => Some(v.lights.kinds()),
                 _ => None,
             })
         };

@@ -100,8 +100,7 @@ mod tests {
     /// A scene lit by the sun alone compiles no lamp, spot or area-light code.
     #[test]
     fn a_variant_names_only_its_light_kinds() {
-        use nvmc_scene::lights::LightKinds;
-        let sun_only = LightKinds { sun: true, ..Default::default() };
+        let sun_only = nvmc_scene::lights::LightCounts { sun: true, ..Default::default() };
         let variant = crate::lit::LitVariant::new(
             nvmc_scene::material::ShadingModel::Phong,
             sun_only,
@@ -109,8 +108,7 @@ mod tests {
             false,
         );
         let source = variant.source();
-        for line in ["const HAS_POINT: bool = false;", "const HAS_SPOT: bool = false;", "const HAS_RECT: bool = false;"]
-        {
+        for line in ["const POINT_COUNT: u32 = 0u;", "const SPOT_COUNT: u32 = 0u;", "const RECT_COUNT: u32 = 0u;"] {
             assert!(source.contains(line), "missing {line}");
         }
         assert_eq!(variant.area, crate::settings::AreaMode::Book, "no area mode without area lights");

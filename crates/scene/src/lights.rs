@@ -197,6 +197,23 @@ pub struct LightKinds {
     pub rect: bool,
 }
 
+/// How many lights of each kind reach one draw: a lit pipeline is compiled for exactly these,
+/// its light loops unrolled (llvmpipe runs a loop over a count it reads at run time at about
+/// 1.4 times the cost of the same lights in straight-line code).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LightCounts {
+    pub sun: bool,
+    pub points: u16,
+    pub spots: u16,
+    pub rects: u16,
+}
+
+impl LightCounts {
+    pub fn kinds(&self) -> LightKinds {
+        LightKinds { sun: self.sun, point: self.points > 0, spot: self.spots > 0, rect: self.rects > 0 }
+    }
+}
+
 /// The lights that can reach one draw: indices into SceneLights' vectors.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct LightList {
@@ -217,11 +234,17 @@ impl LightList {
     }
 
     pub fn kinds(&self) -> LightKinds {
-        LightKinds {
+        self.counts().kinds()
+    }
+
+    /// The counts of each kind; at most u16::MAX of a kind (a plan keeps far fewer).
+    pub fn counts(&self) -> LightCounts {
+        let count = |n: usize| n.min(u16::MAX as usize) as u16;
+        LightCounts {
             sun: self.sun,
-            point: !self.points.is_empty(),
-            spot: !self.spots.is_empty(),
-            rect: !self.rects.is_empty(),
+            points: count(self.points.len()),
+            spots: count(self.spots.len()),
+            rects: count(self.rects.len()),
         }
     }
 
