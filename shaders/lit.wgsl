@@ -3,10 +3,11 @@
 // book's clients move every light into view space on the CPU; the result is the same).
 //
 // The renderer prepends the variant's constants (see `lit::LitVariant::source`):
-//   SHADING_MODEL (ShadingModel::index), HAS_SUN, the draw's POINT_COUNT, SPOT_COUNT and
-//   RECT_COUNT, AREA_MODE (0 the book's 3 × 2 points, 1 the exact polygon integral, 2
-//   AREA_SAMPLES² reference samples) and LIGHT_WORDS, the size of a draw's light window,
-// so a frame with only the sun compiles no lamp, spot or area-light code at all.
+//   SHADING_MODEL (ShadingModel::index), HAS_SUN, AREA_MODE (0 the book's 3 × 2 points, 1 the
+//   exact polygon integral, 2 AREA_SAMPLES² reference samples) and LIGHT_WORDS, the size of a
+//   draw's light window;
+// and appends `draw_lights_sum`, one call per light of the draw, so a frame with only the sun
+// compiles no lamp, spot or area-light code at all.
 
 const MODEL_FLAT: u32 = 0u;
 const MODEL_GOURAUD: u32 = 1u;
@@ -274,28 +275,14 @@ fn unpack_material(m0: vec4<f32>, m1: vec4<f32>, m2: vec4<f32>) -> Material {
 }
 
 // Everything that reaches point p with normal n, seen along v, clamped to the f16 range. The
-// draw's POINT_COUNT points, SPOT_COUNT spots and RECT_COUNT rectangles follow one another in
-// `draw_lights` from `first_word` on. The counts are constants, so the loops unroll: llvmpipe
-// runs a loop over a count read at run time at about 1.4 times the cost of straight-line code.
+// draw's points, spots and rectangles follow one another in `draw_lights` from `first_word` on.
 fn shade(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, first_word: u32) -> vec3<f32> {
     // book eq. 6.58: the ambient term once, not once per light.
     var color = m.base_color * (m.ambient * frame.ambient.rgb);
     if HAS_SUN {
         color += reflect_model(n, frame.sun_direction.xyz, v, m) * frame.sun_color.rgb;
     }
-    var word = first_word;
-    for (var i = 0u; i < POINT_COUNT; i++) {
-        color += point_light(point_spot_at(word), p, n, v, m);
-        word += 3u;
-    }
-    for (var i = 0u; i < SPOT_COUNT; i++) {
-        color += spot_light(point_spot_at(word), p, n, v, m);
-        word += 3u;
-    }
-    for (var i = 0u; i < RECT_COUNT; i++) {
-        color += rect_light(rect_at(word), p, n, v, m);
-        word += 5u;
-    }
+    color += draw_lights_sum(p, n, v, m, first_word);
     return min(color, vec3<f32>(MAX_HALF));
 }
 

@@ -141,8 +141,8 @@ fn a_sunlit_scene_builds_only_the_sun() {
             assert_eq!(variant.lights.kinds(), LightKinds { sun: true, ..Default::default() });
             assert_eq!(variant.area, AreaMode::Book, "no area-light mode without area lights");
             let source = variant.source();
-            for count in ["POINT_COUNT", "SPOT_COUNT", "RECT_COUNT"] {
-                assert!(source.contains(&format!("const {count}: u32 = 0u;")), "{count}");
+            for call in ["point_light(", "spot_light(", "rect_light("] {
+                assert!(!source.contains(&format!("+= {call}")), "{call} is called");
             }
         }
     }

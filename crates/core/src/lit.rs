@@ -31,25 +31,46 @@ impl LitVariant {
         LitVariant { model, lights, area: if lights.rects > 0 { area } else { AreaMode::Book }, masked }
     }
 
-    /// The WGSL of this variant: its constants, the lighting library and the lit pass.
+    /// The WGSL of this variant: its constants, the lighting library, the lit pass and the sum
+    /// over the draw's lights.
     pub fn source(&self) -> String {
         let (area_mode, area_samples) = match self.area {
             AreaMode::Book => (0, 1),
             AreaMode::Exact => (1, 1),
             AreaMode::Reference(n) => (2, n.max(1)),
         };
-        let c = self.lights;
         format!(
-            "// Variant: {self:?}\nconst SHADING_MODEL: u32 = {}u;\nconst HAS_SUN: bool = {};\nconst POINT_COUNT: u32 = {}u;\n\
-             const SPOT_COUNT: u32 = {}u;\nconst RECT_COUNT: u32 = {}u;\nconst AREA_MODE: u32 = {area_mode}u;\n\
-             const AREA_SAMPLES: u32 = {area_samples}u;\nconst LIGHT_WORDS: u32 = {LIGHT_WORDS}u;\n\n{}\n{}",
+            "// Variant: {self:?}\nconst SHADING_MODEL: u32 = {}u;\nconst HAS_SUN: bool = {};\n\
+             const AREA_MODE: u32 = {area_mode}u;\nconst AREA_SAMPLES: u32 = {area_samples}u;\n\
+             const LIGHT_WORDS: u32 = {LIGHT_WORDS}u;\n\n{}\n{}\n{}",
             self.model.index(),
-            c.sun,
-            c.points,
-            c.spots,
-            c.rects,
+            self.lights.sun,
             shaders::LIGHTING_LIBRARY,
-            shaders::LIT
+            shaders::LIT,
+            self.light_sum()
+        )
+    }
+
+    /// `draw_lights_sum`: one call per light of the draw, in straight-line code. llvmpipe runs a
+    /// loop at about 1.4 times the cost of the same calls unrolled, and NIR unrolls only short ones.
+    fn light_sum(&self) -> String {
+        let c = self.lights;
+        let mut body = String::new();
+        let mut word = 0;
+        for (count, function, accessor, words) in [
+            (c.points, "point_light", "point_spot_at", POINT_SPOT_WORDS),
+            (c.spots, "spot_light", "point_spot_at", POINT_SPOT_WORDS),
+            (c.rects, "rect_light", "rect_at", RECT_WORDS),
+        ] {
+            for _ in 0..count {
+                body += &format!("    sum += {function}({accessor}(first_word + {word}u), p, n, v, m);\n");
+                word += words;
+            }
+        }
+        format!(
+            "// The draw's lights (generated for this variant).\n\
+             fn draw_lights_sum(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, first_word: u32) -> vec3<f32> {{\n\
+             \x20   var sum = vec3<f32>(0.0);\n{body}    return sum;\n}}\n"
         )
     }
 

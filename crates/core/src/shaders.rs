@@ -108,9 +108,18 @@ mod tests {
             false,
         );
         let source = variant.source();
-        for line in ["const POINT_COUNT: u32 = 0u;", "const SPOT_COUNT: u32 = 0u;", "const RECT_COUNT: u32 = 0u;"] {
-            assert!(source.contains(line), "missing {line}");
+        for call in ["point_light(", "spot_light(", "rect_light("] {
+            assert!(!source.contains(&format!("+= {call}")), "{call} is called");
         }
+        let lamps = nvmc_scene::lights::LightCounts { points: 3, ..sun_only };
+        let source = crate::lit::LitVariant::new(
+            nvmc_scene::material::ShadingModel::Phong,
+            lamps,
+            crate::settings::AreaMode::Book,
+            false,
+        )
+        .source();
+        assert_eq!(source.matches("+= point_light(").count(), 3, "one call per lamp");
         assert_eq!(variant.area, crate::settings::AreaMode::Book, "no area mode without area lights");
     }
 
