@@ -2,12 +2,12 @@
 // lights, through one reflection model of lighting.wgsl. Lighting is done in world space (the
 // book's clients move every light into view space on the CPU; the result is the same).
 //
-// The renderer prepends the variant's constants (see `lit::LitVariant::source`):
+// The renderer prepends the variant's constants (see `lit_variant::LitVariant::source`):
 //   SHADING_MODEL (ShadingModel::index), HAS_SUN, AREA_MODE (0 the book's 3 × 2 points, 1 the
-//   exact polygon integral, 2 AREA_SAMPLES² reference samples) and LIGHT_WORDS, the size of a
-//   draw's light window;
-// and appends `draw_lights_sum`, one call per light of the draw, so a frame with only the sun
-// compiles no lamp, spot or area-light code at all.
+//   exact polygon integral, 2 AREA_SAMPLES² reference samples), LIGHT_WORDS, the size of a
+//   draw's light window, and OPERATOR, the tone curve of the `_display` entry points;
+// and appends `draw_lights_sum`, a call per light of the draw up to a few of a kind and a loop
+// beyond, so a frame with only the sun compiles no lamp, spot or area-light code at all.
 
 const MODEL_FLAT: u32 = 0u;
 const MODEL_GOURAUD: u32 = 1u;
@@ -35,6 +35,8 @@ struct Frame {
     ambient: vec4<f32>,
     // constant, linear, quadratic (book §6.7.4 lamps), unused.
     attenuation: vec4<f32>,
+    // The exposure of the `_display` entry points, unused ×3.
+    display: vec4<f32>,
 };
 
 struct Object {
@@ -44,6 +46,8 @@ struct Object {
     material0: vec4<f32>,
     material1: vec4<f32>,
     material2: vec4<f32>,
+    // How many points, spots and rectangles the draw's window holds, for looped light kinds.
+    light_counts: vec4<u32>,
 };
 
 // A lamp (its direction is unused) or a headlight: 3 words of `draw_lights`.
@@ -315,8 +319,7 @@ fn vs_lit(vertex: Vertex) -> Varyings {
 }
 
 // Per-fragment lighting (Phong shading, book §6.8), or per face for the flat model.
-@fragment
-fn fs_lit(in: Varyings) -> @location(0) vec4<f32> {
+fn lit_color(in: Varyings) -> vec3<f32> {
     let v = safe_normalize(frame.camera_position.xyz - in.world_position, vec3<f32>(0.0, 1.0, 0.0));
     // An interpolated normal with no length (degenerate input) faces the viewer.
     var n = safe_normalize(in.normal, v);
@@ -327,7 +330,18 @@ fn fs_lit(in: Varyings) -> @location(0) vec4<f32> {
     }
     let m = unpack_material(in.material0, in.material1, in.material2);
     // A draw's own window starts at word 0.
-    return vec4<f32>(shade(in.world_position, n, v, m, 0u), 1.0);
+    return shade(in.world_position, n, v, m, 0u);
+}
+
+@fragment
+fn fs_lit(in: Varyings) -> @location(0) vec4<f32> {
+    return vec4<f32>(lit_color(in), 1.0);
+}
+
+// The same, tone-mapped and display-encoded: for frames where nothing else reads the HDR image.
+@fragment
+fn fs_lit_display(in: Varyings) -> @location(0) vec4<f32> {
+    return display_color(lit_color(in), frame.display.x);
 }
 
 struct GouraudVaryings {
@@ -351,4 +365,9 @@ fn vs_gouraud(vertex: Vertex) -> GouraudVaryings {
 @fragment
 fn fs_gouraud(in: GouraudVaryings) -> @location(0) vec4<f32> {
     return vec4<f32>(in.color, 1.0);
+}
+
+@fragment
+fn fs_gouraud_display(in: GouraudVaryings) -> @location(0) vec4<f32> {
+    return display_color(in.color, frame.display.x);
 }

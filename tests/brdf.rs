@@ -9,7 +9,8 @@ use std::f32::consts::FRAC_PI_2;
 use std::sync::OnceLock;
 
 use glam::Vec3;
-use nvmc_core::lit::{LIGHT_WORDS, LitVariant, POINT_SPOT_WORDS, RECT_WORDS, inverse_range_squared};
+use nvmc_core::lit_variant::{LIGHT_WORDS, LitOutput, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
+use nvmc_core::passes::lit::inverse_range_squared;
 use nvmc_core::shaders::{LIGHTING_LIBRARY, LIT};
 use nvmc_core::{AreaMode, Gpu};
 use nvmc_scene::lights::LightCounts;
@@ -505,13 +506,17 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
     push_vec4(&mut frame, [0.2, 0.2, 0.2, 0.0]);
     let [c, l, q] = scene.attenuation;
     push_vec4(&mut frame, [c, l, q, 0.0]);
-    assert_eq!(frame.len(), 144, "lit.wgsl's Frame");
+    // display: the exposure of the tone-mapped entry points.
+    push_vec4(&mut frame, [1.0, 0.0, 0.0, 0.0]);
+    assert_eq!(frame.len(), 160, "lit.wgsl's Frame");
 
     let mut object = Vec::new();
     identity.iter().for_each(|column| push_vec4(&mut object, *column));
     [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]].iter().for_each(|c| push_vec4(&mut object, *c));
     Material::LAMBERT.push(&mut object);
-    assert_eq!(object.len(), 160, "lit.wgsl's Object");
+    // light_counts: read only by looped light kinds, which no test list is long enough for.
+    push_uvec4(&mut object, [0; 4]);
+    assert_eq!(object.len(), 176, "lit.wgsl's Object");
 
     let mut window = Vec::new();
     for light in &scene.point_spots {
@@ -559,7 +564,7 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
                 resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                     buffer: &object,
                     offset: 0,
-                    size: wgpu::BufferSize::new(160),
+                    size: wgpu::BufferSize::new(176),
                 }),
             },
             wgpu::BindGroupEntry { binding: 2, resource: window.as_entire_binding() },
@@ -579,7 +584,7 @@ fn run_lit(gpu: &Gpu, bindings: &LitBindings, variant: LitVariant, cases: &[LitC
         Call::Shade([_, points, spots, rects]) => {
             LightCounts { sun: variant.lights.sun, points: points as u16, spots: spots as u16, rects: rects as u16 }
         }
-        _ => variant.lights,
+        _ => ALL_LIGHTS,
     };
     let mut results = vec![[0.0; 3]; cases.len()];
     let mut groups: Vec<LightCounts> = cases.iter().map(counts_of).collect();
@@ -602,7 +607,7 @@ fn run_lit(gpu: &Gpu, bindings: &LitBindings, variant: LitVariant, cases: &[LitC
             }
             case.material.push(&mut bytes);
         }
-        let group_variant = LitVariant::new(variant.model, counts, variant.area, variant.masked);
+        let group_variant = LitVariant::new(variant.model, counts, variant.area, variant.masked, variant.output);
         let source = format!("{}{}{LIT_KERNEL}", header(), group_variant.source());
         let values =
             dispatch(gpu, &source, "lit_case", Some(bindings), &[&bytes], 3 * members.len(), members.len() as u32);
@@ -770,7 +775,7 @@ fn lit_pass_lights_are_finite_at_degenerate_settings() {
     let mut failures = Vec::new();
     for model in LIT_MODELS {
         for area in AREA_MODES {
-            let variant = LitVariant::new(model, ALL_LIGHTS, area, false);
+            let variant = LitVariant::new(model, ALL_LIGHTS, area, false, LitOutput::Hdr);
             for (case, rgb) in cases.iter().zip(run_lit(&gpu, &bindings, variant, &cases)) {
                 let ok = is_finite_non_negative(&rgb)
                     && match case.expect {
@@ -871,7 +876,12 @@ fn rect_agreement() -> &'static [RectSample] {
         }
         // Rows: each point's rectangle, then its point light (which ignores the area mode).
         let [book, exact, reference] = AREA_MODES.map(|area| {
-            run_lit(&gpu, &bindings, LitVariant::new(ShadingModel::Phong, ALL_LIGHTS, area, false), &cases)
+            run_lit(
+                &gpu,
+                &bindings,
+                LitVariant::new(ShadingModel::Phong, ALL_LIGHTS, area, false, LitOutput::Hdr),
+                &cases,
+            )
         });
         let table: Vec<RectSample> = (0..cases.len())
             .step_by(2)

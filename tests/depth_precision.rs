@@ -4,7 +4,7 @@
 
 use glam::{Mat4, Vec2, Vec3};
 use nvmc_core::offscreen::OffscreenTarget;
-use nvmc_core::plan::Draw;
+use nvmc_core::plan::{Draw, MeshHandle};
 use nvmc_core::{DepthPrecision, FrameState, Gpu, RenderSettings, Renderer};
 use nvmc_scene::camera::{CameraKind, Projection};
 use nvmc_scene::mesh::Mesh;
@@ -64,11 +64,14 @@ impl Walls {
         };
         let plan = self.renderer.plan(CameraKind::Chase, &frame.view(), &settings, nvmc_core::offscreen::FORMAT);
         assert!(
-            matches!(plan.passes[0].draws[..], [Draw::Mesh { mesh: 1, .. }, Draw::Mesh { mesh: 0, .. }]),
+            matches!(
+                plan.passes[0].draws[..],
+                [Draw::Mesh { mesh: MeshHandle(1), .. }, Draw::Mesh { mesh: MeshHandle(0), .. }]
+            ),
             "the far wall (mesh 1) must be drawn first: {:?}",
             plan.passes[0].draws
         );
-        let image = target.render(gpu, &mut self.renderer, &plan, &frame).expect("render");
+        let image = target.render(gpu, &mut self.renderer, &plan).expect("render");
         let centre = &image.rgba[(2 * 4 + 2) * 4..][..4];
         centre[1] > 2 * centre[0].max(1) // the near wall is the green ground, the far one red
     }

@@ -43,7 +43,7 @@ fn camera_name(camera: CameraKind) -> String {
 
 /// Some pixels differ from the sky: the frame is not empty.
 fn drawn_pixels(image: &Image) -> usize {
-    let clear = srgb8(nvmc_core::plan::CLEAR_COLOR);
+    let clear = srgb8(nvmc_core::planner::CLEAR_COLOR);
     image.rgba.chunks_exact(4).filter(|p| p[..3].iter().zip(&clear).any(|(a, b)| a.abs_diff(*b) > 2)).count()
 }
 

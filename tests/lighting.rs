@@ -5,7 +5,7 @@
 //! Update the references with `NVMC_UPDATE_GOLDEN=1 cargo test --release -p nvmc-tests --test lighting`.
 
 use nvmc_core::offscreen::Image;
-use nvmc_core::plan::{Draw, PipelineId};
+use nvmc_core::plan::{Draw, MeshHandle, PipelineId};
 use nvmc_core::race_view::{self, Shot};
 use nvmc_core::{AreaMode, Gpu, Lighting, RenderSettings, Renderer};
 use nvmc_scene::Race;
@@ -98,7 +98,7 @@ fn inside_the_tunnel_at_night() {
         let lights = shot.plan.lighting.as_ref().expect("a lit plan");
         // The car's own draws are reached by the tunnel's area lights.
         let reached = shot.plan.passes[0].draws.iter().any(|d| match *d {
-            Draw::Mesh { mesh, .. } => !lights.reaching[mesh].rects.is_empty(),
+            Draw::Mesh { mesh, .. } => !lights.reaching[&mesh].rects.is_empty(),
             _ => false,
         });
         assert!(reached, "no draw inside the tunnel evaluates an area light");
@@ -116,9 +116,11 @@ fn the_driver_sees_a_lit_frame_through_the_cockpit() {
     let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
     let settings = lit(ShadingModel::BlinnPhong, TimeOfDay::NIGHT, AreaMode::Book);
     let shot = Shot::new(&renderer, &race, CameraKind::Driver, TIME, &settings);
+    // One sample per pixel and no reader of the HDR image: the lit pass writes display colours,
+    // so the cabin is drawn in its own colour first and masks the lit draws.
     let pipelines = shot.plan.pipelines();
-    assert!(pipelines.contains(&PipelineId::CabinStencil) && pipelines.contains(&PipelineId::CabinOverlay));
-    assert!(!pipelines.contains(&PipelineId::CockpitMask), "the display-colour cabin is not drawn into HDR");
+    assert!(pipelines.contains(&PipelineId::CockpitMask) && pipelines.contains(&PipelineId::Windshield));
+    assert!(!pipelines.iter().any(|p| matches!(p, PipelineId::Tonemap(_) | PipelineId::CabinStencil)));
     let image = shot.render(&gpu, &mut renderer).expect("render");
     assert_golden("lit-driver-night", &image, LIT_VIEW);
 }
@@ -147,7 +149,7 @@ fn a_sunlit_scene_builds_only_the_sun() {
         }
     }
     let lists = &shot.plan.lighting.as_ref().unwrap().reaching;
-    assert!(lists.iter().all(|l| l.sun && l.len() == 1));
+    assert!(lists.values().all(|l| l.sun && l.len() == 1));
     let text = shot.plan.to_string();
     assert!(text.contains("evaluates 1 light(s)"), "{text}");
     shot.render(&gpu, &mut renderer).expect("render");
@@ -173,14 +175,14 @@ fn draws_evaluate_only_the_lights_that_reach_them() {
     let lighting = shot.plan.lighting.as_ref().unwrap();
     let lamps = lighting.lights.points.len();
     assert!(lamps >= 4);
-    let drawn: Vec<usize> = shot.plan.passes[0]
+    let drawn: Vec<MeshHandle> = shot.plan.passes[0]
         .draws
         .iter()
         .filter_map(|d| if let Draw::Mesh { mesh, .. } = *d { Some(mesh) } else { None })
         .collect();
-    assert!(drawn.iter().all(|&m| lighting.reaching[m].points.len() < lamps), "some draw evaluates every lamp");
-    assert!(drawn.iter().any(|&m| lighting.reaching[m].spots.is_empty()), "every draw evaluates the headlights");
-    let total: usize = drawn.iter().map(|&m| lighting.reaching[m].len()).sum();
+    assert!(drawn.iter().all(|&m| lighting.reaching[&m].points.len() < lamps), "some draw evaluates every lamp");
+    assert!(drawn.iter().any(|&m| lighting.reaching[&m].spots.is_empty()), "every draw evaluates the headlights");
+    let total: usize = drawn.iter().map(|&m| lighting.reaching[&m].len()).sum();
     let everything = drawn.len() * (lamps + lighting.lights.spots.len() + lighting.lights.rects.len());
     assert!(total * 3 < everything, "assignment keeps {total} of {everything} light evaluations");
 }
@@ -230,7 +232,7 @@ fn a_crowd_of_lamps_renders_with_the_nearest_kept() {
     let gpu = Gpu::headless().expect("a GPU");
     let mut race = nvmc_scene::format::default_race();
     let start = race.lamps[0].position;
-    let crowd = nvmc_core::lit::MAX_POINT_SPOTS_PER_DRAW + 100;
+    let crowd = nvmc_core::lit_variant::MAX_POINT_SPOTS_PER_DRAW + 100;
     race.lamps.extend((0..crowd).map(|i| Lamp { position: start + glam::Vec3::X * (0.01 * i as f32), height: 5.0 }));
     let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
     let settings = lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book);

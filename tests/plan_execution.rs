@@ -61,7 +61,7 @@ fn every_pipeline_variant_validates() {
                             renderer.capabilities(),
                         );
                         let mut encoder = gpu.device.create_command_encoder(&Default::default());
-                        renderer.encode(&gpu, &mut encoder, &floor, &shot.frame, None, None);
+                        renderer.encode(&gpu, &mut encoder, &floor, None, None);
                         gpu.queue.submit([encoder.finish()]);
                         gpu.check_errors().unwrap_or_else(|e| panic!("depth-only {camera:?} {settings:?}: {e}"));
                         seen.extend(shot.plan.pipelines());

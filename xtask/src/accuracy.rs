@@ -77,9 +77,7 @@ pub fn measure(
         let mut times = Vec::with_capacity(FRAMES);
         for _ in 0..FRAMES {
             times.push(
-                timer
-                    .time_frame(gpu, renderer, &case.plan, &case.frame, Some(target.view()))
-                    .map_err(|e| e.to_string())?,
+                timer.time_frame(gpu, renderer, &case.plan, Some(target.view())).map_err(|e| e.to_string())?.gpu_ms,
             );
         }
         rows.push(Row {

@@ -67,6 +67,10 @@ struct Measured {
     median: f64,
     p95: f64,
     floor_median: f64,
+    /// Encoding, submission and the wait for the GPU: what the book client's frame time counts.
+    wall_median: f64,
+    /// Each pass's median GPU time, by name.
+    passes: Vec<(&'static str, f64)>,
 }
 
 /// A goal from the project's issue: a case's median against a limit.
@@ -227,16 +231,19 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         );
         // Floor and frame alternate frame by frame, so drifting machine load (large on a shared
         // 2-core VM) hits both alike and their ratio stays meaningful.
-        let (mut floor, mut frames) = (Vec::with_capacity(FRAMES), Vec::with_capacity(FRAMES));
+        let (mut floor, mut frames, mut walls) = (Vec::new(), Vec::new(), Vec::new());
+        let mut passes: Vec<(&'static str, Vec<f64>)> = shot.plan.passes.iter().map(|p| (p.name, Vec::new())).collect();
         for frame in 0..WARM_UP_FRAMES + FRAMES {
-            let floor_ms =
-                timer.time_frame(&gpu, renderer, &floor_plan, &shot.frame, None).map_err(|e| e.to_string())?;
-            let frame_ms = timer
-                .time_frame(&gpu, renderer, &shot.plan, &shot.frame, Some(target.view()))
-                .map_err(|e| e.to_string())?;
+            let floor_time = timer.time_frame(&gpu, renderer, &floor_plan, None).map_err(|e| e.to_string())?;
+            let frame_time =
+                timer.time_frame(&gpu, renderer, &shot.plan, Some(target.view())).map_err(|e| e.to_string())?;
             if frame >= WARM_UP_FRAMES {
-                floor.push(floor_ms);
-                frames.push(frame_ms);
+                floor.push(floor_time.gpu_ms);
+                frames.push(frame_time.gpu_ms);
+                walls.push(frame_time.wall_ms);
+                for ((_, times), (_, ms)) in passes.iter_mut().zip(&frame_time.passes) {
+                    times.push(*ms);
+                }
             }
         }
         results.push(Measured {
@@ -244,6 +251,12 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             median: percentile(&frames, 0.5),
             p95: percentile(&frames, 0.95),
             floor_median: percentile(&floor, 0.5),
+            wall_median: percentile(&walls, 0.5),
+            passes: passes
+                .into_iter()
+                .filter(|(_, times)| !times.is_empty())
+                .map(|(name, times)| (name, percentile(&times, 0.5)))
+                .collect(),
         });
         progress.inc(1);
     }
@@ -263,15 +276,21 @@ fn percentile(values: &[f64], p: f64) -> f64 {
 }
 
 fn report(gpu: &Gpu, timer: &FrameTimer, results: &[Measured], accuracy: &[accuracy::Row]) -> Result<(), String> {
-    println!("{:<30} {:>10} {:>10} {:>10} {:>8}", "case", "median ms", "p95 ms", "floor ms", "ratio");
+    println!(
+        "{:<36} {:>10} {:>10} {:>10} {:>8} {:>10}  per pass (ms)",
+        "case", "median ms", "p95 ms", "floor ms", "ratio", "wall ms"
+    );
     for r in results {
+        let passes: Vec<String> = r.passes.iter().map(|(name, ms)| format!("{name} {ms:.2}")).collect();
         println!(
-            "{:<30} {:>10.2} {:>10.2} {:>10.2} {:>7.2}x",
+            "{:<36} {:>10.2} {:>10.2} {:>10.2} {:>7.2}x {:>10.2}  {}",
             r.case.name,
             r.median,
             r.p95,
             r.floor_median,
-            r.median / r.floor_median
+            r.median / r.floor_median,
+            r.wall_median,
+            passes.join(", ")
         );
     }
     let mut goals = Vec::new();
@@ -302,6 +321,8 @@ fn report(gpu: &Gpu, timer: &FrameTimer, results: &[Measured], accuracy: &[accur
             "ms_p95": r.p95,
             "floor_ms_median": r.floor_median,
             "ratio_to_floor": r.median / r.floor_median,
+            "wall_ms_median": r.wall_median,
+            "passes": r.passes.iter().map(|(name, ms)| serde_json::json!({ "pass": name, "ms_median": ms })).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "goals": goals,
         "speed_against_accuracy": accuracy::to_json(accuracy),

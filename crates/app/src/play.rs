@@ -256,7 +256,7 @@ impl App {
         };
 
         let mut encoder = w.gpu.device.create_command_encoder(&Default::default());
-        w.renderer.encode(&w.gpu, &mut encoder, &plan, &frame, Some(&view), None);
+        w.renderer.encode(&w.gpu, &mut encoder, &plan, Some(&view), None);
         for (id, deltas) in &full_output.textures_delta.set {
             for delta in deltas {
                 w.egui_renderer.update_texture(&w.gpu.device, &w.gpu.queue, *id, delta);

@@ -1,18 +1,20 @@
 //! The nvmc renderer on wgpu: frame plans derived from the scene, the camera and the quality
-//! settings, and their execution into an offscreen target or a window surface.
+//! settings (`plan`, `planner`: pure description), and their execution (`renderer`, with one
+//! module per pass in `passes/`) into an offscreen target or a window surface.
 
-pub mod cockpit;
-pub mod flat;
 pub mod gpu;
-pub mod lit;
+pub mod lit_variant;
+pub mod mesh_store;
 pub mod offscreen;
+pub mod passes;
 pub mod plan;
+pub mod planner;
 pub mod race_view;
 pub mod renderer;
 pub mod settings;
 pub mod shaders;
+pub mod texture_pool;
 pub mod timing;
-pub mod tonemap;
 
 pub use gpu::{Gpu, GpuError};
 pub use plan::FramePlan;

@@ -2,7 +2,7 @@
 
 use crate::gpu::{Gpu, GpuError};
 use crate::plan::FramePlan;
-use crate::renderer::{FrameState, Renderer};
+use crate::renderer::Renderer;
 
 /// The format of offscreen frames: 8-bit display (sRGB-encoded) values, what a PNG stores. See
 /// `renderer` for why the target is not an `…Srgb` format.
@@ -97,15 +97,9 @@ impl OffscreenTarget {
     }
 
     /// Renders `plan` into this target and reads the picture back.
-    pub fn render(
-        &self,
-        gpu: &Gpu,
-        renderer: &mut Renderer,
-        plan: &FramePlan,
-        frame: &FrameState,
-    ) -> Result<Image, GpuError> {
+    pub fn render(&self, gpu: &Gpu, renderer: &mut Renderer, plan: &FramePlan) -> Result<Image, GpuError> {
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        renderer.encode(gpu, &mut encoder, plan, frame, Some(&self.view), None);
+        renderer.encode(gpu, &mut encoder, plan, Some(&self.view), None);
         self.readback.record(&mut encoder, &self.texture);
         gpu.queue.submit([encoder.finish()]);
         gpu.check_errors()?;

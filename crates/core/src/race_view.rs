@@ -73,8 +73,8 @@ impl Shot {
     }
 
     pub fn render(&self, gpu: &Gpu, renderer: &mut Renderer) -> Result<Image, GpuError> {
-        let size = self.plan.main_targets();
+        let size = self.plan.output;
         let target = OffscreenTarget::new(gpu, size.width, size.height);
-        target.render(gpu, renderer, &self.plan, &self.frame)
+        target.render(gpu, renderer, &self.plan)
     }
 }

@@ -1,5 +1,6 @@
-//! Executes frame plans: owns the scene's GPU buffers and creates, on first use, exactly the
-//! pipelines and targets a plan names.
+//! Executes frame plans: owns the mesh store, the texture pool, the pipelines (keyed by what
+//! they depend on, never the frame size) and each pass module's resources, and creates on first
+//! use exactly what a plan names.
 //!
 //! Colour targets hold display values (sRGB-encoded, in a `…Unorm` format), as the book's WebGL
 //! canvas does. The chapters 2–5 look has only flat colours, which are display values already, so
@@ -9,77 +10,25 @@
 
 use std::collections::HashMap;
 
-use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
 use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::SceneLights;
 use nvmc_scene::material::Material;
-use nvmc_scene::mesh::Mesh;
-use nvmc_scene::world::{self, Drawable};
-use wgpu::util::DeviceExt;
+use nvmc_scene::world::{self, Drawable, Part};
 
-use crate::cockpit::{self, CockpitGeometry};
 use crate::gpu::Gpu;
-use crate::lit::{self, LitResources};
-use crate::plan::{
-    Capabilities, Draw, FramePlan, HDR_FORMAT, MeshSummary, PassOutput, PipelineId, Placement, TargetPlan, View,
-};
+use crate::mesh_store::MeshStore;
+use crate::passes::cockpit::CockpitPass;
+use crate::passes::flat::FlatPass;
+use crate::passes::lit::LitPass;
+use crate::passes::shared::UniformArena;
+use crate::passes::tonemap::TonemapPass;
+use crate::plan::{Draw, FramePlan, MeshSummary, PassFormat, PipelineId, Placement, Target, VertexInput, View};
+use crate::planner::Capabilities;
 use crate::settings::{Lighting, RenderSettings};
-use crate::tonemap::{self, ToneMapResources};
+use crate::texture_pool::{PoolKey, TexturePool};
 
-/// Uniform slots are addressed with dynamic offsets, which must be 256-byte aligned.
-const OBJECT_SLOT: u64 = 256;
-
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct FrameUniforms {
-    view_proj: [[f32; 4]; 4],
-}
-
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct ObjectUniforms {
-    model: [[f32; 4]; 4],
-    fill_color: [f32; 4],
-}
-
-struct GpuMesh {
-    summary: MeshSummary,
-    color: [f32; 4],
-    vertices: wgpu::Buffer,
-    triangles: wgpu::Buffer,
-    triangle_indices: u32,
-    /// The edge list, uploaded only once a plan draws edges.
-    edge_list: Vec<u32>,
-    edges: Option<wgpu::Buffer>,
-}
-
-/// Meshes that share a part and a material, edited together.
-#[derive(Clone, Debug, PartialEq)]
-pub struct MaterialGroup {
-    pub label: String,
-    pub part: nvmc_scene::world::Part,
-    pub material: Material,
-}
-
-/// A mesh of the lit scene: the world cut into lighting cells, and the car. Its GPU buffers are
-/// made the first time a lit plan draws it.
-struct LitSource {
-    summary: MeshSummary,
-    material: Material,
-    mesh: Mesh,
-    gpu: Option<LitMesh>,
-}
-
-/// A mesh with normals smoothed at one crease angle (book §6.6), position and normal interleaved.
-struct LitMesh {
-    crease_degrees: f32,
-    vertices: wgpu::Buffer,
-    indices: wgpu::Buffer,
-    index_count: u32,
-}
-
-/// What changes from frame to frame.
+/// What changes from frame to frame: the main camera and the car.
 #[derive(Clone, Copy, Debug)]
 pub struct FrameState {
     /// Projection times view, for the plan's depth convention.
@@ -92,158 +41,80 @@ pub struct FrameState {
 
 impl FrameState {
     pub fn view(&self) -> View {
-        View { view_proj: self.view_proj, car_frame: self.car_frame }
+        View { view_proj: self.view_proj, car_frame: self.car_frame, eye: self.camera_position }
     }
 }
 
-/// The window- or image-sized attachments of one pass's targets.
-struct Attachments {
-    depth: Option<wgpu::TextureView>,
-    multisampled_color: Option<wgpu::TextureView>,
+/// Meshes that share a part and a material, edited together.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialGroup {
+    pub label: String,
+    pub part: Part,
+    pub material: Material,
 }
 
-/// The lit passes' 16-bit float target and the tone-mapping bind group that reads it.
-struct HdrTarget {
-    size: (u32, u32),
-    view: wgpu::TextureView,
-    tonemap: wgpu::BindGroup,
+/// The uniform offsets one draw is bound with.
+#[derive(Clone, Copy, Debug)]
+enum Binding {
+    None,
+    Flat([u32; 2]),
+    Lit([u32; 3]),
+    Tonemap(u32),
 }
 
 pub struct Renderer {
-    meshes: Vec<GpuMesh>,
-    lit_meshes: Vec<LitSource>,
-    frame_uniforms: wgpu::Buffer,
-    object_uniforms: wgpu::Buffer,
-    bind_group: wgpu::BindGroup,
-    layout: wgpu::PipelineLayout,
-    pipelines: HashMap<(PipelineId, TargetPlan), wgpu::RenderPipeline>,
-    cockpit: Option<CockpitGeometry>,
-    attachments: HashMap<TargetPlan, Attachments>,
-    hdr: Option<HdrTarget>,
-    lit: Option<LitResources>,
-    tonemap: Option<ToneMapResources>,
+    store: MeshStore,
+    /// The world in one piece per part, and the car: what the chapters 2–5 look draws.
+    flat_scene: Vec<MeshSummary>,
+    /// The world cut into cells of `world::LIGHTING_CELL`, so a lit draw evaluates only the
+    /// lights near it, and the car.
+    lit_scene: Vec<MeshSummary>,
+    pipelines: HashMap<(PipelineId, PassFormat), wgpu::RenderPipeline>,
+    pipelines_made: usize,
+    pool: TexturePool<wgpu::TextureView>,
+    arena: Option<UniformArena>,
+    flat: Option<FlatPass>,
+    lit: Option<LitPass>,
+    tonemap: Option<TonemapPass>,
+    cockpit: Option<CockpitPass>,
     caps: Capabilities,
 }
 
-/// The depth test of a pipeline; `or_equal` lets a line win over the triangle it lies on.
-pub fn depth_compare(reversed_z: bool, or_equal: bool) -> wgpu::CompareFunction {
-    use wgpu::CompareFunction as C;
-    match (reversed_z, or_equal) {
-        (false, false) => C::Less,
-        (false, true) => C::LessEqual,
-        (true, false) => C::Greater,
-        (true, true) => C::GreaterEqual,
-    }
-}
-
 impl Renderer {
-    /// Uploads the static world (world space) and the car (car space) for the chapters 2–5 look,
-    /// and prepares the lit scene: the same world cut into cells of `world::LIGHTING_CELL`, so a
-    /// lit draw evaluates only the lights near it (uploaded on first use).
+    /// Keeps the static world (world space) and the car (car space), whole for the chapters 2–5
+    /// look and in lighting cells for lit frames; nothing is uploaded until a plan draws it.
     pub fn new(gpu: &Gpu, world: &[Drawable], car: &[Drawable]) -> Renderer {
-        let device = &gpu.device;
-        let summary = |drawable: &Drawable, placement| MeshSummary {
-            part: drawable.part,
-            placement,
-            triangles: drawable.mesh.triangle_count() as u32,
-            bounds: drawable.mesh.bounds(),
-            model: drawable.material.model,
+        let mut store = MeshStore::default();
+        let mut add = |world: &[Drawable]| -> Vec<MeshSummary> {
+            let placed = world.iter().map(|d| (d, Placement::World)).chain(car.iter().map(|d| (d, Placement::Car)));
+            placed.map(|(drawable, placement)| store.add(drawable, placement)).collect()
         };
-        let mut meshes = Vec::new();
-        let placed = world.iter().map(|d| (d, Placement::World)).chain(car.iter().map(|d| (d, Placement::Car)));
-        for (drawable, placement) in placed {
-            let mesh = &drawable.mesh;
-            let positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.to_array()).collect();
-            let edges = mesh.edge_indices();
-            let buffer = |label: &str, contents: &[u8], usage| {
-                device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
-            };
-            meshes.push(GpuMesh {
-                summary: summary(drawable, placement),
-                color: drawable.color,
-                vertices: buffer("vertices", bytemuck::cast_slice(&positions), wgpu::BufferUsages::VERTEX),
-                triangles: buffer("triangles", bytemuck::cast_slice(&mesh.indices), wgpu::BufferUsages::INDEX),
-                triangle_indices: mesh.indices.len() as u32,
-                edge_list: edges,
-                edges: None,
-            });
-        }
-        let cells = world::chunked(world, world::LIGHTING_CELL);
-        let lit_placed = cells.iter().map(|d| (d, Placement::World)).chain(car.iter().map(|d| (d, Placement::Car)));
-        let lit_meshes = lit_placed
-            .map(|(drawable, placement)| LitSource {
-                summary: summary(drawable, placement),
-                material: drawable.material,
-                mesh: drawable.mesh.clone(),
-                gpu: None,
-            })
-            .collect();
-        let frame_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame uniforms"),
-            size: std::mem::size_of::<FrameUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let object_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("object uniforms"),
-            size: OBJECT_SLOT * meshes.len().max(1) as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let uniform = |binding, dynamic| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: dynamic,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("flat"),
-            entries: &[uniform(0, false), uniform(1, true)],
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("flat"),
-            layout: &bind_group_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: frame_uniforms.as_entire_binding() },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &object_uniforms,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(std::mem::size_of::<ObjectUniforms>() as u64),
-                    }),
-                },
-            ],
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("flat"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
-            immediate_size: 0,
-        });
+        let flat_scene = add(world);
+        let lit_scene = add(&world::chunked(world, world::LIGHTING_CELL));
         Renderer {
-            meshes,
-            lit_meshes,
-            frame_uniforms,
-            object_uniforms,
-            bind_group,
-            layout,
+            store,
+            flat_scene,
+            lit_scene,
             pipelines: HashMap::new(),
-            cockpit: None,
-            attachments: HashMap::new(),
-            hdr: None,
+            pipelines_made: 0,
+            pool: TexturePool::default(),
+            arena: None,
+            flat: None,
             lit: None,
             tonemap: None,
+            cockpit: None,
             caps: Capabilities { depth32_stencil8: gpu.has(wgpu::Features::DEPTH32FLOAT_STENCIL8) },
         }
     }
 
-    /// The scene as the planner sees it.
+    /// The scene the chapters 2–5 look draws, as the planner sees it.
     pub fn scene(&self) -> Vec<MeshSummary> {
-        self.meshes.iter().map(|m| m.summary).collect()
+        self.flat_scene.clone()
+    }
+
+    /// The scene lit frames draw, as the planner sees it.
+    pub fn lit_scene(&self) -> Vec<MeshSummary> {
+        self.lit_scene.iter().map(|m| self.store.summary(m.handle)).collect()
     }
 
     pub fn capabilities(&self) -> Capabilities {
@@ -258,7 +129,7 @@ impl Renderer {
         settings: &RenderSettings,
         color_format: wgpu::TextureFormat,
     ) -> FramePlan {
-        FramePlan::flat(&self.scene(), camera, view, settings, self.caps, color_format)
+        FramePlan::flat(&self.flat_scene, camera, view, settings, self.caps, color_format)
     }
 
     /// Plans a lit frame (book chapter 6) for this scene under `lights`.
@@ -271,16 +142,15 @@ impl Renderer {
         color_format: wgpu::TextureFormat,
         lights: SceneLights,
     ) -> FramePlan {
-        let scene: Vec<MeshSummary> = self.lit_meshes.iter().map(|m| m.summary).collect();
-        FramePlan::lit(&scene, camera, view, settings, lighting, self.caps, color_format, lights)
+        FramePlan::lit(&self.lit_scene(), camera, view, settings, lighting, self.caps, color_format, lights)
     }
 
     /// The scene's materials, one entry per distinct (part, material) pair: what a materials
-    /// panel edits. Chunks of one part share an entry.
+    /// panel edits. Cells of one part share an entry.
     pub fn material_groups(&self) -> Vec<MaterialGroup> {
         let mut groups: Vec<MaterialGroup> = Vec::new();
-        for mesh in &self.lit_meshes {
-            let (part, material) = (mesh.summary.part, mesh.material);
+        for mesh in &self.lit_scene {
+            let (part, material) = (mesh.part, *self.store.material(mesh.handle));
             if !groups.iter().any(|g| g.part == part && g.material == material) {
                 let same_part = groups.iter().filter(|g| g.part == part).count();
                 let label = if same_part == 0 { format!("{part:?}") } else { format!("{part:?} {}", same_part + 1) };
@@ -290,21 +160,22 @@ impl Renderer {
         groups
     }
 
-    /// Replaces the material of every mesh in `group` (as returned by `material_groups`) with
-    /// `material`, sanitized; takes effect from the next frame. Returns false for a stale group.
+    /// Replaces the material of every lit mesh in `group` (as returned by `material_groups`)
+    /// with `material`, sanitized; takes effect from the next frame. Returns false for a stale
+    /// group.
     pub fn set_group_material(&mut self, group: &MaterialGroup, material: Material) -> bool {
         let material = material.sanitized();
         let mut found = false;
-        for mesh in self.lit_meshes.iter_mut().filter(|m| m.summary.part == group.part && m.material == group.material)
-        {
-            mesh.material = material;
-            mesh.summary.model = material.model;
-            found = true;
+        for mesh in &self.lit_scene {
+            if mesh.part == group.part && *self.store.material(mesh.handle) == group.material {
+                self.store.set_material(mesh.handle, material);
+                found = true;
+            }
         }
         found
     }
 
-    /// Whether the lit pass's GPU resources (light buffers, bind group) exist.
+    /// Whether the lit pass's GPU resources (layouts, light windows) exist.
     pub fn has_lit_resources(&self) -> bool {
         self.lit.is_some()
     }
@@ -317,281 +188,253 @@ impl Renderer {
         ids
     }
 
+    /// How many pipelines were ever compiled: a resize must not add any.
+    pub fn pipelines_made(&self) -> usize {
+        self.pipelines_made
+    }
+
+    /// How many textures the pool ever made, and how many it holds now.
+    pub fn textures_made(&self) -> (usize, usize) {
+        (self.pool.made(), self.pool.len())
+    }
+
     pub fn has_cockpit_geometry(&self) -> bool {
         self.cockpit.is_some()
     }
 
     /// How many meshes have their edge list on the GPU.
     pub fn uploaded_edge_lists(&self) -> usize {
-        self.meshes.iter().filter(|m| m.edges.is_some()).count()
+        self.store.uploaded(VertexInput::Edges)
     }
 
-    /// Creates what `plan` needs and is not there yet.
-    fn prepare(&mut self, gpu: &Gpu, plan: &FramePlan) {
+    /// How many meshes have their vertex data for `input` on the GPU.
+    pub fn uploaded(&self, input: VertexInput) -> usize {
+        self.store.uploaded(input)
+    }
+
+    /// Creates what `plan` needs and is not there yet; returns the view of each plan texture.
+    fn prepare(&mut self, gpu: &Gpu, plan: &FramePlan) -> Vec<wgpu::TextureView> {
         let device = &gpu.device;
-        if plan.lighting.is_some() && self.lit.is_none() {
-            self.lit = Some(LitResources::new(device, self.lit_meshes.len()));
-        }
-        let tone_maps = plan.pipelines().iter().any(|p| matches!(p, PipelineId::Tonemap(_)));
-        if tone_maps && self.tonemap.is_none() {
-            self.tonemap = Some(ToneMapResources::new(device));
-        }
-        for pass in &plan.passes {
-            let targets = pass.targets;
+        let crease = plan.lighting.as_ref().map_or(0.0, |l| l.settings.crease_degrees);
+        for (index, pass) in plan.passes.iter().enumerate() {
+            let format = plan.pass_format(index);
             for draw in &pass.draws {
                 let id = draw.pipeline();
-                let (flat_layout, lit, tone) = (&self.layout, &self.lit, &self.tonemap);
-                self.pipelines.entry((id, targets)).or_insert_with(|| match id {
+                match id {
+                    PipelineId::Fill { .. } | PipelineId::Edges { .. } | PipelineId::DepthOnly => {
+                        self.flat.get_or_insert_with(|| FlatPass::new(device));
+                    }
+                    PipelineId::Lit(_) => {
+                        self.lit.get_or_insert_with(|| LitPass::new(device));
+                    }
+                    PipelineId::Tonemap(_) => {
+                        self.tonemap.get_or_insert_with(|| TonemapPass::new(device));
+                    }
                     PipelineId::CockpitMask
                     | PipelineId::CabinStencil
                     | PipelineId::CabinOverlay
-                    | PipelineId::Windshield => cockpit::pipeline(device, id, &targets),
-                    PipelineId::Lit(variant) => {
-                        lit::pipeline(device, &lit.as_ref().expect("created above").layout, variant, &targets)
-                    }
-                    PipelineId::Tonemap(operator) => {
-                        tonemap::pipeline(device, &tone.as_ref().expect("created above").layout, operator, &targets)
-                    }
-                    PipelineId::Fill { .. } | PipelineId::Edges { .. } | PipelineId::DepthOnly => {
-                        crate::flat::pipeline(device, flat_layout, id, &targets)
-                    }
-                });
-            }
-        }
-        for draw in plan.passes.iter().flat_map(|p| &p.draws) {
-            match *draw {
-                Draw::Mesh { pipeline: PipelineId::Edges { .. }, mesh } => {
-                    let m = &mut self.meshes[mesh];
-                    m.edges.get_or_insert_with(|| {
-                        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                            label: Some("edges"),
-                            contents: bytemuck::cast_slice(&m.edge_list),
-                            usage: wgpu::BufferUsages::INDEX,
-                        })
-                    });
-                }
-                Draw::Mesh { pipeline: PipelineId::Lit(_), mesh } => {
-                    let crease = plan.lighting.as_ref().expect("lit draws come with lighting").settings.crease_degrees;
-                    let m = &mut self.lit_meshes[mesh];
-                    if m.gpu.as_ref().is_none_or(|l| l.crease_degrees != crease) {
-                        m.gpu = Some(upload_lit_mesh(device, &m.mesh, crease));
+                    | PipelineId::Windshield => {
+                        self.cockpit.get_or_insert_with(|| CockpitPass::new(device));
                     }
                 }
-                _ => {}
-            }
-        }
-        if plan.uses_cockpit() && self.cockpit.is_none() {
-            self.cockpit = Some(CockpitGeometry::new(device));
-        }
-        self.attachments.retain(|key, _| plan.passes.iter().any(|p| p.targets == *key));
-        for pass in &plan.passes {
-            let targets = pass.targets;
-            self.attachments.entry(targets).or_insert_with(|| {
-                let texture = |label: &str, format| {
-                    sized_texture(
-                        device,
-                        label,
-                        &targets,
-                        targets.samples,
-                        format,
-                        wgpu::TextureUsages::RENDER_ATTACHMENT,
-                    )
-                };
-                Attachments {
-                    depth: targets.depth.map(|format| texture("depth", format)),
-                    multisampled_color: match (targets.resolve, targets.color) {
-                        (true, Some(format)) => Some(texture("multisampled colour", format)),
-                        _ => None,
-                    },
+                if !self.pipelines.contains_key(&(id, format)) {
+                    let pipeline = match id {
+                        PipelineId::Fill { .. } | PipelineId::Edges { .. } | PipelineId::DepthOnly => {
+                            self.flat.as_ref().expect("made above").pipeline(device, id, &format)
+                        }
+                        PipelineId::Lit(variant) => {
+                            self.lit.as_ref().expect("made above").pipeline(device, variant, &format)
+                        }
+                        PipelineId::Tonemap(operator) => {
+                            self.tonemap.as_ref().expect("made above").pipeline(device, operator, &format)
+                        }
+                        _ => self.cockpit.as_ref().expect("made above").pipeline(device, id, &format),
+                    };
+                    self.pipelines.insert((id, format), pipeline);
+                    self.pipelines_made += 1;
                 }
-            });
-        }
-        if plan.uses_hdr() {
-            let main = *plan.main_targets();
-            if self.hdr.as_ref().is_none_or(|h| h.size != (main.width, main.height)) {
-                let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
-                let view = sized_texture(device, "hdr colour", &main, 1, HDR_FORMAT, usage);
-                let tonemap = self.tonemap.as_ref().expect("an HDR plan tone-maps").bind_group(device, &view);
-                self.hdr = Some(HdrTarget { size: (main.width, main.height), view, tonemap });
+                if let (Draw::Mesh { mesh, .. }, Some(input)) = (draw, id.vertex_input()) {
+                    self.store.prepare(device, *mesh, input, crease);
+                }
             }
         }
+        self.arena.get_or_insert_with(|| UniformArena::new(device));
+        let frame = (plan.output.width, plan.output.height);
+        let keys: Vec<PoolKey> = plan.textures.iter().map(|t| PoolKey::new(&t.desc, frame)).collect();
+        let names: Vec<&str> = plan.textures.iter().map(|t| t.name).collect();
+        let mut next_name = names.iter();
+        self.pool
+            .assign(&keys, |key| {
+                let name = next_name.next().copied().unwrap_or("pooled");
+                device
+                    .create_texture(&wgpu::TextureDescriptor {
+                        label: Some(name),
+                        size: wgpu::Extent3d {
+                            width: key.width,
+                            height: key.height,
+                            depth_or_array_layers: key.layers,
+                        },
+                        mip_level_count: key.mip_levels,
+                        sample_count: key.samples,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: key.format,
+                        usage: key.usage,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default())
+            })
+            .into_iter()
+            .cloned()
+            .collect()
     }
 
-    /// Records `plan` into `encoder`, drawing into `output` (the plan's colour format and size;
-    /// ignored by depth-only plans). `timestamps` brackets the main pass when given.
+    /// Stages every draw's uniforms and returns their offsets, pass by pass.
+    fn stage_uniforms(&mut self, plan: &FramePlan) -> Vec<Vec<Binding>> {
+        let arena = self.arena.as_mut().expect("prepared");
+        arena.clear();
+        if let Some(lit) = &mut self.lit {
+            lit.clear();
+        }
+        let mut bindings = Vec::with_capacity(plan.passes.len());
+        for pass in &plan.passes {
+            let view = pass.view.map(|v| *plan.view(v));
+            let (mut flat_view, mut lit_view) = (None, None);
+            let mut pass_bindings = Vec::with_capacity(pass.draws.len());
+            for draw in &pass.draws {
+                let binding = match *draw {
+                    Draw::Mesh { pipeline: PipelineId::Lit(_), mesh } => {
+                        let view = view.expect("mesh draws have a view");
+                        let lighting = plan.lighting.as_ref().expect("lit draws come with lighting");
+                        let frame = *lit_view.get_or_insert_with(|| LitPass::push_view(arena, &view, lighting));
+                        let model = view.model(self.store.summary(mesh).placement);
+                        let list = &lighting.reaching[&mesh];
+                        let lit = self.lit.as_mut().expect("prepared");
+                        let (object, window) =
+                            lit.push_draw(arena, model, self.store.material(mesh), list, &lighting.lights);
+                        Binding::Lit([frame, object, window])
+                    }
+                    Draw::Mesh { mesh, .. } => {
+                        let view = view.expect("mesh draws have a view");
+                        let frame = *flat_view.get_or_insert_with(|| FlatPass::push_view(arena, &view));
+                        let model = view.model(self.store.summary(mesh).placement);
+                        Binding::Flat([frame, FlatPass::push_draw(arena, model, self.store.fill_color(mesh))])
+                    }
+                    Draw::Tonemap(_) => {
+                        let exposure = plan.lighting.as_ref().map_or(1.0, |l| l.settings.exposure);
+                        Binding::Tonemap(TonemapPass::push_params(arena, exposure))
+                    }
+                    Draw::Cabin { .. } | Draw::Windshield => Binding::None,
+                };
+                pass_bindings.push(binding);
+            }
+            bindings.push(pass_bindings);
+        }
+        bindings
+    }
+
+    /// Records `plan` into `encoder`, drawing into `output` (the plan's output format and size;
+    /// unused by plans that do not write it). With `timestamps`, pass i writes queries 2i and
+    /// 2i + 1 at its start and end.
     pub fn encode(
         &mut self,
         gpu: &Gpu,
         encoder: &mut wgpu::CommandEncoder,
         plan: &FramePlan,
-        frame: &FrameState,
         output: Option<&wgpu::TextureView>,
-        timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
+        timestamps: Option<&wgpu::QuerySet>,
     ) {
-        self.prepare(gpu, plan);
-        let model_of = |placement| match placement {
-            Placement::World => Mat4::IDENTITY,
-            Placement::Car => frame.car_frame,
-        };
-        // A frame is either lit or in the chapters 2–5 look: only its own uniforms are written.
-        if let Some(lighting) = &plan.lighting {
-            let lit = self.lit.as_mut().expect("prepared above");
-            let meshes = self.lit_meshes.iter().map(|m| (model_of(m.summary.placement), m.material));
-            lit.upload(gpu, lighting, frame, meshes);
-            if let Some(tonemap) = &self.tonemap {
-                tonemap.upload(gpu, lighting.settings.exposure);
-            }
-        } else {
-            let uniforms = FrameUniforms { view_proj: frame.view_proj.to_cols_array_2d() };
-            gpu.queue.write_buffer(&self.frame_uniforms, 0, bytemuck::bytes_of(&uniforms));
-            let mut slots = vec![0u8; self.object_uniforms.size() as usize];
-            for (index, mesh) in self.meshes.iter().enumerate() {
-                let model = model_of(mesh.summary.placement).to_cols_array_2d();
-                let object = ObjectUniforms { model, fill_color: mesh.color };
-                let start = index * OBJECT_SLOT as usize;
-                slots[start..start + std::mem::size_of::<ObjectUniforms>()]
-                    .copy_from_slice(bytemuck::bytes_of(&object));
-            }
-            gpu.queue.write_buffer(&self.object_uniforms, 0, &slots);
+        let textures = self.prepare(gpu, plan);
+        let bindings = self.stage_uniforms(plan);
+        let device = &gpu.device;
+        let arena = self.arena.as_mut().expect("prepared");
+        arena.upload(gpu);
+        if let Some(lit) = &mut self.lit {
+            lit.upload(gpu);
         }
+        let arena = self.arena.as_ref().expect("prepared");
+        let uses = |wanted: fn(&Binding) -> bool| bindings.iter().flatten().any(wanted);
+        let flat_group = uses(|b| matches!(b, Binding::Flat(_)))
+            .then(|| self.flat.as_ref().expect("prepared").bind_group(device, arena));
+        let lit_group = uses(|b| matches!(b, Binding::Lit(_)))
+            .then(|| self.lit.as_ref().expect("prepared").bind_group(device, arena));
+        let view_of = |target: Target| match target {
+            Target::Output => output.expect("a plan that writes the output is given one"),
+            Target::Texture(id) => &textures[id.0 as usize],
+        };
 
-        let last_pass = plan.passes.len().saturating_sub(1);
-        for (pass_index, pass_plan) in plan.passes.iter().enumerate() {
-            let targets = &pass_plan.targets;
-            let attachments = &self.attachments[targets];
-            let destination = match pass_plan.output {
-                PassOutput::Frame => output,
-                PassOutput::Hdr => self.hdr.as_ref().map(|h| &h.view),
-            };
-            let color_attachment = match (targets.color, destination) {
-                (Some(_), Some(destination)) => Some(wgpu::RenderPassColorAttachment {
-                    view: attachments.multisampled_color.as_ref().unwrap_or(destination),
-                    depth_slice: None,
-                    resolve_target: attachments.multisampled_color.as_ref().map(|_| destination),
-                    ops: wgpu::Operations {
-                        load: match pass_plan.clear_color {
-                            Some([r, g, b, a]) => wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
-                            None => wgpu::LoadOp::Load,
-                        },
-                        store: wgpu::StoreOp::Store,
+        for (index, pass_plan) in plan.passes.iter().enumerate() {
+            let format = plan.pass_format(index);
+            let color_attachment = pass_plan.color.map(|c| wgpu::RenderPassColorAttachment {
+                view: view_of(c.target),
+                depth_slice: None,
+                resolve_target: c.resolve.map(view_of),
+                ops: wgpu::Operations {
+                    load: match c.clear {
+                        Some([r, g, b, a]) => wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
+                        None => wgpu::LoadOp::Load,
                     },
-                }),
-                _ => None,
-            };
-            let depth_stencil_attachment = targets.depth.map(|format| wgpu::RenderPassDepthStencilAttachment {
-                view: attachments.depth.as_ref().expect("prepared with the targets"),
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(if targets.reversed_z { 0.0 } else { 1.0 }),
-                    store: wgpu::StoreOp::Discard,
-                }),
-                stencil_ops: format
-                    .has_stencil_aspect()
-                    .then_some(wgpu::Operations { load: wgpu::LoadOp::Clear(0), store: wgpu::StoreOp::Discard }),
+                    store: if c.store { wgpu::StoreOp::Store } else { wgpu::StoreOp::Discard },
+                },
             });
-            // The timer brackets the whole frame: it starts with the first pass, ends with the last.
-            let timestamp_writes = timestamps.as_ref().map(|t| wgpu::RenderPassTimestampWrites {
-                query_set: t.query_set,
-                beginning_of_pass_write_index: if pass_index == 0 { t.beginning_of_pass_write_index } else { None },
-                end_of_pass_write_index: if pass_index == last_pass { t.end_of_pass_write_index } else { None },
+            let depth_stencil_attachment = pass_plan.depth.map(|d| {
+                let store = if d.store { wgpu::StoreOp::Store } else { wgpu::StoreOp::Discard };
+                wgpu::RenderPassDepthStencilAttachment {
+                    view: &textures[d.texture.0 as usize],
+                    depth_ops: Some(wgpu::Operations {
+                        load: d.clear.map_or(wgpu::LoadOp::Load, wgpu::LoadOp::Clear),
+                        store,
+                    }),
+                    stencil_ops: plan.texture(d.texture).desc.format.has_stencil_aspect().then_some(wgpu::Operations {
+                        load: if d.clear.is_some() { wgpu::LoadOp::Clear(0) } else { wgpu::LoadOp::Load },
+                        store,
+                    }),
+                }
+            });
+            let tonemap_group = pass_plan.reads.first().and_then(|&hdr| {
+                let tonemap = self.tonemap.as_ref()?;
+                Some(tonemap.bind_group(device, &textures[hdr.0 as usize], arena))
             });
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some(pass_plan.name),
-                // A depth-only pipeline has no colour target at all, not an empty slot.
                 color_attachments: if color_attachment.is_some() {
                     std::slice::from_ref(&color_attachment)
                 } else {
                     &[]
                 },
                 depth_stencil_attachment,
-                timestamp_writes,
+                timestamp_writes: timestamps.map(|query_set| wgpu::RenderPassTimestampWrites {
+                    query_set,
+                    beginning_of_pass_write_index: Some(2 * index as u32),
+                    end_of_pass_write_index: Some(2 * index as u32 + 1),
+                }),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            for draw in &pass_plan.draws {
-                let pipeline = &self.pipelines[&(draw.pipeline(), *targets)];
-                pass.set_pipeline(pipeline);
-                match *draw {
-                    Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh } => {
-                        let lit = self.lit.as_ref().expect("prepared above");
-                        let m = self.lit_meshes[mesh].gpu.as_ref().expect("prepared above");
-                        if variant.masked {
-                            pass.set_stencil_reference(0);
-                        }
-                        pass.set_bind_group(0, &lit.bind_group, &lit.offsets(mesh));
-                        pass.set_vertex_buffer(0, m.vertices.slice(..));
-                        pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
-                        pass.draw_indexed(0..m.index_count, 0, 0..1);
+            for (draw, binding) in pass_plan.draws.iter().zip(&bindings[index]) {
+                let id = draw.pipeline();
+                pass.set_pipeline(&self.pipelines[&(id, format)]);
+                if format.depth.is_some_and(|d| d.has_stencil_aspect()) && matches!(draw, Draw::Mesh { .. }) {
+                    // Masked scene draws pass where the cabin left the stencil at 0.
+                    pass.set_stencil_reference(0);
+                }
+                match (*draw, *binding) {
+                    (Draw::Mesh { mesh, .. }, Binding::Flat(offsets)) => {
+                        pass.set_bind_group(0, flat_group.as_ref(), &offsets);
+                        self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
                     }
-                    Draw::Mesh { pipeline: id, mesh } => {
-                        let m = &self.meshes[mesh];
-                        if matches!(id, PipelineId::Fill { masked: true } | PipelineId::Edges { masked: true }) {
-                            pass.set_stencil_reference(0);
-                        }
-                        pass.set_bind_group(0, &self.bind_group, &[(mesh as u64 * OBJECT_SLOT) as u32]);
-                        pass.set_vertex_buffer(0, m.vertices.slice(..));
-                        if matches!(id, PipelineId::Edges { .. }) {
-                            let edges = m.edges.as_ref().expect("prepared above");
-                            pass.set_index_buffer(edges.slice(..), wgpu::IndexFormat::Uint32);
-                            pass.draw_indexed(0..m.edge_list.len() as u32, 0, 0..1);
-                        } else {
-                            pass.set_index_buffer(m.triangles.slice(..), wgpu::IndexFormat::Uint32);
-                            pass.draw_indexed(0..m.triangle_indices, 0, 0..1);
-                        }
+                    (Draw::Mesh { mesh, .. }, Binding::Lit(offsets)) => {
+                        pass.set_bind_group(0, lit_group.as_ref(), &offsets);
+                        self.store.draw(&mut pass, mesh, VertexInput::Shaded);
                     }
-                    Draw::Cabin { .. } => {
-                        let c = self.cockpit.as_ref().expect("prepared above");
-                        pass.set_stencil_reference(cockpit::CABIN_STENCIL);
-                        pass.set_vertex_buffer(0, c.cabin.slice(..));
-                        pass.draw(0..c.cabin_vertices, 0..1);
+                    (Draw::Tonemap(_), Binding::Tonemap(offset)) => {
+                        pass.set_bind_group(0, tonemap_group.as_ref(), &[offset]);
+                        TonemapPass::draw(&mut pass);
                     }
-                    Draw::Windshield => {
-                        let c = self.cockpit.as_ref().expect("prepared above");
-                        pass.set_vertex_buffer(0, c.windshield.slice(..));
-                        pass.draw(0..c.windshield_vertices, 0..1);
-                    }
-                    Draw::Tonemap(_) => {
-                        pass.set_bind_group(0, &self.hdr.as_ref().expect("prepared above").tonemap, &[]);
-                        pass.draw(0..3, 0..1);
-                    }
+                    (Draw::Cabin { .. }, _) => self.cockpit.as_ref().expect("prepared").draw_cabin(&mut pass),
+                    (Draw::Windshield, _) => self.cockpit.as_ref().expect("prepared").draw_windshield(&mut pass),
+                    (draw, binding) => unreachable!("{draw:?} staged as {binding:?}"),
                 }
             }
         }
-    }
-}
-
-fn sized_texture(
-    device: &wgpu::Device,
-    label: &str,
-    targets: &TargetPlan,
-    samples: u32,
-    format: wgpu::TextureFormat,
-    usage: wgpu::TextureUsages,
-) -> wgpu::TextureView {
-    device
-        .create_texture(&wgpu::TextureDescriptor {
-            label: Some(label),
-            size: wgpu::Extent3d { width: targets.width, height: targets.height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: samples,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage,
-            view_formats: &[],
-        })
-        .create_view(&Default::default())
-}
-
-fn upload_lit_mesh(device: &wgpu::Device, mesh: &Mesh, crease_degrees: f32) -> LitMesh {
-    let smooth = nvmc_scene::normals::smooth_normals(mesh, crease_degrees);
-    let vertices: Vec<[f32; 6]> =
-        smooth.positions.iter().zip(&smooth.normals).map(|(p, n)| [p.x, p.y, p.z, n.x, n.y, n.z]).collect();
-    let buffer = |label: &str, contents: &[u8], usage| {
-        device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
-    };
-    LitMesh {
-        crease_degrees,
-        vertices: buffer("lit vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX),
-        indices: buffer("lit triangles", bytemuck::cast_slice(&smooth.indices), wgpu::BufferUsages::INDEX),
-        index_count: smooth.indices.len() as u32,
     }
 }

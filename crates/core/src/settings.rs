@@ -1,5 +1,6 @@
 //! Quality settings of a frame: the knobs users trade speed for accuracy with.
 
+use glam::Vec3;
 use nvmc_scene::lights::LightSettings;
 use nvmc_scene::material::ShadingModel;
 
@@ -63,7 +64,26 @@ impl ToneMapper {
     pub fn index(self) -> u32 {
         self as u32
     }
+
+    /// tone_curves.wgsl's `display_color` on the CPU: the display value of a linear colour, e.g.
+    /// for a pass that clears to the sky where the lit pass tone-maps in its fragment shader.
+    pub fn display(self, linear: Vec3, exposure: f32) -> Vec3 {
+        let x = linear.clamp(Vec3::ZERO, Vec3::splat(MAX_HALF)) * exposure;
+        let mapped = match self {
+            ToneMapper::Clamp => x.clamp(Vec3::ZERO, Vec3::ONE),
+            ToneMapper::Reinhard => x / (Vec3::ONE + x),
+            ToneMapper::Aces => {
+                let curve = x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14);
+                curve.clamp(Vec3::ZERO, Vec3::ONE)
+            }
+        };
+        let encode = |c: f32| if c <= 0.003_130_8 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+        Vec3::new(encode(mapped.x), encode(mapped.y), encode(mapped.z))
+    }
 }
+
+/// The largest finite 16-bit float: HDR colours are clamped to it.
+const MAX_HALF: f32 = 65504.0;
 
 /// The exposure range the settings accept: beyond it every pixel is black or white.
 pub const EXPOSURE_RANGE: std::ops::RangeInclusive<f32> = 1.0 / 1024.0..=1024.0;
@@ -80,6 +100,9 @@ pub struct Lighting {
     pub exposure: f32,
     /// Dihedral angle in degrees above which vertex normals are split (book §6.6).
     pub crease_degrees: f32,
+    /// Shade into a 16-bit float image and tone-map it in a pass of its own even where nothing
+    /// else reads the image (by default the lit pass then tone-maps in its fragment shader).
+    pub separate_tonemap: bool,
 }
 
 impl Default for Lighting {
@@ -91,6 +114,7 @@ impl Default for Lighting {
             tone_mapper: ToneMapper::Aces,
             exposure: 1.0,
             crease_degrees: nvmc_scene::normals::DEFAULT_CREASE_DEGREES,
+            separate_tonemap: false,
         }
     }
 }

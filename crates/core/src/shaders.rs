@@ -27,10 +27,12 @@ pub const ALL: &[ShaderSource] = &[FLAT, COCKPIT];
 
 /// The reflection models, one function each (book chapter 6); prepended to the lit pass.
 pub const LIGHTING_LIBRARY: &str = include_str!("../../../shaders/lighting.wgsl");
-/// The lit pass; compiled per `lit::LitVariant`, whose constants come first.
+/// The lit pass; compiled per `lit_variant::LitVariant`, whose constants come first.
 pub const LIT: &str = include_str!("../../../shaders/lit.wgsl");
 /// The tone-mapping pass; compiled per `settings::ToneMapper`.
 pub const TONEMAP: &str = include_str!("../../../shaders/tonemap.wgsl");
+/// The tone curves and display encoding, prepended to the tone-mapping pass and the lit pass.
+pub const TONE_CURVES: &str = include_str!("../../../shaders/tone_curves.wgsl");
 
 impl ShaderSource {
     pub fn module(&self, device: &wgpu::Device) -> wgpu::ShaderModule {
@@ -82,8 +84,8 @@ mod tests {
     /// must parse and validate, and its entry points exist.
     #[test]
     fn every_lit_variant_validates() {
-        let variants = crate::lit::LitVariant::all();
-        assert_eq!(variants.len(), 8 * (8 + 8 * 3));
+        let variants = crate::lit_variant::LitVariant::all();
+        assert_eq!(variants.len(), 8 * (8 + 8 * 3 + 1 + 3));
         for variant in variants {
             let (vertex, fragment) = variant.entry_points();
             validate(&format!("lit.wgsl {variant:?}"), &variant.source(), &[vertex, fragment]);
@@ -101,22 +103,24 @@ mod tests {
     #[test]
     fn a_variant_names_only_its_light_kinds() {
         let sun_only = nvmc_scene::lights::LightCounts { sun: true, ..Default::default() };
-        let variant = crate::lit::LitVariant::new(
+        let variant = crate::lit_variant::LitVariant::new(
             nvmc_scene::material::ShadingModel::Phong,
             sun_only,
             crate::settings::AreaMode::Exact,
             false,
+            crate::lit_variant::LitOutput::Hdr,
         );
         let source = variant.source();
         for call in ["point_light(", "spot_light(", "rect_light("] {
             assert!(!source.contains(&format!("+= {call}")), "{call} is called");
         }
         let lamps = nvmc_scene::lights::LightCounts { points: 3, ..sun_only };
-        let source = crate::lit::LitVariant::new(
+        let source = crate::lit_variant::LitVariant::new(
             nvmc_scene::material::ShadingModel::Phong,
             lamps,
             crate::settings::AreaMode::Book,
             false,
+            crate::lit_variant::LitOutput::Hdr,
         )
         .source();
         assert_eq!(source.matches("+= point_light(").count(), 3, "one call per lamp");

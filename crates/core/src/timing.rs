@@ -1,13 +1,14 @@
-//! Frame timing for benchmarks: GPU timestamp queries around the frame's pass where the adapter
-//! has them, otherwise the wall-clock time from submission until the GPU is idle.
+//! Frame timing for benchmarks and the play client: GPU timestamp queries at the start and end
+//! of each pass where the adapter has them, and always the wall-clock time of the whole frame
+//! (encoding, submission and the wait for the GPU: what the book client's frame time counts).
 
 use std::time::Instant;
 
 use crate::gpu::{Gpu, GpuError};
 use crate::plan::FramePlan;
-use crate::renderer::{FrameState, Renderer};
+use crate::renderer::Renderer;
 
-/// How a timer measures.
+/// How a timer measures the GPU's share.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Clock {
     GpuTimestamps,
@@ -23,6 +24,21 @@ impl Clock {
     }
 }
 
+/// The most passes a timed frame may have.
+pub const MAX_TIMED_PASSES: usize = 32;
+
+/// One timed frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameTiming {
+    /// From encoding to the GPU being idle, milliseconds.
+    pub wall_ms: f64,
+    /// Each pass's GPU time by name, milliseconds; empty without timestamp queries.
+    pub passes: Vec<(&'static str, f64)>,
+    /// From the first pass's start to the last pass's end on the GPU; the wall time without
+    /// timestamp queries.
+    pub gpu_ms: f64,
+}
+
 struct Timestamps {
     queries: wgpu::QuerySet,
     resolved: wgpu::Buffer,
@@ -34,18 +50,20 @@ pub struct FrameTimer {
     timestamps: Option<Timestamps>,
 }
 
+const QUERY_BYTES: u64 = 8 * 2 * MAX_TIMED_PASSES as u64;
+
 impl FrameTimer {
     pub fn new(gpu: &Gpu) -> FrameTimer {
         let timestamps = gpu.has(wgpu::Features::TIMESTAMP_QUERY).then(|| {
             let queries = gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("frame timestamps"),
+                label: Some("pass timestamps"),
                 ty: wgpu::QueryType::Timestamp,
-                count: 2,
+                count: 2 * MAX_TIMED_PASSES as u32,
             });
             let buffer = |label, usage| {
                 gpu.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some(label),
-                    size: 16,
+                    size: QUERY_BYTES,
                     usage,
                     mapped_at_creation: false,
                 })
@@ -64,33 +82,40 @@ impl FrameTimer {
         if self.timestamps.is_some() { Clock::GpuTimestamps } else { Clock::WallClock }
     }
 
-    /// Renders `plan` once and returns its duration in milliseconds.
+    /// Renders `plan` once, waits for the GPU and returns the frame's times.
     pub fn time_frame(
         &self,
         gpu: &Gpu,
         renderer: &mut Renderer,
         plan: &FramePlan,
-        frame: &FrameState,
         output: Option<&wgpu::TextureView>,
-    ) -> Result<f64, GpuError> {
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        let writes = self.timestamps.as_ref().map(|t| wgpu::RenderPassTimestampWrites {
-            query_set: &t.queries,
-            beginning_of_pass_write_index: Some(0),
-            end_of_pass_write_index: Some(1),
-        });
-        renderer.encode(gpu, &mut encoder, plan, frame, output, writes);
-        if let Some(t) = &self.timestamps {
-            encoder.resolve_query_set(&t.queries, 0..2, &t.resolved, 0);
-            encoder.copy_buffer_to_buffer(&t.resolved, 0, &t.readback, 0, 16);
+    ) -> Result<FrameTiming, GpuError> {
+        let passes = plan.passes.len();
+        if passes > MAX_TIMED_PASSES {
+            return Err(GpuError::Validation(format!("{passes} passes: at most {MAX_TIMED_PASSES} can be timed")));
         }
         let started = Instant::now();
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        renderer.encode(gpu, &mut encoder, plan, output, self.timestamps.as_ref().map(|t| &t.queries));
+        let queries = 2 * passes as u32;
+        if let Some(t) = &self.timestamps
+            && queries > 0
+        {
+            encoder.resolve_query_set(&t.queries, 0..queries, &t.resolved, 0);
+            encoder.copy_buffer_to_buffer(&t.resolved, 0, &t.readback, 0, 8 * queries as u64);
+        }
         gpu.queue.submit([encoder.finish()]);
         gpu.wait_idle();
         let wall_ms = started.elapsed().as_secs_f64() * 1000.0;
         gpu.check_errors()?;
-        let Some(t) = &self.timestamps else { return Ok(wall_ms) };
-        let ticks: [u64; 2] = gpu.read_buffer(&t.readback, |mapped| bytemuck::pod_read_unaligned(&mapped[..16]))?;
-        Ok(ticks[1].saturating_sub(ticks[0]) as f64 * t.nanoseconds_per_tick / 1e6)
+        let Some(t) = self.timestamps.as_ref().filter(|_| queries > 0) else {
+            return Ok(FrameTiming { wall_ms, passes: Vec::new(), gpu_ms: wall_ms });
+        };
+        let ticks: Vec<u64> = gpu.read_buffer(&t.readback, |mapped| {
+            bytemuck::pod_collect_to_vec::<u8, u64>(&mapped[..8 * queries as usize])
+        })?;
+        let ms = |from: u64, to: u64| to.saturating_sub(from) as f64 * t.nanoseconds_per_tick / 1e6;
+        let per_pass = plan.passes.iter().zip(ticks.chunks_exact(2)).map(|(p, pair)| (p.name, ms(pair[0], pair[1])));
+        Ok(FrameTiming { wall_ms, passes: per_pass.collect(), gpu_ms: ms(ticks[0], ticks[ticks.len() - 1]) })
     }
 }

@@ -1,0 +1,245 @@
+//! What one lit pipeline is compiled for (book chapter 6), as plain data: the reflection model,
+//! the lights of each kind that reach its draw, the area-light evaluation, the cockpit mask and
+//! where its colour goes. Also the WGSL text of a variant; no GPU object is made here.
+
+use nvmc_scene::lights::{LightCounts, LightKinds};
+use nvmc_scene::material::ShadingModel;
+
+use crate::settings::{AreaMode, ToneMapper};
+use crate::shaders;
+
+/// How a variant evaluates the lights of one kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum LightCode {
+    /// This many calls in straight-line code: llvmpipe runs a loop at about 1.4 times the cost of
+    /// the same calls unrolled, and NIR unrolls only short loops.
+    Calls(u16),
+    /// A loop over the count in the draw's uniforms: beyond `UNROLLED_CALLS` the straight-line
+    /// code takes llvmpipe seconds to compile, and every count would be a pipeline of its own.
+    Loop,
+}
+
+/// The most calls of one light kind compiled as straight-line code.
+pub const UNROLLED_CALLS: u16 = 4;
+
+impl LightCode {
+    fn of(count: u16) -> LightCode {
+        if count <= UNROLLED_CALLS { LightCode::Calls(count) } else { LightCode::Loop }
+    }
+
+    pub fn is_present(self) -> bool {
+        self != LightCode::Calls(0)
+    }
+}
+
+/// The light code of a variant, per kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LitLights {
+    pub sun: bool,
+    pub points: LightCode,
+    pub spots: LightCode,
+    pub rects: LightCode,
+}
+
+impl Default for LightCode {
+    fn default() -> Self {
+        LightCode::Calls(0)
+    }
+}
+
+impl LitLights {
+    pub fn kinds(&self) -> LightKinds {
+        LightKinds {
+            sun: self.sun,
+            point: self.points.is_present(),
+            spot: self.spots.is_present(),
+            rect: self.rects.is_present(),
+        }
+    }
+}
+
+/// Where a lit pipeline's colour goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum LitOutput {
+    /// Linear HDR, for a tone-mapping pass or another reader of the HDR image.
+    Hdr,
+    /// Tone-mapped and display-encoded in the same fragment shader: when nothing but the tone
+    /// map reads the HDR image, the 16-bit target and the full-screen pass are saved.
+    Display(ToneMapper),
+}
+
+/// One lit pipeline's compile-time choices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LitVariant {
+    pub model: ShadingModel,
+    pub lights: LitLights,
+    /// Only meaningful with area lights; `Book` otherwise, so no duplicate pipelines exist.
+    pub area: AreaMode,
+    /// Only where the cockpit stencil is 0.
+    pub masked: bool,
+    pub output: LitOutput,
+}
+
+/// The words (vec4s) of one draw's light window in lit.wgsl, WebGPU's default 64 KiB uniform binding.
+pub const LIGHT_WORDS: usize = 4096;
+/// Words per point or spot light and per area light in a draw's window.
+pub const POINT_SPOT_WORDS: usize = 3;
+pub const RECT_WORDS: usize = 5;
+/// The most lights one draw evaluates; the plan keeps the nearest (`LightList::keep_nearest`).
+pub const MAX_POINT_SPOTS_PER_DRAW: usize = 1024;
+pub const MAX_RECTS_PER_DRAW: usize = 200;
+const _: () = assert!(POINT_SPOT_WORDS * MAX_POINT_SPOTS_PER_DRAW + RECT_WORDS * MAX_RECTS_PER_DRAW <= LIGHT_WORDS);
+
+impl LitVariant {
+    pub fn new(
+        model: ShadingModel,
+        counts: LightCounts,
+        area: AreaMode,
+        masked: bool,
+        output: LitOutput,
+    ) -> LitVariant {
+        let lights = LitLights {
+            sun: counts.sun,
+            points: LightCode::of(counts.points),
+            spots: LightCode::of(counts.spots),
+            rects: LightCode::of(counts.rects),
+        };
+        LitVariant { model, lights, area: if counts.rects > 0 { area } else { AreaMode::Book }, masked, output }
+    }
+
+    /// The WGSL of this variant: its constants, the lighting and tone-mapping libraries, the lit
+    /// pass and the sum over the draw's lights.
+    pub fn source(&self) -> String {
+        let (area_mode, area_samples) = match self.area {
+            AreaMode::Book => (0, 1),
+            AreaMode::Exact => (1, 1),
+            AreaMode::Reference(n) => (2, n.max(1)),
+        };
+        let operator = match self.output {
+            LitOutput::Hdr => ToneMapper::Clamp,
+            LitOutput::Display(operator) => operator,
+        };
+        format!(
+            "// Variant: {self:?}\nconst SHADING_MODEL: u32 = {}u;\nconst HAS_SUN: bool = {};\n\
+             const AREA_MODE: u32 = {area_mode}u;\nconst AREA_SAMPLES: u32 = {area_samples}u;\n\
+             const LIGHT_WORDS: u32 = {LIGHT_WORDS}u;\nconst OPERATOR: u32 = {}u;\n\n{}\n{}\n{}\n{}",
+            self.model.index(),
+            self.lights.sun,
+            operator.index(),
+            shaders::LIGHTING_LIBRARY,
+            shaders::TONE_CURVES,
+            shaders::LIT,
+            self.light_sum()
+        )
+    }
+
+    /// `draw_lights_sum`: the draw's points, spots and rectangles follow one another in its light
+    /// window; each kind is straight-line calls or a loop over the count in `object.light_counts`.
+    fn light_sum(&self) -> String {
+        let c = self.lights;
+        let mut body = String::new();
+        for (code, count, function, accessor, words) in [
+            (c.points, "x", "point_light", "point_spot_at", POINT_SPOT_WORDS),
+            (c.spots, "y", "spot_light", "point_spot_at", POINT_SPOT_WORDS),
+            (c.rects, "z", "rect_light", "rect_at", RECT_WORDS),
+        ] {
+            match code {
+                LightCode::Calls(0) => {}
+                LightCode::Calls(n) => {
+                    for k in 0..n as usize {
+                        body += &format!("    sum += {function}({accessor}(word + {}u), p, n, v, m);\n", k * words);
+                    }
+                    body += &format!("    word += {}u;\n", n as usize * words);
+                }
+                LightCode::Loop => {
+                    body += &format!(
+                        "    for (var i = 0u; i < object.light_counts.{count}; i++) {{\n\
+                         \x20       sum += {function}({accessor}(word), p, n, v, m);\n\
+                         \x20       word += {words}u;\n    }}\n"
+                    );
+                }
+            }
+        }
+        format!(
+            "// The draw's lights (generated for this variant).\n\
+             fn draw_lights_sum(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, first_word: u32) -> vec3<f32> {{\n\
+             \x20   var sum = vec3<f32>(0.0);\n    var word = first_word;\n{body}    return sum;\n}}\n"
+        )
+    }
+
+    /// Vertex and fragment entry points: Gouraud lights vertices, every other model fragments.
+    pub fn entry_points(&self) -> (&'static str, &'static str) {
+        match (self.model, self.output) {
+            (ShadingModel::Gouraud, LitOutput::Hdr) => ("vs_gouraud", "fs_gouraud"),
+            (ShadingModel::Gouraud, LitOutput::Display(_)) => ("vs_gouraud", "fs_gouraud_display"),
+            (_, LitOutput::Hdr) => ("vs_lit", "fs_lit"),
+            (_, LitOutput::Display(_)) => ("vs_lit", "fs_lit_display"),
+        }
+    }
+
+    /// Every variant a plan can ask for, with a small reference grid: the shader tests walk it.
+    pub fn all() -> Vec<LitVariant> {
+        let mut variants = Vec::new();
+        for model in ShadingModel::ALL {
+            for bits in 0..16u32 {
+                // One light of each kind present, and two spots, as the headlights come.
+                let counts = LightCounts {
+                    sun: bits & 1 != 0,
+                    points: (bits >> 1 & 1) as u16,
+                    spots: 2 * (bits >> 2 & 1) as u16,
+                    rects: (bits >> 3 & 1) as u16,
+                };
+                let areas: &[AreaMode] = if counts.rects > 0 {
+                    &[AreaMode::Book, AreaMode::Exact, AreaMode::Reference(4)]
+                } else {
+                    &[AreaMode::Book]
+                };
+                variants.extend(areas.iter().map(|&area| LitVariant::new(model, counts, area, false, LitOutput::Hdr)));
+            }
+            // Every kind looped, and the fused tone map.
+            let crowd = LightCounts { sun: true, points: 9, spots: 9, rects: 9 };
+            variants.push(LitVariant::new(model, crowd, AreaMode::Exact, true, LitOutput::Hdr));
+            for operator in ToneMapper::ALL {
+                variants.push(LitVariant::new(model, crowd, AreaMode::Book, false, LitOutput::Display(operator)));
+            }
+        }
+        variants
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn phong(counts: LightCounts) -> LitVariant {
+        LitVariant::new(ShadingModel::Phong, counts, AreaMode::Book, false, LitOutput::Hdr)
+    }
+
+    /// Up to the unroll limit each light is a call of its own; beyond it one loop serves every
+    /// count, so a street of a hundred lamps compiles one short shader.
+    #[test]
+    fn many_lights_compile_to_one_loop() {
+        let few = phong(LightCounts { points: UNROLLED_CALLS, ..Default::default() });
+        assert_eq!(few.source().matches("+= point_light(").count(), UNROLLED_CALLS as usize);
+        assert!(!few.source().contains("object.light_counts"));
+        let many = |points| phong(LightCounts { points, ..Default::default() });
+        assert_eq!(many(UNROLLED_CALLS + 1), many(1000), "one pipeline for every count beyond the limit");
+        let source = many(1000).source();
+        assert_eq!(source.matches("+= point_light(").count(), 1, "{source}");
+        assert!(source.contains("i < object.light_counts.x"));
+        assert!(source.len() < phong(LightCounts::default()).source().len() + 600);
+    }
+
+    #[test]
+    fn a_fused_variant_tone_maps_in_its_fragment_shader() {
+        let fused = LitVariant::new(
+            ShadingModel::Ggx,
+            LightCounts::default(),
+            AreaMode::Book,
+            false,
+            LitOutput::Display(ToneMapper::Reinhard),
+        );
+        assert_eq!(fused.entry_points(), ("vs_lit", "fs_lit_display"));
+        assert!(fused.source().contains(&format!("const OPERATOR: u32 = {}u;", ToneMapper::Reinhard.index())));
+    }
+}

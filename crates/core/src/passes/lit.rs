@@ -1,0 +1,242 @@
+//! The lit pass (book chapter 6): solids shaded by the sun, the street lamps, the headlights and
+//! the tunnel area lights through one reflection model of `lighting.wgsl`, into linear HDR or,
+//! tone-mapped in the same shader, into display colours.
+//!
+//! Each pipeline is compiled for one `LitVariant` (see `lit_variant`): the model and the lights
+//! of each kind that reach the draw are constants of its WGSL, so a frame lit only by the sun
+//! contains no lamp, spot or area-light code, and the model switch folds away.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3};
+use nvmc_scene::lights::{LightList, PointLight, RectLight, SceneLights, SpotLight};
+use nvmc_scene::material::Material;
+
+use crate::gpu::Gpu;
+use crate::lit_variant::{LIGHT_WORDS, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
+use crate::passes::shared::{self, DepthUse, PipelineSpec, UniformArena};
+use crate::plan::{LightingPlan, PassFormat, View};
+
+/// lit.wgsl's `Frame`.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub struct FrameUniforms {
+    pub view_proj: [[f32; 4]; 4],
+    pub camera_position: [f32; 4],
+    pub sun_direction: [f32; 4],
+    pub sun_color: [f32; 4],
+    pub ambient: [f32; 4],
+    pub attenuation: [f32; 4],
+    pub display: [f32; 4],
+}
+
+/// lit.wgsl's `Object`.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub struct ObjectUniforms {
+    pub model: [[f32; 4]; 4],
+    pub normal_matrix: [[f32; 4]; 3],
+    pub material: [[f32; 4]; 3],
+    pub light_counts: [u32; 4],
+}
+
+/// Positions in one vertex buffer, normals in another: a pass that needs only positions (a
+/// shadow map, the depth floor) reads the same mesh without the normals.
+const POSITION: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float32x3];
+const NORMAL: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![1 => Float32x3];
+
+/// What lit.wgsl's range window takes: 1 / range², finite (a light without range is culled).
+pub fn inverse_range_squared(range: f32) -> f32 {
+    if range > 0.0 { (1.0 / (range * range)).min(f32::MAX) } else { f32::MAX }
+}
+
+/// lit.wgsl's `PointSpot`: position and 1 / range²; unit axis and cosine of the cutoff; colour
+/// and fall-off.
+fn point_light(p: &PointLight) -> [[f32; 4]; POINT_SPOT_WORDS] {
+    [p.position.extend(inverse_range_squared(p.range)).to_array(), [0.0; 4], p.color.extend(0.0).to_array()]
+}
+
+fn spot_light(s: &SpotLight) -> [[f32; 4]; POINT_SPOT_WORDS] {
+    [
+        s.position.extend(inverse_range_squared(s.range)).to_array(),
+        s.direction.extend(s.cos_cutoff).to_array(),
+        s.color.extend(s.falloff).to_array(),
+    ]
+}
+
+/// lit.wgsl's `Rect`: centre and 1 / range², the two half edges, the lit side's normal, colour.
+fn rect_light(r: &RectLight) -> [[f32; 4]; RECT_WORDS] {
+    [
+        r.center.extend(inverse_range_squared(r.range)).to_array(),
+        r.half_u.extend(0.0).to_array(),
+        r.half_v.extend(0.0).to_array(),
+        r.normal.extend(0.0).to_array(),
+        r.color.extend(0.0).to_array(),
+    ]
+}
+
+fn packed_material(m: &Material) -> [[f32; 4]; 3] {
+    let [r, g, b] = m.base_color;
+    [
+        [r, g, b, m.ambient],
+        [m.diffuse, m.specular, m.shininess, m.roughness],
+        [m.metalness, m.f0, m.oren_nayar_sigma, m.minnaert_k],
+    ]
+}
+
+const LIGHT_WINDOW_BYTES: u64 = (LIGHT_WORDS * 16) as u64;
+
+/// The lit pass's layouts and every draw's light window: created the first time a plan is lit.
+pub struct LitPass {
+    bind_group_layout: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    /// Every draw's light window, one after the other; grows to fit.
+    draw_lights: wgpu::Buffer,
+    staged_lights: Vec<[f32; 4]>,
+}
+
+impl LitPass {
+    pub fn new(device: &wgpu::Device) -> LitPass {
+        let stages = wgpu::ShaderStages::VERTEX_FRAGMENT;
+        let (bind_group_layout, layout) = shared::layouts(
+            device,
+            "lit",
+            &[
+                shared::uniform_entry(0, stages, true),
+                shared::uniform_entry(1, stages, true),
+                shared::uniform_entry(2, stages, true),
+            ],
+        );
+        LitPass { bind_group_layout, layout, draw_lights: light_windows(device, 0), staged_lights: Vec::new() }
+    }
+
+    pub fn pipeline(&self, device: &wgpu::Device, variant: LitVariant, format: &PassFormat) -> wgpu::RenderPipeline {
+        let module = shared::shader_module(device, "lit.wgsl", variant.source());
+        let (vertex_entry, fragment_entry) = variant.entry_points();
+        let stencil =
+            if variant.masked { crate::passes::cockpit::scene_stencil() } else { wgpu::StencilState::default() };
+        let label = format!("{variant:?}");
+        let stream = |location: &'static [wgpu::VertexAttribute]| {
+            Some(wgpu::VertexBufferLayout {
+                array_stride: 12,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: location,
+            })
+        };
+        shared::render_pipeline(
+            device,
+            &PipelineSpec {
+                label: &label,
+                layout: &self.layout,
+                module: &module,
+                vertex_entry,
+                fragment_entry: Some(fragment_entry),
+                buffers: &[stream(&POSITION), stream(&NORMAL)],
+                primitive: wgpu::PrimitiveState {
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: Some(wgpu::Face::Back),
+                    ..Default::default()
+                },
+                depth: DepthUse {
+                    write: true,
+                    compare: shared::depth_compare(format.reversed_z, false),
+                    stencil,
+                    bias: wgpu::DepthBiasState::default(),
+                },
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            },
+            format,
+        )
+    }
+
+    /// Starts a frame's light windows.
+    pub fn clear(&mut self) {
+        self.staged_lights.clear();
+    }
+
+    /// Stages a view's block: the camera, the sun, the ambient term and the exposure.
+    pub fn push_view(arena: &mut UniformArena, view: &View, lighting: &LightingPlan) -> u32 {
+        let lights = &lighting.lights;
+        let sun = lights.sun.map_or((Vec3::Y, Vec3::ZERO), |s| (s.direction, s.color));
+        let a = lighting.settings.lights.attenuation;
+        arena.push(&FrameUniforms {
+            view_proj: view.view_proj.to_cols_array_2d(),
+            camera_position: view.eye.extend(1.0).to_array(),
+            sun_direction: sun.0.extend(0.0).to_array(),
+            sun_color: sun.1.extend(0.0).to_array(),
+            ambient: lights.ambient.extend(0.0).to_array(),
+            attenuation: [a.constant, a.linear, a.quadratic, 0.0],
+            display: [lighting.settings.exposure, 0.0, 0.0, 0.0],
+        })
+    }
+
+    /// Stages one draw's block and its light window; returns their offsets.
+    pub fn push_draw(
+        &mut self,
+        arena: &mut UniformArena,
+        model: Mat4,
+        material: &Material,
+        list: &LightList,
+        lights: &SceneLights,
+    ) -> (u32, u32) {
+        let normal = nvmc_scene::normals::normal_matrix(model);
+        let counts = [list.points.len() as u32, list.spots.len() as u32, list.rects.len() as u32, 0];
+        let object = arena.push(&ObjectUniforms {
+            model: model.to_cols_array_2d(),
+            normal_matrix: [normal.x_axis.extend(0.0), normal.y_axis.extend(0.0), normal.z_axis.extend(0.0)]
+                .map(|c| c.to_array()),
+            material: packed_material(material),
+            light_counts: counts,
+        });
+        // Windows start at the dynamic-offset alignment: 16 words.
+        let windows = &mut self.staged_lights;
+        windows.resize(windows.len().next_multiple_of(shared::UNIFORM_ALIGNMENT / 16), [0.0; 4]);
+        let window = (windows.len() * 16) as u32;
+        let points = list.points.iter().map(|&i| point_light(&lights.points[i as usize]));
+        let spots = list.spots.iter().map(|&i| spot_light(&lights.spots[i as usize]));
+        windows.extend(points.chain(spots).flatten());
+        windows.extend(list.rects.iter().flat_map(|&i| rect_light(&lights.rects[i as usize])));
+        (object, window)
+    }
+
+    /// Writes the staged light windows, after growing their buffer if it must.
+    pub fn upload(&mut self, gpu: &Gpu) {
+        // The last window is bound in full, so the buffer reaches a whole window past its start.
+        let needed = (self.staged_lights.len() * 16) as u64 + LIGHT_WINDOW_BYTES;
+        if needed > self.draw_lights.size() {
+            self.draw_lights = light_windows(&gpu.device, needed);
+        }
+        if !self.staged_lights.is_empty() {
+            gpu.queue.write_buffer(&self.draw_lights, 0, bytemuck::cast_slice(&self.staged_lights));
+        }
+    }
+
+    /// The frame's bind group, after the arena and the light windows are uploaded.
+    pub fn bind_group(&self, device: &wgpu::Device, arena: &UniformArena) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lit"),
+            layout: &self.bind_group_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: arena.binding::<FrameUniforms>() },
+                wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<ObjectUniforms>() },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &self.draw_lights,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(LIGHT_WINDOW_BYTES),
+                    }),
+                },
+            ],
+        })
+    }
+}
+
+fn light_windows(device: &wgpu::Device, bytes: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("draw lights"),
+        size: bytes.max(LIGHT_WINDOW_BYTES).next_power_of_two(),
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}

@@ -1,0 +1,9 @@
+//! One module per render pass, each with its WGSL file in `shaders/` named the same: its
+//! layouts, pipeline builder, uniform blocks and draw recording. `shared` holds what they all
+//! build the same way.
+
+pub mod cockpit;
+pub mod flat;
+pub mod lit;
+pub mod shared;
+pub mod tonemap;

@@ -1,0 +1,183 @@
+//! What every pass module builds the same way: bind-group layout entries, the render-pipeline
+//! descriptor, the depth test, and the frame's uniform arena.
+
+use bytemuck::Pod;
+
+use crate::gpu::Gpu;
+use crate::plan::PassFormat;
+
+/// A uniform buffer binding; `dynamic` ones are addressed with offsets into the uniform arena.
+pub fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages, dynamic: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: dynamic,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// A 2D float texture read with `textureLoad`.
+pub fn texture_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+/// A bind-group layout and the pipeline layout that holds only it, as every pass has.
+pub fn layouts(
+    device: &wgpu::Device,
+    label: &str,
+    entries: &[wgpu::BindGroupLayoutEntry],
+) -> (wgpu::BindGroupLayout, wgpu::PipelineLayout) {
+    let bind_group_layout =
+        device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(&bind_group_layout)],
+        immediate_size: 0,
+    });
+    (bind_group_layout, layout)
+}
+
+pub fn shader_module(device: &wgpu::Device, label: &str, source: String) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    })
+}
+
+/// The depth test of a pipeline; `or_equal` lets a line win over the triangle it lies on.
+pub fn depth_compare(reversed_z: bool, or_equal: bool) -> wgpu::CompareFunction {
+    use wgpu::CompareFunction as C;
+    match (reversed_z, or_equal) {
+        (false, false) => C::Less,
+        (false, true) => C::LessEqual,
+        (true, false) => C::Greater,
+        (true, true) => C::GreaterEqual,
+    }
+}
+
+/// How a pipeline treats the pass's depth (and stencil) attachment, if the pass has one.
+#[derive(Clone, Debug)]
+pub struct DepthUse {
+    pub write: bool,
+    pub compare: wgpu::CompareFunction,
+    pub stencil: wgpu::StencilState,
+    pub bias: wgpu::DepthBiasState,
+}
+
+/// Everything of a render pipeline but the pass's formats, which `PassFormat` supplies.
+pub struct PipelineSpec<'a> {
+    pub label: &'a str,
+    pub layout: &'a wgpu::PipelineLayout,
+    pub module: &'a wgpu::ShaderModule,
+    pub vertex_entry: &'a str,
+    pub fragment_entry: Option<&'a str>,
+    pub buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    pub primitive: wgpu::PrimitiveState,
+    pub depth: DepthUse,
+    pub blend: Option<wgpu::BlendState>,
+    pub write_mask: wgpu::ColorWrites,
+}
+
+pub fn render_pipeline(device: &wgpu::Device, spec: &PipelineSpec<'_>, format: &PassFormat) -> wgpu::RenderPipeline {
+    let color_targets = format.color_targets(spec.blend, spec.write_mask);
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(spec.label),
+        layout: Some(spec.layout),
+        vertex: wgpu::VertexState {
+            module: spec.module,
+            entry_point: Some(spec.vertex_entry),
+            compilation_options: Default::default(),
+            buffers: spec.buffers,
+        },
+        primitive: spec.primitive,
+        depth_stencil: format.depth.map(|depth| wgpu::DepthStencilState {
+            format: depth,
+            depth_write_enabled: Some(spec.depth.write),
+            depth_compare: Some(spec.depth.compare),
+            stencil: spec.depth.stencil.clone(),
+            bias: spec.depth.bias,
+        }),
+        multisample: wgpu::MultisampleState { count: format.samples, ..Default::default() },
+        fragment: spec.fragment_entry.map(|entry| wgpu::FragmentState {
+            module: spec.module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            // A depth-only pipeline has no colour target at all, not an empty slot.
+            targets: if format.color.is_some() { &color_targets } else { &[] },
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// Uniform slots are addressed with dynamic offsets, which must be 256-byte aligned.
+pub const UNIFORM_ALIGNMENT: usize = 256;
+
+/// One buffer for every uniform block of a frame: passes push their per-view and per-draw
+/// blocks while the frame is recorded, the arena uploads them in one write and binds them at
+/// dynamic offsets. It grows to fit and never shrinks.
+pub struct UniformArena {
+    buffer: wgpu::Buffer,
+    staged: Vec<u8>,
+}
+
+impl UniformArena {
+    pub fn new(device: &wgpu::Device) -> UniformArena {
+        UniformArena { buffer: arena_buffer(device, 64 * 1024), staged: Vec::new() }
+    }
+
+    pub fn clear(&mut self) {
+        self.staged.clear();
+    }
+
+    /// Stages `block` and returns its offset.
+    pub fn push<T: Pod>(&mut self, block: &T) -> u32 {
+        let offset = self.staged.len().next_multiple_of(UNIFORM_ALIGNMENT);
+        self.staged.resize(offset, 0);
+        self.staged.extend_from_slice(bytemuck::bytes_of(block));
+        offset as u32
+    }
+
+    /// Writes what was staged, after growing the buffer if it must.
+    pub fn upload(&mut self, gpu: &Gpu) {
+        // A block bound at the last offset reaches up to one alignment past it.
+        let needed = (self.staged.len() + UNIFORM_ALIGNMENT) as u64;
+        if needed > self.buffer.size() {
+            self.buffer = arena_buffer(&gpu.device, needed.next_power_of_two());
+        }
+        if !self.staged.is_empty() {
+            gpu.queue.write_buffer(&self.buffer, 0, &self.staged);
+        }
+    }
+
+    /// A binding of one `T` block, at the dynamic offset given when drawing.
+    pub fn binding<T>(&self) -> wgpu::BindingResource<'_> {
+        wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer: &self.buffer,
+            offset: 0,
+            size: wgpu::BufferSize::new(std::mem::size_of::<T>() as u64),
+        })
+    }
+}
+
+fn arena_buffer(device: &wgpu::Device, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("uniform arena"),
+        size,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}

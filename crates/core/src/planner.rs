@@ -1,0 +1,660 @@
+//! The planner: derives a frame's views, textures and passes from the scene, the camera, the
+//! lights and the settings, before anything executes. Adding a pass means a pass module in
+//! `passes/` and its entry here. Pure description, like `plan`: no GPU object is made here.
+
+use std::collections::BTreeMap;
+
+use glam::Vec3;
+use nvmc_scene::camera::CameraKind;
+use nvmc_scene::lights::{LightList, SceneLights};
+use nvmc_scene::world::Part;
+
+use crate::lit_variant::{self, LitOutput, LitVariant};
+use crate::plan::{
+    ColorAttachment, DepthAttachment, Draw, FramePlan, LightingPlan, MeshSummary, OutputPlan, PassPlan, PipelineId,
+    Placement, Target, TextureDesc, TextureId, TexturePlan, View, ViewId, ViewPlan,
+};
+use crate::settings::{DepthPrecision, Lighting, RenderSettings};
+
+/// The colour format lit passes shade into when the HDR image is kept (linear, beyond 1).
+pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// What the device can do that changes a plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Capabilities {
+    pub depth32_stencil8: bool,
+}
+
+/// The sky colour of the chapters 2–5 clients (display values).
+pub const CLEAR_COLOR: [f64; 4] = [0.4, 0.6, 0.8, 1.0];
+
+/// The sky of a lit frame (linear): the book's blue by day, fading to a dark blue at night.
+pub fn sky_color(lights: &SceneLights) -> Vec3 {
+    let day = nvmc_scene::material::srgb_to_linear;
+    let blue = Vec3::new(day(CLEAR_COLOR[0] as f32), day(CLEAR_COLOR[1] as f32), day(CLEAR_COLOR[2] as f32));
+    let night = Vec3::new(0.004, 0.006, 0.015);
+    let daylight = lights.sun.map_or(0.0, |sun| (sun.color.max_element() / 0.9).clamp(0.0, 1.0));
+    night.lerp(blue, daylight)
+}
+
+fn opaque(color: Vec3) -> [f64; 4] {
+    [color.x as f64, color.y as f64, color.z as f64, 1.0]
+}
+
+/// The main camera's view: the first of every plan.
+const MAIN_VIEW: ViewId = ViewId(0);
+
+/// A plan under construction: textures are added as passes need them.
+struct Builder {
+    camera: CameraKind,
+    settings: RenderSettings,
+    output_format: wgpu::TextureFormat,
+    view: View,
+    textures: Vec<TexturePlan>,
+}
+
+impl Builder {
+    fn new(camera: CameraKind, settings: &RenderSettings, output_format: wgpu::TextureFormat, view: &View) -> Builder {
+        Builder { camera, settings: *settings, output_format, view: *view, textures: Vec::new() }
+    }
+
+    fn texture(&mut self, name: &'static str, desc: TextureDesc) -> TextureId {
+        self.textures.push(TexturePlan { name, desc });
+        TextureId(self.textures.len() as u8 - 1)
+    }
+
+    /// The depth buffer of the main view, cleared to the far plane and dropped after its pass.
+    fn depth(&mut self, stencil: bool, caps: Capabilities, store: bool) -> DepthAttachment {
+        let settings = self.settings;
+        let format = depth_format(settings.depth, stencil, caps);
+        let desc = TextureDesc::frame_sized(format, settings.msaa, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let texture = self.texture("depth", desc);
+        DepthAttachment { texture, clear: Some(if settings.reversed_z { 0.0 } else { 1.0 }), store }
+    }
+
+    /// A colour attachment that ends up in `destination`, through a multisampled texture
+    /// resolved into it when the settings ask for MSAA.
+    fn color(&mut self, format: wgpu::TextureFormat, destination: Target, clear: [f64; 4]) -> ColorAttachment {
+        let samples = self.settings.msaa;
+        if samples > 1 {
+            let desc = TextureDesc::frame_sized(format, samples, wgpu::TextureUsages::RENDER_ATTACHMENT);
+            let samples = self.texture("multisampled colour", desc);
+            ColorAttachment {
+                target: Target::Texture(samples),
+                resolve: Some(destination),
+                clear: Some(clear),
+                store: false,
+            }
+        } else {
+            ColorAttachment { target: destination, resolve: None, clear: Some(clear), store: true }
+        }
+    }
+
+    fn finish(
+        self,
+        passes: Vec<PassPlan>,
+        exports: Vec<TextureId>,
+        scene: &[MeshSummary],
+        lighting: Option<LightingPlan>,
+    ) -> FramePlan {
+        let mut meshes = scene.to_vec();
+        meshes.sort_by_key(|m| m.handle);
+        let settings = &self.settings;
+        FramePlan {
+            camera: self.camera,
+            output: OutputPlan { width: settings.width, height: settings.height, format: self.output_format },
+            reversed_z: settings.reversed_z,
+            views: vec![ViewPlan { name: "main", view: self.view }],
+            textures: self.textures,
+            passes,
+            exports,
+            meshes,
+            lighting,
+        }
+        .without_unread_passes()
+    }
+}
+
+impl FramePlan {
+    /// Plans the chapters 2–5 look: flat solids, their edges, and for the driver camera the
+    /// stencil-masked cockpit.
+    pub fn flat(
+        scene: &[MeshSummary],
+        camera: CameraKind,
+        view: &View,
+        settings: &RenderSettings,
+        caps: Capabilities,
+        output_format: wgpu::TextureFormat,
+    ) -> FramePlan {
+        let cockpit = camera == CameraKind::Driver;
+        let mut draws = Vec::new();
+        if cockpit {
+            draws.push(Draw::Cabin { pipeline: PipelineId::CockpitMask });
+        }
+        let order = visible_front_to_back(scene, cockpit, view);
+        for &mesh in &order {
+            draws.push(Draw::Mesh { pipeline: PipelineId::Fill { masked: cockpit }, mesh: mesh.handle });
+        }
+        if settings.edges {
+            for &mesh in &order {
+                draws.push(Draw::Mesh { pipeline: PipelineId::Edges { masked: cockpit }, mesh: mesh.handle });
+            }
+        }
+        if cockpit {
+            draws.push(Draw::Windshield);
+        }
+        let mut builder = Builder::new(camera, settings, output_format, view);
+        let pass = PassPlan {
+            name: "flat",
+            view: Some(MAIN_VIEW),
+            color: Some(builder.color(output_format, Target::Output, CLEAR_COLOR)),
+            depth: Some(builder.depth(cockpit, caps, false)),
+            reads: Vec::new(),
+            draws,
+        };
+        builder.finish(vec![pass], Vec::new(), scene, None)
+    }
+
+    /// Plans a lit frame (book chapter 6): every visible mesh shaded by the lights that reach
+    /// it. A draw's pipeline carries only the light kinds that reach that draw; the cockpit's
+    /// cabin masks the lit draws. Where nothing but the tone map would read the HDR image (one
+    /// sample per pixel, no separate pass asked for), the lit pass tone-maps in its own fragment
+    /// shader and writes display colours; otherwise it shades into a 16-bit float texture that
+    /// a tone-mapping pass reads.
+    #[allow(clippy::too_many_arguments)]
+    pub fn lit(
+        scene: &[MeshSummary],
+        camera: CameraKind,
+        view: &View,
+        settings: &RenderSettings,
+        lighting: &Lighting,
+        caps: Capabilities,
+        output_format: wgpu::TextureFormat,
+        lights: SceneLights,
+    ) -> FramePlan {
+        let cockpit = camera == CameraKind::Driver;
+        let fused = settings.msaa == 1 && !lighting.separate_tonemap;
+        let output = if fused { LitOutput::Display(lighting.tone_mapper) } else { LitOutput::Hdr };
+        let mut left_out = 0;
+        let mut reaching = BTreeMap::new();
+        let mut draws = Vec::new();
+        if cockpit {
+            // Display colours only where display colours are written.
+            let cabin = if fused { PipelineId::CockpitMask } else { PipelineId::CabinStencil };
+            draws.push(Draw::Cabin { pipeline: cabin });
+        }
+        for mesh in visible_front_to_back(scene, cockpit, view) {
+            let list = lights_reaching(mesh, &lights, view, &mut left_out);
+            let model = mesh.model.unwrap_or(lighting.model);
+            // Each draw's pipeline has the code of the light kinds that reach it and no other:
+            // llvmpipe runs both sides of a divergent branch, so unused light code still costs.
+            let variant = LitVariant::new(model, list.counts(), lighting.area, cockpit, output);
+            draws.push(Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle });
+            reaching.insert(mesh.handle, list);
+        }
+        let sky = sky_color(&lights);
+        let mut builder = Builder::new(camera, settings, output_format, view);
+        let depth = Some(builder.depth(cockpit, caps, false));
+        let mut passes = Vec::new();
+        if fused {
+            if cockpit {
+                draws.push(Draw::Windshield);
+            }
+            let clear = opaque(lighting.tone_mapper.display(sky, lighting.exposure));
+            let color = Some(builder.color(output_format, Target::Output, clear));
+            passes.push(PassPlan { name: "lit", view: Some(MAIN_VIEW), color, depth, reads: Vec::new(), draws });
+        } else {
+            let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+            let hdr = builder.texture("hdr colour", TextureDesc::frame_sized(HDR_FORMAT, 1, usage));
+            let color = Some(builder.color(HDR_FORMAT, Target::Texture(hdr), opaque(sky)));
+            passes.push(PassPlan { name: "lit", view: Some(MAIN_VIEW), color, depth, reads: Vec::new(), draws });
+            let mut overlay = vec![Draw::Tonemap(lighting.tone_mapper)];
+            if cockpit {
+                overlay.extend([Draw::Cabin { pipeline: PipelineId::CabinOverlay }, Draw::Windshield]);
+            }
+            passes.push(PassPlan {
+                name: "tonemap",
+                view: None,
+                color: Some(ColorAttachment {
+                    target: Target::Output,
+                    resolve: None,
+                    clear: Some([0.0, 0.0, 0.0, 1.0]),
+                    store: true,
+                }),
+                depth: None,
+                reads: vec![hdr],
+                draws: overlay,
+            });
+        }
+        let lighting = LightingPlan { settings: *lighting, lights, reaching, left_out };
+        builder.finish(passes, Vec::new(), scene, Some(lighting))
+    }
+
+    /// The benchmark floor: the same geometry as `flat` for this camera, depth only, its depth
+    /// kept for the caller.
+    pub fn depth_only(
+        scene: &[MeshSummary],
+        camera: CameraKind,
+        view: &View,
+        settings: &RenderSettings,
+        caps: Capabilities,
+    ) -> FramePlan {
+        let draws = visible_front_to_back(scene, camera == CameraKind::Driver, view)
+            .into_iter()
+            .map(|mesh| Draw::Mesh { pipeline: PipelineId::DepthOnly, mesh: mesh.handle })
+            .collect();
+        let mut builder = Builder::new(camera, settings, wgpu::TextureFormat::Rgba8Unorm, view);
+        let depth = builder.depth(false, caps, true);
+        let pass = PassPlan {
+            name: "depth",
+            view: Some(MAIN_VIEW),
+            color: None,
+            depth: Some(depth),
+            reads: Vec::new(),
+            draws,
+        };
+        let exports = vec![depth.texture];
+        builder.finish(vec![pass], exports, scene, None)
+    }
+}
+
+/// The lights that reach `mesh`, cut to what its uniform window holds (see
+/// `lit_variant::LIGHT_WORDS`); counts what was cut into `left_out`.
+fn lights_reaching(mesh: &MeshSummary, lights: &SceneLights, view: &View, left_out: &mut usize) -> LightList {
+    let Some(bounds) = mesh.bounds else { return LightList::default() };
+    let mut list = match mesh.placement {
+        Placement::World => lights.reaching(&bounds),
+        Placement::Car => lights.reaching_placed(&bounds, view.car_frame),
+    };
+    *left_out += list.keep_nearest(
+        lights,
+        bounds.center(),
+        lit_variant::MAX_POINT_SPOTS_PER_DRAW,
+        lit_variant::MAX_RECTS_PER_DRAW,
+    );
+    list
+}
+
+/// The scene's meshes a camera sees, front to back. The driver sits inside the car: drawing its
+/// own body would cover the view.
+fn visible_front_to_back<'a>(scene: &'a [MeshSummary], cockpit: bool, view: &View) -> Vec<&'a MeshSummary> {
+    let visible = |m: &MeshSummary| !(cockpit && m.placement == Placement::Car) && m.triangles > 0 && view.may_see(m);
+    let mut order: Vec<&MeshSummary> = scene.iter().filter(|m| visible(m)).collect();
+    order.sort_by_key(|m| front_to_back_rank(m.part));
+    order
+}
+
+/// Opaque draws go roughly front to back: the car and small things beside the road first, the
+/// road and then the ground that spans the whole view last, so the depth test rejects hidden
+/// fragments before they are shaded (book §5.2: the z-buffer needs no order, but it pays for one).
+fn front_to_back_rank(part: Part) -> u8 {
+    match part {
+        Part::CarBody | Part::CarWheels => 0,
+        Part::Lamps | Part::TreeTrunks | Part::TreeCrowns => 1,
+        Part::Buildings | Part::Tunnels => 2,
+        Part::Road => 3,
+        Part::Ground => 4,
+    }
+}
+
+fn depth_format(precision: DepthPrecision, stencil: bool, caps: Capabilities) -> wgpu::TextureFormat {
+    use wgpu::TextureFormat as F;
+    match (precision, stencil) {
+        (DepthPrecision::Fixed24, false) => F::Depth24Plus,
+        (DepthPrecision::Fixed24, true) => F::Depth24PlusStencil8,
+        (DepthPrecision::Float32, false) => F::Depth32Float,
+        (DepthPrecision::Float32, true) if caps.depth32_stencil8 => F::Depth32FloatStencil8,
+        // Without the feature, keep the stencil the cockpit needs and lose float depth.
+        (DepthPrecision::Float32, true) => F::Depth24PlusStencil8,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Mat4;
+    use nvmc_scene::lights::LightKinds;
+    use nvmc_scene::race::Aabb;
+
+    use super::*;
+    use crate::plan::{MeshHandle, TextureSize};
+
+    const CAPS: Capabilities = Capabilities { depth32_stencil8: true };
+    const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+    fn scene() -> Vec<MeshSummary> {
+        vec![
+            summary(0, Part::Ground, Placement::World, 2),
+            summary(1, Part::Road, Placement::World, 160),
+            summary(2, Part::CarBody, Placement::Car, 12),
+        ]
+    }
+
+    fn summary(handle: u32, part: Part, placement: Placement, triangles: u32) -> MeshSummary {
+        let bounds = Some(Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) });
+        MeshSummary { handle: MeshHandle(handle), part, placement, triangles, bounds, model: None }
+    }
+
+    /// A view that takes in every test mesh: the whole scene shrunk into the middle of clip space.
+    fn everything() -> View {
+        View { view_proj: Mat4::from_scale(Vec3::splat(1e-3)), car_frame: Mat4::IDENTITY, eye: Vec3::ZERO }
+    }
+
+    fn plan(camera: CameraKind, settings: RenderSettings) -> FramePlan {
+        FramePlan::flat(&scene(), camera, &everything(), &settings, CAPS, FORMAT)
+    }
+
+    fn draws_of(plan: &FramePlan, handle: u32) -> usize {
+        plan.passes
+            .iter()
+            .flat_map(|p| &p.draws)
+            .filter(|d| matches!(d, Draw::Mesh { mesh, .. } if mesh.0 == handle))
+            .count()
+    }
+
+    #[test]
+    fn no_stencil_or_cockpit_without_the_driver_camera() {
+        for camera in [CameraKind::Top, CameraKind::Chase, CameraKind::Photographer, CameraKind::Observer] {
+            let p = plan(camera, RenderSettings::default());
+            assert!(!p.uses_stencil(), "{camera:?}: {:?}", p.depth_format());
+            assert!(!p.uses_cockpit(), "{camera:?}");
+            assert!(
+                p.pipelines()
+                    .iter()
+                    .all(|id| matches!(id, PipelineId::Fill { masked: false } | PipelineId::Edges { masked: false }))
+            );
+        }
+    }
+
+    #[test]
+    fn the_driver_camera_masks_the_scene_with_the_cabin() {
+        let p = plan(CameraKind::Driver, RenderSettings::default());
+        assert!(p.uses_stencil());
+        assert_eq!(p.depth_format(), Some(wgpu::TextureFormat::Depth32FloatStencil8));
+        let draws = &p.passes[0].draws;
+        assert_eq!(
+            draws.first(),
+            Some(&Draw::Cabin { pipeline: PipelineId::CockpitMask }),
+            "the cabin writes the stencil before anything else"
+        );
+        assert_eq!(draws.last(), Some(&Draw::Windshield), "the windshield blends over everything");
+        assert!(
+            draws[1..draws.len() - 1].iter().all(|d| matches!(
+                d.pipeline(),
+                PipelineId::Fill { masked: true } | PipelineId::Edges { masked: true }
+            ))
+        );
+        // The player's own car is not drawn from inside it.
+        assert_eq!(draws_of(&p, 2), 0);
+        // Without the float-stencil feature the stencil survives and the depth falls back.
+        let fallback = FramePlan::flat(
+            &scene(),
+            CameraKind::Driver,
+            &everything(),
+            &RenderSettings::default(),
+            Capabilities { depth32_stencil8: false },
+            FORMAT,
+        );
+        assert_eq!(fallback.depth_format(), Some(wgpu::TextureFormat::Depth24PlusStencil8));
+    }
+
+    #[test]
+    fn settings_pick_depth_format_samples_and_edges() {
+        let p = plan(
+            CameraKind::Chase,
+            RenderSettings { depth: DepthPrecision::Fixed24, msaa: 4, edges: false, ..Default::default() },
+        );
+        assert_eq!(p.depth_format(), Some(wgpu::TextureFormat::Depth24Plus));
+        assert_eq!(p.samples(), 4);
+        let color = p.passes[0].color.expect("a colour attachment");
+        assert_eq!((color.resolve, color.store), (Some(Target::Output), false), "samples resolved, then dropped");
+        assert_eq!(p.pipelines(), vec![PipelineId::Fill { masked: false }]);
+        let single = plan(CameraKind::Chase, RenderSettings::default());
+        assert_eq!(single.passes[0].color.map(|c| (c.target, c.resolve)), Some((Target::Output, None)));
+        assert_eq!(single.depth_format(), Some(wgpu::TextureFormat::Depth32Float));
+        assert_eq!(single.textures.len(), 1, "only the depth buffer");
+        assert_eq!(single.passes[0].draws.len(), 6, "a fill and an edge draw per mesh");
+    }
+
+    #[test]
+    fn only_meshes_the_scene_has_are_drawn() {
+        let mut meshes = scene();
+        meshes[1].triangles = 0;
+        let p = FramePlan::flat(&meshes, CameraKind::Chase, &everything(), &RenderSettings::default(), CAPS, FORMAT);
+        assert_eq!(draws_of(&p, 1), 0);
+        assert_eq!(p.triangles(), 14);
+        let empty = FramePlan::flat(&[], CameraKind::Chase, &everything(), &RenderSettings::default(), CAPS, FORMAT);
+        assert!(empty.passes[0].draws.is_empty(), "an empty scene still clears the frame");
+    }
+
+    #[test]
+    fn the_depth_only_floor_draws_the_same_triangles_without_colour() {
+        for camera in CameraKind::ALL {
+            let full = plan(camera, RenderSettings::default());
+            let floor = FramePlan::depth_only(&scene(), camera, &everything(), &RenderSettings::default(), CAPS);
+            assert_eq!(floor.pass_format(0).color, None);
+            assert_eq!(floor.pipelines(), vec![PipelineId::DepthOnly]);
+            assert_eq!(floor.triangles(), full.triangles(), "{camera:?}");
+            assert!(!floor.uses_stencil());
+            assert_eq!(floor.exports.len(), 1, "its depth is what the benchmark waits for");
+        }
+    }
+
+    #[test]
+    fn explain_names_views_textures_passes_and_draws() {
+        let text = plan(CameraKind::Driver, RenderSettings { msaa: 4, ..Default::default() }).to_string();
+        for needle in [
+            "camera Driver",
+            "view 0 \"main\"",
+            "texture 0 \"multisampled colour\": 1280x720 (frame-sized) Rgba8UnormSrgb",
+            "texture 1 \"depth\": 1280x720 (frame-sized) Depth32FloatStencil8",
+            "4 sample(s), 17.58 MiB",
+            "pass \"flat\" (view 0 \"main\")",
+            "writes colour texture 0 \"multisampled colour\" (clear, discard), resolved into the output",
+            "writes depth texture 1 \"depth\" (clear, discard)",
+            "CockpitMask",
+            "Windshield",
+            "Road",
+            "total: 162 triangles",
+        ] {
+            assert!(text.contains(needle), "missing {needle:?} in:\n{text}");
+        }
+    }
+
+    /// A pass whose output nobody reads and the frame does not show is left out, with the
+    /// textures only it named; a pass that a later pass reads from stays.
+    #[test]
+    fn a_pass_whose_output_nobody_reads_is_left_out() {
+        let base = plan(CameraKind::Chase, RenderSettings::default());
+        let mut textures = base.textures.clone();
+        let desc = |format| TextureDesc {
+            size: TextureSize::Fixed { width: 256, height: 256 },
+            format,
+            mip_levels: 1,
+            layers: 1,
+            samples: 1,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        };
+        textures.push(TexturePlan { name: "unread map", desc: desc(wgpu::TextureFormat::Depth32Float) });
+        textures.push(TexturePlan { name: "read map", desc: desc(wgpu::TextureFormat::Depth32Float) });
+        let map_pass = |name, texture| PassPlan {
+            name,
+            view: Some(MAIN_VIEW),
+            color: None,
+            depth: Some(DepthAttachment { texture, clear: Some(1.0), store: true }),
+            reads: Vec::new(),
+            draws: vec![Draw::Mesh { pipeline: PipelineId::DepthOnly, mesh: MeshHandle(0) }],
+        };
+        let mut main = base.passes[0].clone();
+        main.reads = vec![TextureId(2)];
+        let with_extra = FramePlan {
+            textures,
+            passes: vec![map_pass("unread", TextureId(1)), map_pass("read", TextureId(2)), main],
+            ..base
+        };
+        let culled = with_extra.without_unread_passes();
+        let names: Vec<&str> = culled.passes.iter().map(|p| p.name).collect();
+        assert_eq!(names, ["read", "flat"]);
+        let textures: Vec<&str> = culled.textures.iter().map(|t| t.name).collect();
+        assert_eq!(textures, ["depth", "read map"]);
+        assert_eq!(culled.passes[1].reads, vec![TextureId(1)], "ids renumbered");
+        assert_eq!(culled.passes[0].depth.map(|d| d.texture), Some(TextureId(1)));
+    }
+
+    fn lit_plan(camera: CameraKind, lights: SceneLights, car_frame: Mat4, settings: RenderSettings) -> FramePlan {
+        let view = View { car_frame, ..everything() };
+        FramePlan::lit(&scene(), camera, &view, &settings, &Lighting::default(), CAPS, FORMAT, lights)
+    }
+
+    fn lamp_at(position: Vec3) -> nvmc_scene::lights::PointLight {
+        nvmc_scene::lights::PointLight { position, color: Vec3::ONE, range: 5.0 }
+    }
+
+    /// At one sample per pixel nothing but the tone map would read the HDR image: the lit pass
+    /// writes display colours itself. With MSAA, or when asked, it shades into the 16-bit image
+    /// that a tone-mapping pass reads.
+    #[test]
+    fn a_lit_frame_tone_maps_in_its_pass_unless_the_hdr_image_is_kept() {
+        let lights = SceneLights { points: vec![lamp_at(Vec3::ZERO)], ..Default::default() };
+        let fused = lit_plan(CameraKind::Chase, lights.clone(), Mat4::IDENTITY, RenderSettings::default());
+        assert_eq!(fused.passes.len(), 1);
+        assert!(!fused.uses_hdr());
+        assert_eq!(fused.passes[0].color.map(|c| c.target), Some(Target::Output));
+        assert!(fused.pipelines().iter().all(
+            |id| matches!(id, PipelineId::Lit(v) if v.output == LitOutput::Display(Lighting::default().tone_mapper))
+        ));
+
+        let msaa =
+            lit_plan(CameraKind::Chase, lights, Mat4::IDENTITY, RenderSettings { msaa: 4, ..Default::default() });
+        assert_eq!(msaa.passes.len(), 2);
+        assert!(msaa.uses_hdr());
+        let (lit, tonemap) = (&msaa.passes[0], &msaa.passes[1]);
+        let hdr = lit.color.and_then(|c| c.resolve).expect("resolved into the HDR image");
+        assert_eq!(msaa.pass_format(0).color, Some(HDR_FORMAT));
+        assert_eq!(tonemap.reads.iter().map(|&t| Target::Texture(t)).collect::<Vec<_>>(), vec![hdr]);
+        assert_eq!((tonemap.depth, msaa.pass_format(1).samples), (None, 1));
+        assert_eq!(tonemap.draws, vec![Draw::Tonemap(Lighting::default().tone_mapper)]);
+        // One lamp and no sun: the pipelines carry the point-light path only.
+        let only_points = LightKinds { point: true, ..Default::default() };
+        assert_eq!(msaa.light_kinds(), only_points);
+        assert!(msaa.pipelines().iter().all(|id| match id {
+            PipelineId::Lit(v) => v.lights.kinds() == only_points && v.output == LitOutput::Hdr,
+            PipelineId::Tonemap(_) => true,
+            _ => false,
+        }));
+        assert!(msaa.to_string().contains("Lit(phong, 1 point)"), "{msaa}");
+    }
+
+    #[test]
+    fn the_lit_driver_view_masks_the_lit_draws_with_the_cabin() {
+        let fused = lit_plan(CameraKind::Driver, SceneLights::default(), Mat4::IDENTITY, RenderSettings::default());
+        let draws = &fused.passes[0].draws;
+        assert_eq!(draws.first(), Some(&Draw::Cabin { pipeline: PipelineId::CockpitMask }));
+        assert_eq!(draws.last(), Some(&Draw::Windshield));
+        assert!(fused.uses_stencil());
+        let kept = lit_plan(
+            CameraKind::Driver,
+            SceneLights::default(),
+            Mat4::IDENTITY,
+            RenderSettings { msaa: 4, ..Default::default() },
+        );
+        assert_eq!(kept.passes[0].draws.first(), Some(&Draw::Cabin { pipeline: PipelineId::CabinStencil }));
+        let overlay = &kept.passes[1].draws;
+        assert_eq!(overlay[1..], [Draw::Cabin { pipeline: PipelineId::CabinOverlay }, Draw::Windshield]);
+        assert!(!kept.pipelines().contains(&PipelineId::CockpitMask), "no display colour in the HDR image");
+    }
+
+    /// Car meshes are in car space: a lamp reaches the car only where the car's frame puts it.
+    #[test]
+    fn car_meshes_are_assigned_lights_where_the_car_is() {
+        let lights = SceneLights { points: vec![lamp_at(Vec3::new(100.0, 0.0, 0.0))], ..Default::default() };
+        let (car, ground) = (MeshHandle(2), MeshHandle(0));
+        let at_origin = lit_plan(CameraKind::Chase, lights.clone(), Mat4::IDENTITY, RenderSettings::default());
+        assert!(at_origin.lighting.as_ref().unwrap().reaching[&car].points.is_empty());
+        let moved = Mat4::from_translation(Vec3::new(98.0, 0.0, 0.0));
+        let moved = lit_plan(CameraKind::Chase, lights, moved, RenderSettings::default());
+        let lighting = moved.lighting.as_ref().unwrap();
+        assert_eq!(lighting.reaching[&car].points, vec![0]);
+        assert!(lighting.reaching[&ground].points.is_empty(), "the world's ground near the origin stays unlit");
+        let kinds_of = |mesh: MeshHandle| {
+            moved.passes[0].draws.iter().find_map(|d| match *d {
+                Draw::Mesh { pipeline: PipelineId::Lit(v), mesh: m } if m == mesh => Some(v.lights.kinds()),
+                _ => None,
+            })
+        };
+        assert_eq!(kinds_of(car), Some(LightKinds { point: true, ..Default::default() }), "the car is near the lamp");
+        assert_eq!(kinds_of(ground), Some(LightKinds::default()), "the ground at the origin has no light code");
+    }
+
+    /// A draw's lights fit its uniform window: beyond the limit the farthest are left out, and
+    /// `--explain` says so.
+    #[test]
+    fn a_draw_reached_by_too_many_lamps_keeps_the_nearest() {
+        let limit = lit_variant::MAX_POINT_SPOTS_PER_DRAW;
+        let extra = 5;
+        let lamps = (0..limit + extra).map(|i| lamp_at(Vec3::new(0.001 * i as f32, 0.0, 0.0)));
+        let lights = SceneLights { points: lamps.collect(), ..Default::default() };
+        let p = lit_plan(CameraKind::Chase, lights, Mat4::IDENTITY, RenderSettings::default());
+        let lighting = p.lighting.as_ref().unwrap();
+        assert!(lighting.reaching.values().all(|list| list.points.len() <= limit));
+        let kept = &lighting.reaching[&MeshHandle(0)].points;
+        assert_eq!(*kept, (0..limit as u32).collect::<Vec<_>>(), "the nearest, in order");
+        assert_eq!(lighting.left_out, extra * lighting.reaching.len());
+        assert!(p.to_string().contains(&format!("{} light(s) left out", lighting.left_out)), "{p}");
+        assert!(p.to_string().contains("point loop"), "a thousand lamps are one loop: {p}");
+        let within = SceneLights { points: vec![lamp_at(Vec3::ZERO)], ..Default::default() };
+        let within = lit_plan(CameraKind::Chase, within, Mat4::IDENTITY, RenderSettings::default());
+        assert_eq!(within.lighting.as_ref().unwrap().left_out, 0);
+        assert!(!within.to_string().contains("left out"));
+    }
+
+    /// Draws wholly behind the eye or beside the view are not planned; anything that reaches
+    /// into the view is, even when all its corners lie outside it.
+    #[test]
+    fn draws_outside_the_view_are_culled() {
+        let projection = glam::camera::rh::proj::directx::perspective(60f32.to_radians(), 16.0 / 9.0, 0.1, 1000.0);
+        let look = glam::camera::rh::view::look_at_mat4(Vec3::ZERO, Vec3::NEG_Z, Vec3::Y);
+        let view = View {
+            view_proj: projection * look,
+            car_frame: Mat4::from_translation(Vec3::new(0.0, 0.0, 20.0)),
+            eye: Vec3::ZERO,
+        };
+        let at = |handle, centre: Vec3, half: Vec3, placement| MeshSummary {
+            handle: MeshHandle(handle),
+            part: Part::Buildings,
+            placement,
+            triangles: 12,
+            bounds: Some(Aabb { min: centre - half, max: centre + half }),
+            model: None,
+        };
+        let cube = Vec3::ONE;
+        assert!(view.may_see(&at(0, Vec3::new(0.0, 0.0, -10.0), cube, Placement::World)), "ahead");
+        assert!(!view.may_see(&at(0, Vec3::new(0.0, 0.0, 10.0), cube, Placement::World)), "behind the eye");
+        assert!(!view.may_see(&at(0, Vec3::new(50.0, 0.0, -10.0), cube, Placement::World)), "far to the right");
+        assert!(!view.may_see(&at(0, Vec3::new(0.0, 40.0, -10.0), cube, Placement::World)), "far above");
+        // A wall across the whole view, its corners all outside it.
+        assert!(view.may_see(&at(0, Vec3::new(0.0, 0.0, -5.0), Vec3::new(100.0, 100.0, 0.1), Placement::World)));
+        // A ground plane under the eye reaching far ahead and behind.
+        assert!(view.may_see(&at(0, Vec3::new(0.0, -1.5, 0.0), Vec3::new(500.0, 0.0, 500.0), Placement::World)));
+        // The car's frame puts its box 20 m behind the eye.
+        assert!(!view.may_see(&at(0, Vec3::ZERO, cube, Placement::Car)));
+        assert!(view.may_see(&at(0, Vec3::new(0.0, 0.0, -30.0), cube, Placement::Car)));
+        let scene = [
+            at(0, Vec3::new(0.0, 0.0, -10.0), cube, Placement::World),
+            at(1, Vec3::new(0.0, 0.0, 10.0), cube, Placement::World),
+        ];
+        let p = FramePlan::flat(&scene, CameraKind::Chase, &view, &RenderSettings::default(), CAPS, FORMAT);
+        assert_eq!((draws_of(&p, 0), draws_of(&p, 1)), (2, 0), "{p}");
+    }
+
+    /// The clear colour of a lit frame that tone-maps in its pass is the display value of the
+    /// sky the HDR path clears to.
+    #[test]
+    fn the_fused_sky_is_the_tone_mapped_hdr_sky() {
+        let lights = SceneLights::default();
+        let p = lit_plan(CameraKind::Chase, lights.clone(), Mat4::IDENTITY, RenderSettings::default());
+        let clear = p.passes[0].color.and_then(|c| c.clear).expect("cleared");
+        let expected = Lighting::default().tone_mapper.display(sky_color(&lights), 1.0);
+        assert_eq!(clear, opaque(expected));
+        assert!(clear[..3].iter().all(|c| (0.0..=1.0).contains(c)));
+    }
+}

@@ -1,0 +1,37 @@
+// Tone curves and display encoding, shared by the tone-mapping pass and lit pipelines that
+// tone-map in their own fragment shader: linear HDR colours, scaled by the exposure, squeezed
+// into 0..1 by an operator and sRGB-encoded for an 8-bit display target.
+//
+// The including pipeline prepends `const OPERATOR: u32` (see `ToneMapper::index`) and defines
+// MAX_HALF, the largest finite 16-bit float.
+
+const OPERATOR_CLAMP: u32 = 0u;
+const OPERATOR_REINHARD: u32 = 1u;
+const OPERATOR_ACES: u32 = 2u;
+
+// Narkowicz's fit of the ACES filmic curve.
+fn aces(x: vec3<f32>) -> vec3<f32> {
+    return clamp(x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14), vec3<f32>(0.0), vec3<f32>(1.0));
+}
+
+fn tone_map(x: vec3<f32>) -> vec3<f32> {
+    switch OPERATOR {
+        case OPERATOR_REINHARD: { return x / (1.0 + x); }
+        case OPERATOR_ACES: { return aces(x); }
+        default: { return clamp(x, vec3<f32>(0.0), vec3<f32>(1.0)); }
+    }
+}
+
+// IEC 61966-2-1, the inverse of `material::srgb_to_linear`.
+fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
+    let low = c * 12.92;
+    let high = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return select(high, low, c <= vec3<f32>(0.0031308));
+}
+
+// A linear HDR colour to the display value of an 8-bit target; infinities map like the
+// brightest half float.
+fn display_color(hdr_color: vec3<f32>, exposure: f32) -> vec4<f32> {
+    let exposed = clamp(hdr_color, vec3<f32>(0.0), vec3<f32>(MAX_HALF)) * exposure;
+    return vec4<f32>(srgb_encode(tone_map(exposed)), 1.0);
+}
