@@ -245,3 +245,30 @@ fn a_crowd_of_lamps_renders_with_the_nearest_kept() {
     let normal = render(&gpu, &mut plain_renderer, &plain, CameraKind::Top, TIME, &settings);
     assert!(mean_luminance(&image) > mean_luminance(&normal), "a thousand more lamps light the frame");
 }
+
+/// Tone-mapping in the lit pass's fragment shader, where nothing else reads the HDR image, gives
+/// the picture of the 16-bit image and its tone-mapping pass to within one 8-bit step: only the
+/// half-float rounding of the HDR image differs.
+#[test]
+fn tone_mapping_in_the_lit_pass_matches_the_separate_pass() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    for (camera, model, time_of_day) in [
+        (CameraKind::Chase, ShadingModel::Phong, TimeOfDay::NOON),
+        (CameraKind::Chase, ShadingModel::Gouraud, TimeOfDay::NOON),
+        (CameraKind::Top, ShadingModel::Ggx, TimeOfDay::DUSK),
+        (CameraKind::Driver, ShadingModel::BlinnPhong, TimeOfDay::NIGHT),
+    ] {
+        let fused = lit(model, time_of_day, AreaMode::Exact);
+        let mut separate = fused;
+        separate.lighting.as_mut().unwrap().separate_tonemap = true;
+        let fused_shot = Shot::new(&renderer, &race, camera, TIME, &fused);
+        let separate_shot = Shot::new(&renderer, &race, camera, TIME, &separate);
+        assert_eq!((fused_shot.plan.passes.len(), separate_shot.plan.passes.len()), (1, 2));
+        let a = fused_shot.render(&gpu, &mut renderer).expect("render");
+        let b = separate_shot.render(&gpu, &mut renderer).expect("render");
+        let steps = a.rgba.iter().zip(&b.rgba).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0);
+        assert!(steps <= 1, "{camera:?} {model} {time_of_day:?}: the two paths differ by {steps} steps");
+    }
+}

@@ -1,7 +1,8 @@
 //! The renderer creates exactly what a frame plan names, and every pipeline variant a plan can
 //! name is valid on the device.
 
-use nvmc_core::plan::{FramePlan, PipelineId};
+use nvmc_core::lit_variant::{LitOutput, LitVariant};
+use nvmc_core::plan::{Draw, FramePlan, PassFormat, PipelineId, VertexInput};
 use nvmc_core::race_view::{self, Shot};
 use nvmc_core::{DepthPrecision, Gpu, RenderSettings};
 use nvmc_scene::camera::CameraKind;
@@ -81,4 +82,89 @@ fn every_pipeline_variant_validates() {
         PipelineId::Windshield,
     ];
     assert_eq!(seen, all.to_vec(), "some pipeline variant was never exercised");
+}
+
+/// Pipelines depend on formats, samples and the depth convention, never the frame size: a
+/// window resized ten times compiles nothing new, and the pool remakes only frame-sized textures.
+#[test]
+fn a_resize_creates_no_pipeline() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let lit = RenderSettings { lighting: Some(nvmc_core::Lighting::default()), ..small(1) };
+    for settings in [small(1), small(4), lit] {
+        Shot::new(&renderer, &race, CameraKind::Driver, 1.0, &settings).render(&gpu, &mut renderer).expect("render");
+        let (pipelines, (textures_made, textures_alive)) = (renderer.pipelines_made(), renderer.textures_made());
+        for step in 1..=10u32 {
+            let resized = RenderSettings { width: 16 + 7 * step, height: 9 + 5 * step, ..settings };
+            let shot = Shot::new(&renderer, &race, CameraKind::Driver, 1.0, &resized);
+            shot.render(&gpu, &mut renderer).expect("render");
+            assert_eq!(renderer.pipelines_made(), pipelines, "resize {step} of {settings:?} compiled a pipeline");
+            let frame_sized = shot.plan.textures.len();
+            assert_eq!(renderer.textures_made(), (textures_made + step as usize * frame_sized, textures_alive));
+        }
+    }
+}
+
+/// The mesh store uploads what a draw reads and nothing else: a lit frame uploads smoothed
+/// vertices and no edge lists; the chapters 2–5 look no normals.
+#[test]
+fn vertex_data_is_uploaded_only_for_draws_that_read_it() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let lit = RenderSettings { lighting: Some(nvmc_core::Lighting::default()), edges: false, ..small(1) };
+    let shot = Shot::new(&renderer, &race, CameraKind::Chase, 1.0, &lit);
+    shot.render(&gpu, &mut renderer).expect("render");
+    let drawn = shot.plan.passes.iter().flat_map(|p| &p.draws).filter(|d| matches!(d, Draw::Mesh { .. })).count();
+    assert_eq!(renderer.uploaded(VertexInput::Shaded), drawn);
+    assert_eq!((renderer.uploaded(VertexInput::Positions), renderer.uploaded(VertexInput::Edges)), (0, 0));
+    Shot::new(&renderer, &race, CameraKind::Chase, 1.0, &small(1)).render(&gpu, &mut renderer).expect("render");
+    assert!(renderer.uploaded(VertexInput::Edges) > 0);
+    assert_eq!(renderer.uploaded(VertexInput::Shaded), drawn, "the flat look uploads no normals");
+}
+
+/// Lit frames on the GPU at every depth precision, Z convention and sample count, from the
+/// chase and the driver's seat: wgpu validates each pipeline and pass against its targets.
+#[test]
+fn lit_frames_render_at_every_depth_and_sample_setting() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let mut lighting = nvmc_core::Lighting::default();
+    lighting.lights.time_of_day = nvmc_scene::lights::TimeOfDay::NIGHT;
+    for camera in [CameraKind::Chase, CameraKind::Driver] {
+        for depth in [DepthPrecision::Fixed24, DepthPrecision::Float32] {
+            for reversed_z in [false, true] {
+                for msaa in [1, 4] {
+                    let settings =
+                        RenderSettings { depth, reversed_z, lighting: Some(lighting), edges: false, ..small(msaa) };
+                    let shot = Shot::new(&renderer, &race, camera, 1.0, &settings);
+                    let image =
+                        shot.render(&gpu, &mut renderer).unwrap_or_else(|e| panic!("{camera:?} {settings:?}: {e}"));
+                    let lit = image.rgba.chunks_exact(4).filter(|p| p[..3] != image.rgba[..3]).count();
+                    assert!(lit > 100, "{camera:?} {settings:?}: only {lit} pixels differ from the corner");
+                }
+            }
+        }
+    }
+}
+
+/// Every lit variant the shader tests validate with naga is also created as a pipeline on the
+/// device, into the targets its output needs.
+#[test]
+fn every_lit_variant_is_a_pipeline_on_the_device() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let pass = nvmc_core::passes::lit::LitPass::new(&gpu.device);
+    for variant in LitVariant::all() {
+        let color = match variant.output {
+            LitOutput::Hdr => nvmc_core::plan::HDR_FORMAT,
+            LitOutput::Display(_) => nvmc_core::offscreen::FORMAT,
+        };
+        let depth =
+            if variant.masked { wgpu::TextureFormat::Depth24PlusStencil8 } else { wgpu::TextureFormat::Depth32Float };
+        let format = PassFormat { color: Some(color), depth: Some(depth), samples: 1, reversed_z: true };
+        let _pipeline = pass.pipeline(&gpu.device, variant, &format);
+        gpu.check_errors().unwrap_or_else(|e| panic!("{variant:?}: {e}"));
+    }
 }

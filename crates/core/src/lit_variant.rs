@@ -230,6 +230,32 @@ mod tests {
         assert!(source.len() < phong(LightCounts::default()).source().len() + 600);
     }
 
+    /// Every lit permutation (model × light kinds × area mode × output) is its own WGSL text:
+    /// each one must parse and validate, and its entry points exist.
+    #[test]
+    fn every_lit_variant_validates() {
+        let variants = LitVariant::all();
+        assert_eq!(variants.len(), 8 * (8 + 8 * 3 + 1 + 3));
+        for variant in variants {
+            let (vertex, fragment) = variant.entry_points();
+            crate::shaders::tests::validate(&format!("lit.wgsl {variant:?}"), &variant.source(), &[vertex, fragment]);
+        }
+    }
+
+    /// A scene lit by the sun alone compiles no lamp, spot or area-light code.
+    #[test]
+    fn a_variant_names_only_its_light_kinds() {
+        let sun_only = LightCounts { sun: true, ..Default::default() };
+        let variant = LitVariant::new(ShadingModel::Phong, sun_only, AreaMode::Exact, false, LitOutput::Hdr);
+        let source = variant.source();
+        for call in ["point_light(", "spot_light(", "rect_light("] {
+            assert!(!source.contains(&format!("+= {call}")), "{call} is called");
+        }
+        let lamps = phong(LightCounts { points: 3, ..sun_only }).source();
+        assert_eq!(lamps.matches("+= point_light(").count(), 3, "one call per lamp");
+        assert_eq!(variant.area, AreaMode::Book, "no area mode without area lights");
+    }
+
     #[test]
     fn a_fused_variant_tone_maps_in_its_fragment_shader() {
         let fused = LitVariant::new(

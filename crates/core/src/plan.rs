@@ -18,6 +18,9 @@ use nvmc_scene::world::Part;
 use crate::lit_variant::{self, LightCode, LitOutput, LitVariant};
 use crate::settings::{Lighting, ToneMapper};
 
+/// The colour format lit passes shade into when the HDR image is kept (linear, beyond 1).
+pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
 /// A mesh of the renderer's mesh store; any pass can draw any mesh.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct MeshHandle(pub u32);
@@ -485,7 +488,7 @@ impl FramePlan {
 
     /// Whether some pass renders into a texture of the HDR format.
     pub fn uses_hdr(&self) -> bool {
-        self.textures.iter().any(|t| t.desc.format == crate::planner::HDR_FORMAT)
+        self.textures.iter().any(|t| t.desc.format == HDR_FORMAT)
     }
 
     /// Triangles rasterised by fill, lit and depth draws.

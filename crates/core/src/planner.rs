@@ -11,13 +11,10 @@ use nvmc_scene::world::Part;
 
 use crate::lit_variant::{self, LitOutput, LitVariant};
 use crate::plan::{
-    ColorAttachment, DepthAttachment, Draw, FramePlan, LightingPlan, MeshSummary, OutputPlan, PassPlan, PipelineId,
-    Placement, Target, TextureDesc, TextureId, TexturePlan, View, ViewId, ViewPlan,
+    ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, LightingPlan, MeshSummary, OutputPlan, PassPlan,
+    PipelineId, Placement, Target, TextureDesc, TextureId, TexturePlan, View, ViewId, ViewPlan,
 };
 use crate::settings::{DepthPrecision, Lighting, RenderSettings};
-
-/// The colour format lit passes shade into when the HDR image is kept (linear, beyond 1).
-pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 /// What the device can do that changes a plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -44,7 +44,7 @@ impl ShaderSource {
 }
 
 #[cfg(test)]
-mod tests {
+pub mod tests {
     use super::*;
 
     /// Parses and validates every shader with naga, as rend3 does, printing naga's own
@@ -69,7 +69,8 @@ mod tests {
         }
     }
 
-    fn validate(name: &str, source: &str, entries: &[&str]) {
+    /// Parses and validates one WGSL text with naga and checks its entry points.
+    pub fn validate(name: &str, source: &str, entries: &[&str]) {
         let module = naga::front::wgsl::parse_str(source)
             .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(source, name)));
         naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
@@ -80,51 +81,11 @@ mod tests {
         }
     }
 
-    /// Every lit permutation (model × light kinds × area mode) is its own WGSL text: each one
-    /// must parse and validate, and its entry points exist.
-    #[test]
-    fn every_lit_variant_validates() {
-        let variants = crate::lit_variant::LitVariant::all();
-        assert_eq!(variants.len(), 8 * (8 + 8 * 3 + 1 + 3));
-        for variant in variants {
-            let (vertex, fragment) = variant.entry_points();
-            validate(&format!("lit.wgsl {variant:?}"), &variant.source(), &[vertex, fragment]);
-        }
-    }
-
     #[test]
     fn every_tone_mapper_validates() {
         for operator in crate::settings::ToneMapper::ALL {
             validate(&format!("tonemap.wgsl {operator:?}"), &operator.source(), &["vs_fullscreen", "fs_tonemap"]);
         }
-    }
-
-    /// A scene lit by the sun alone compiles no lamp, spot or area-light code.
-    #[test]
-    fn a_variant_names_only_its_light_kinds() {
-        let sun_only = nvmc_scene::lights::LightCounts { sun: true, ..Default::default() };
-        let variant = crate::lit_variant::LitVariant::new(
-            nvmc_scene::material::ShadingModel::Phong,
-            sun_only,
-            crate::settings::AreaMode::Exact,
-            false,
-            crate::lit_variant::LitOutput::Hdr,
-        );
-        let source = variant.source();
-        for call in ["point_light(", "spot_light(", "rect_light("] {
-            assert!(!source.contains(&format!("+= {call}")), "{call} is called");
-        }
-        let lamps = nvmc_scene::lights::LightCounts { points: 3, ..sun_only };
-        let source = crate::lit_variant::LitVariant::new(
-            nvmc_scene::material::ShadingModel::Phong,
-            lamps,
-            crate::settings::AreaMode::Book,
-            false,
-            crate::lit_variant::LitOutput::Hdr,
-        )
-        .source();
-        assert_eq!(source.matches("+= point_light(").count(), 3, "one call per lamp");
-        assert_eq!(variant.area, crate::settings::AreaMode::Book, "no area mode without area lights");
     }
 
     /// A broken shader must give a readable message naming the file and line.
