@@ -168,3 +168,29 @@ fn every_lit_variant_is_a_pipeline_on_the_device() {
         gpu.check_errors().unwrap_or_else(|e| panic!("{variant:?}: {e}"));
     }
 }
+
+/// With background compiles (the play client), a frame that meets new light lists draws at once
+/// with general stand-ins, which loop over the draw's lights, and the exact variants take over
+/// once compiled: the two pictures agree to within one 8-bit step.
+#[test]
+fn stand_ins_draw_while_exact_pipelines_compile() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    renderer.compile_in_background();
+    let mut lighting = nvmc_core::Lighting { model: nvmc_scene::material::ShadingModel::Ggx, ..Default::default() };
+    lighting.lights.time_of_day = nvmc_scene::lights::TimeOfDay::DUSK;
+    let settings = RenderSettings { lighting: Some(lighting), edges: false, ..small(1) };
+    let shot = Shot::new(&renderer, &race, CameraKind::Chase, 1.0, &settings);
+    let lit_draws = shot.plan.passes[0].draws.iter().filter(|d| matches!(d.pipeline(), PipelineId::Lit(_))).count();
+    let standing_in = shot.render(&gpu, &mut renderer).expect("render");
+    assert_eq!(renderer.stand_ins(), lit_draws, "no exact variant was ready for the first frame");
+    renderer.wait_for_compiles();
+    assert_eq!(renderer.compiles_pending(), 0);
+    let exact = shot.render(&gpu, &mut renderer).expect("render");
+    assert_eq!(renderer.stand_ins(), 0);
+    let steps = standing_in.rgba.iter().zip(&exact.rgba).map(|(a, b)| a.abs_diff(*b)).max().unwrap_or(0);
+    assert!(steps <= 1, "stand-ins differ from the exact variants by {steps} steps");
+    let (slowest, took) = renderer.slowest_compile().expect("pipelines were compiled");
+    assert!(took.as_secs_f64() < 5.0, "{slowest} took {took:?}");
+}

@@ -107,6 +107,14 @@ impl LitVariant {
         LitVariant { model, lights, area: if counts.rects > 0 { area } else { AreaMode::Book }, masked, output }
     }
 
+    /// The variant that stands in for this one while it compiles: every light kind a loop over
+    /// the draw's counts and the sun's term always there (it adds nothing when the sun is down,
+    /// whose colour is then zero), so one short shader serves every light list.
+    pub fn general(&self) -> LitVariant {
+        let lights = LitLights { sun: true, points: LightCode::Loop, spots: LightCode::Loop, rects: LightCode::Loop };
+        LitVariant { lights, ..*self }
+    }
+
     /// The WGSL of this variant: its constants, the lighting and tone-mapping libraries, the lit
     /// pass and the sum over the draw's lights.
     pub fn source(&self) -> String {

@@ -8,7 +8,9 @@
 //! flat frame about 1.6x slower. Blending and MSAA resolves therefore mix display values, as in
 //! the book's client; passes that shade in linear light encode when they write.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
 
 use glam::{Mat4, Vec3};
 use nvmc_scene::camera::CameraKind;
@@ -53,6 +55,18 @@ pub struct MaterialGroup {
     pub material: Material,
 }
 
+/// A pipeline by what it depends on.
+type PipelineKey = (PipelineId, PassFormat);
+
+/// Lit pipelines compiled on other threads (wgpu's `Device` is `Send + Sync`), so that a frame
+/// meeting a new light list never waits for the compiler: meanwhile its draws use the variant's
+/// general stand-in (`LitVariant::general`).
+struct BackgroundCompiles {
+    sender: mpsc::Sender<(PipelineKey, wgpu::RenderPipeline, Duration)>,
+    finished: mpsc::Receiver<(PipelineKey, wgpu::RenderPipeline, Duration)>,
+    pending: HashSet<PipelineKey>,
+}
+
 /// The uniform offsets one draw is bound with.
 #[derive(Clone, Copy, Debug)]
 enum Binding {
@@ -69,8 +83,13 @@ pub struct Renderer {
     /// The world cut into cells of `world::LIGHTING_CELL`, so a lit draw evaluates only the
     /// lights near it, and the car.
     lit_scene: Vec<MeshSummary>,
-    pipelines: HashMap<(PipelineId, PassFormat), wgpu::RenderPipeline>,
+    pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     pipelines_made: usize,
+    slowest_compile: Option<(PipelineId, Duration)>,
+    background: Option<BackgroundCompiles>,
+    /// The pipeline each draw of the last prepared plan is drawn with, pass by pass.
+    chosen: Vec<Vec<PipelineId>>,
+    stand_ins: usize,
     pool: TexturePool<wgpu::TextureView>,
     arena: Option<UniformArena>,
     flat: Option<FlatPass>,
@@ -97,6 +116,10 @@ impl Renderer {
             lit_scene,
             pipelines: HashMap::new(),
             pipelines_made: 0,
+            slowest_compile: None,
+            background: None,
+            chosen: Vec::new(),
+            stand_ins: 0,
             pool: TexturePool::default(),
             arena: None,
             flat: None,
@@ -193,6 +216,104 @@ impl Renderer {
         self.pipelines_made
     }
 
+    /// The pipeline that took longest to create so far, and how long.
+    pub fn slowest_compile(&self) -> Option<(PipelineId, Duration)> {
+        self.slowest_compile
+    }
+
+    /// From now on lit pipelines a plan lacks are compiled on other threads while their draws
+    /// use a general stand-in (for the interactive client; headless renders keep compiling the
+    /// exact variant before they draw).
+    pub fn compile_in_background(&mut self) {
+        let (sender, finished) = mpsc::channel();
+        self.background.get_or_insert(BackgroundCompiles { sender, finished, pending: HashSet::new() });
+    }
+
+    /// Pipelines still compiling in the background.
+    pub fn compiles_pending(&self) -> usize {
+        self.background.as_ref().map_or(0, |b| b.pending.len())
+    }
+
+    /// Draws of the last frame that used a stand-in because their own pipeline was compiling.
+    pub fn stand_ins(&self) -> usize {
+        self.stand_ins
+    }
+
+    /// Blocks until every background compile has finished and takes the results.
+    pub fn wait_for_compiles(&mut self) {
+        while let Some(background) = &mut self.background
+            && !background.pending.is_empty()
+        {
+            match background.finished.recv() {
+                Ok(done) => self.adopt(done),
+                Err(_) => break,
+            }
+        }
+    }
+
+    fn adopt(&mut self, (key, pipeline, took): (PipelineKey, wgpu::RenderPipeline, Duration)) {
+        if let Some(background) = &mut self.background {
+            background.pending.remove(&key);
+        }
+        self.note_compile(key.0, took);
+        self.pipelines.insert(key, pipeline);
+    }
+
+    fn note_compile(&mut self, id: PipelineId, took: Duration) {
+        self.pipelines_made += 1;
+        if self.slowest_compile.is_none_or(|(_, slowest)| took > slowest) {
+            self.slowest_compile = Some((id, took));
+        }
+    }
+
+    /// Compiles one pipeline on this thread.
+    fn compile(&mut self, device: &wgpu::Device, key: PipelineKey) {
+        let (id, format) = key;
+        let started = Instant::now();
+        let pipeline = match id {
+            PipelineId::Fill { .. } | PipelineId::Edges { .. } | PipelineId::DepthOnly => {
+                self.flat.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
+            }
+            PipelineId::Lit(variant) => {
+                self.lit.as_ref().expect("made before its pipelines").pipeline(device, variant, &format)
+            }
+            PipelineId::Tonemap(operator) => {
+                self.tonemap.as_ref().expect("made before its pipelines").pipeline(device, operator, &format)
+            }
+            _ => self.cockpit.as_ref().expect("made before its pipelines").pipeline(device, id, &format),
+        };
+        self.note_compile(id, started.elapsed());
+        self.pipelines.insert(key, pipeline);
+    }
+
+    /// The pipeline a draw of `id` uses this frame: its own, or while that compiles in the
+    /// background, its general stand-in.
+    fn pipeline_for(&mut self, device: &wgpu::Device, id: PipelineId, format: PassFormat) -> PipelineId {
+        if self.pipelines.contains_key(&(id, format)) {
+            return id;
+        }
+        let (Some(background), PipelineId::Lit(variant)) = (&mut self.background, id) else {
+            self.compile(device, (id, format));
+            return id;
+        };
+        if background.pending.insert((id, format)) {
+            let (device, layout) = (device.clone(), self.lit.as_ref().expect("made before its pipelines").layout());
+            let sender = background.sender.clone();
+            std::thread::spawn(move || {
+                let started = Instant::now();
+                let pipeline = crate::passes::lit::build_pipeline(&device, &layout, variant, &format);
+                // The renderer may be gone by now; then nobody needs the pipeline.
+                let _ = sender.send(((id, format), pipeline, started.elapsed()));
+            });
+        }
+        let general = PipelineId::Lit(variant.general());
+        if !self.pipelines.contains_key(&(general, format)) {
+            self.compile(device, (general, format));
+        }
+        self.stand_ins += 1;
+        general
+    }
+
     /// How many textures the pool ever made, and how many it holds now.
     pub fn textures_made(&self) -> (usize, usize) {
         (self.pool.made(), self.pool.len())
@@ -216,8 +337,14 @@ impl Renderer {
     fn prepare(&mut self, gpu: &Gpu, plan: &FramePlan) -> Vec<wgpu::TextureView> {
         let device = &gpu.device;
         let crease = plan.lighting.as_ref().map_or(0.0, |l| l.settings.crease_degrees);
+        while let Some(done) = self.background.as_ref().and_then(|b| b.finished.try_recv().ok()) {
+            self.adopt(done);
+        }
+        self.stand_ins = 0;
+        let mut chosen_by_pass = Vec::with_capacity(plan.passes.len());
         for (index, pass) in plan.passes.iter().enumerate() {
             let format = plan.pass_format(index);
+            let mut chosen = Vec::with_capacity(pass.draws.len());
             for draw in &pass.draws {
                 let id = draw.pipeline();
                 match id {
@@ -237,27 +364,14 @@ impl Renderer {
                         self.cockpit.get_or_insert_with(|| CockpitPass::new(device));
                     }
                 }
-                if !self.pipelines.contains_key(&(id, format)) {
-                    let pipeline = match id {
-                        PipelineId::Fill { .. } | PipelineId::Edges { .. } | PipelineId::DepthOnly => {
-                            self.flat.as_ref().expect("made above").pipeline(device, id, &format)
-                        }
-                        PipelineId::Lit(variant) => {
-                            self.lit.as_ref().expect("made above").pipeline(device, variant, &format)
-                        }
-                        PipelineId::Tonemap(operator) => {
-                            self.tonemap.as_ref().expect("made above").pipeline(device, operator, &format)
-                        }
-                        _ => self.cockpit.as_ref().expect("made above").pipeline(device, id, &format),
-                    };
-                    self.pipelines.insert((id, format), pipeline);
-                    self.pipelines_made += 1;
-                }
+                chosen.push(self.pipeline_for(device, id, format));
                 if let (Draw::Mesh { mesh, .. }, Some(input)) = (draw, id.vertex_input()) {
                     self.store.prepare(device, *mesh, input, crease);
                 }
             }
+            chosen_by_pass.push(chosen);
         }
+        self.chosen = chosen_by_pass;
         self.arena.get_or_insert_with(|| UniformArena::new(device));
         let frame = (plan.output.width, plan.output.height);
         let keys: Vec<PoolKey> = plan.textures.iter().map(|t| PoolKey::new(&t.desc, frame)).collect();
@@ -410,9 +524,9 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            for (draw, binding) in pass_plan.draws.iter().zip(&bindings[index]) {
+            for ((draw, binding), chosen) in pass_plan.draws.iter().zip(&bindings[index]).zip(&self.chosen[index]) {
                 let id = draw.pipeline();
-                pass.set_pipeline(&self.pipelines[&(id, format)]);
+                pass.set_pipeline(&self.pipelines[&(*chosen, format)]);
                 if format.depth.is_some_and(|d| d.has_stencil_aspect()) && matches!(draw, Draw::Mesh { .. }) {
                     // Masked scene draws pass where the cabin left the stencil at 0.
                     pass.set_stencil_reference(0);

@@ -110,43 +110,12 @@ impl LitPass {
     }
 
     pub fn pipeline(&self, device: &wgpu::Device, variant: LitVariant, format: &PassFormat) -> wgpu::RenderPipeline {
-        let module = shared::shader_module(device, "lit.wgsl", variant.source());
-        let (vertex_entry, fragment_entry) = variant.entry_points();
-        let stencil =
-            if variant.masked { crate::passes::cockpit::scene_stencil() } else { wgpu::StencilState::default() };
-        let label = format!("{variant:?}");
-        let stream = |location: &'static [wgpu::VertexAttribute]| {
-            Some(wgpu::VertexBufferLayout {
-                array_stride: 12,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: location,
-            })
-        };
-        shared::render_pipeline(
-            device,
-            &PipelineSpec {
-                label: &label,
-                layout: &self.layout,
-                module: &module,
-                vertex_entry,
-                fragment_entry: Some(fragment_entry),
-                buffers: &[stream(&POSITION), stream(&NORMAL)],
-                primitive: wgpu::PrimitiveState {
-                    front_face: wgpu::FrontFace::Ccw,
-                    cull_mode: Some(wgpu::Face::Back),
-                    ..Default::default()
-                },
-                depth: DepthUse {
-                    write: true,
-                    compare: shared::depth_compare(format.reversed_z, false),
-                    stencil,
-                    bias: wgpu::DepthBiasState::default(),
-                },
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            },
-            format,
-        )
+        build_pipeline(device, &self.layout, variant, format)
+    }
+
+    /// The pipeline layout, for compiling pipelines on another thread.
+    pub fn layout(&self) -> wgpu::PipelineLayout {
+        self.layout.clone()
     }
 
     /// Starts a frame's light windows.
@@ -230,6 +199,51 @@ impl LitPass {
             ],
         })
     }
+}
+
+/// Compiles one lit variant for a pass of `format`; callable from any thread.
+pub fn build_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    variant: LitVariant,
+    format: &PassFormat,
+) -> wgpu::RenderPipeline {
+    let module = shared::shader_module(device, "lit.wgsl", variant.source());
+    let (vertex_entry, fragment_entry) = variant.entry_points();
+    let stencil = if variant.masked { crate::passes::cockpit::scene_stencil() } else { wgpu::StencilState::default() };
+    let label = format!("{variant:?}");
+    let stream = |location: &'static [wgpu::VertexAttribute]| {
+        Some(wgpu::VertexBufferLayout {
+            array_stride: 12,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: location,
+        })
+    };
+    shared::render_pipeline(
+        device,
+        &PipelineSpec {
+            label: &label,
+            layout,
+            module: &module,
+            vertex_entry,
+            fragment_entry: Some(fragment_entry),
+            buffers: &[stream(&POSITION), stream(&NORMAL)],
+            primitive: wgpu::PrimitiveState {
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: Some(wgpu::Face::Back),
+                ..Default::default()
+            },
+            depth: DepthUse {
+                write: true,
+                compare: shared::depth_compare(format.reversed_z, false),
+                stencil,
+                bias: wgpu::DepthBiasState::default(),
+            },
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        },
+        format,
+    )
 }
 
 fn light_windows(device: &wgpu::Device, bytes: u64) -> wgpu::Buffer {
