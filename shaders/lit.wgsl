@@ -281,8 +281,17 @@ fn unpack_material(m0: vec4<f32>, m1: vec4<f32>, m2: vec4<f32>) -> Material {
 // Everything that reaches point p with normal n, seen along v, clamped to the f16 range. The
 // draw's points, spots and rectangles follow one another in `draw_lights` from `first_word` on.
 fn shade(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, first_word: u32) -> vec3<f32> {
-    // book eq. 6.58: the ambient term once, not once per light.
-    var color = m.base_color * (m.ambient * frame.ambient.rgb);
+    return shade_over(ambient_term(m), p, n, v, m, first_word);
+}
+
+// book eq. 6.58: the ambient term once, not once per light.
+fn ambient_term(m: Material) -> vec3<f32> {
+    return m.base_color * (m.ambient * frame.ambient.rgb);
+}
+
+// `shade` with the ambient term given: a fragment shader gets it as a flat varying.
+fn shade_over(ambient: vec3<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, first_word: u32) -> vec3<f32> {
+    var color = ambient;
     if HAS_SUN {
         color += reflect_model(n, frame.sun_direction.xyz, v, m) * frame.sun_color.rgb;
     }
@@ -303,6 +312,8 @@ struct Varyings {
     @location(2) @interpolate(flat) material0: vec4<f32>,
     @location(3) @interpolate(flat) material1: vec4<f32>,
     @location(4) @interpolate(flat) material2: vec4<f32>,
+    // The draw's ambient term and the exposure.
+    @location(5) @interpolate(flat) ambient_exposure: vec4<f32>,
 };
 
 @vertex
@@ -315,6 +326,8 @@ fn vs_lit(vertex: Vertex) -> Varyings {
     out.material0 = object.material0;
     out.material1 = object.material1;
     out.material2 = object.material2;
+    let m = unpack_material(object.material0, object.material1, object.material2);
+    out.ambient_exposure = vec4<f32>(ambient_term(m), frame.display.x);
     return out;
 }
 
@@ -330,7 +343,7 @@ fn lit_color(in: Varyings) -> vec3<f32> {
     }
     let m = unpack_material(in.material0, in.material1, in.material2);
     // A draw's own window starts at word 0.
-    return shade(in.world_position, n, v, m, 0u);
+    return shade_over(in.ambient_exposure.rgb, in.world_position, n, v, m, 0u);
 }
 
 @fragment
@@ -341,7 +354,7 @@ fn fs_lit(in: Varyings) -> @location(0) vec4<f32> {
 // The same, tone-mapped and display-encoded: for frames where nothing else reads the HDR image.
 @fragment
 fn fs_lit_display(in: Varyings) -> @location(0) vec4<f32> {
-    return display_color(lit_color(in), frame.display.x);
+    return display_color(lit_color(in), in.ambient_exposure.w);
 }
 
 struct GouraudVaryings {

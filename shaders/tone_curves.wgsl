@@ -22,11 +22,14 @@ fn tone_map(x: vec3<f32>) -> vec3<f32> {
     }
 }
 
-// IEC 61966-2-1, the inverse of `material::srgb_to_linear`.
+// IEC 61966-2-1, the inverse of `material::srgb_to_linear`. Above the linear toe the curve
+// 1.055·c^(1/2.4) − 0.055 is fitted by 1, c, c², √c and ⁴√c (minimax over 0.0031308…1): within
+// 0.035 of an 8-bit step, and on llvmpipe about twice as fast as `pow`, which is exp2 and log2.
 fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
-    let low = c * 12.92;
-    let high = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
-    return select(high, low, c <= vec3<f32>(0.0031308));
+    let s1 = sqrt(c);
+    let s2 = sqrt(s1);
+    let high = -0.0719634077 + c * (-0.0963684545 + c * 0.0136481077) + 0.8892190496 * s1 + 0.2655988368 * s2;
+    return select(high, c * 12.92, c <= vec3<f32>(0.0031308));
 }
 
 // A linear HDR colour to the display value of an 8-bit target; infinities map like the

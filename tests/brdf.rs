@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 use glam::Vec3;
 use nvmc_core::lit_variant::{LIGHT_WORDS, LitOutput, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
 use nvmc_core::passes::lit::inverse_range_squared;
-use nvmc_core::shaders::{LIGHTING_LIBRARY, LIT};
+use nvmc_core::shaders::{LIGHTING_LIBRARY, LIT, TONE_CURVES};
 use nvmc_core::{AreaMode, Gpu};
 use nvmc_scene::lights::LightCounts;
 use nvmc_scene::material::ShadingModel;
@@ -1219,4 +1219,40 @@ fn white_furnace_metals_reflect_at_most_the_light_received() {
 fn white_furnace_dielectrics_reflect_at_most_the_light_received() {
     let failures = energy_gains(&[CT_DIELECTRIC, GGX_DIELECTRIC]);
     assert!(failures.is_empty(), "white dielectrics (f0 0.04) create energy:\n{}", failures.join("\n"));
+}
+
+const SRGB_KERNEL: &str = r#"
+const OPERATOR: u32 = 0u;
+const MAX_HALF: f32 = 65504.0;
+@group(0) @binding(0) var<storage, read> linear: array<f32>;
+@group(0) @binding(1) var<storage, read_write> encoded: array<f32>;
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn srgb(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x < arrayLength(&linear) {
+        encoded[id.x] = srgb_encode(vec3<f32>(linear[id.x])).x;
+    }
+}
+"#;
+
+/// tone_curves.wgsl fits the sRGB curve with square roots instead of `pow` (twice as fast on
+/// llvmpipe): on the GPU it stays within 0.05 of an 8-bit step of IEC 61966-2-1 everywhere in
+/// 0…1, so at most a value rounding on a half step moves by one.
+#[test]
+fn the_fitted_srgb_encoding_is_within_a_twentieth_of_a_step() {
+    let gpu = open_gpu();
+    let samples = 1 << 16;
+    let inputs: Vec<f32> = (0..=samples).map(|i| i as f32 / samples as f32).collect();
+    let source = format!("{}{TONE_CURVES}{SRGB_KERNEL}", header());
+    let bytes: Vec<u8> = inputs.iter().flat_map(|x| x.to_le_bytes()).collect();
+    let encoded = dispatch(&gpu, &source, "srgb", None, &[&bytes], inputs.len(), inputs.len() as u32);
+    let exact = |c: f64| if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+    let (worst, at) = inputs
+        .iter()
+        .zip(&encoded)
+        .map(|(&c, &e)| ((e as f64 - exact(c as f64)).abs() * 255.0, c))
+        .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+    assert!(worst < 0.05, "{worst} of a step off at {at}");
+    assert!(encoded.windows(2).all(|w| w[1] >= w[0]), "the fit is monotonic");
+    assert_eq!(encoded[0], 0.0, "black stays black");
 }
