@@ -131,3 +131,37 @@ fn extreme_planes_and_aspect_ratios_draw_a_frame() {
         }
     }
 }
+
+/// A frame of N×N pixels is the 729×729 frame point-sampled at its pixel centres (729 is an odd
+/// multiple of 1, 3 and 9, so each small pixel's centre is a large pixel's centre), in the
+/// chapters 2–5 look without edges and in the lit look: nothing about the picture depends on the
+/// pixel count but where it samples.
+#[test]
+fn tiny_frames_are_the_large_frame_point_sampled() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let looks = [("flat, no edges", None), ("lit", Some(nvmc_core::Lighting::default()))];
+    for (look, lighting) in looks {
+        let at = |size: u32| RenderSettings {
+            width: size,
+            height: size,
+            edges: false,
+            lighting,
+            ..RenderSettings::default()
+        };
+        let large = render(&gpu, &mut renderer, &race, CameraKind::Chase, &at(729));
+        for size in [1u32, 3, 9] {
+            let small = render(&gpu, &mut renderer, &race, CameraKind::Chase, &at(size));
+            let step = 729 / size;
+            for y in 0..size {
+                for x in 0..size {
+                    let (lx, ly) = (x * step + step / 2, y * step + step / 2);
+                    let s = &small.rgba[((y * size + x) * 4) as usize..][..4];
+                    let l = &large.rgba[((ly * 729 + lx) * 4) as usize..][..4];
+                    assert_eq!(s, l, "{look} at {size}x{size}: pixel ({x}, {y}) differs from ({lx}, {ly}) of 729x729");
+                }
+            }
+        }
+    }
+}

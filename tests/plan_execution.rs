@@ -19,12 +19,13 @@ fn only_what_the_plan_names_is_created() {
     let without_edges =
         Shot::new(&renderer, &race, CameraKind::Chase, 1.0, &RenderSettings { edges: false, ..small(1) });
     without_edges.render(&gpu, &mut renderer).expect("render");
-    assert_eq!(renderer.created_pipelines(), vec![PipelineId::Fill { masked: false }]);
+    assert_eq!(renderer.created_pipelines(), vec![PipelineId::Fill { masked: false, under_edges: false }]);
     assert_eq!(renderer.uploaded_edge_lists(), 0, "no edge buffers for a plan without edges");
 
     let chase = Shot::new(&renderer, &race, CameraKind::Chase, 1.0, &small(1));
     chase.render(&gpu, &mut renderer).expect("render");
-    let mut expected = chase.plan.pipelines();
+    let mut expected = [without_edges.plan.pipelines(), chase.plan.pipelines()].concat();
+    expected.sort();
     assert_eq!(renderer.created_pipelines(), expected);
     assert_eq!(renderer.uploaded_edge_lists(), renderer.scene().len());
     assert!(!renderer.has_cockpit_geometry(), "no cockpit buffers without the driver camera");
@@ -74,8 +75,10 @@ fn every_pipeline_variant_validates() {
     seen.sort();
     seen.dedup();
     let all = [
-        PipelineId::Fill { masked: false },
-        PipelineId::Fill { masked: true },
+        PipelineId::Fill { masked: false, under_edges: false },
+        PipelineId::Fill { masked: false, under_edges: true },
+        PipelineId::Fill { masked: true, under_edges: false },
+        PipelineId::Fill { masked: true, under_edges: true },
         PipelineId::Edges { masked: false },
         PipelineId::Edges { masked: true },
         PipelineId::CockpitMask,

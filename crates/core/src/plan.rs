@@ -29,9 +29,11 @@ pub struct MeshHandle(pub u32);
 /// module.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum PipelineId {
-    /// Flat-coloured triangles pushed back by a depth bias so edges win (book §2.5.3).
+    /// Flat-coloured triangles (book §2.5.3). `under_edges`: pushed back by a depth bias so the
+    /// edges drawn over them win; without edges no bias, which at a few pixels per frame would
+    /// push whole triangles behind their neighbours (its slope term grows as pixels shrink).
     /// `masked`: only where the cockpit stencil is 0 (book §5.3.4).
-    Fill { masked: bool },
+    Fill { masked: bool, under_edges: bool },
     /// The book's edge list drawn as lines over the solids.
     Edges { masked: bool },
     /// The cabin drawn in screen space, writing its colour and stencil 1 (book §5.3.4).

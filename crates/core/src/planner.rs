@@ -130,7 +130,10 @@ impl FramePlan {
         }
         let order = visible_front_to_back(scene, cockpit, view);
         for &mesh in &order {
-            draws.push(Draw::Mesh { pipeline: PipelineId::Fill { masked: cockpit }, mesh: mesh.handle });
+            draws.push(Draw::Mesh {
+                pipeline: PipelineId::Fill { masked: cockpit, under_edges: settings.edges },
+                mesh: mesh.handle,
+            });
         }
         if settings.edges {
             for &mesh in &order {
@@ -355,9 +358,10 @@ mod tests {
             assert!(!p.uses_stencil(), "{camera:?}: {:?}", p.depth_format());
             assert!(!p.uses_cockpit(), "{camera:?}");
             assert!(
-                p.pipelines()
-                    .iter()
-                    .all(|id| matches!(id, PipelineId::Fill { masked: false } | PipelineId::Edges { masked: false }))
+                p.pipelines().iter().all(|id| matches!(
+                    id,
+                    PipelineId::Fill { masked: false, .. } | PipelineId::Edges { masked: false }
+                ))
             );
         }
     }
@@ -374,12 +378,10 @@ mod tests {
             "the cabin writes the stencil before anything else"
         );
         assert_eq!(draws.last(), Some(&Draw::Windshield), "the windshield blends over everything");
-        assert!(
-            draws[1..draws.len() - 1].iter().all(|d| matches!(
-                d.pipeline(),
-                PipelineId::Fill { masked: true } | PipelineId::Edges { masked: true }
-            ))
-        );
+        assert!(draws[1..draws.len() - 1].iter().all(|d| matches!(
+            d.pipeline(),
+            PipelineId::Fill { masked: true, under_edges: true } | PipelineId::Edges { masked: true }
+        )));
         // The player's own car is not drawn from inside it.
         assert_eq!(draws_of(&p, 2), 0);
         // Without the float-stencil feature the stencil survives and the depth falls back.
@@ -404,7 +406,7 @@ mod tests {
         assert_eq!(p.samples(), 4);
         let color = p.passes[0].color.expect("a colour attachment");
         assert_eq!((color.resolve, color.store), (Some(Target::Output), false), "samples resolved, then dropped");
-        assert_eq!(p.pipelines(), vec![PipelineId::Fill { masked: false }]);
+        assert_eq!(p.pipelines(), vec![PipelineId::Fill { masked: false, under_edges: false }]);
         let single = plan(CameraKind::Chase, RenderSettings::default());
         assert_eq!(single.passes[0].color.map(|c| (c.target, c.resolve)), Some((Target::Output, None)));
         assert_eq!(single.depth_format(), Some(wgpu::TextureFormat::Depth32Float));

@@ -49,8 +49,8 @@ impl FlatPass {
         // Edges lie exactly on their triangles, so they pass on equal depth; nothing drawn after
         // them needs their depth, so they do not write it.
         let (masked, topology, vertex_entry, fragment_entry, biased, edge) = match id {
-            PipelineId::Fill { masked } => {
-                (masked, wgpu::PrimitiveTopology::TriangleList, "vs_fill", Some("fs_fill"), true, false)
+            PipelineId::Fill { masked, under_edges } => {
+                (masked, wgpu::PrimitiveTopology::TriangleList, "vs_fill", Some("fs_fill"), under_edges, false)
             }
             PipelineId::Edges { masked } => {
                 (masked, wgpu::PrimitiveTopology::LineList, "vs_position", Some("fs_edge"), false, true)
