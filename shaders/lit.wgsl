@@ -331,16 +331,11 @@ fn vs_lit(vertex: Vertex) -> Varyings {
     return out;
 }
 
-// Per-fragment lighting (Phong shading, book §6.8), or per face for the flat model.
+// Per-fragment lighting (Phong shading, book §6.8).
 fn lit_color(in: Varyings) -> vec3<f32> {
     let v = safe_normalize(frame.camera_position.xyz - in.world_position, vec3<f32>(0.0, 1.0, 0.0));
     // An interpolated normal with no length (degenerate input) faces the viewer.
-    var n = safe_normalize(in.normal, v);
-    if SHADING_MODEL == MODEL_FLAT {
-        // The face's own normal, turned towards the viewer.
-        let face = safe_normalize(cross(dpdx(in.world_position), dpdy(in.world_position)), n);
-        n = select(face, -face, dot(face, v) < 0.0);
-    }
+    let n = safe_normalize(in.normal, v);
     let m = unpack_material(in.material0, in.material1, in.material2);
     // A draw's own window starts at word 0.
     return shade_over(in.ambient_exposure.rgb, in.world_position, n, v, m, 0u);
@@ -359,7 +354,8 @@ fn fs_lit_display(in: Varyings) -> @location(0) vec4<f32> {
 
 struct GouraudVaryings {
     @builtin(position) clip: vec4<f32>,
-    @location(0) color: vec3<f32>,
+    // rgb and the exposure, which is the same at every vertex.
+    @location(0) color: vec4<f32>,
 };
 
 // Gouraud shading (book §6.8): the same lighting at the vertices, colours interpolated.
@@ -371,16 +367,55 @@ fn vs_gouraud(vertex: Vertex) -> GouraudVaryings {
     let m = unpack_material(object.material0, object.material1, object.material2);
     var out: GouraudVaryings;
     out.clip = frame.view_proj * world;
-    out.color = shade(world.xyz, n, v, m, 0u);
+    out.color = vec4<f32>(shade(world.xyz, n, v, m, 0u), frame.display.x);
     return out;
 }
 
 @fragment
 fn fs_gouraud(in: GouraudVaryings) -> @location(0) vec4<f32> {
-    return vec4<f32>(in.color, 1.0);
+    return vec4<f32>(in.color.rgb, 1.0);
 }
 
 @fragment
 fn fs_gouraud_display(in: GouraudVaryings) -> @location(0) vec4<f32> {
-    return display_color(in.color, frame.display.x);
+    return display_color(in.color.rgb, in.color.w);
+}
+
+struct FacetedVertex {
+    @location(0) position: vec3<f32>,
+    @location(1) face_normal: vec3<f32>,
+    @location(2) centroid: vec3<f32>,
+};
+
+struct FacetedVaryings {
+    @builtin(position) clip: vec4<f32>,
+    // rgb and the exposure; flat: the first corner's, which every corner computes alike.
+    @location(0) @interpolate(flat) color: vec4<f32>,
+};
+
+// Flat shading (book §6.8): one colour per face, lit once at its centroid with its own normal
+// turned towards the viewer, so highlights and lamp fall-off do not move across a face.
+@vertex
+fn vs_faceted(vertex: FacetedVertex) -> FacetedVaryings {
+    let world = object.model * vec4<f32>(vertex.position, 1.0);
+    let centre = (object.model * vec4<f32>(vertex.centroid, 1.0)).xyz;
+    let v = safe_normalize(frame.camera_position.xyz - centre, vec3<f32>(0.0, 1.0, 0.0));
+    // A face without area has no normal: it faces the viewer.
+    let face = safe_normalize(object.normal_matrix * vertex.face_normal, v);
+    let n = select(face, -face, dot(face, v) < 0.0);
+    let m = unpack_material(object.material0, object.material1, object.material2);
+    var out: FacetedVaryings;
+    out.clip = frame.view_proj * world;
+    out.color = vec4<f32>(shade(centre, n, v, m, 0u), frame.display.x);
+    return out;
+}
+
+@fragment
+fn fs_faceted(in: FacetedVaryings) -> @location(0) vec4<f32> {
+    return vec4<f32>(in.color.rgb, 1.0);
+}
+
+@fragment
+fn fs_faceted_display(in: FacetedVaryings) -> @location(0) vec4<f32> {
+    return display_color(in.color.rgb, in.color.w);
 }

@@ -272,3 +272,54 @@ fn tone_mapping_in_the_lit_pass_matches_the_separate_pass() {
         assert!(steps <= 1, "{camera:?} {model} {time_of_day:?}: the two paths differ by {steps} steps");
     }
 }
+
+/// Flat shading (book §6.8) lights each face once: under a lamp right beside it, a ground quad
+/// of two triangles shows exactly two colours, where Phong shading shows a gradient.
+#[test]
+fn flat_shading_gives_each_face_one_colour() {
+    use glam::{Mat4, Vec3};
+    use nvmc_scene::lights::{PointLight, SceneLights};
+    use nvmc_scene::mesh::Mesh;
+    use nvmc_scene::world::{Drawable, Part};
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut quad = Mesh::default();
+    let corners = [
+        Vec3::new(-10.0, 0.0, 10.0),
+        Vec3::new(10.0, 0.0, 10.0),
+        Vec3::new(10.0, 0.0, -10.0),
+        Vec3::new(-10.0, 0.0, -10.0),
+    ];
+    quad.push_quad(corners, Vec3::Y);
+    let mut renderer = Renderer::new(&gpu, &[Drawable::new(Part::Ground, quad)], &[]);
+    let projection = glam::camera::rh::proj::directx::perspective(50f32.to_radians(), 1.0, 0.1, 100.0);
+    let eye = Vec3::new(0.0, 40.0, 0.1);
+    let frame = nvmc_core::FrameState {
+        view_proj: projection * glam::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y),
+        car_frame: Mat4::IDENTITY,
+        camera_position: eye,
+    };
+    let lamp = PointLight { position: Vec3::new(8.0, 1.0, 8.0), color: Vec3::splat(3.0), range: 60.0 };
+    let mut colours = |model| {
+        let lighting = Lighting { model, ..Lighting::default() };
+        let settings =
+            RenderSettings { width: 64, height: 64, msaa: 1, lighting: Some(lighting), ..RenderSettings::default() };
+        let lights = SceneLights { points: vec![lamp], ambient: Vec3::splat(0.05), ..Default::default() };
+        let plan = renderer.plan_lit(
+            CameraKind::Chase,
+            &frame.view(),
+            &settings,
+            &lighting,
+            nvmc_core::offscreen::FORMAT,
+            lights,
+        );
+        let target = nvmc_core::offscreen::OffscreenTarget::new(&gpu, 64, 64);
+        let image = target.render(&gpu, &mut renderer, &plan).expect("render");
+        let sky = image.rgba[..4].to_vec();
+        let mut distinct: Vec<&[u8]> = image.rgba.chunks_exact(4).filter(|p| *p != &sky[..]).collect();
+        distinct.sort();
+        distinct.dedup();
+        distinct.len()
+    };
+    assert_eq!(colours(ShadingModel::Flat), 2, "one colour per face");
+    assert!(colours(ShadingModel::Phong) > 50, "Phong shading varies across a face");
+}

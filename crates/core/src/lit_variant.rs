@@ -175,9 +175,12 @@ impl LitVariant {
         )
     }
 
-    /// Vertex and fragment entry points: Gouraud lights vertices, every other model fragments.
+    /// Vertex and fragment entry points: flat shading lights faces, Gouraud vertices, every other
+    /// model fragments.
     pub fn entry_points(&self) -> (&'static str, &'static str) {
         match (self.model, self.output) {
+            (ShadingModel::Flat, LitOutput::Hdr) => ("vs_faceted", "fs_faceted"),
+            (ShadingModel::Flat, LitOutput::Display(_)) => ("vs_faceted", "fs_faceted_display"),
             (ShadingModel::Gouraud, LitOutput::Hdr) => ("vs_gouraud", "fs_gouraud"),
             (ShadingModel::Gouraud, LitOutput::Display(_)) => ("vs_gouraud", "fs_gouraud_display"),
             (_, LitOutput::Hdr) => ("vs_lit", "fs_lit"),

@@ -27,6 +27,7 @@ struct StoredMesh {
     edges: Option<Geometry>,
     /// With normals smoothed at this crease angle (book §6.6).
     shaded: Option<(f32, Geometry)>,
+    faceted: Option<Geometry>,
 }
 
 #[derive(Default)]
@@ -61,6 +62,7 @@ impl MeshStore {
             positions: None,
             edges: None,
             shaded: None,
+            faceted: None,
         });
         summary
     }
@@ -126,6 +128,30 @@ impl MeshStore {
                     }
                 });
             }
+            VertexInput::Faceted => {
+                stored.faceted.get_or_insert_with(|| {
+                    let faces = nvmc_scene::normals::faceted(mesh);
+                    let stream = |label, values: &[glam::Vec3]| {
+                        let values: Vec<[f32; 3]> = values.iter().map(|v| v.to_array()).collect();
+                        buffer(device, label, bytemuck::cast_slice(&values), wgpu::BufferUsages::VERTEX)
+                    };
+                    let corners: Vec<u32> = (0..faces.positions.len() as u32).collect();
+                    Geometry {
+                        streams: vec![
+                            stream("face corners", &faces.positions),
+                            stream("face normals", &faces.normals),
+                            stream("face centroids", &faces.centroids),
+                        ],
+                        indices: buffer(
+                            device,
+                            "face triangles",
+                            bytemuck::cast_slice(&corners),
+                            wgpu::BufferUsages::INDEX,
+                        ),
+                        index_count: corners.len() as u32,
+                    }
+                });
+            }
             VertexInput::Shaded => {
                 if stored.shaded.as_ref().is_none_or(|(crease, _)| *crease != crease_degrees) {
                     let smooth = nvmc_scene::normals::smooth_normals(mesh, crease_degrees);
@@ -165,6 +191,7 @@ impl MeshStore {
             VertexInput::Positions => stored.positions.as_ref(),
             VertexInput::Edges => stored.edges.as_ref(),
             VertexInput::Shaded => stored.shaded.as_ref().map(|(_, g)| g),
+            VertexInput::Faceted => stored.faceted.as_ref(),
         }
     }
 

@@ -61,6 +61,8 @@ pub enum VertexInput {
     Edges,
     /// Positions and normals smoothed at the lighting's crease angle, vertices split at creases.
     Shaded,
+    /// Every face on its own corners with its normal and centroid: flat shading (book §6.8).
+    Faceted,
 }
 
 impl PipelineId {
@@ -69,6 +71,7 @@ impl PipelineId {
         match self {
             PipelineId::Fill { .. } | PipelineId::DepthOnly => Some(VertexInput::Positions),
             PipelineId::Edges { .. } => Some(VertexInput::Edges),
+            PipelineId::Lit(v) if v.model == ShadingModel::Flat => Some(VertexInput::Faceted),
             PipelineId::Lit(_) => Some(VertexInput::Shaded),
             _ => None,
         }

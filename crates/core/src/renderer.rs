@@ -538,7 +538,7 @@ impl Renderer {
                     }
                     (Draw::Mesh { mesh, .. }, Binding::Lit(offsets)) => {
                         pass.set_bind_group(0, lit_group.as_ref(), &offsets);
-                        self.store.draw(&mut pass, mesh, VertexInput::Shaded);
+                        self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
                     }
                     (Draw::Tonemap(_), Binding::Tonemap(offset)) => {
                         pass.set_bind_group(0, tonemap_group.as_ref(), &[offset]);

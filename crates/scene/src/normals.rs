@@ -125,9 +125,58 @@ pub fn normal_matrix(model: Mat4) -> Mat3 {
     Mat3::from_cols(b.cross(c), c.cross(a), a.cross(b)) * sign
 }
 
+/// A mesh split into its faces for flat shading (book §6.8): every triangle has three corners
+/// of its own, each carrying the face's unit normal and centroid, so a shader can light the
+/// face once, at its centroid, and give all its fragments that colour.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Faceted {
+    pub positions: Vec<Vec3>,
+    /// Zero for a degenerate face (no area, or not finite): the lit shaders face it to the viewer.
+    pub normals: Vec<Vec3>,
+    pub centroids: Vec<Vec3>,
+}
+
+/// The faces of `mesh`, in order; corners keep their winding. A triangle with an index past the
+/// vertices is dropped, as in `smooth_normals`.
+pub fn faceted(mesh: &Mesh) -> Faceted {
+    let mut faces = Faceted::default();
+    for t in mesh.indices.chunks_exact(3) {
+        let Some(corners) = [t[0], t[1], t[2]]
+            .map(|i| mesh.positions.get(i as usize).copied())
+            .into_iter()
+            .collect::<Option<Vec<Vec3>>>()
+        else {
+            continue;
+        };
+        let normal = (corners[1] - corners[0]).cross(corners[2] - corners[0]).normalize_or_zero();
+        let centroid = (corners[0] + corners[1] + corners[2]) / 3.0;
+        for corner in corners {
+            faces.positions.push(corner);
+            faces.normals.push(normal);
+            faces.centroids.push(centroid);
+        }
+    }
+    faces
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn faces_carry_their_own_normal_and_centroid() {
+        let mesh = Mesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z, Vec3::ONE],
+            // A counter-clockwise face seen from +z, a degenerate one, and one with a bad index.
+            indices: vec![0, 1, 2, 0, 0, 1, 0, 1, 9],
+            ..Default::default()
+        };
+        let faces = faceted(&mesh);
+        assert_eq!(faces.positions, vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ZERO, Vec3::ZERO, Vec3::X]);
+        assert_eq!(faces.normals[..3], [Vec3::Z; 3]);
+        assert_eq!(faces.normals[3..], [Vec3::ZERO; 3], "a face without area has no normal");
+        assert_eq!(faces.centroids[..3], [Vec3::new(1.0 / 3.0, 1.0 / 3.0, 0.0); 3]);
+    }
     use crate::mesh::{cone, cube, cylinder};
     use glam::Vec2;
 

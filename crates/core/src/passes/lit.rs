@@ -9,7 +9,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
 use nvmc_scene::lights::{LightList, PointLight, RectLight, SceneLights, SpotLight};
-use nvmc_scene::material::Material;
+use nvmc_scene::material::{Material, ShadingModel};
 
 use crate::gpu::Gpu;
 use crate::lit_variant::{LIGHT_WORDS, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
@@ -43,6 +43,8 @@ pub struct ObjectUniforms {
 /// shadow map, the depth floor) reads the same mesh without the normals.
 const POSITION: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float32x3];
 const NORMAL: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![1 => Float32x3];
+/// Flat shading's third stream: the face's centroid at each of its corners.
+const CENTROID: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![2 => Float32x3];
 
 /// What lit.wgsl's range window takes: 1 / range², finite (a light without range is culled).
 pub fn inverse_range_squared(range: f32) -> f32 {
@@ -219,6 +221,8 @@ pub fn build_pipeline(
             attributes: location,
         })
     };
+    let streams = [stream(&POSITION), stream(&NORMAL), stream(&CENTROID)];
+    let stream_count = if variant.model == ShadingModel::Flat { 3 } else { 2 };
     shared::render_pipeline(
         device,
         &PipelineSpec {
@@ -227,7 +231,7 @@ pub fn build_pipeline(
             module: &module,
             vertex_entry,
             fragment_entry: Some(fragment_entry),
-            buffers: &[stream(&POSITION), stream(&NORMAL)],
+            buffers: &streams[..stream_count],
             primitive: wgpu::PrimitiveState {
                 front_face: wgpu::FrontFace::Ccw,
                 cull_mode: Some(wgpu::Face::Back),
