@@ -9,6 +9,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use nvmc_core::offscreen::OffscreenTarget;
 use nvmc_core::plan::FramePlan;
@@ -111,29 +112,28 @@ const GOALS: &[Goal] = &[
     },
 ];
 
+#[derive(Parser)]
+#[command(name = "xtask", bin_name = "cargo xtask", about = "Project tasks")]
+enum Task {
+    /// Milliseconds per frame of every case, then speed against accuracy; writes target/bench.json
+    Bench {
+        /// Only the cases whose name contains it; "accuracy" runs only the accuracy table
+        filter: Option<String>,
+    },
+    /// Regenerates assets/car.glb, our own car model
+    Car,
+}
+
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        Some("bench") => match bench(args.get(1).map(String::as_str)) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(message) => {
-                eprintln!("error: {message}");
-                ExitCode::FAILURE
-            }
-        },
-        Some("car") => match car_model::write(&car_model::asset_path()) {
-            Ok(summary) => {
-                println!("{summary}");
-                ExitCode::SUCCESS
-            }
-            Err(message) => {
-                eprintln!("error: {message}");
-                ExitCode::FAILURE
-            }
-        },
-        _ => {
-            eprintln!("usage: cargo xtask bench [CASE-FILTER | accuracy] | cargo xtask car");
-            ExitCode::from(2)
+    let outcome = match Task::parse() {
+        Task::Bench { filter } => bench(filter.as_deref()),
+        Task::Car => car_model::write(&car_model::asset_path()).map(|summary| println!("{summary}")),
+    };
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
         }
     }
 }

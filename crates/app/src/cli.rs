@@ -1,29 +1,18 @@
-//! Command-line parsing with one-line errors that name the flag.
+//! Command-line parsing (clap) with one-line errors that name the flag.
 
+use std::ffi::OsString;
 use std::path::PathBuf;
+use std::sync::LazyLock;
 
+use clap::builder::PossibleValue;
+use clap::error::{ContextKind, ContextValue, ErrorKind};
+use clap::{Args, CommandFactory, Parser, ValueEnum};
 use nvmc_core::settings::EXPOSURE_RANGE;
 use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
 use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::TimeOfDay;
 use nvmc_scene::material::ShadingModel;
 use nvmc_scene::world::CarChoice;
-
-pub const USAGE: &str = "usage:
-  nvmc render [--race FILE] [--car box|default|FILE] [--camera top|chase|photographer|observer|driver]
-              [--time SECONDS] [--size WxH] [--msaa 1|4] [--depth 24|32f] [--reversed-z on|off]
-              [--edges on|off] [--out FILE.png] [--explain]
-              [--shading flat|gouraud|phong|blinn-phong|cook-torrance|ggx|oren-nayar|minnaert]
-              [--time-of-day HH:MM] [--headlights on|off] [--area-lights book|exact]
-              [--tonemap clamp|reinhard|aces] [--exposure X]
-  nvmc play   [--race FILE] [--car box|default|FILE] [--msaa 1|4] [--frames N --screenshot FILE.png]
-              [--shading MODEL] [--time-of-day HH:MM] [--headlights on|off] [--area-lights book|exact]
-              [--tonemap clamp|reinhard|aces] [--exposure X]
-
-race files: ours (.ron, .json) or the book's (.js); without --race the built-in default race
-lighting (book chapter 6): any of --shading, --time-of-day, --headlights, --area-lights, --tonemap
-and --exposure lights the frame in linear HDR; without them it has the chapters 2-5 flat look
-cars: the book's chapter-4 box, our glTF car (the default), or a .glb/.gltf file";
 
 /// A bad command line: the message names the flag and what was wrong.
 #[derive(Debug, PartialEq)]
@@ -55,7 +44,8 @@ pub struct PlayArgs {
 pub enum Command {
     Render(RenderArgs),
     Play(PlayArgs),
-    Help,
+    /// Help or version text for stdout.
+    Print(String),
 }
 
 /// The largest frame side we accept: lavapipe's 2D texture limit.
@@ -66,214 +56,411 @@ const MAX_PIXELS: u64 = 256 * 1024 * 1024 / 4;
 /// Longest scripted drive, simulated seconds (an hour of racing).
 const MAX_TIME: f32 = 3600.0;
 
-pub fn parse(args: &[String]) -> Result<Command, UsageError> {
-    let Some((command, rest)) = args.split_first() else {
-        return Ok(Command::Help);
+const NOTES: &str = "\
+race files: ours (.ron, .json) or the book's (.js); without --race the built-in default race
+lighting (book chapter 6): any of --shading, --time-of-day, --headlights, --area-lights, --tonemap
+and --exposure lights the frame in linear HDR; without them it has the chapters 2-5 flat look
+cars: the book's chapter-4 box, our glTF car (the default), or a .glb/.gltf file
+
+examples:
+  nvmc render --camera driver --size 640x360 --out driver.png
+  nvmc render --shading ggx --time-of-day 17:30 --explain
+  nvmc play --car box --msaa 4";
+
+/// The car-racing world of "Introduction to Computer Graphics: A Practical Learning Approach".
+#[derive(Parser)]
+#[command(name = "nvmc", version, after_help = NOTES)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Subcommand>,
+}
+
+#[derive(clap::Subcommand)]
+enum Subcommand {
+    /// Renders one deterministic frame to a PNG, without a window.
+    Render(RenderFlags),
+    /// Opens the desktop client: drive the car, switch cameras, tune the lights.
+    Play(PlayFlags),
+}
+
+#[derive(Args)]
+struct RaceFlags {
+    /// The race: ours (.ron, .json) or the book's (.js) [default: the built-in race]
+    #[arg(long, value_name = "FILE")]
+    race: Option<PathBuf>,
+    /// The car: box, default or a .glb/.gltf file
+    #[arg(long, value_name = "box|default|FILE", default_value = "default", value_parser = parse_car)]
+    car: CarChoice,
+}
+
+/// A flag given twice takes its last value, so a script can append to a command line.
+#[derive(Args)]
+#[command(args_override_self = true)]
+struct RenderFlags {
+    #[command(flatten)]
+    race: RaceFlags,
+    /// The camera the frame is seen from
+    #[arg(long, value_enum, default_value_t = Camera::Chase)]
+    camera: Camera,
+    /// Seconds of scripted driving before the frame, 0 to 3600
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = parse_time)]
+    #[arg(allow_negative_numbers = true)]
+    time: f32,
+    /// The frame's size in pixels
+    #[arg(long, value_name = "WxH", default_value_t = Size::of(&RenderSettings::default()), value_parser = parse_size)]
+    size: Size,
+    /// Samples per pixel, 1 or 4
+    #[arg(long, value_name = "1|4", default_value_t = RenderSettings::default().msaa, value_parser = parse_msaa)]
+    msaa: u32,
+    /// Depth buffer: 24-bit fixed point or 32-bit float
+    #[arg(long, value_enum, default_value_t = Depth::from(RenderSettings::default().depth))]
+    depth: Depth,
+    /// Near at depth 1 and far at 0
+    #[arg(long, value_name = "on|off", value_enum)]
+    #[arg(default_value_t = Switch::from(RenderSettings::default().reversed_z))]
+    reversed_z: Switch,
+    /// Every triangle's edges over the solids (book §2.5.3; the chapters 2-5 look only) [default: on]
+    #[arg(long, value_name = "on|off", value_enum)]
+    edges: Option<Switch>,
+    /// The PNG to write, in a folder that exists
+    #[arg(long, value_name = "FILE.png", default_value = "nvmc.png", value_parser = parse_png_path)]
+    out: PathBuf,
+    /// Print the frame plan: passes, draws and, when lit, the lights each draw evaluates
+    #[arg(long)]
+    explain: bool,
+    #[command(flatten)]
+    lighting: LightingFlags,
+}
+
+#[derive(Args)]
+#[command(args_override_self = true)]
+struct PlayFlags {
+    #[command(flatten)]
+    race: RaceFlags,
+    /// Samples per pixel, 1 or 4
+    #[arg(long, value_name = "1|4", default_value_t = 1, value_parser = parse_msaa)]
+    msaa: u32,
+    /// Draw N frames, one simulation step each, then quit
+    #[arg(long, value_name = "N", value_parser = parse_frames, allow_negative_numbers = true)]
+    frames: Option<u64>,
+    /// Save the window's last frame (needs --frames) to a PNG
+    #[arg(long, value_name = "FILE.png")]
+    screenshot: Option<PathBuf>,
+    #[command(flatten)]
+    lighting: LightingFlags,
+}
+
+/// Any of them lights the frame (book chapter 6); the ones not given keep `Lighting::default()`.
+#[derive(Args, Clone, Copy)]
+#[command(next_help_heading = "Lighting (book chapter 6; any of these lights the frame)")]
+struct LightingFlags {
+    /// The reflection model of every material without its own [default: phong]
+    #[arg(long, value_enum)]
+    shading: Option<Shading>,
+    /// 23:00 turns the sun off and leaves the street lamps, headlights and tunnel lights [default: 12:00]
+    #[arg(long, value_name = "HH:MM", value_parser = TimeOfDay::parse)]
+    time_of_day: Option<TimeOfDay>,
+    /// The car's headlights [default: on]
+    #[arg(long, value_name = "on|off", value_enum)]
+    headlights: Option<Switch>,
+    /// The tunnel lights: the book's 3x2 samples or the exact integral [default: book]
+    #[arg(long, value_enum)]
+    area_lights: Option<AreaLights>,
+    /// From linear HDR to the display [default: aces]
+    #[arg(long, value_enum)]
+    tonemap: Option<ToneMap>,
+    /// Multiplies the linear colour before tone mapping, 1/1024 to 1024 [default: 1]
+    #[arg(long, value_name = "X", value_parser = parse_exposure, allow_negative_numbers = true)]
+    exposure: Option<f32>,
+}
+
+impl LightingFlags {
+    fn lighting(self) -> Option<Lighting> {
+        let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure } = self;
+        let any = shading.is_some()
+            || time_of_day.is_some()
+            || headlights.is_some()
+            || area_lights.is_some()
+            || tonemap.is_some()
+            || exposure.is_some();
+        any.then(|| {
+            let default = Lighting::default();
+            let mut lighting = Lighting {
+                model: shading.map_or(default.model, |s| s.0),
+                area: area_lights.map_or(default.area, AreaMode::from),
+                tone_mapper: tonemap.map_or(default.tone_mapper, |t| t.0),
+                exposure: exposure.unwrap_or(default.exposure),
+                ..default
+            };
+            let lights = &mut lighting.lights;
+            lights.time_of_day = time_of_day.unwrap_or(lights.time_of_day);
+            lights.headlights = headlights.map_or(lights.headlights, bool::from);
+            lighting
+        })
+    }
+}
+
+impl RenderFlags {
+    fn into_args(self) -> Result<RenderArgs, UsageError> {
+        let default = RenderSettings::default();
+        let settings = RenderSettings {
+            width: self.size.width,
+            height: self.size.height,
+            msaa: self.msaa,
+            depth: self.depth.into(),
+            reversed_z: self.reversed_z.into(),
+            edges: self.edges.map_or(default.edges, bool::from),
+            lighting: self.lighting.lighting(),
+        };
+        Ok(RenderArgs {
+            race: self.race.race,
+            car: self.race.car,
+            camera: self.camera.into(),
+            time: self.time,
+            settings,
+            out: self.out,
+            explain: self.explain,
+        })
+    }
+}
+
+impl PlayFlags {
+    fn into_args(self) -> Result<PlayArgs, UsageError> {
+        if self.screenshot.is_some() && self.frames.is_none() {
+            return Err(UsageError("--screenshot: needs --frames N (the frame to save)".into()));
+        }
+        Ok(PlayArgs {
+            race: self.race.race,
+            car: self.race.car,
+            msaa: self.msaa,
+            frames: self.frames,
+            screenshot: self.screenshot,
+            lighting: self.lighting.lighting(),
+        })
+    }
+}
+
+/// Parses the arguments after the program name.
+pub fn parse<I>(args: I) -> Result<Command, UsageError>
+where
+    I: IntoIterator,
+    I::Item: Into<OsString>,
+{
+    let line = std::iter::once(OsString::from("nvmc")).chain(args.into_iter().map(Into::into));
+    let cli = match Cli::try_parse_from(line) {
+        Ok(cli) => cli,
+        Err(error) if matches!(error.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) => {
+            return Ok(Command::Print(error.to_string().trim_end().to_owned()));
+        }
+        Err(error) => return Err(UsageError(one_line(&error))),
     };
-    match command.as_str() {
-        "render" => parse_render(rest).map(Command::Render),
-        "play" => parse_play(rest).map(Command::Play),
-        "help" | "--help" | "-h" => Ok(Command::Help),
-        other => Err(UsageError(format!("unknown command '{other}' (expected render or play)"))),
+    match cli.command {
+        None => Ok(Command::Print(Cli::command().render_help().to_string().trim_end().to_owned())),
+        Some(Subcommand::Render(flags)) => flags.into_args().map(Command::Render),
+        Some(Subcommand::Play(flags)) => flags.into_args().map(Command::Play),
     }
 }
 
-/// Walks `--flag value` pairs and lone `--switch`es.
-struct Flags<'a> {
-    args: std::slice::Iter<'a, String>,
-}
-
-impl<'a> Flags<'a> {
-    fn next_flag(&mut self) -> Option<&'a str> {
-        self.args.next().map(String::as_str)
-    }
-    fn value(&mut self, flag: &str) -> Result<&'a str, UsageError> {
-        match self.args.next() {
-            Some(v) if !v.starts_with("--") => Ok(v),
-            _ => Err(UsageError(format!("{flag}: missing value"))),
-        }
-    }
-}
-
-fn parse_render(args: &[String]) -> Result<RenderArgs, UsageError> {
-    let mut out = RenderArgs {
-        race: None,
-        car: CarChoice::Default,
-        camera: CameraKind::Chase,
-        time: 0.0,
-        settings: RenderSettings::default(),
-        out: PathBuf::from("nvmc.png"),
-        explain: false,
+/// Clap's error in one line: its first line (which names the flag or command) and the valid
+/// or suggested values it would list below, without the usage block.
+fn one_line(error: &clap::Error) -> String {
+    let rendered = error.to_string();
+    let first = rendered.lines().next().unwrap_or_default();
+    let mut line = first.strip_prefix("error: ").unwrap_or(first).to_owned();
+    let listed = |kind| match error.get(kind) {
+        Some(ContextValue::String(value)) => Some(value.clone()),
+        Some(ContextValue::Strings(values)) if !values.is_empty() => Some(values.join(", ")),
+        _ => None,
     };
-    let mut flags = Flags { args: args.iter() };
-    while let Some(flag) = flags.next_flag() {
-        match flag {
-            "--race" => out.race = Some(PathBuf::from(flags.value(flag)?)),
-            "--car" => out.car = parse_car(flags.value(flag)?)?,
-            "--camera" => out.camera = parse_camera(flags.value(flag)?)?,
-            "--time" => out.time = parse_time(flags.value(flag)?)?,
-            "--size" => (out.settings.width, out.settings.height) = parse_size(flags.value(flag)?)?,
-            "--msaa" => out.settings.msaa = parse_msaa(flags.value(flag)?)?,
-            "--depth" => {
-                out.settings.depth = match flags.value(flag)? {
-                    "24" => DepthPrecision::Fixed24,
-                    "32f" => DepthPrecision::Float32,
-                    other => return Err(UsageError(format!("--depth: expected 24 or 32f, got '{other}'"))),
-                }
-            }
-            "--reversed-z" => out.settings.reversed_z = parse_switch(flag, flags.value(flag)?)?,
-            "--edges" => out.settings.edges = parse_switch(flag, flags.value(flag)?)?,
-            "--out" => {
-                let path = PathBuf::from(flags.value(flag)?);
-                if path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some("png") {
-                    return Err(UsageError(format!("--out: '{}' must end in .png", path.display())));
-                }
-                out.out = path;
-            }
-            "--explain" => out.explain = true,
-            _ if LIGHTING_FLAGS.contains(&flag) => {
-                let value = flags.value(flag)?;
-                parse_lighting(flag, value, out.settings.lighting.get_or_insert_with(Lighting::default))?
-            }
-            other => return Err(UsageError(format!("unknown flag '{other}' for render"))),
-        }
+    if let Some(valid) = listed(ContextKind::ValidValue) {
+        line.push_str(&format!(": expected one of {valid}"));
     }
-    Ok(out)
+    if let Some(similar) = listed(ContextKind::SuggestedValue).or_else(|| listed(ContextKind::SuggestedArg)) {
+        line.push_str(&format!("; did you mean {similar}?"));
+    }
+    line
 }
 
-/// The flags `parse_lighting` reads; any of them turns lighting on.
-const LIGHTING_FLAGS: [&str; 6] =
-    ["--shading", "--time-of-day", "--headlights", "--area-lights", "--tonemap", "--exposure"];
-
-/// One lighting flag (book chapter 6) into `lighting`.
-fn parse_lighting(flag: &str, value: &str, lighting: &mut Lighting) -> Result<(), UsageError> {
-    match flag {
-        "--shading" => {
-            lighting.model = ShadingModel::parse(value).ok_or_else(|| {
-                let names: Vec<&str> = ShadingModel::ALL.iter().map(|m| m.name()).collect();
-                UsageError(format!("--shading: expected one of {}, got '{value}'", names.join(", ")))
-            })?
-        }
-        "--time-of-day" => {
-            lighting.lights.time_of_day =
-                TimeOfDay::parse(value).map_err(|e| UsageError(format!("--time-of-day: {e}")))?
-        }
-        "--headlights" => lighting.lights.headlights = parse_switch(flag, value)?,
-        "--area-lights" => {
-            lighting.area = match value {
-                "book" => AreaMode::Book,
-                "exact" => AreaMode::Exact,
-                other => return Err(UsageError(format!("--area-lights: expected book or exact, got '{other}'"))),
-            }
-        }
-        "--tonemap" => {
-            lighting.tone_mapper = ToneMapper::parse(value)
-                .ok_or_else(|| UsageError(format!("--tonemap: expected clamp, reinhard or aces, got '{value}'")))?
-        }
-        "--exposure" => {
-            lighting.exposure = value.parse::<f32>().ok().filter(|e| EXPOSURE_RANGE.contains(e)).ok_or_else(|| {
-                UsageError(format!(
-                    "--exposure: expected a number from {} to {}, got '{value}'",
-                    EXPOSURE_RANGE.start(),
-                    EXPOSURE_RANGE.end()
-                ))
-            })?
-        }
-        other => unreachable!("{other} is not a lighting flag"),
-    }
-    Ok(())
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Camera {
+    Top,
+    Chase,
+    Photographer,
+    Observer,
+    Driver,
 }
 
-fn parse_play(args: &[String]) -> Result<PlayArgs, UsageError> {
-    let mut out =
-        PlayArgs { race: None, car: CarChoice::Default, msaa: 1, frames: None, screenshot: None, lighting: None };
-    let mut flags = Flags { args: args.iter() };
-    while let Some(flag) = flags.next_flag() {
-        match flag {
-            "--race" => out.race = Some(PathBuf::from(flags.value(flag)?)),
-            "--car" => out.car = parse_car(flags.value(flag)?)?,
-            "--msaa" => out.msaa = parse_msaa(flags.value(flag)?)?,
-            "--frames" => {
-                let v = flags.value(flag)?;
-                out.frames = Some(
-                    v.parse::<u64>()
-                        .ok()
-                        .filter(|n| *n > 0)
-                        .ok_or_else(|| UsageError(format!("--frames: expected a positive whole number, got '{v}'")))?,
-                );
-            }
-            "--screenshot" => out.screenshot = Some(PathBuf::from(flags.value(flag)?)),
-            _ if LIGHTING_FLAGS.contains(&flag) => {
-                let value = flags.value(flag)?;
-                parse_lighting(flag, value, out.lighting.get_or_insert_with(Lighting::default))?
-            }
-            other => return Err(UsageError(format!("unknown flag '{other}' for play"))),
+impl From<Camera> for CameraKind {
+    fn from(camera: Camera) -> CameraKind {
+        match camera {
+            Camera::Top => CameraKind::Top,
+            Camera::Chase => CameraKind::Chase,
+            Camera::Photographer => CameraKind::Photographer,
+            Camera::Observer => CameraKind::Observer,
+            Camera::Driver => CameraKind::Driver,
         }
     }
-    if out.screenshot.is_some() && out.frames.is_none() {
-        return Err(UsageError("--screenshot: needs --frames N (the frame to save)".into()));
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Switch {
+    On,
+    Off,
+}
+
+impl From<Switch> for bool {
+    fn from(switch: Switch) -> bool {
+        switch == Switch::On
     }
-    Ok(out)
 }
 
-pub fn parse_camera(v: &str) -> Result<CameraKind, UsageError> {
-    Ok(match v {
-        "top" => CameraKind::Top,
-        "chase" => CameraKind::Chase,
-        "photographer" => CameraKind::Photographer,
-        "observer" => CameraKind::Observer,
-        "driver" => CameraKind::Driver,
-        other => {
-            return Err(UsageError(format!(
-                "--camera: expected top, chase, photographer, observer or driver, got '{other}'"
-            )));
+impl From<bool> for Switch {
+    fn from(on: bool) -> Switch {
+        if on { Switch::On } else { Switch::Off }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Depth {
+    #[value(name = "24")]
+    Fixed24,
+    #[value(name = "32f")]
+    Float32,
+}
+
+impl From<Depth> for DepthPrecision {
+    fn from(depth: Depth) -> DepthPrecision {
+        match depth {
+            Depth::Fixed24 => DepthPrecision::Fixed24,
+            Depth::Float32 => DepthPrecision::Float32,
         }
-    })
+    }
 }
 
-fn parse_car(v: &str) -> Result<CarChoice, UsageError> {
+impl From<DepthPrecision> for Depth {
+    fn from(depth: DepthPrecision) -> Depth {
+        match depth {
+            DepthPrecision::Fixed24 => Depth::Fixed24,
+            DepthPrecision::Float32 => Depth::Float32,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum AreaLights {
+    Book,
+    Exact,
+}
+
+impl From<AreaLights> for AreaMode {
+    fn from(area: AreaLights) -> AreaMode {
+        match area {
+            AreaLights::Book => AreaMode::Book,
+            AreaLights::Exact => AreaMode::Exact,
+        }
+    }
+}
+
+/// A clap value for each of a type's `ALL`, named by its `name()`.
+macro_rules! value_enum_by_name {
+    ($value:ident, $inner:ty) => {
+        #[derive(Clone, Copy, Debug)]
+        struct $value($inner);
+
+        impl ValueEnum for $value {
+            fn value_variants<'a>() -> &'a [Self] {
+                static ALL: LazyLock<Vec<$value>> = LazyLock::new(|| <$inner>::ALL.map($value).to_vec());
+                &ALL
+            }
+            fn to_possible_value(&self) -> Option<PossibleValue> {
+                Some(PossibleValue::new(self.0.name()))
+            }
+        }
+    };
+}
+
+value_enum_by_name!(Shading, ShadingModel);
+value_enum_by_name!(ToneMap, ToneMapper);
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Size {
+    width: u32,
+    height: u32,
+}
+
+impl Size {
+    fn of(settings: &RenderSettings) -> Size {
+        Size { width: settings.width, height: settings.height }
+    }
+}
+
+impl std::fmt::Display for Size {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}x{}", self.width, self.height)
+    }
+}
+
+fn parse_car(v: &str) -> Result<CarChoice, String> {
     Ok(match v {
         "box" => CarChoice::Box,
         "default" => CarChoice::Default,
         path if path.to_ascii_lowercase().ends_with(".glb") || path.to_ascii_lowercase().ends_with(".gltf") => {
             CarChoice::File(PathBuf::from(path))
         }
-        other => return Err(UsageError(format!("--car: expected box, default or a .glb/.gltf file, got '{other}'"))),
+        _ => return Err("expected box, default or a .glb/.gltf file".into()),
     })
 }
 
-fn parse_time(v: &str) -> Result<f32, UsageError> {
+fn parse_time(v: &str) -> Result<f32, String> {
     match v.parse::<f32>() {
         Ok(t) if t.is_finite() && (0.0..=MAX_TIME).contains(&t) => Ok(t),
-        _ => Err(UsageError(format!("--time: expected seconds between 0 and {MAX_TIME}, got '{v}'"))),
+        _ => Err(format!("expected seconds between 0 and {MAX_TIME}")),
     }
 }
 
-fn parse_size(v: &str) -> Result<(u32, u32), UsageError> {
-    let bad = || UsageError(format!("--size: expected WxH with sides 1..={MAX_SIDE}, like 1280x720, got '{v}'"));
-    let (w, h) = v.split_once(['x', 'X']).ok_or_else(bad)?;
+fn parse_size(v: &str) -> Result<Size, String> {
+    let bad = || format!("expected WxH with sides 1..={MAX_SIDE}, like 1280x720");
+    let (width, height) = v.split_once(['x', 'X']).ok_or_else(bad)?;
     let side = |s: &str| s.parse::<u32>().ok().filter(|n| (1..=MAX_SIDE).contains(n));
-    let (w, h) = (side(w).ok_or_else(bad)?, side(h).ok_or_else(bad)?);
-    if w as u64 * h as u64 > MAX_PIXELS {
-        return Err(UsageError(format!("--size: {w}x{h} is more than {MAX_PIXELS} pixels (e.g. 8192x8192)")));
+    let size = Size { width: side(width).ok_or_else(bad)?, height: side(height).ok_or_else(bad)? };
+    if size.width as u64 * size.height as u64 > MAX_PIXELS {
+        return Err(format!("{size} is more than {MAX_PIXELS} pixels (e.g. 8192x8192)"));
     }
-    Ok((w, h))
+    Ok(size)
 }
 
-fn parse_msaa(v: &str) -> Result<u32, UsageError> {
+fn parse_msaa(v: &str) -> Result<u32, String> {
     match v {
         "1" => Ok(1),
         "4" => Ok(4),
-        other => Err(UsageError(format!("--msaa: expected 1 or 4, got '{other}'"))),
+        _ => Err("expected 1 or 4".into()),
     }
 }
 
-fn parse_switch(flag: &str, v: &str) -> Result<bool, UsageError> {
-    match v {
-        "on" => Ok(true),
-        "off" => Ok(false),
-        other => Err(UsageError(format!("{flag}: expected on or off, got '{other}'"))),
+fn parse_frames(v: &str) -> Result<u64, String> {
+    v.parse::<u64>().ok().filter(|n| *n > 0).ok_or_else(|| "expected a positive whole number".into())
+}
+
+fn parse_exposure(v: &str) -> Result<f32, String> {
+    v.parse::<f32>()
+        .ok()
+        .filter(|e| EXPOSURE_RANGE.contains(e))
+        .ok_or_else(|| format!("expected a number from {} to {}", EXPOSURE_RANGE.start(), EXPOSURE_RANGE.end()))
+}
+
+/// A `.png` path in a folder that exists. Checked with the other flags, before any window or GPU
+/// starts: a typo in the folder should not cost a render, and GPU drivers may print to stderr,
+/// which would bury the one error line.
+fn parse_png_path(v: &str) -> Result<PathBuf, String> {
+    let path = PathBuf::from(v);
+    if path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some("png") {
+        return Err("must end in .png".into());
     }
+    let folder = crate::render::folder_of(&path);
+    if !folder.is_dir() {
+        return Err(format!("folder '{}' does not exist", folder.display()));
+    }
+    Ok(path)
 }
 
 #[cfg(test)]
@@ -324,6 +511,27 @@ mod tests {
             let UsageError(message) = parse(&args(line)).expect_err(line);
             assert!(message.contains(flag), "{line}: {message}");
         }
+    }
+
+    #[test]
+    fn help_comes_from_clap() {
+        for line in ["--help", "render --help", "play -h", "help render"] {
+            let Command::Print(help) = parse(&args(line)).expect(line) else { panic!("{line}") };
+            assert!(help.contains("Usage: nvmc"), "{line}: {help}");
+        }
+        let Command::Print(help) = parse(&args("render --help")).unwrap() else { panic!() };
+        assert!(help.contains("--camera") && help.contains("--exposure"), "{help}");
+        let Command::Print(overview) = parse(&args("")).unwrap() else { panic!() };
+        assert!(overview.contains("render") && overview.contains("play"), "{overview}");
+    }
+
+    #[test]
+    fn a_repeated_flag_takes_its_last_value() {
+        let Command::Render(r) = parse(&args("render --camera top --camera driver --size 8x8 --size 64x32")).unwrap()
+        else {
+            panic!()
+        };
+        assert_eq!((r.camera, r.settings.width, r.settings.height), (CameraKind::Driver, 64, 32));
     }
 
     #[test]

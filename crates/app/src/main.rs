@@ -18,10 +18,9 @@ pub enum Failure {
 }
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = match cli::parse(&args) {
-        Ok(cli::Command::Help) => {
-            say(cli::USAGE);
+    let result = match cli::parse(std::env::args_os().skip(1)) {
+        Ok(cli::Command::Print(text)) => {
+            say(&text);
             Ok(())
         }
         Ok(cli::Command::Render(render_args)) => render::run(&render_args),

@@ -293,7 +293,7 @@ impl App {
         w.gpu.check_errors().map_err(|e| e.to_string())?;
         if let (Some(path), Some(readback)) = (screenshot, readback) {
             let image = readback.read(&w.gpu, w.config.format).map_err(|e| e.to_string())?;
-            crate::render::write_png(&path, &image).map_err(|f| match f {
+            crate::render::write_png(&path, &image, "--screenshot").map_err(|f| match f {
                 Failure::Input(m) | Failure::System(m) => m,
             })?;
             crate::say(&format!("wrote {}", path.display()));

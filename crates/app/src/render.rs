@@ -10,9 +10,6 @@ use crate::Failure;
 use crate::cli::RenderArgs;
 
 pub fn run(args: &RenderArgs) -> Result<(), Failure> {
-    // Before the GPU starts: a typo in the folder should not cost a render, and GPU drivers may
-    // print to stderr, which would bury the one error line.
-    output_folder(&args.out)?;
     let race = crate::load_race(args.race.as_deref())?;
     let car = crate::load_car(&args.car)?;
     let settings = args.settings;
@@ -24,14 +21,15 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         crate::say(&shot.plan.to_string());
     }
     let image = shot.render(&gpu, &mut renderer).map_err(|e| Failure::System(e.to_string()))?;
-    write_png(&args.out, &image)?;
+    write_png(&args.out, &image, "--out")?;
     crate::say(&format!("wrote {}", args.out.display()));
     Ok(())
 }
 
-/// Writes through a temporary file and a rename, so a failure never leaves half a picture.
-pub fn write_png(path: &Path, image: &Image) -> Result<(), Failure> {
-    let parent = output_folder(path)?;
+/// Writes through a temporary file and a rename, so a failure never leaves half a picture;
+/// `flag` names where the path came from.
+pub fn write_png(path: &Path, image: &Image, flag: &str) -> Result<(), Failure> {
+    let parent = folder_of(path);
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out.png");
     let temporary = parent.join(format!(".{name}.partial"));
     let written = image::save_buffer_with_format(
@@ -46,18 +44,14 @@ pub fn write_png(path: &Path, image: &Image) -> Result<(), Failure> {
     .and_then(|()| std::fs::rename(&temporary, path).map_err(|e| e.to_string()));
     written.map_err(|e| {
         let _ = std::fs::remove_file(&temporary);
-        Failure::Input(format!("--out: cannot write '{}': {e}", path.display()))
+        Failure::Input(format!("{flag}: cannot write '{}': {e}", path.display()))
     })
 }
 
-/// The folder `path` goes in, which must exist.
-fn output_folder(path: &Path) -> Result<&Path, Failure> {
-    let parent = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
+/// The folder `path` goes in: the current one for a bare file name.
+pub fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
         _ => Path::new("."),
-    };
-    if !parent.is_dir() {
-        return Err(Failure::Input(format!("--out: folder '{}' does not exist", parent.display())));
     }
-    Ok(parent)
 }

@@ -165,7 +165,7 @@ fn no_arguments_print_usage() {
     let output = nvmc::<&str>(&[]);
     assert!(output.status.success(), "{}", output.status);
     let stdout = text(&output.stdout);
-    assert!(stdout.contains("usage:") && stdout.contains("nvmc render"), "{stdout}");
+    assert!(stdout.contains("Usage:") && stdout.contains("nvmc render"), "{stdout}");
 }
 
 #[test]
