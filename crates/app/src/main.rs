@@ -18,6 +18,9 @@ pub enum Failure {
 }
 
 fn main() -> ExitCode {
+    // wgpu and winit log through `log`. Only RUST_LOG (e.g. `wgpu=warn`) shows them: by default
+    // nothing joins a failure's one error line on stderr.
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("off")).init();
     let result = match cli::parse(std::env::args_os().skip(1)) {
         Ok(cli::Command::Print(text)) => {
             say(&text);

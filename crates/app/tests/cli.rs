@@ -45,8 +45,9 @@ impl Drop for Scratch {
     }
 }
 
+/// Runs nvmc without RUST_LOG, whose log lines would join the one error line on stderr.
 fn nvmc<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nvmc")).args(args).output().expect("the nvmc binary runs")
+    Command::new(env!("CARGO_BIN_EXE_nvmc")).args(args).env_remove("RUST_LOG").output().expect("the nvmc binary runs")
 }
 
 fn text(bytes: &[u8]) -> String {
