@@ -11,6 +11,9 @@ use std::fs::File;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
+use base64::Engine;
+use base64::alphabet;
+use base64::engine::{DecodePaddingMode, GeneralPurpose, GeneralPurposeConfig};
 use glam::{Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::json::mesh::Semantic as JsonSemantic;
@@ -220,48 +223,28 @@ fn validation_error(error: gltf::Error, file: &str) -> ModelError {
     }
 }
 
-/// Decodes the `%XX` escapes of a URI path (glTF URIs are RFC 3986, so a space is `%20`).
+/// Decodes the `%XX` escapes of a URI path (glTF URIs are RFC 3986, so a space is `%20`); `None`
+/// for a `%` without two hex digits after it, which `percent_encoding` would keep as it is.
 fn percent_decode(uri: &str) -> Option<String> {
-    let bytes = uri.as_bytes();
-    let mut decoded = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' {
-            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
-            decoded.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            decoded.push(bytes[i]);
-            i += 1;
-        }
-    }
-    String::from_utf8(decoded).ok()
+    let escapes_are_hex = uri
+        .split('%')
+        .skip(1)
+        .all(|after| after.get(..2).is_some_and(|hex| hex.bytes().all(|b| b.is_ascii_hexdigit())));
+    let decoded = percent_encoding::percent_decode_str(uri).decode_utf8().ok()?;
+    escapes_are_hex.then(|| decoded.into_owned())
 }
+
+/// Padding is optional and the unused low bits of the last digit need not be zero (RFC 4648 §3.5
+/// lets a decoder accept both).
+const LENIENT_BASE64: GeneralPurposeConfig = GeneralPurposeConfig::new()
+    .with_decode_padding_mode(DecodePaddingMode::Indifferent)
+    .with_decode_allow_trailing_bits(true);
 
 /// Decodes standard or URL-safe base64, with or without `=` padding.
 fn decode_base64(text: &str) -> Option<Vec<u8>> {
-    let digits = text.strip_suffix("==").or_else(|| text.strip_suffix('=')).unwrap_or(text);
-    let mut decoded = Vec::with_capacity(digits.len() / 4 * 3 + 3);
-    let (mut bits, mut pending) = (0u32, 0u32);
-    for byte in digits.bytes() {
-        let value = match byte {
-            b'A'..=b'Z' => byte - b'A',
-            b'a'..=b'z' => byte - b'a' + 26,
-            b'0'..=b'9' => byte - b'0' + 52,
-            b'+' | b'-' => 62,
-            b'/' | b'_' => 63,
-            _ => return None,
-        };
-        bits = (bits << 6) | u32::from(value);
-        pending += 6;
-        if pending >= 8 {
-            pending -= 8;
-            decoded.push((bits >> pending) as u8);
-            bits &= (1 << pending) - 1;
-        }
-    }
-    // A lone trailing digit carries fewer than 8 bits: the text was cut short.
-    (pending < 6).then_some(decoded)
+    let standard = GeneralPurpose::new(&alphabet::STANDARD, LENIENT_BASE64);
+    let url_safe = GeneralPurpose::new(&alphabet::URL_SAFE, LENIENT_BASE64);
+    standard.decode(text).or_else(|_| url_safe.decode(text)).ok()
 }
 
 /// The bytes of a `data:…;base64,…` URI, or `None` for a URI of another kind.
@@ -768,4 +751,32 @@ fn area_weighted_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
         }
     }
     sums.into_iter().map(|sum| sum.normalize_or(Vec3::Y)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_in_either_alphabet_with_or_without_padding() {
+        for text in ["+/8=", "+/8", "-_8=", "-_8"] {
+            assert_eq!(decode_base64(text), Some(vec![0xfb, 0xff]), "{text}");
+        }
+        assert_eq!(decode_base64("QQ=="), Some(b"A".to_vec()));
+        assert_eq!(decode_base64("QR"), Some(b"A".to_vec()), "unused low bits need not be zero");
+        assert_eq!(decode_base64(""), Some(Vec::new()));
+        for invalid in ["Q", "QQ=Q", "Q Q=", "QQ==!", "QQ===", "+_8="] {
+            assert_eq!(decode_base64(invalid), None, "{invalid}");
+        }
+    }
+
+    #[test]
+    fn percent_escapes_decode_and_bad_ones_are_rejected() {
+        assert_eq!(percent_decode("data/car%20part.bin").as_deref(), Some("data/car part.bin"));
+        assert_eq!(percent_decode("r%C3%A4der.bin").as_deref(), Some("räder.bin"));
+        assert_eq!(percent_decode("plain.bin").as_deref(), Some("plain.bin"));
+        for invalid in ["a%2", "a%", "a%zz.bin", "a%ä0", "a%FF.bin"] {
+            assert_eq!(percent_decode(invalid), None, "{invalid}");
+        }
+    }
 }
