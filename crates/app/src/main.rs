@@ -26,7 +26,11 @@ fn main() -> ExitCode {
             say(&text);
             Ok(())
         }
-        Ok(cli::Command::Render(render_args)) => render::run(&render_args),
+        Ok(cli::Command::Render(render_args)) => {
+            // SAFETY: nvmc runs on one thread until the GPU opens.
+            unsafe { nvmc_core::gpu::skip_display_gpu_probe() };
+            render::run(&render_args)
+        }
         Ok(cli::Command::Play(play_args)) => play::run(&play_args),
         Err(cli::UsageError(message)) => Err(Failure::Input(format!("{message} (see nvmc --help)"))),
     };

@@ -114,6 +114,25 @@ fn renders_a_png_of_the_requested_size() {
     assert!(text(&output.stdout).contains("wrote "), "{}", text(&output.stdout));
 }
 
+/// A headless render needs no window system. Without XDG_RUNTIME_DIR, where Wayland's socket
+/// lives, anything that still reaches for a compositor (Mesa's device-select Vulkan layer did)
+/// makes libwayland print an `error:` line although the render succeeds.
+#[test]
+fn renders_without_a_window_system_and_prints_no_error() {
+    let scratch = Scratch::new("no-xdg-runtime-dir");
+    let out = scratch.join("frame.png");
+    let output = Command::new(env!("CARGO_BIN_EXE_nvmc"))
+        .args(["render", "--size", "64x36", "--out", &path_arg(&out)])
+        .env_remove("RUST_LOG")
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .expect("the nvmc binary runs");
+    let stderr = text(&output.stderr);
+    assert!(output.status.success(), "failed with {}: {stderr}", output.status);
+    assert!(!stderr.lines().any(|line| line.starts_with("error:")), "a successful render printed: {stderr}");
+    assert!(out.is_file(), "no {}", out.display());
+}
+
 #[test]
 fn every_camera_renders() {
     for camera in ["top", "chase", "photographer", "observer", "driver"] {

@@ -32,9 +32,33 @@ const OPTIONAL_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY
     .union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS)
     .union(wgpu::Features::DEPTH32FLOAT_STENCIL8);
 
+/// Keeps Mesa's device-select Vulkan layer from reaching for the window system: call it before
+/// `Gpu::headless` in a program that opens no window.
+///
+/// The layer, which Mesa installs as an implicit layer, lists first the GPU that drives the
+/// display. To find it, it connects to the Wayland compositor (and the X server) whenever the
+/// instance enables their surface extensions, as wgpu's always does; where there is none,
+/// libwayland prints `error: XDG_RUNTIME_DIR is invalid or not set in the environment.` although
+/// nothing failed. A headless GPU drives no display, and wgpu picks its adapter by power
+/// preference, not by the order. A choice made with the layer's own variables
+/// (`MESA_VK_DEVICE_SELECT`, `DRI_PRIME`, `NODEVICE_SELECT`) is kept.
+///
+/// # Safety
+///
+/// It sets an environment variable for the Vulkan loader to read: no other thread may be
+/// running (see `std::env::set_var`).
+pub unsafe fn skip_display_gpu_probe() {
+    const LAYER_CHOICES: [&str; 3] = ["MESA_VK_DEVICE_SELECT", "DRI_PRIME", "NODEVICE_SELECT"];
+    if LAYER_CHOICES.iter().all(|name| std::env::var_os(name).is_none()) {
+        // SAFETY: the caller guarantees that no other thread is running.
+        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
+    }
+}
+
 impl Gpu {
     /// Opens a GPU for offscreen work. `WGPU_BACKEND` (e.g. `vulkan`) picks the backend, so a
-    /// missing Vulkan driver fails loudly instead of falling back to GL.
+    /// missing Vulkan driver fails loudly instead of falling back to GL. See
+    /// `skip_display_gpu_probe` for a program that opens no window.
     pub fn headless() -> Result<Gpu, GpuError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         Self::with_instance(instance, None)
