@@ -143,8 +143,8 @@ struct PlayFlags {
     /// Draw N frames, one simulation step each, then quit
     #[arg(long, value_name = "N", value_parser = parse_frames, allow_negative_numbers = true)]
     frames: Option<u64>,
-    /// Save the window's last frame (needs --frames) to a PNG
-    #[arg(long, value_name = "FILE.png")]
+    /// Save the window's last frame (needs --frames) to a PNG, in a folder that exists
+    #[arg(long, value_name = "FILE.png", value_parser = parse_png_path)]
     screenshot: Option<PathBuf>,
     #[command(flatten)]
     lighting: LightingFlags,

@@ -325,6 +325,42 @@ fn bad_lighting_flags_are_rejected_by_name() {
     assert_input_error("play-shading", &nvmc(&["play", "--shading", "toon"]), &["--shading", "toon"]);
 }
 
+/// `play` with no window system to open a window on: a bad flag must be caught before it tries.
+fn play_without_a_display(args: &[String]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_nvmc"))
+        .arg("play")
+        .args(args)
+        .env_remove("RUST_LOG")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("the nvmc binary runs")
+}
+
+#[test]
+fn play_checks_its_flags_before_opening_a_window() {
+    let scratch = Scratch::new("play-flags");
+    let frames_and_shot =
+        |shot: &str| vec!["--frames".into(), "2".into(), "--screenshot".into(), path_arg(&scratch.join(shot))];
+    let cases: Vec<(&str, Vec<String>, Vec<&str>)> = vec![
+        ("screenshot-missing-folder", frames_and_shot("missing/shot.png"), vec!["--screenshot", "missing"]),
+        ("screenshot-jpg", frames_and_shot("shot.jpg"), vec!["--screenshot", "shot.jpg"]),
+        (
+            "screenshot-without-frames",
+            vec!["--screenshot".into(), path_arg(&scratch.join("shot.png"))],
+            vec!["--screenshot", "--frames"],
+        ),
+        ("frames-zero", vec!["--frames".into(), "0".into()], vec!["--frames"]),
+        ("msaa-2", vec!["--msaa".into(), "2".into()], vec!["--msaa"]),
+        ("race-missing", vec!["--race".into(), path_arg(&scratch.join("absent.ron"))], vec!["absent.ron"]),
+        ("car-missing", vec!["--car".into(), path_arg(&scratch.join("absent.glb"))], vec!["absent.glb"]),
+    ];
+    for (case, args, needles) in cases {
+        assert_input_error(case, &play_without_a_display(&args), &needles);
+    }
+    assert_eq!(scratch.listing(), BTreeSet::new(), "play left files");
+}
+
 #[test]
 fn explain_at_night_lists_the_lights_each_draw_evaluates() {
     let night =
