@@ -119,7 +119,7 @@ struct RenderFlags {
     #[arg(long, value_name = "on|off", value_enum)]
     #[arg(default_value_t = Switch::from(RenderSettings::default().reversed_z))]
     reversed_z: Switch,
-    /// Every triangle's edges over the solids (book §2.5.3; the chapters 2-5 look only) [default: on]
+    /// Every triangle's edges over the solids (book §2.5.3; the chapters 2-5 look, not lit) [default: on]
     #[arg(long, value_name = "on|off", value_enum)]
     edges: Option<Switch>,
     /// The PNG to write, in a folder that exists
@@ -175,15 +175,25 @@ struct LightingFlags {
 }
 
 impl LightingFlags {
+    /// The names of the lighting flags on the command line.
+    fn given(self) -> Vec<&'static str> {
+        let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure } = self;
+        [
+            ("--shading", shading.is_some()),
+            ("--time-of-day", time_of_day.is_some()),
+            ("--headlights", headlights.is_some()),
+            ("--area-lights", area_lights.is_some()),
+            ("--tonemap", tonemap.is_some()),
+            ("--exposure", exposure.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(name, given)| given.then_some(name))
+        .collect()
+    }
+
     fn lighting(self) -> Option<Lighting> {
         let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure } = self;
-        let any = shading.is_some()
-            || time_of_day.is_some()
-            || headlights.is_some()
-            || area_lights.is_some()
-            || tonemap.is_some()
-            || exposure.is_some();
-        any.then(|| {
+        (!self.given().is_empty()).then(|| {
             let default = Lighting::default();
             let mut lighting = Lighting {
                 model: shading.map_or(default.model, |s| s.0),
@@ -202,6 +212,13 @@ impl LightingFlags {
 
 impl RenderFlags {
     fn into_args(self) -> Result<RenderArgs, UsageError> {
+        let lighting_flags = self.lighting.given();
+        if self.edges == Some(Switch::On) && !lighting_flags.is_empty() {
+            return Err(UsageError(format!(
+                "--edges: on draws the chapters 2-5 wireframe, but a lit frame (book chapter 6; lit by {}) has no edges",
+                lighting_flags.join(", ")
+            )));
+        }
         let default = RenderSettings::default();
         let settings = RenderSettings {
             width: self.size.width,
@@ -507,6 +524,8 @@ mod tests {
             ("play --shading toon", "--shading"),
             ("play --time-of-day 24:00", "--time-of-day"),
             ("play --exposure 0", "--exposure"),
+            ("render --edges on --time-of-day 23:00", "--edges"),
+            ("render --tonemap aces --edges on", "--edges"),
         ] {
             let UsageError(message) = parse(&args(line)).expect_err(line);
             assert!(message.contains(flag), "{line}: {message}");

@@ -325,7 +325,8 @@ impl App {
             }
             // The quality knobs of `nvmc render`, live: the frame-time graph shows what each costs.
             ui.separator();
-            ui.checkbox(&mut self.settings.edges, "edges (book §2.5.3)");
+            // A lit frame has no edges: they belong to the chapters 2–5 look.
+            ui.add_enabled(!self.lit, egui::Checkbox::new(&mut self.settings.edges, "edges (book §2.5.3)"));
             ui.horizontal(|ui| {
                 ui.label("MSAA");
                 ui.radio_value(&mut self.settings.msaa, 1, "1");

@@ -299,6 +299,11 @@ fn mean_brightness(test_name: &str, flags: &[&str]) -> f64 {
 }
 
 #[test]
+fn a_lit_frame_may_turn_edges_off() {
+    render_ok("lit-edges-off", &["--edges", "off", "--shading", "phong"]);
+}
+
+#[test]
 fn every_shading_model_renders() {
     for model in nvmc_scene::material::ShadingModel::ALL {
         render_ok(&format!("shading-{model}"), &["--shading", model.name()]);
@@ -321,6 +326,17 @@ fn bad_lighting_flags_are_rejected_by_name() {
     for &(case, bad, needle) in cases {
         assert_render_rejected(case, just_flags(bad), &[needle]);
     }
+    // Edges are a feature of the chapters 2-5 look, which a lighting flag leaves.
+    assert_render_rejected(
+        "edges-on-lit",
+        just_flags(&["--edges", "on", "--shading", "phong"]),
+        &["--edges", "--shading"],
+    );
+    assert_render_rejected(
+        "lit-edges-on",
+        just_flags(&["--exposure", "2", "--edges", "on"]),
+        &["--edges", "--exposure"],
+    );
     // play reads the same flags; a bad one fails before any window opens.
     assert_input_error("play-shading", &nvmc(&["play", "--shading", "toon"]), &["--shading", "toon"]);
 }
