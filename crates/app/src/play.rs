@@ -417,6 +417,12 @@ fn lighting_panel(ui: &mut egui::Ui, lit: &mut bool, lighting: &mut Lighting, pl
         ui.add(egui::Slider::new(&mut lighting.crease_degrees, 0.0..=180.0).suffix("°").text("crease angle (§6.6)"));
         ui.separator();
         ui.add(egui::Slider::new(&mut lights.lamp_range, 1.0..=100.0).suffix(" m").text("lamp range"));
+        // From −18° (on only once the sky is dark) to 90° (on all day, as in the book).
+        ui.add(
+            egui::Slider::new(&mut lights.lamps_on_below_sun_degrees, -18.0..=90.0)
+                .suffix("°")
+                .text("lamps on below sun elevation"),
+        );
         ui.add(egui::Slider::new(&mut lights.spot_cutoff_degrees, 0.0..=90.0).suffix("°").text("spot cutoff"));
         ui.add(egui::Slider::new(&mut lights.spot_falloff, 0.0..=128.0).text("spot fall-off f (eq. 6.41)"));
         ui.label("attenuation 1 / (c + l·d + q·d²)");

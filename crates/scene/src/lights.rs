@@ -100,6 +100,8 @@ pub struct LightSettings {
     pub attenuation: Attenuation,
     pub lamp_color: Vec3,
     pub lamp_range: f32,
+    /// The street lamps are on while the sun stands lower than this, degrees of elevation.
+    pub lamps_on_below_sun_degrees: f32,
     pub headlights: bool,
     pub headlight_color: Vec3,
     pub headlight_range: f32,
@@ -120,6 +122,10 @@ impl Default for LightSettings {
             lamp_color: Vec3::new(1.0, 0.9, 0.75),
             // Where BOOK attenuation is down to 1.3 %, so the window cuts off little light.
             lamp_range: 30.0,
+            // GAP: the book's lamps are lit all day. Ours come on a little before sunset and go
+            // off a little after sunrise; 10° keeps them on at DUSK (17:30) whatever the race's
+            // noon sun, which stands at most 7.5° high then (`sun_direction_at`).
+            lamps_on_below_sun_degrees: 10.0,
             headlights: true,
             // GAP: twice a lamp's strength, so the road 10 m ahead gets about 0.2.
             headlight_color: Vec3::new(2.0, 1.95, 1.8),
@@ -324,6 +330,13 @@ pub fn sky_ambient(weather: &Weather, time: TimeOfDay) -> Vec3 {
     NIGHT_AMBIENT.lerp(DAY_AMBIENT, smoothstep(TWILIGHT_START_SINE, DAY_SKY_SINE, height))
 }
 
+/// Whether the street lamps are on: while the sun at the settings' time stands lower than
+/// `lamps_on_below_sun_degrees`, so from dusk until after dawn.
+pub fn lamps_on(weather: &Weather, settings: &LightSettings) -> bool {
+    let height = sun_direction_at(weather, settings.time_of_day).y;
+    height < settings.lamps_on_below_sun_degrees.to_radians().sin()
+}
+
 /// GAP: the book's server moves the sun over time [L5999] but never says how. The race's
 /// direction is the sun at noon; the sun turns about the axis p = cos(e0)·up − sin(e0)·s (s the
 /// noon azimuth, e0 the noon elevation; p ⟂ the noon direction) by the hour angle, 15° an hour.
@@ -412,13 +425,14 @@ fn rect_light(light: &AreaLight, range: f32) -> Option<RectLight> {
 }
 
 /// Every light of the race for one frame: the sun and sky at the settings' time, a point light
-/// per street lamp, the car's headlights, a rectangle per area light. Lamps stay lit all day, as
-/// in the book.
+/// per street lamp while they are on (`lamps_on`), the car's headlights, a rectangle per area
+/// light.
 pub fn scene_lights(race: &Race, car_frame: Mat4, settings: &LightSettings) -> SceneLights {
+    let lamps = if lamps_on(&race.weather, settings) { race.lamps.as_slice() } else { &[] };
     SceneLights {
         sun: sun_at(&race.weather, settings.time_of_day),
         ambient: sky_ambient(&race.weather, settings.time_of_day),
-        points: race.lamps.iter().map(|lamp| lamp_light(lamp, settings)).collect(),
+        points: lamps.iter().map(|lamp| lamp_light(lamp, settings)).collect(),
         spots: headlights(car_frame, settings),
         rects: race.area_lights.iter().filter_map(|light| rect_light(light, settings.area_range)).collect(),
     }
@@ -797,15 +811,20 @@ mod tests {
         let car = PhysicsDynamic::at_rest(race.start.position, race.start.heading).frame();
         let lights = scene_lights(race, car, &LightSettings::default());
         assert!(all_finite(&lights));
-        assert_eq!(lights.points.len(), race.lamps.len());
+        assert!(lights.points.is_empty(), "the lamps are off at noon");
         assert_eq!(lights.rects.len(), race.area_lights.len());
         assert_eq!(lights.spots.len(), 2);
         assert!(lights.sun.is_some());
         assert_eq!(
             lights.kinds(),
-            LightKinds { sun: true, point: !race.lamps.is_empty(), spot: true, rect: !race.area_lights.is_empty() }
+            LightKinds { sun: true, point: false, spot: true, rect: !race.area_lights.is_empty() }
         );
-        for (light, lamp) in lights.points.iter().zip(&race.lamps) {
+        let night =
+            scene_lights(race, car, &LightSettings { time_of_day: TimeOfDay::NIGHT, ..LightSettings::default() });
+        assert_eq!(night.sun, None);
+        assert!(night.ambient.min_element() > 0.0 && all_finite(&night));
+        assert_eq!(night.points.len(), race.lamps.len());
+        for (light, lamp) in night.points.iter().zip(&race.lamps) {
             let top = lamp.position + Vec3::Y * lamp.height;
             let below_top = top.y - light.position.y;
             assert!(
@@ -826,11 +845,36 @@ mod tests {
                 Aabb { min: rect.center + Vec3::new(-1.0, 0.1, -1.0), max: rect.center + Vec3::new(1.0, 2.0, 1.0) };
             assert!(!lights.reaching(&above).rects.contains(&index));
         }
-        let night =
-            scene_lights(race, car, &LightSettings { time_of_day: TimeOfDay::NIGHT, ..LightSettings::default() });
-        assert_eq!(night.sun, None);
-        assert!(night.ambient.min_element() > 0.0 && all_finite(&night));
-        assert_eq!(night.points.len(), race.lamps.len());
+    }
+
+    #[test]
+    fn lamps_are_on_from_dusk_until_after_dawn() {
+        let race = default_race();
+        let car = PhysicsDynamic::at_rest(race.start.position, race.start.heading).frame();
+        let lamps_at = |time: &str, threshold: f32| {
+            let settings = LightSettings {
+                time_of_day: at(time),
+                lamps_on_below_sun_degrees: threshold,
+                ..LightSettings::default()
+            };
+            scene_lights(&race, car, &settings).points.len()
+        };
+        let default = LightSettings::default().lamps_on_below_sun_degrees;
+        assert_eq!(lamps_at("12:00", default), 0, "noon");
+        for time in ["17:30", "23:00", "03:00", "06:15"] {
+            assert_eq!(lamps_at(time, default), race.lamps.len(), "{time}");
+        }
+        assert_eq!(lamps_at("09:00", default), 0);
+        // The threshold moves the switch: at 16:00 the sun stands about 25° high.
+        assert_eq!(lamps_at("16:00", default), 0);
+        assert_eq!(lamps_at("16:00", 30.0), race.lamps.len());
+        assert_eq!(lamps_at("23:00", -90.0), 0, "never on");
+        assert_eq!(lamps_at("12:00", 90.0), race.lamps.len(), "always on below a sun at the zenith");
+        // Whatever a race's noon sun, at DUSK it stands below the default threshold.
+        for weather in weathers() {
+            let settings = LightSettings { time_of_day: TimeOfDay::DUSK, ..LightSettings::default() };
+            assert!(lamps_on(&weather, &settings), "{weather:?}");
+        }
     }
 
     #[test]
