@@ -18,13 +18,19 @@ pub enum Failure {
 }
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = match cli::parse(&args) {
-        Ok(cli::Command::Help) => {
-            say(cli::USAGE);
+    // wgpu and winit log through `log`. Only RUST_LOG (e.g. `wgpu=warn`) shows them: by default
+    // nothing joins a failure's one error line on stderr.
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("off")).init();
+    let result = match cli::parse(std::env::args_os().skip(1)) {
+        Ok(cli::Command::Print(text)) => {
+            say(&text);
             Ok(())
         }
-        Ok(cli::Command::Render(render_args)) => render::run(&render_args),
+        Ok(cli::Command::Render(render_args)) => {
+            // SAFETY: nvmc runs on one thread until the GPU opens.
+            unsafe { nvmc_core::gpu::skip_display_gpu_probe() };
+            render::run(&render_args)
+        }
         Ok(cli::Command::Play(play_args)) => play::run(&play_args),
         Err(cli::UsageError(message)) => Err(Failure::Input(format!("{message} (see nvmc --help)"))),
     };

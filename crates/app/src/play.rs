@@ -293,7 +293,7 @@ impl App {
         w.gpu.check_errors().map_err(|e| e.to_string())?;
         if let (Some(path), Some(readback)) = (screenshot, readback) {
             let image = readback.read(&w.gpu, w.config.format).map_err(|e| e.to_string())?;
-            crate::render::write_png(&path, &image).map_err(|f| match f {
+            crate::render::write_png(&path, &image, "--screenshot").map_err(|f| match f {
                 Failure::Input(m) | Failure::System(m) => m,
             })?;
             crate::say(&format!("wrote {}", path.display()));
@@ -325,7 +325,8 @@ impl App {
             }
             // The quality knobs of `nvmc render`, live: the frame-time graph shows what each costs.
             ui.separator();
-            ui.checkbox(&mut self.settings.edges, "edges (book §2.5.3)");
+            // A lit frame has no edges: they belong to the chapters 2–5 look.
+            ui.add_enabled(!self.lit, egui::Checkbox::new(&mut self.settings.edges, "edges (book §2.5.3)"));
             ui.horizontal(|ui| {
                 ui.label("MSAA");
                 ui.radio_value(&mut self.settings.msaa, 1, "1");
@@ -416,6 +417,12 @@ fn lighting_panel(ui: &mut egui::Ui, lit: &mut bool, lighting: &mut Lighting, pl
         ui.add(egui::Slider::new(&mut lighting.crease_degrees, 0.0..=180.0).suffix("°").text("crease angle (§6.6)"));
         ui.separator();
         ui.add(egui::Slider::new(&mut lights.lamp_range, 1.0..=100.0).suffix(" m").text("lamp range"));
+        // From −18° (on only once the sky is dark) to 90° (on all day, as in the book).
+        ui.add(
+            egui::Slider::new(&mut lights.lamps_on_below_sun_degrees, -18.0..=90.0)
+                .suffix("°")
+                .text("lamps on below sun elevation"),
+        );
         ui.add(egui::Slider::new(&mut lights.spot_cutoff_degrees, 0.0..=90.0).suffix("°").text("spot cutoff"));
         ui.add(egui::Slider::new(&mut lights.spot_falloff, 0.0..=128.0).text("spot fall-off f (eq. 6.41)"));
         ui.label("attenuation 1 / (c + l·d + q·d²)");

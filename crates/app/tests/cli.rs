@@ -45,8 +45,9 @@ impl Drop for Scratch {
     }
 }
 
+/// Runs nvmc without RUST_LOG, whose log lines would join the one error line on stderr.
 fn nvmc<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nvmc")).args(args).output().expect("the nvmc binary runs")
+    Command::new(env!("CARGO_BIN_EXE_nvmc")).args(args).env_remove("RUST_LOG").output().expect("the nvmc binary runs")
 }
 
 fn text(bytes: &[u8]) -> String {
@@ -113,6 +114,25 @@ fn renders_a_png_of_the_requested_size() {
     assert!(text(&output.stdout).contains("wrote "), "{}", text(&output.stdout));
 }
 
+/// A headless render needs no window system. Without XDG_RUNTIME_DIR, where Wayland's socket
+/// lives, anything that still reaches for a compositor (Mesa's device-select Vulkan layer did)
+/// makes libwayland print an `error:` line although the render succeeds.
+#[test]
+fn renders_without_a_window_system_and_prints_no_error() {
+    let scratch = Scratch::new("no-xdg-runtime-dir");
+    let out = scratch.join("frame.png");
+    let output = Command::new(env!("CARGO_BIN_EXE_nvmc"))
+        .args(["render", "--size", "64x36", "--out", &path_arg(&out)])
+        .env_remove("RUST_LOG")
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .expect("the nvmc binary runs");
+    let stderr = text(&output.stderr);
+    assert!(output.status.success(), "failed with {}: {stderr}", output.status);
+    assert!(!stderr.lines().any(|line| line.starts_with("error:")), "a successful render printed: {stderr}");
+    assert!(out.is_file(), "no {}", out.display());
+}
+
 #[test]
 fn every_camera_renders() {
     for camera in ["top", "chase", "photographer", "observer", "driver"] {
@@ -165,7 +185,7 @@ fn no_arguments_print_usage() {
     let output = nvmc::<&str>(&[]);
     assert!(output.status.success(), "{}", output.status);
     let stdout = text(&output.stdout);
-    assert!(stdout.contains("usage:") && stdout.contains("nvmc render"), "{stdout}");
+    assert!(stdout.contains("Usage:") && stdout.contains("nvmc render"), "{stdout}");
 }
 
 #[test]
@@ -279,6 +299,11 @@ fn mean_brightness(test_name: &str, flags: &[&str]) -> f64 {
 }
 
 #[test]
+fn a_lit_frame_may_turn_edges_off() {
+    render_ok("lit-edges-off", &["--edges", "off", "--shading", "phong"]);
+}
+
+#[test]
 fn every_shading_model_renders() {
     for model in nvmc_scene::material::ShadingModel::ALL {
         render_ok(&format!("shading-{model}"), &["--shading", model.name()]);
@@ -301,8 +326,55 @@ fn bad_lighting_flags_are_rejected_by_name() {
     for &(case, bad, needle) in cases {
         assert_render_rejected(case, just_flags(bad), &[needle]);
     }
+    // Edges are a feature of the chapters 2-5 look, which a lighting flag leaves.
+    assert_render_rejected(
+        "edges-on-lit",
+        just_flags(&["--edges", "on", "--shading", "phong"]),
+        &["--edges", "--shading"],
+    );
+    assert_render_rejected(
+        "lit-edges-on",
+        just_flags(&["--exposure", "2", "--edges", "on"]),
+        &["--edges", "--exposure"],
+    );
     // play reads the same flags; a bad one fails before any window opens.
     assert_input_error("play-shading", &nvmc(&["play", "--shading", "toon"]), &["--shading", "toon"]);
+}
+
+/// `play` with no window system to open a window on: a bad flag must be caught before it tries.
+fn play_without_a_display(args: &[String]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_nvmc"))
+        .arg("play")
+        .args(args)
+        .env_remove("RUST_LOG")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("the nvmc binary runs")
+}
+
+#[test]
+fn play_checks_its_flags_before_opening_a_window() {
+    let scratch = Scratch::new("play-flags");
+    let frames_and_shot =
+        |shot: &str| vec!["--frames".into(), "2".into(), "--screenshot".into(), path_arg(&scratch.join(shot))];
+    let cases: Vec<(&str, Vec<String>, Vec<&str>)> = vec![
+        ("screenshot-missing-folder", frames_and_shot("missing/shot.png"), vec!["--screenshot", "missing"]),
+        ("screenshot-jpg", frames_and_shot("shot.jpg"), vec!["--screenshot", "shot.jpg"]),
+        (
+            "screenshot-without-frames",
+            vec!["--screenshot".into(), path_arg(&scratch.join("shot.png"))],
+            vec!["--screenshot", "--frames"],
+        ),
+        ("frames-zero", vec!["--frames".into(), "0".into()], vec!["--frames"]),
+        ("msaa-2", vec!["--msaa".into(), "2".into()], vec!["--msaa"]),
+        ("race-missing", vec!["--race".into(), path_arg(&scratch.join("absent.ron"))], vec!["absent.ron"]),
+        ("car-missing", vec!["--car".into(), path_arg(&scratch.join("absent.glb"))], vec!["absent.glb"]),
+    ];
+    for (case, args, needles) in cases {
+        assert_input_error(case, &play_without_a_display(&args), &needles);
+    }
+    assert_eq!(scratch.listing(), BTreeSet::new(), "play left files");
 }
 
 #[test]
