@@ -38,6 +38,18 @@ pub struct PlayArgs {
     pub screenshot: Option<PathBuf>,
     /// The lighting the window starts with; the Lighting panel changes it.
     pub lighting: Option<Lighting>,
+    pub drive: Drive,
+    /// Where each frame's CPU and GPU times go, written when the client quits.
+    pub frame_times: Option<PathBuf>,
+}
+
+/// Who drives the car in `nvmc play`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Drive {
+    /// The keyboard (arrows, W/A/S/D).
+    Keys,
+    /// The scripted driver of `nvmc render --time`, lap after lap.
+    Scripted,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -146,6 +158,12 @@ struct PlayFlags {
     /// Save the window's last frame (needs --frames) to a PNG, in a folder that exists
     #[arg(long, value_name = "FILE.png", value_parser = parse_png_path)]
     screenshot: Option<PathBuf>,
+    /// Who drives the car
+    #[arg(long, value_enum, default_value_t = Drive::Keys)]
+    drive: Drive,
+    /// Write each frame's times (wall, CPU, GPU per pass) to a CSV file when the client quits
+    #[arg(long, value_name = "FILE.csv", value_parser = parse_csv_path)]
+    frame_times: Option<PathBuf>,
     #[command(flatten)]
     lighting: LightingFlags,
 }
@@ -253,6 +271,8 @@ impl PlayFlags {
             frames: self.frames,
             screenshot: self.screenshot,
             lighting: self.lighting.lighting(),
+            drive: self.drive,
+            frame_times: self.frame_times,
         })
     }
 }
@@ -469,9 +489,18 @@ fn parse_exposure(v: &str) -> Result<f32, String> {
 /// starts: a typo in the folder should not cost a render, and GPU drivers may print to stderr,
 /// which would bury the one error line.
 fn parse_png_path(v: &str) -> Result<PathBuf, String> {
+    output_path(v, "png")
+}
+
+fn parse_csv_path(v: &str) -> Result<PathBuf, String> {
+    output_path(v, "csv")
+}
+
+/// A path ending in `.{extension}` in a folder that exists.
+fn output_path(v: &str, extension: &str) -> Result<PathBuf, String> {
     let path = PathBuf::from(v);
-    if path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some("png") {
-        return Err("must end in .png".into());
+    if path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some(extension) {
+        return Err(format!("must end in .{extension}"));
     }
     let folder = crate::render::folder_of(&path);
     if !folder.is_dir() {

@@ -11,12 +11,13 @@ use nvmc_core::offscreen;
 use nvmc_core::race_view;
 use nvmc_core::renderer::MaterialGroup;
 use nvmc_core::settings::EXPOSURE_RANGE;
+use nvmc_core::timing::{LaggedTimer, PassTimes};
 use nvmc_core::{AreaMode, DepthPrecision, Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
 use nvmc_scene::Race;
 use nvmc_scene::camera::{CameraKind, Cameras, Key, ObserverMode};
 use nvmc_scene::lights::TimeOfDay;
 use nvmc_scene::material::{MAX_MINNAERT_K, MAX_SHININESS, MIN_ROUGHNESS, Material, ShadingModel};
-use nvmc_scene::sim::{self, Car, StepClock};
+use nvmc_scene::sim::{self, Car, ScriptedDriver, StepClock};
 use nvmc_scene::world::Drawable;
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, WindowEvent};
@@ -25,7 +26,7 @@ use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
 use crate::Failure;
-use crate::cli::PlayArgs;
+use crate::cli::{Drive, PlayArgs};
 
 /// Frame times kept for the graph.
 const FRAME_HISTORY: usize = 240;
@@ -39,10 +40,53 @@ pub fn run(args: &PlayArgs) -> Result<(), Failure> {
     let event_loop = EventLoop::new().map_err(|e| Failure::System(format!("cannot open a window: {e}")))?;
     let mut app = App::new(args.clone(), race, car);
     event_loop.run_app(&mut app).map_err(|e| Failure::System(format!("window event loop failed: {e}")))?;
-    match app.failure.take() {
-        Some(failure) => Err(failure),
+    if let Some(failure) = app.failure.take() {
+        return Err(failure);
+    }
+    match &args.frame_times {
+        Some(path) => write_frame_times(path, &app.records),
         None => Ok(()),
     }
+}
+
+/// One drawn frame's times, for `--frame-times`.
+struct FrameRecord {
+    sim_time: f64,
+    /// Wall time since the previous frame began: what the player sees.
+    frame_ms: f64,
+    /// From the frame's start to its submission: simulation, planning, egui and encoding.
+    cpu_ms: f64,
+    /// Arrives a few frames late; None where the adapter has no timestamps or the ring was full.
+    gpu: Option<PassTimes>,
+    /// Draws that used a general stand-in while their own pipeline compiled.
+    stand_ins: usize,
+    compiling: usize,
+}
+
+/// Writes the records as CSV through a temporary file, so a failure leaves no half-written file.
+fn write_frame_times(path: &std::path::Path, records: &[FrameRecord]) -> Result<(), Failure> {
+    let mut csv = String::from("frame,sim_time_s,frame_ms,cpu_ms,gpu_ms,stand_ins,compiling,gpu_passes\n");
+    for (frame, r) in records.iter().enumerate() {
+        let gpu = r.gpu.as_ref().map_or(String::new(), |g| format!("{:.3}", g.total()));
+        let passes: Vec<String> =
+            r.gpu.iter().flat_map(|g| &g.passes).map(|(name, ms)| format!("{name}={ms:.3}")).collect();
+        csv += &format!(
+            "{frame},{:.4},{:.3},{:.3},{gpu},{},{},{}\n",
+            r.sim_time,
+            r.frame_ms,
+            r.cpu_ms,
+            r.stand_ins,
+            r.compiling,
+            passes.join(" ")
+        );
+    }
+    let temporary = path.with_extension("csv.partial");
+    std::fs::write(&temporary, csv).and_then(|()| std::fs::rename(&temporary, path)).map_err(|e| {
+        let _ = std::fs::remove_file(&temporary);
+        Failure::Input(format!("--frame-times: cannot write '{}': {e}", path.display()))
+    })?;
+    crate::say(&format!("wrote {} ({} frames)", path.display(), records.len()));
+    Ok(())
 }
 
 /// What lives only while the window exists.
@@ -54,6 +98,7 @@ struct Windowed {
     renderer: Renderer,
     egui_state: egui_winit::State,
     egui_renderer: egui_wgpu::Renderer,
+    timer: Option<LaggedTimer>,
 }
 
 struct App {
@@ -62,6 +107,8 @@ struct App {
     /// The car's drawables in car space, uploaded when the window opens.
     car_drawables: Vec<Drawable>,
     car: Car,
+    /// `--drive scripted`: the scripted driver of `nvmc render --time` holds the wheel.
+    driver: Option<ScriptedDriver>,
     cameras: Cameras,
     /// Everything but the lighting, which `lit` and `lighting` decide.
     settings: RenderSettings,
@@ -75,6 +122,12 @@ struct App {
     clock: StepClock,
     last_frame: Option<Instant>,
     frame_ms: VecDeque<f32>,
+    /// The last frames' CPU times and GPU pass times, for the Timings panel.
+    cpu_ms: VecDeque<f32>,
+    gpu_times: VecDeque<PassTimes>,
+    /// Every frame's times when `--frame-times` asks for them.
+    records: Vec<FrameRecord>,
+    frame_started: Option<Instant>,
     log: VecDeque<String>,
     cursor: (f32, f32),
     failure: Option<Failure>,
@@ -85,6 +138,7 @@ impl App {
         let settings = RenderSettings { msaa: args.msaa, ..RenderSettings::default() };
         let mut app = App {
             car: Car::on_start(&race),
+            driver: (args.drive == Drive::Scripted).then(|| ScriptedDriver::new(&race)),
             cameras: Cameras::new(&race),
             race,
             car_drawables,
@@ -98,6 +152,10 @@ impl App {
             clock: StepClock::default(),
             last_frame: None,
             frame_ms: VecDeque::with_capacity(FRAME_HISTORY),
+            cpu_ms: VecDeque::with_capacity(FRAME_HISTORY),
+            gpu_times: VecDeque::with_capacity(FRAME_HISTORY),
+            records: Vec::new(),
+            frame_started: None,
             log: VecDeque::new(),
             cursor: (0.0, 0.0),
             failure: None,
@@ -151,7 +209,10 @@ impl App {
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&gpu.device, &config);
-        let renderer = race_view::renderer_for(&gpu, &self.race, &self.car_drawables);
+        let mut renderer = race_view::renderer_for(&gpu, &self.race, &self.car_drawables);
+        // No frame waits for a new light list's pipeline: a general one draws meanwhile.
+        renderer.compile_in_background();
+        let timer = LaggedTimer::new(&gpu);
         let egui_ctx = egui::Context::default();
         let egui_state = egui_winit::State::new(
             egui_ctx,
@@ -163,7 +224,7 @@ impl App {
         );
         let egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
         self.log(format!("adapter: {}, surface {format:?}", gpu.adapter_name()));
-        Ok(Windowed { window, surface, config, gpu, renderer, egui_state, egui_renderer })
+        Ok(Windowed { window, surface, config, gpu, renderer, egui_state, egui_renderer, timer })
     }
 
     /// Advances the simulation by the wall time since the last frame, in fixed steps.
@@ -171,15 +232,16 @@ impl App {
         let now = Instant::now();
         let elapsed = self.last_frame.map_or(0.0, |t| now.duration_since(t).as_secs_f32());
         self.last_frame = Some(now);
-        if self.frame_ms.len() == FRAME_HISTORY {
-            self.frame_ms.pop_front();
-        }
         if elapsed > 0.0 {
-            self.frame_ms.push_back(elapsed * 1000.0);
+            push_bounded(&mut self.frame_ms, elapsed * 1000.0);
         }
         let steps = if self.args.frames.is_some() { 1 } else { self.clock.advance(elapsed as f64) };
         for _ in 0..steps {
-            self.car.step(self.cameras.car_controls());
+            let controls = match &self.driver {
+                Some(driver) => driver.controls(&self.car.state),
+                None => self.cameras.car_controls(),
+            };
+            self.car.step(controls);
             self.sim_time += sim::STEP as f64;
         }
         let dt = if self.args.frames.is_some() { sim::STEP } else { elapsed };
@@ -208,28 +270,61 @@ impl App {
     }
 
     fn redraw(&mut self) {
+        let started = Instant::now();
+        let frame_ms = self.frame_started.map_or(0.0, |t| started.duration_since(t).as_secs_f64() * 1000.0);
+        self.frame_started = Some(started);
         self.simulate();
         let Some(mut windowed) = self.windowed.take() else { return };
         let outcome = self.draw(&mut windowed);
         self.windowed = Some(windowed);
         match outcome {
-            Ok(drawn) => self.frames_drawn += drawn as u64,
+            Ok(Some(cpu_ms)) => {
+                self.frames_drawn += 1;
+                push_bounded(&mut self.cpu_ms, cpu_ms as f32);
+                if self.args.frame_times.is_some() {
+                    let w = self.windowed.as_ref().expect("put back above");
+                    self.records.push(FrameRecord {
+                        sim_time: self.sim_time,
+                        frame_ms,
+                        cpu_ms,
+                        gpu: None,
+                        stand_ins: w.renderer.stand_ins(),
+                        compiling: w.renderer.compiles_pending(),
+                    });
+                }
+            }
+            Ok(None) => {}
             Err(message) => self.failure = Some(Failure::System(message)),
+        }
+        if let Some(w) = self.windowed.as_mut()
+            && let Some(timer) = &mut w.timer
+        {
+            for times in timer.collect(&w.gpu) {
+                if let Some(record) = self.records.get_mut(times.frame as usize) {
+                    record.gpu = Some(times.clone());
+                }
+                if self.gpu_times.len() == FRAME_HISTORY {
+                    self.gpu_times.pop_front();
+                }
+                self.gpu_times.push_back(times);
+            }
         }
     }
 
-    /// Draws one frame; `Ok(false)` when the surface had nothing to draw into (minimised, lost).
-    fn draw(&mut self, w: &mut Windowed) -> Result<bool, String> {
+    /// Draws one frame and returns its CPU time until submission in milliseconds; `Ok(None)`
+    /// when the surface had nothing to draw into (minimised, lost).
+    fn draw(&mut self, w: &mut Windowed) -> Result<Option<f64>, String> {
+        let started = self.frame_started.unwrap_or_else(Instant::now);
         let size = w.window.inner_size();
         if size.width == 0 || size.height == 0 {
-            return Ok(false);
+            return Ok(None);
         }
         let texture = match w.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
-            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => return Ok(false),
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => return Ok(None),
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 w.surface.configure(&w.gpu.device, &w.config);
-                return Ok(false);
+                return Ok(None);
             }
             wgpu::CurrentSurfaceTexture::Validation => return Err("the window surface failed validation".into()),
         };
@@ -256,7 +351,12 @@ impl App {
         };
 
         let mut encoder = w.gpu.device.create_command_encoder(&Default::default());
-        w.renderer.encode(&w.gpu, &mut encoder, &plan, Some(&view), None);
+        let slot = w.timer.as_ref().and_then(|t| t.slot_for(&plan));
+        let queries = slot.and_then(|s| w.timer.as_ref().map(|t| t.queries(s)));
+        w.renderer.encode(&w.gpu, &mut encoder, &plan, Some(&view), queries);
+        if let (Some(slot), Some(timer)) = (slot, &mut w.timer) {
+            timer.resolve(slot, &mut encoder, &plan, self.frames_drawn);
+        }
         for (id, deltas) in &full_output.textures_delta.set {
             for delta in deltas {
                 w.egui_renderer.update_texture(&w.gpu.device, &w.gpu.queue, *id, delta);
@@ -290,6 +390,10 @@ impl App {
             readback.record(&mut encoder, &texture.texture);
         }
         w.gpu.queue.submit(extra.into_iter().chain([encoder.finish()]));
+        let cpu_ms = started.elapsed().as_secs_f64() * 1000.0;
+        if let (Some(slot), Some(timer)) = (slot, &mut w.timer) {
+            timer.submitted(slot);
+        }
         w.gpu.check_errors().map_err(|e| e.to_string())?;
         if let (Some(path), Some(readback)) = (screenshot, readback) {
             let image = readback.read(&w.gpu, w.config.format).map_err(|e| e.to_string())?;
@@ -300,7 +404,7 @@ impl App {
         }
         w.window.pre_present_notify();
         w.gpu.queue.present(texture);
-        Ok(true)
+        Ok(Some(cpu_ms))
     }
 
     /// The screenshot path when this is the last frame of a `--frames` run.
@@ -344,7 +448,9 @@ impl App {
                 plan.triangles()
             ));
         });
-        egui::Window::new("Frame time").default_pos([1020.0, 10.0]).show(ctx, |ui| frame_graph(ui, &self.frame_ms));
+        egui::Window::new("Timings").default_pos([1020.0, 10.0]).show(ctx, |ui| {
+            timings_panel(ui, &self.frame_ms, &self.cpu_ms, &self.gpu_times, renderer)
+        });
         egui::Window::new("Car").default_pos([1020.0, 170.0]).show(ctx, |ui| {
             let s = &self.car.state;
             ui.label(format!("position  {:8.2} {:8.2} {:8.2}", s.position.x, s.position.y, s.position.z));
@@ -489,24 +595,77 @@ fn material_editor(ui: &mut egui::Ui, material: &mut Material) {
 }
 
 /// A small line graph of recent frame times with its median.
-fn frame_graph(ui: &mut egui::Ui, frame_ms: &VecDeque<f32>) {
-    let mut sorted: Vec<f32> = frame_ms.iter().copied().collect();
-    sorted.sort_by(f32::total_cmp);
-    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
-    ui.label(format!("median {median:.1} ms ({:.0} fps)", if median > 0.0 { 1000.0 / median } else { 0.0 }));
-    let (response, painter) = ui.allocate_painter(egui::vec2(220.0, 60.0), egui::Sense::hover());
-    let rect = response.rect;
-    painter.rect_filled(rect, 2.0, egui::Color32::from_gray(30));
-    let top = sorted.last().copied().unwrap_or(1.0).max(1.0);
-    let points: Vec<egui::Pos2> = frame_ms
-        .iter()
-        .enumerate()
-        .map(|(i, ms)| {
-            let x = rect.left() + rect.width() * i as f32 / FRAME_HISTORY as f32;
-            egui::pos2(x, rect.bottom() - rect.height() * ms / top)
-        })
-        .collect();
-    painter.add(egui::Shape::line(points, egui::Stroke::new(1.0, egui::Color32::LIGHT_GREEN)));
+fn push_bounded(history: &mut VecDeque<f32>, value: f32) {
+    if history.len() == FRAME_HISTORY {
+        history.pop_front();
+    }
+    history.push_back(value);
+}
+
+fn median(values: impl Iterator<Item = f64>) -> f64 {
+    let mut sorted: Vec<f64> = values.collect();
+    sorted.sort_by(f64::total_cmp);
+    sorted.get(sorted.len() / 2).copied().unwrap_or(0.0)
+}
+
+/// Where a frame's time goes: the wall time between frames, the CPU's share until submission,
+/// and each pass's GPU time (timestamp queries, read back a few frames late), over the last
+/// frames, with the pipelines still compiling in the background.
+fn timings_panel(
+    ui: &mut egui::Ui,
+    frame_ms: &VecDeque<f32>,
+    cpu_ms: &VecDeque<f32>,
+    gpu_times: &VecDeque<PassTimes>,
+    renderer: &Renderer,
+) {
+    let frame = median(frame_ms.iter().map(|&v| v as f64));
+    ui.label(format!("frame {frame:.1} ms ({:.0} fps), CPU {:.1} ms", 1000.0 / frame.max(1e-3), median(cpu_ms.iter().map(|&v| v as f64))));
+    let mut passes: Vec<&'static str> = Vec::new();
+    for name in gpu_times.iter().flat_map(|t| t.passes.iter().map(|(name, _)| *name)) {
+        if !passes.contains(&name) {
+            passes.push(name);
+        }
+    }
+    if gpu_times.is_empty() {
+        ui.label("GPU: no timestamp queries on this adapter");
+    } else {
+        let per_pass: Vec<String> = passes
+            .iter()
+            .map(|name| {
+                let times = gpu_times.iter().flat_map(|t| t.passes.iter().filter(|(n, _)| n == name).map(|(_, ms)| *ms));
+                format!("{name} {:.2}", median(times))
+            })
+            .collect();
+        ui.label(format!("GPU {:.2} ms: {}", median(gpu_times.iter().map(PassTimes::total)), per_pass.join(", ")));
+    }
+    if renderer.compiles_pending() > 0 {
+        ui.label(format!("{} pipeline(s) compiling; {} draw(s) stand in", renderer.compiles_pending(), renderer.stand_ins()));
+    }
+    if let Some((pipeline, took)) = renderer.slowest_compile() {
+        ui.label(format!("slowest compile {:.0} ms: {pipeline}", took.as_secs_f64() * 1000.0));
+    }
+    let series = |values: Vec<f64>| -> egui_plot::PlotPoints<'static> {
+        values.into_iter().enumerate().map(|(i, v)| [i as f64, v]).collect()
+    };
+    egui_plot::Plot::new("timings")
+        .height(120.0)
+        .width(300.0)
+        .include_y(0.0)
+        .legend(egui_plot::Legend::default())
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .show(ui, |plot| {
+            plot.line(egui_plot::Line::new("frame", series(frame_ms.iter().map(|&v| v as f64).collect())));
+            plot.line(egui_plot::Line::new("CPU", series(cpu_ms.iter().map(|&v| v as f64).collect())));
+            for name in &passes {
+                let times = gpu_times
+                    .iter()
+                    .map(|t| t.passes.iter().find(|(n, _)| n == name).map_or(0.0, |(_, ms)| *ms))
+                    .collect();
+                plot.line(egui_plot::Line::new(format!("GPU {name}"), series(times)));
+            }
+        });
 }
 
 fn map_key(code: KeyCode) -> Option<Key> {

@@ -119,3 +119,120 @@ impl FrameTimer {
         Ok(FrameTiming { wall_ms, passes: per_pass.collect(), gpu_ms: ms(ticks[0], ticks[ticks.len() - 1]) })
     }
 }
+
+/// One frame's query set and buffers in the lagged timer's ring.
+struct Slot {
+    queries: wgpu::QuerySet,
+    resolved: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    /// The frame and pass names recorded into the slot, and whether its read-back is mapped.
+    in_flight: Option<(u64, Vec<&'static str>, std::sync::Arc<std::sync::atomic::AtomicBool>)>,
+}
+
+/// GPU pass times for the interactive client, read back a few frames late, so that no frame
+/// waits for the GPU to measure the one before: each frame takes a free slot of a small ring
+/// (or goes untimed when all are in flight) and a later frame collects it.
+pub struct LaggedTimer {
+    slots: Vec<Slot>,
+    nanoseconds_per_tick: f64,
+}
+
+/// Frames a timestamp may lag behind before frames go untimed.
+const LAGGED_SLOTS: usize = 4;
+
+/// A timed frame's GPU times, milliseconds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PassTimes {
+    pub frame: u64,
+    pub passes: Vec<(&'static str, f64)>,
+}
+
+impl PassTimes {
+    /// The passes' times added up.
+    pub fn total(&self) -> f64 {
+        self.passes.iter().map(|(_, ms)| ms).sum()
+    }
+}
+
+impl LaggedTimer {
+    /// None where the adapter has no timestamp queries.
+    pub fn new(gpu: &Gpu) -> Option<LaggedTimer> {
+        gpu.has(wgpu::Features::TIMESTAMP_QUERY).then(|| LaggedTimer {
+            slots: (0..LAGGED_SLOTS)
+                .map(|_| {
+                    let buffer = |label, usage| {
+                        gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                            label: Some(label),
+                            size: QUERY_BYTES,
+                            usage,
+                            mapped_at_creation: false,
+                        })
+                    };
+                    Slot {
+                        queries: gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+                            label: Some("lagged pass timestamps"),
+                            ty: wgpu::QueryType::Timestamp,
+                            count: 2 * MAX_TIMED_PASSES as u32,
+                        }),
+                        resolved: buffer("timestamps", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
+                        readback: buffer("timestamps readback", wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ),
+                        in_flight: None,
+                    }
+                })
+                .collect(),
+            nanoseconds_per_tick: gpu.queue.get_timestamp_period() as f64,
+        })
+    }
+
+    /// A free slot for a frame of `plan`, or None (the frame goes untimed).
+    pub fn slot_for(&self, plan: &FramePlan) -> Option<usize> {
+        let fits = !plan.passes.is_empty() && plan.passes.len() <= MAX_TIMED_PASSES;
+        fits.then(|| self.slots.iter().position(|s| s.in_flight.is_none())).flatten()
+    }
+
+    pub fn queries(&self, slot: usize) -> &wgpu::QuerySet {
+        &self.slots[slot].queries
+    }
+
+    /// Records the resolve of `plan`'s timestamps after its passes, for frame `frame`.
+    pub fn resolve(&mut self, slot: usize, encoder: &mut wgpu::CommandEncoder, plan: &FramePlan, frame: u64) {
+        let s = &mut self.slots[slot];
+        let queries = 2 * plan.passes.len() as u32;
+        encoder.resolve_query_set(&s.queries, 0..queries, &s.resolved, 0);
+        encoder.copy_buffer_to_buffer(&s.resolved, 0, &s.readback, 0, 8 * queries as u64);
+        let names = plan.passes.iter().map(|p| p.name).collect();
+        s.in_flight = Some((frame, names, Default::default()));
+    }
+
+    /// Starts reading the slot back once the frame's commands are submitted.
+    pub fn submitted(&mut self, slot: usize) {
+        let Some((_, _, mapped)) = &self.slots[slot].in_flight else { return };
+        let mapped = mapped.clone();
+        self.slots[slot].readback.slice(..).map_async(wgpu::MapMode::Read, move |result| {
+            mapped.store(result.is_ok(), std::sync::atomic::Ordering::Release);
+        });
+    }
+
+    /// The times of every frame whose read-back has arrived, oldest first; never waits.
+    pub fn collect(&mut self, gpu: &Gpu) -> Vec<PassTimes> {
+        let _ = gpu.device.poll(wgpu::PollType::Poll);
+        let mut done = Vec::new();
+        for slot in &mut self.slots {
+            let ready = slot.in_flight.as_ref().is_some_and(|(_, _, m)| m.load(std::sync::atomic::Ordering::Acquire));
+            if !ready {
+                continue;
+            }
+            let (frame, names, _) = slot.in_flight.take().expect("checked above");
+            let ticks: Vec<u64> = match slot.readback.slice(..).get_mapped_range() {
+                Ok(mapped) => bytemuck::pod_collect_to_vec(&mapped[..16 * names.len()]),
+                Err(_) => Vec::new(),
+            };
+            slot.readback.unmap();
+            let ms = |pair: &[u64]| pair[1].saturating_sub(pair[0]) as f64 * self.nanoseconds_per_tick / 1e6;
+            let passes = names.into_iter().zip(ticks.chunks_exact(2).map(ms)).collect();
+            done.push(PassTimes { frame, passes });
+        }
+        done.sort_by_key(|t| t.frame);
+        done
+    }
+}
