@@ -13,9 +13,6 @@
 const PI: f32 = 3.14159265358979;
 // Below this a squared length or a cosine counts as zero.
 const EPSILON: f32 = 1e-6;
-// The largest finite 16-bit float: results are clamped to it so an Rgba16Float target never
-// stores infinity.
-const MAX_HALF: f32 = 65504.0;
 // Filament's perceptual-roughness floor for fp32 shading: α⁴ stays a normal float, so D is finite.
 const MIN_ROUGHNESS: f32 = 0.045;
 // Minnaert's (n·v)^(K−1) and Oren-Nayar's tan β diverge at grazing views (spec §2.10–2.11).

@@ -1,13 +1,17 @@
 // Tone curves and display encoding, shared by the tone-mapping pass and lit pipelines that
 // tone-map in their own fragment shader: linear HDR colours, scaled by the exposure, squeezed
 // into 0..1 by an operator and sRGB-encoded for an 8-bit display target.
-//
-// The including pipeline prepends `const OPERATOR: u32` (see `ToneMapper::index`) and defines
-// MAX_HALF, the largest finite 16-bit float.
 
 const OPERATOR_CLAMP: u32 = 0u;
 const OPERATOR_REINHARD: u32 = 1u;
 const OPERATOR_ACES: u32 = 2u;
+
+// Set per pipeline: the operator (`ToneMapper::index`).
+override OPERATOR: u32 = OPERATOR_CLAMP;
+
+// The largest finite 16-bit float: the lit pass clamps to it so an Rgba16Float target never
+// stores infinity, and infinities read from the HDR target map like it.
+const MAX_HALF: f32 = 65504.0;
 
 // Narkowicz's fit of the ACES filmic curve.
 fn aces(x: vec3<f32>) -> vec3<f32> {

@@ -1,8 +1,6 @@
-// The tone-mapping pass: reads the lit frame's linear HDR image and writes display colours
-// through tone_curves.wgsl, which the renderer prepends with `const OPERATOR: u32`.
+// The tone-mapping pass: reads the lit frame's linear HDR image and writes display colours.
 
-// The largest finite 16-bit float, so infinities from the HDR target map like bright values.
-const MAX_HALF: f32 = 65504.0;
+#import tone_curves.wgsl
 
 struct Params {
     exposure: f32,

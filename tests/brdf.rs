@@ -10,10 +10,9 @@ use std::sync::OnceLock;
 
 use glam::Vec3;
 use nvmc_core::lit_variant::{LIGHT_WORDS, LitOutput, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
-use nvmc_core::passes::lit::inverse_range_squared;
-use nvmc_core::shaders::{LIGHTING_LIBRARY, LIT, TONE_CURVES};
-use nvmc_core::{AreaMode, Gpu};
-use nvmc_scene::lights::LightCounts;
+use nvmc_core::passes::lit::{self, FrameUniforms, ObjectUniforms};
+use nvmc_core::{AreaMode, Gpu, shaders, wgsl};
+use nvmc_scene::lights::{LightCounts, RectLight, SpotLight};
 use nvmc_scene::material::ShadingModel;
 use wgpu::util::DeviceExt;
 
@@ -36,7 +35,7 @@ fn shader_constant(source: &str, name: &str) -> f32 {
 }
 
 fn min_roughness() -> f32 {
-    shader_constant(LIGHTING_LIBRARY, "MIN_ROUGHNESS")
+    shader_constant(shaders::LIGHTING.text, "MIN_ROUGHNESS")
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -83,11 +82,17 @@ impl Material {
     };
 
     /// The three vec4s of lit.wgsl's `unpack_material`.
-    fn push(&self, bytes: &mut Vec<u8>) {
+    fn packed(&self) -> [[f32; 4]; 3] {
         let c = self.base_color;
-        push_vec4(bytes, [c, c, c, self.ambient]);
-        push_vec4(bytes, [self.diffuse, self.specular, self.shininess, self.roughness]);
-        push_vec4(bytes, [self.metalness, self.f0, self.sigma, self.minnaert_k]);
+        [
+            [c, c, c, self.ambient],
+            [self.diffuse, self.specular, self.shininess, self.roughness],
+            [self.metalness, self.f0, self.sigma, self.minnaert_k],
+        ]
+    }
+
+    fn push(&self, bytes: &mut Vec<u8>) {
+        self.packed().into_iter().for_each(|v| push_vec4(bytes, v));
     }
 }
 
@@ -99,12 +104,12 @@ struct LitBindings {
     rect_base: u32,
 }
 
-/// Runs `entry` of `source` over `invocations` threads. Each input is a read-only storage buffer
+/// Runs `entry` of `kernel` over `invocations` threads. Each input is a read-only storage buffer
 /// at bindings 0, 1, … of the kernel's own bind group, the `output_floats` f32 results the
 /// binding after them; that group is 0, or 1 behind the lit pass's group 0.
 fn dispatch(
     gpu: &Gpu,
-    source: &str,
+    kernel: &Kernel,
     entry: &str,
     lit: Option<&LitBindings>,
     inputs: &[&[u8]],
@@ -114,7 +119,7 @@ fn dispatch(
     let device = &gpu.device;
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(entry),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
+        source: wgpu::ShaderSource::Wgsl(kernel.source.as_str().into()),
     });
     let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
         binding,
@@ -143,7 +148,7 @@ fn dispatch(
         layout: Some(&pipeline_layout),
         module: &module,
         entry_point: Some(entry),
-        compilation_options: Default::default(),
+        compilation_options: wgpu::PipelineCompilationOptions { constants: &kernel.constants, ..Default::default() },
         cache: None,
     });
 
@@ -207,8 +212,20 @@ fn dispatch(
     values
 }
 
-fn header() -> String {
-    format!("const WORKGROUP_SIZE: u32 = {WORKGROUP_SIZE}u;\n")
+/// A compute kernel's WGSL and its pipeline constants.
+struct Kernel {
+    source: String,
+    constants: Vec<(&'static str, f64)>,
+}
+
+/// Its workgroup size, then `kernel` with its `#import` lines resolved as the renderer's shaders
+/// are, from `sources` before `shaders/`.
+fn compose_kernel(kernel: &str, sources: &[(&str, &str)], constants: &[(&'static str, f64)]) -> Kernel {
+    let text = format!("const WORKGROUP_SIZE: u32 = {WORKGROUP_SIZE}u;\n{kernel}");
+    let sources: Vec<(&str, &str)> =
+        [("kernel.wgsl", text.as_str())].into_iter().chain(sources.iter().copied()).collect();
+    let composed = wgsl::compose_with("kernel.wgsl", &sources).unwrap_or_else(|e| panic!("{e}"));
+    Kernel { source: composed.text().into(), constants: constants.to_vec() }
 }
 
 /// Whether `value` is within `relative` of `expected`; never for NaN.
@@ -227,6 +244,8 @@ fn is_finite_non_negative(rgb: &[f32]) -> bool {
 const MODELS: [&str; 6] = ["phong", "blinn-phong", "cook-torrance", "ggx", "oren-nayar", "minnaert"];
 
 const STABILITY_KERNEL: &str = r#"
+#import lighting.wgsl
+
 struct Subject {
     model: vec4<u32>,
     material0: vec4<f32>,
@@ -343,10 +362,9 @@ fn every_reflection_model_is_finite_and_non_negative_at_the_extremes() {
     };
     let d = directions.len();
     let cases = subjects.len() * raw_normals.len() * d * d;
-    let source = format!("{}{LIGHTING_LIBRARY}{STABILITY_KERNEL}", header());
     let results = dispatch(
         &gpu,
-        &source,
+        &compose_kernel(STABILITY_KERNEL, &[], &[]),
         "stability",
         None,
         &[&subject_bytes, &vectors(&raw_normals), &vectors(&directions)],
@@ -393,6 +411,8 @@ fn every_reflection_model_is_finite_and_non_negative_at_the_extremes() {
 // 2. and 3. The lit pass's light functions, through lit.wgsl's own bindings.
 
 const LIT_KERNEL: &str = r#"
+#import lit.wgsl
+
 struct LitCase {
     // x: 0 point_light or spot_light (by NO_CONE), 1 rect_light, 2 shade; y: the light's first
     // word in the light window.
@@ -434,30 +454,14 @@ fn lit_case(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 "#;
 
-/// lit.wgsl's `PointSpot`; `cos_cutoff` −2 is a point light.
-#[derive(Clone, Copy, Debug)]
-struct PointSpot {
-    position: Vec3,
-    range: f32,
-    direction: Vec3,
-    cos_cutoff: f32,
-    color: Vec3,
-    falloff: f32,
-}
+/// A lamp or headlight of the light window: a spot light, and with `cos_cutoff` NO_CONE a point
+/// light.
+type PointSpot = SpotLight;
 
 /// Marks a test light as a point light, so the test calls `point_light` rather than `spot_light`.
 const NO_CONE: f32 = -2.0;
 
-/// lit.wgsl's `Rect`.
-#[derive(Clone, Copy, Debug)]
-struct Rect {
-    center: Vec3,
-    range: f32,
-    half_u: Vec3,
-    half_v: Vec3,
-    normal: Vec3,
-    color: Vec3,
-}
+type Rect = RectLight;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Call {
@@ -498,49 +502,46 @@ struct LitScene {
 fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
     let device = &gpu.device;
     let identity = glam::Mat4::IDENTITY.to_cols_array_2d();
-    let mut frame = Vec::new();
-    identity.iter().for_each(|column| push_vec4(&mut frame, *column));
-    push_vec4(&mut frame, [0.0, 10.0, 0.0, 1.0]);
-    push_vec4(&mut frame, Vec3::new(0.3, 1.0, 0.2).normalize().extend(0.0).to_array());
-    push_vec4(&mut frame, [1.0, 1.0, 1.0, 0.0]);
-    push_vec4(&mut frame, [0.2, 0.2, 0.2, 0.0]);
     let [c, l, q] = scene.attenuation;
-    push_vec4(&mut frame, [c, l, q, 0.0]);
-    // display: the exposure of the tone-mapped entry points.
-    push_vec4(&mut frame, [1.0, 0.0, 0.0, 0.0]);
-    assert_eq!(frame.len(), 160, "lit.wgsl's Frame");
-
-    let mut object = Vec::new();
-    identity.iter().for_each(|column| push_vec4(&mut object, *column));
-    [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]].iter().for_each(|c| push_vec4(&mut object, *c));
-    Material::LAMBERT.push(&mut object);
-    // light_counts: read only by looped light kinds, which no test list is long enough for.
-    push_uvec4(&mut object, [0; 4]);
-    assert_eq!(object.len(), 176, "lit.wgsl's Object");
+    let frame = FrameUniforms {
+        view_proj: identity,
+        camera_position: [0.0, 10.0, 0.0, 1.0],
+        sun_direction: Vec3::new(0.3, 1.0, 0.2).normalize().extend(0.0).to_array(),
+        sun_color: [1.0, 1.0, 1.0, 0.0],
+        ambient: [0.2, 0.2, 0.2, 0.0],
+        attenuation: [c, l, q, 0.0],
+        // The exposure of the tone-mapped entry points.
+        display: [1.0, 0.0, 0.0, 0.0],
+    };
+    let [material0, material1, material2] = Material::LAMBERT.packed();
+    let object = ObjectUniforms {
+        model: identity,
+        normal_matrix: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
+        material0,
+        material1,
+        material2,
+        // Read only by looped light kinds, which no test list is long enough for.
+        light_counts: [0; 4],
+    };
 
     let mut window = Vec::new();
     for light in &scene.point_spots {
-        push_vec4(&mut window, light.position.extend(inverse_range_squared(light.range)).to_array());
-        push_vec4(&mut window, light.direction.extend(light.cos_cutoff).to_array());
-        push_vec4(&mut window, light.color.extend(light.falloff).to_array());
+        window.extend_from_slice(bytemuck::bytes_of(&lit::spot_light(light)));
     }
-    assert_eq!(window.len(), 16 * POINT_SPOT_WORDS * scene.point_spots.len(), "lit.wgsl's PointSpot");
     for light in &scene.rects {
-        push_vec4(&mut window, light.center.extend(inverse_range_squared(light.range)).to_array());
-        for v in [light.half_u, light.half_v, light.normal, light.color] {
-            push_vec4(&mut window, v.extend(0.0).to_array());
-        }
+        window.extend_from_slice(bytemuck::bytes_of(&lit::rect_light(light)));
     }
-    assert_eq!(window.len(), 16 * (POINT_SPOT_WORDS * scene.point_spots.len() + RECT_WORDS * scene.rects.len()));
     // lit.wgsl binds a whole window.
     window.resize(16 * LIGHT_WORDS, 0);
 
     let buffer = |contents: &[u8], usage| {
         device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("lit test"), contents, usage })
     };
-    let frame = buffer(&frame, wgpu::BufferUsages::UNIFORM);
-    object.resize(256, 0);
-    let object = buffer(&object, wgpu::BufferUsages::UNIFORM);
+    let frame = buffer(bytemuck::bytes_of(&frame), wgpu::BufferUsages::UNIFORM);
+    // The object block is bound at a dynamic offset, in a buffer of at least the alignment.
+    let mut object_bytes = bytemuck::bytes_of(&object).to_vec();
+    object_bytes.resize(256, 0);
+    let object = buffer(&object_bytes, wgpu::BufferUsages::UNIFORM);
     let window = buffer(&window, wgpu::BufferUsages::UNIFORM);
 
     let entry =
@@ -564,7 +565,7 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
                 resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                     buffer: &object,
                     offset: 0,
-                    size: wgpu::BufferSize::new(176),
+                    size: wgpu::BufferSize::new(size_of::<ObjectUniforms>() as u64),
                 }),
             },
             wgpu::BindGroupEntry { binding: 2, resource: window.as_entire_binding() },
@@ -608,9 +609,10 @@ fn run_lit(gpu: &Gpu, bindings: &LitBindings, variant: LitVariant, cases: &[LitC
             case.material.push(&mut bytes);
         }
         let group_variant = LitVariant::new(variant.model, counts, variant.area, variant.masked, variant.output);
-        let source = format!("{}{}{LIT_KERNEL}", header(), group_variant.source());
+        let light_sum = group_variant.light_sum();
+        let kernel = compose_kernel(LIT_KERNEL, &[(shaders::DRAW_LIGHTS.name, &light_sum)], &group_variant.constants());
         let values =
-            dispatch(gpu, &source, "lit_case", Some(bindings), &[&bytes], 3 * members.len(), members.len() as u32);
+            dispatch(gpu, &kernel, "lit_case", Some(bindings), &[&bytes], 3 * members.len(), members.len() as u32);
         for (&i, c) in members.iter().zip(values.chunks_exact(3)) {
             results[i] = [c[0], c[1], c[2]];
         }
@@ -826,7 +828,7 @@ fn rect_agreement() -> &'static [RectSample] {
         let range = 1e4;
         // lit.wgsl gives the rectangle the book's intensity 1 / BOOK_AREA_FACTOR per unit colour
         // along its normal; a lamp of that colour under pure inverse-square attenuation has it too.
-        let intensity = 1.0 / shader_constant(LIT, "BOOK_AREA_FACTOR");
+        let intensity = 1.0 / shader_constant(shaders::LIT_LIGHTS.text, "BOOK_AREA_FACTOR");
         let scene = LitScene {
             point_spots: vec![PointSpot {
                 position: Vec3::ZERO,
@@ -1122,14 +1124,17 @@ fn furnace_table() -> &'static [FurnaceRow] {
         let invocations = configs.len() * rows_per_config;
         let [(_, s0), (_, s1)] = OREN_NAYAR_SIGMA;
         let [(_, k0), (_, k1)] = MINNAERT_K;
-        let source = format!(
-            "{}const FURNACE_GRID: u32 = {FURNACE_GRID}u;\nconst FURNACE_COLUMNS: u32 = {}u;\n\
+        let kernel = compose_kernel(
+            &format!(
+                "const FURNACE_GRID: u32 = {FURNACE_GRID}u;\nconst FURNACE_COLUMNS: u32 = {}u;\n\
              const FURNACE_SIGMAS = vec2<f32>({s0}, {s1});\nconst FURNACE_KS = vec2<f32>({k0}, {k1});\n\
-             {LIGHTING_LIBRARY}{FURNACE_KERNEL}",
-            header(),
-            COLUMNS.len()
+             #import lighting.wgsl\n{FURNACE_KERNEL}",
+                COLUMNS.len()
+            ),
+            &[],
+            &[],
         );
-        let sums = dispatch(&gpu, &source, "furnace", None, &[&bytes], invocations * COLUMNS.len(), invocations as u32);
+        let sums = dispatch(&gpu, &kernel, "furnace", None, &[&bytes], invocations * COLUMNS.len(), invocations as u32);
         let cells = (FURNACE_GRID * FURNACE_GRID) as f64;
         let table: Vec<FurnaceRow> = configs
             .iter()
@@ -1222,8 +1227,8 @@ fn white_furnace_dielectrics_reflect_at_most_the_light_received() {
 }
 
 const SRGB_KERNEL: &str = r#"
-const OPERATOR: u32 = 0u;
-const MAX_HALF: f32 = 65504.0;
+#import tone_curves.wgsl
+
 @group(0) @binding(0) var<storage, read> linear: array<f32>;
 @group(0) @binding(1) var<storage, read_write> encoded: array<f32>;
 
@@ -1243,9 +1248,9 @@ fn the_fitted_srgb_encoding_is_within_a_twentieth_of_a_step() {
     let gpu = open_gpu();
     let samples = 1 << 16;
     let inputs: Vec<f32> = (0..=samples).map(|i| i as f32 / samples as f32).collect();
-    let source = format!("{}{TONE_CURVES}{SRGB_KERNEL}", header());
     let bytes: Vec<u8> = inputs.iter().flat_map(|x| x.to_le_bytes()).collect();
-    let encoded = dispatch(&gpu, &source, "srgb", None, &[&bytes], inputs.len(), inputs.len() as u32);
+    let kernel = compose_kernel(SRGB_KERNEL, &[], &[]);
+    let encoded = dispatch(&gpu, &kernel, "srgb", None, &[&bytes], inputs.len(), inputs.len() as u32);
     let exact = |c: f64| if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
     let (worst, at) = inputs
         .iter()

@@ -142,7 +142,7 @@ fn a_sunlit_scene_builds_only_the_sun() {
         if let PipelineId::Lit(variant) = id {
             assert_eq!(variant.lights.kinds(), LightKinds { sun: true, ..Default::default() });
             assert_eq!(variant.area, AreaMode::Book, "no area-light mode without area lights");
-            let source = variant.source();
+            let source = variant.source().text().to_string();
             for call in ["point_light(", "spot_light(", "rect_light("] {
                 assert!(!source.contains(&format!("+= {call}")), "{call} is called");
             }

@@ -15,6 +15,7 @@ pub mod settings;
 pub mod shaders;
 pub mod texture_pool;
 pub mod timing;
+pub mod wgsl;
 
 pub use gpu::{Gpu, GpuError};
 pub use plan::FramePlan;

@@ -6,7 +6,7 @@ use nvmc_scene::lights::{LightCounts, LightKinds};
 use nvmc_scene::material::ShadingModel;
 
 use crate::settings::{AreaMode, ToneMapper};
-use crate::shaders;
+use crate::{shaders, wgsl};
 
 /// How a variant evaluates the lights of one kind.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -115,35 +115,38 @@ impl LitVariant {
         LitVariant { lights, ..*self }
     }
 
-    /// The WGSL of this variant: its constants, the lighting and tone-mapping libraries, the lit
-    /// pass and the sum over the draw's lights.
-    pub fn source(&self) -> String {
-        let (area_mode, area_samples) = match self.area {
-            AreaMode::Book => (0, 1),
-            AreaMode::Exact => (1, 1),
-            AreaMode::Reference(n) => (2, n.max(1)),
+    /// The WGSL of this variant: lit.wgsl, with this variant's sum over the draw's lights in place
+    /// of draw_lights.wgsl, the general one.
+    pub fn source(&self) -> wgsl::Composed {
+        let light_sum = self.light_sum();
+        let c = self.lights;
+        let loops_every_kind = [c.points, c.spots, c.rects].iter().all(|&code| code == LightCode::Loop);
+        let sources: &[(&str, &str)] = if loops_every_kind { &[] } else { &[(shaders::DRAW_LIGHTS.name, &light_sum)] };
+        wgsl::compose_with(shaders::LIT.name, sources).expect("lit.wgsl imports only files of shaders/")
+    }
+
+    /// The values of lit.wgsl's pipeline-overridable constants for this variant.
+    pub fn constants(&self) -> [(&'static str, f64); 5] {
+        let area_samples = match self.area {
+            AreaMode::Reference(n) => n.max(1),
+            AreaMode::Book | AreaMode::Exact => 1,
         };
         let operator = match self.output {
             LitOutput::Hdr => ToneMapper::Clamp,
             LitOutput::Display(operator) => operator,
         };
-        format!(
-            "// Variant: {self:?}\nconst SHADING_MODEL: u32 = {}u;\nconst HAS_SUN: bool = {};\n\
-             const AREA_MODE: u32 = {area_mode}u;\nconst AREA_SAMPLES: u32 = {area_samples}u;\n\
-             const LIGHT_WORDS: u32 = {LIGHT_WORDS}u;\nconst OPERATOR: u32 = {}u;\n\n{}\n{}\n{}\n{}",
-            self.model.index(),
-            self.lights.sun,
-            operator.index(),
-            shaders::LIGHTING_LIBRARY,
-            shaders::TONE_CURVES,
-            shaders::LIT,
-            self.light_sum()
-        )
+        [
+            ("SHADING_MODEL", self.model.index() as f64),
+            ("HAS_SUN", if self.lights.sun { 1.0 } else { 0.0 }),
+            ("AREA_MODE", self.area.index() as f64),
+            ("AREA_SAMPLES", area_samples as f64),
+            ("OPERATOR", operator.index() as f64),
+        ]
     }
 
-    /// `draw_lights_sum`: the draw's points, spots and rectangles follow one another in its light
-    /// window; each kind is straight-line calls or a loop over the count in `object.light_counts`.
-    fn light_sum(&self) -> String {
+    /// draw_lights.wgsl for this variant: each light kind is straight-line calls or a loop over the
+    /// count in `object.light_counts`.
+    pub fn light_sum(&self) -> String {
         let c = self.lights;
         let mut body = String::new();
         for (code, count, function, accessor, words) in [
@@ -169,9 +172,10 @@ impl LitVariant {
             }
         }
         format!(
-            "// The draw's lights (generated for this variant).\n\
+            "#import {}\n\n\
              fn draw_lights_sum(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, first_word: u32) -> vec3<f32> {{\n\
-             \x20   var sum = vec3<f32>(0.0);\n    var word = first_word;\n{body}    return sum;\n}}\n"
+             \x20   var sum = vec3<f32>(0.0);\n    var word = first_word;\n{body}    return sum;\n}}\n",
+            shaders::LIT_LIGHTS.name
         )
     }
 
@@ -231,26 +235,37 @@ mod tests {
     #[test]
     fn many_lights_compile_to_one_loop() {
         let few = phong(LightCounts { points: UNROLLED_CALLS, ..Default::default() });
-        assert_eq!(few.source().matches("+= point_light(").count(), UNROLLED_CALLS as usize);
-        assert!(!few.source().contains("object.light_counts"));
+        assert_eq!(few.source().text().matches("+= point_light(").count(), UNROLLED_CALLS as usize);
+        assert!(!few.source().text().contains("object.light_counts"));
         let many = |points| phong(LightCounts { points, ..Default::default() });
         assert_eq!(many(UNROLLED_CALLS + 1), many(1000), "one pipeline for every count beyond the limit");
         let source = many(1000).source();
-        assert_eq!(source.matches("+= point_light(").count(), 1, "{source}");
-        assert!(source.contains("i < object.light_counts.x"));
-        assert!(source.len() < phong(LightCounts::default()).source().len() + 600);
+        let text = source.text();
+        assert_eq!(text.matches("+= point_light(").count(), 1, "{text}");
+        assert!(text.contains("i < object.light_counts.x"));
+        assert!(text.len() < phong(LightCounts::default()).source().text().len() + 600);
     }
 
-    /// Every lit permutation (model × light kinds × area mode × output) is its own WGSL text:
-    /// each one must parse and validate, and its entry points exist.
+    /// Every lit permutation (model × light kinds × area mode × output) is its WGSL text and
+    /// pipeline constants: each one must parse and validate, and its entry points exist.
     #[test]
     fn every_lit_variant_validates() {
         let variants = LitVariant::all();
         assert_eq!(variants.len(), 8 * (8 + 8 * 3 + 1 + 3));
         for variant in variants {
             let (vertex, fragment) = variant.entry_points();
-            crate::shaders::tests::validate(&format!("lit.wgsl {variant:?}"), &variant.source(), &[vertex, fragment]);
+            shaders::tests::validate_with(&variant.source(), &variant.constants(), &[vertex, fragment]);
         }
+    }
+
+    /// draw_lights.wgsl is what the general variant generates, after its comment.
+    #[test]
+    fn the_general_light_sum_is_draw_lights_wgsl() {
+        let general = phong(LightCounts::default()).general();
+        assert!(shaders::DRAW_LIGHTS.text.ends_with(&format!("\n\n{}", general.light_sum())));
+        assert_eq!(general.source().text(), wgsl::compose(shaders::LIT.name).unwrap().text());
+        let unrolled = phong(LightCounts { points: 1, ..Default::default() }).source();
+        assert!(!unrolled.text().contains("i < object.light_counts.x"), "{}", unrolled.text());
     }
 
     /// A scene lit by the sun alone compiles no lamp, spot or area-light code.
@@ -258,12 +273,12 @@ mod tests {
     fn a_variant_names_only_its_light_kinds() {
         let sun_only = LightCounts { sun: true, ..Default::default() };
         let variant = LitVariant::new(ShadingModel::Phong, sun_only, AreaMode::Exact, false, LitOutput::Hdr);
-        let source = variant.source();
+        let source = variant.source().text().to_string();
         for call in ["point_light(", "spot_light(", "rect_light("] {
             assert!(!source.contains(&format!("+= {call}")), "{call} is called");
         }
         let lamps = phong(LightCounts { points: 3, ..sun_only }).source();
-        assert_eq!(lamps.matches("+= point_light(").count(), 3, "one call per lamp");
+        assert_eq!(lamps.text().matches("+= point_light(").count(), 3, "one call per lamp");
         assert_eq!(variant.area, AreaMode::Book, "no area mode without area lights");
     }
 
@@ -277,6 +292,6 @@ mod tests {
             LitOutput::Display(ToneMapper::Reinhard),
         );
         assert_eq!(fused.entry_points(), ("vs_lit", "fs_lit_display"));
-        assert!(fused.source().contains(&format!("const OPERATOR: u32 = {}u;", ToneMapper::Reinhard.index())));
+        assert!(fused.constants().contains(&("OPERATOR", ToneMapper::Reinhard.index() as f64)));
     }
 }

@@ -32,6 +32,15 @@ impl AreaMode {
             AreaMode::Reference(n) => format!("reference-{n}x{n}"),
         }
     }
+
+    /// lit_lights.wgsl's `AREA_MODE`; the sample count of `Reference` is `AREA_SAMPLES`.
+    pub fn index(self) -> u32 {
+        match self {
+            AreaMode::Book => 0,
+            AreaMode::Exact => 1,
+            AreaMode::Reference(_) => 2,
+        }
+    }
 }
 
 /// The operator that maps linear HDR colours into 0..1 before display encoding.

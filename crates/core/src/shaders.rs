@@ -1,100 +1,107 @@
-//! The WGSL sources, one file per technique in the workspace's `shaders/` folder.
+//! The WGSL files of the workspace's `shaders/` folder, embedded by name; `wgsl` composes them
+//! through their `#import` lines.
 
-/// A WGSL file and the entry points the renderer uses from it.
-pub struct ShaderSource {
+/// A file of `shaders/` and the entry points the renderer uses from it, if it is compiled.
+pub struct ShaderFile {
     pub name: &'static str,
-    pub source: &'static str,
-    pub vertex_entries: &'static [&'static str],
-    pub fragment_entries: &'static [&'static str],
+    pub text: &'static str,
+    pub entry_points: &'static [&'static str],
 }
 
-pub const FLAT: ShaderSource = ShaderSource {
-    name: "flat.wgsl",
-    source: include_str!("../../../shaders/flat.wgsl"),
-    vertex_entries: &["vs_fill", "vs_position"],
-    fragment_entries: &["fs_fill", "fs_edge"],
-};
+macro_rules! shader_file {
+    ($name:literal, [$($entry:literal),*]) => {
+        ShaderFile {
+            name: $name,
+            text: include_str!(concat!("../../../shaders/", $name)),
+            entry_points: &[$($entry),*],
+        }
+    };
+}
 
-pub const COCKPIT: ShaderSource = ShaderSource {
-    name: "cockpit.wgsl",
-    source: include_str!("../../../shaders/cockpit.wgsl"),
-    vertex_entries: &["vs_main"],
-    fragment_entries: &["fs_main"],
-};
+pub const FLAT: ShaderFile = shader_file!("flat.wgsl", ["vs_fill", "vs_position", "fs_fill", "fs_edge"]);
+pub const COCKPIT: ShaderFile = shader_file!("cockpit.wgsl", ["vs_main", "fs_main"]);
+/// The reflection models, one function each (book chapter 6).
+pub const LIGHTING: ShaderFile = shader_file!("lighting.wgsl", []);
+/// The tone curves and display encoding, of the tone-mapping pass and the lit pass.
+pub const TONE_CURVES: ShaderFile = shader_file!("tone_curves.wgsl", []);
+pub const TONEMAP: ShaderFile = shader_file!("tonemap.wgsl", ["vs_fullscreen", "fs_tonemap"]);
+/// The lit pass's uniforms and light functions.
+pub const LIT_LIGHTS: ShaderFile = shader_file!("lit_lights.wgsl", []);
+/// The sum over a draw's lights, which each `lit_variant::LitVariant` replaces with its own.
+pub const DRAW_LIGHTS: ShaderFile = shader_file!("draw_lights.wgsl", []);
+/// The lit pass; its entry points are those of `LitVariant::entry_points`.
+pub const LIT: ShaderFile = shader_file!(
+    "lit.wgsl",
+    [
+        "vs_lit",
+        "fs_lit",
+        "fs_lit_display",
+        "vs_gouraud",
+        "fs_gouraud",
+        "fs_gouraud_display",
+        "vs_faceted",
+        "fs_faceted",
+        "fs_faceted_display"
+    ]
+);
 
-/// Every self-contained shader of the renderer; the validation test walks this list.
-pub const ALL: &[ShaderSource] = &[FLAT, COCKPIT];
+/// Every file of `shaders/`; a test checks that the folder holds no other.
+pub const ALL: &[ShaderFile] = &[FLAT, COCKPIT, LIGHTING, TONE_CURVES, TONEMAP, LIT_LIGHTS, DRAW_LIGHTS, LIT];
 
-/// The reflection models, one function each (book chapter 6); prepended to the lit pass.
-pub const LIGHTING_LIBRARY: &str = include_str!("../../../shaders/lighting.wgsl");
-/// The lit pass; compiled per `lit_variant::LitVariant`, whose constants come first.
-pub const LIT: &str = include_str!("../../../shaders/lit.wgsl");
-/// The tone-mapping pass; compiled per `settings::ToneMapper`.
-pub const TONEMAP: &str = include_str!("../../../shaders/tonemap.wgsl");
-/// The tone curves and display encoding, prepended to the tone-mapping pass and the lit pass.
-pub const TONE_CURVES: &str = include_str!("../../../shaders/tone_curves.wgsl");
-
-impl ShaderSource {
-    pub fn module(&self, device: &wgpu::Device) -> wgpu::ShaderModule {
-        device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(self.name),
-            source: wgpu::ShaderSource::Wgsl(self.source.into()),
-        })
-    }
+/// The file `#import name` names.
+pub fn file(name: &str) -> Option<&'static ShaderFile> {
+    ALL.iter().find(|file| file.name == name)
 }
 
 #[cfg(test)]
 pub mod tests {
     use super::*;
+    use crate::wgsl;
 
-    /// Parses and validates every shader with naga, as rend3 does, printing naga's own
-    /// diagnostic (file, line, caret) when one fails.
-    #[test]
-    fn every_shader_parses_and_validates() {
-        for shader in ALL {
-            let module = naga::front::wgsl::parse_str(shader.source)
-                .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(shader.source, shader.name)));
-            let mut validator =
-                naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
-            validator
-                .validate(&module)
-                .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(shader.source, shader.name)));
-            for entry in shader.vertex_entries.iter().chain(shader.fragment_entries) {
-                assert!(
-                    module.entry_points.iter().any(|e| e.name == *entry),
-                    "{}: entry point {entry} is missing",
-                    shader.name
-                );
-            }
+    /// The module and info of `source` once `constants` are applied, as wgpu does per pipeline.
+    pub fn validate_with(source: &wgsl::Composed, constants: &[(&str, f64)], entries: &[&str]) -> naga::Module {
+        let (module, info) = source.validate().unwrap_or_else(|e| panic!("{e}"));
+        let constants: naga::back::PipelineConstants =
+            constants.iter().map(|(name, value)| (name.to_string(), *value)).collect();
+        naga::back::pipeline_constants::process_overrides(&module, &info, None, &constants)
+            .unwrap_or_else(|e| panic!("{}: {e:?}", source.origin(1).0));
+        for entry in entries {
+            let root = source.origin(1).0;
+            assert!(module.entry_points.iter().any(|e| e.name == *entry), "{root}: entry point {entry} is missing");
         }
+        module
     }
 
-    /// Parses and validates one WGSL text with naga and checks its entry points.
-    pub fn validate(name: &str, source: &str, entries: &[&str]) {
-        let module = naga::front::wgsl::parse_str(source)
-            .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(source, name)));
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(source, name)));
-        for entry in entries {
-            assert!(module.entry_points.iter().any(|e| e.name == *entry), "{name}: entry point {entry} is missing");
+    /// Every file of `shaders/` is embedded, and none is listed that is not there.
+    #[test]
+    fn every_file_of_the_folder_is_embedded() {
+        let folder = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shaders");
+        let mut on_disk: Vec<String> = std::fs::read_dir(folder)
+            .expect("shaders/ is readable")
+            .map(|entry| entry.expect("a directory entry").file_name().to_string_lossy().into_owned())
+            .collect();
+        on_disk.sort();
+        let mut listed: Vec<String> = ALL.iter().map(|file| file.name.to_string()).collect();
+        listed.sort();
+        assert_eq!(on_disk, listed);
+    }
+
+    /// Each file parses and validates on its own once its imports are in, with its defaults for
+    /// the pipeline constants, and has its entry points.
+    #[test]
+    fn every_file_validates_after_its_imports() {
+        for file in ALL {
+            let source = wgsl::compose(file.name).unwrap_or_else(|e| panic!("{e}"));
+            assert!(!source.text().contains("#import"), "{}", file.name);
+            validate_with(&source, &[], file.entry_points);
         }
     }
 
     #[test]
     fn every_tone_mapper_validates() {
+        let source = wgsl::compose(TONEMAP.name).unwrap();
         for operator in crate::settings::ToneMapper::ALL {
-            validate(&format!("tonemap.wgsl {operator:?}"), &operator.source(), &["vs_fullscreen", "fs_tonemap"]);
+            validate_with(&source, &[("OPERATOR", operator.index() as f64)], TONEMAP.entry_points);
         }
-    }
-
-    /// A broken shader must give a readable message naming the file and line.
-    #[test]
-    fn a_broken_shader_reports_file_and_line() {
-        let source = "@vertex fn vs_main() -> @builtin(position) vec4<f32> {\n  return vec4<f32>(1.0, oops);\n}\n";
-        let error = naga::front::wgsl::parse_str(source).expect_err("must not parse");
-        let text = error.emit_to_string_with_path(source, "broken.wgsl");
-        assert!(text.contains("broken.wgsl:2"), "{text}");
-        assert!(text.contains("oops"), "{text}");
     }
 }

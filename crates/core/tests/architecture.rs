@@ -88,7 +88,7 @@ fn no_module_imports_another_in_a_circle() {
 #[test]
 fn the_plan_imports_no_module_that_makes_gpu_objects() {
     let graph = imports();
-    let pure = ["plan", "planner", "lit_variant", "settings", "shaders"];
+    let pure = ["plan", "planner", "lit_variant", "settings", "shaders", "wgsl"];
     let mut reached: Vec<&str> = vec!["plan", "planner"];
     let mut next = 0;
     while next < reached.len() {

@@ -7,7 +7,7 @@ use wgpu::util::DeviceExt;
 
 use crate::passes::shared::{self, DepthUse, PipelineSpec};
 use crate::plan::{PassFormat, PipelineId};
-use crate::shaders;
+use crate::{shaders, wgsl};
 
 const ATTRIBUTES: [wgpu::VertexAttribute; 2] = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4];
 
@@ -56,7 +56,8 @@ impl CockpitPass {
     }
 
     pub fn pipeline(&self, device: &wgpu::Device, id: PipelineId, format: &PassFormat) -> wgpu::RenderPipeline {
-        let module = shaders::COCKPIT.module(device);
+        let source = wgsl::compose(shaders::COCKPIT.name).expect("imports only files of shaders/");
+        let module = shared::shader_module(device, shaders::COCKPIT.name, &source);
         // The depth buffer is clear, so every cabin fragment passes and writes 1.
         let write_cabin = stencil(wgpu::CompareFunction::Always, wgpu::StencilOperation::Replace, 0xff);
         let (stencil, blend, write_mask) = match id {
@@ -77,6 +78,7 @@ impl CockpitPass {
                 label: &label,
                 layout: &self.layout,
                 module: &module,
+                constants: &[],
                 vertex_entry: "vs_main",
                 fragment_entry: Some("fs_main"),
                 buffers: &[Some(wgpu::VertexBufferLayout {

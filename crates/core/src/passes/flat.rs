@@ -6,7 +6,7 @@ use glam::Mat4;
 
 use crate::passes::shared::{self, DepthUse, PipelineSpec, UniformArena};
 use crate::plan::{PassFormat, PipelineId, View};
-use crate::shaders;
+use crate::{shaders, wgsl};
 
 /// flat.wgsl's `Frame`.
 #[repr(C)]
@@ -45,7 +45,8 @@ impl FlatPass {
 
     /// Builds one of the flat pass's pipelines for a pass of `format`.
     pub fn pipeline(&self, device: &wgpu::Device, id: PipelineId, format: &PassFormat) -> wgpu::RenderPipeline {
-        let module = shaders::FLAT.module(device);
+        let source = wgsl::compose(shaders::FLAT.name).expect("imports only files of shaders/");
+        let module = shared::shader_module(device, shaders::FLAT.name, &source);
         // Edges lie exactly on their triangles, so they pass on equal depth; nothing drawn after
         // them needs their depth, so they do not write it.
         let (masked, topology, vertex_entry, fragment_entry, biased, edge) = match id {
@@ -74,6 +75,7 @@ impl FlatPass {
                 label: &label,
                 layout: &self.layout,
                 module: &module,
+                constants: &[],
                 vertex_entry,
                 fragment_entry,
                 buffers: &[Some(wgpu::VertexBufferLayout {

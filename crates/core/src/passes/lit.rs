@@ -2,9 +2,9 @@
 //! the tunnel area lights through one reflection model of `lighting.wgsl`, into linear HDR or,
 //! tone-mapped in the same shader, into display colours.
 //!
-//! Each pipeline is compiled for one `LitVariant` (see `lit_variant`): the model and the lights
-//! of each kind that reach the draw are constants of its WGSL, so a frame lit only by the sun
-//! contains no lamp, spot or area-light code, and the model switch folds away.
+//! Each pipeline is compiled for one `LitVariant` (see `lit_variant`): the model is a pipeline
+//! constant and the lights of each kind that reach the draw are the variant's own WGSL, so a frame
+//! lit only by the sun contains no lamp, spot or area-light code, and the model switch folds away.
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
@@ -16,7 +16,7 @@ use crate::lit_variant::{LIGHT_WORDS, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
 use crate::passes::shared::{self, DepthUse, PipelineSpec, UniformArena};
 use crate::plan::{LightingPlan, PassFormat, View};
 
-/// lit.wgsl's `Frame`.
+/// lit_lights.wgsl's `Frame`.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 pub struct FrameUniforms {
@@ -29,15 +29,42 @@ pub struct FrameUniforms {
     pub display: [f32; 4],
 }
 
-/// lit.wgsl's `Object`.
+/// lit_lights.wgsl's `Object`.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 pub struct ObjectUniforms {
     pub model: [[f32; 4]; 4],
     pub normal_matrix: [[f32; 4]; 3],
-    pub material: [[f32; 4]; 3],
+    pub material0: [f32; 4],
+    pub material1: [f32; 4],
+    pub material2: [f32; 4],
     pub light_counts: [u32; 4],
 }
+
+/// lit_lights.wgsl's `PointSpot`: position and 1 / range²; unit axis and cosine of the cutoff;
+/// colour and fall-off.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub struct PointSpotRecord {
+    pub position: [f32; 4],
+    pub direction: [f32; 4],
+    pub color: [f32; 4],
+}
+
+/// lit_lights.wgsl's `Rect`: centre and 1 / range², the two half edges, the lit side's normal,
+/// colour.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub struct RectRecord {
+    pub center: [f32; 4],
+    pub half_u: [f32; 4],
+    pub half_v: [f32; 4],
+    pub normal: [f32; 4],
+    pub color: [f32; 4],
+}
+
+const _: () =
+    assert!(size_of::<PointSpotRecord>() == 16 * POINT_SPOT_WORDS && size_of::<RectRecord>() == 16 * RECT_WORDS);
 
 /// Positions in one vertex buffer, normals in another: a pass that needs only positions (a
 /// shadow map, the depth floor) reads the same mesh without the normals.
@@ -51,31 +78,34 @@ pub fn inverse_range_squared(range: f32) -> f32 {
     if range > 0.0 { (1.0 / (range * range)).min(f32::MAX) } else { f32::MAX }
 }
 
-/// lit.wgsl's `PointSpot`: position and 1 / range²; unit axis and cosine of the cutoff; colour
-/// and fall-off.
-fn point_light(p: &PointLight) -> [[f32; 4]; POINT_SPOT_WORDS] {
-    [p.position.extend(inverse_range_squared(p.range)).to_array(), [0.0; 4], p.color.extend(0.0).to_array()]
+/// A lamp's record: it has no axis.
+fn point_light(p: &PointLight) -> PointSpotRecord {
+    PointSpotRecord {
+        position: p.position.extend(inverse_range_squared(p.range)).to_array(),
+        direction: [0.0; 4],
+        color: p.color.extend(0.0).to_array(),
+    }
 }
 
-fn spot_light(s: &SpotLight) -> [[f32; 4]; POINT_SPOT_WORDS] {
-    [
-        s.position.extend(inverse_range_squared(s.range)).to_array(),
-        s.direction.extend(s.cos_cutoff).to_array(),
-        s.color.extend(s.falloff).to_array(),
-    ]
+pub fn spot_light(s: &SpotLight) -> PointSpotRecord {
+    PointSpotRecord {
+        position: s.position.extend(inverse_range_squared(s.range)).to_array(),
+        direction: s.direction.extend(s.cos_cutoff).to_array(),
+        color: s.color.extend(s.falloff).to_array(),
+    }
 }
 
-/// lit.wgsl's `Rect`: centre and 1 / range², the two half edges, the lit side's normal, colour.
-fn rect_light(r: &RectLight) -> [[f32; 4]; RECT_WORDS] {
-    [
-        r.center.extend(inverse_range_squared(r.range)).to_array(),
-        r.half_u.extend(0.0).to_array(),
-        r.half_v.extend(0.0).to_array(),
-        r.normal.extend(0.0).to_array(),
-        r.color.extend(0.0).to_array(),
-    ]
+pub fn rect_light(r: &RectLight) -> RectRecord {
+    RectRecord {
+        center: r.center.extend(inverse_range_squared(r.range)).to_array(),
+        half_u: r.half_u.extend(0.0).to_array(),
+        half_v: r.half_v.extend(0.0).to_array(),
+        normal: r.normal.extend(0.0).to_array(),
+        color: r.color.extend(0.0).to_array(),
+    }
 }
 
+/// lit.wgsl's `unpack_material` reads these three vec4s.
 fn packed_material(m: &Material) -> [[f32; 4]; 3] {
     let [r, g, b] = m.base_color;
     [
@@ -152,11 +182,14 @@ impl LitPass {
     ) -> (u32, u32) {
         let normal = nvmc_scene::normals::normal_matrix(model);
         let counts = [list.points.len() as u32, list.spots.len() as u32, list.rects.len() as u32, 0];
+        let [material0, material1, material2] = packed_material(material);
         let object = arena.push(&ObjectUniforms {
             model: model.to_cols_array_2d(),
             normal_matrix: [normal.x_axis.extend(0.0), normal.y_axis.extend(0.0), normal.z_axis.extend(0.0)]
                 .map(|c| c.to_array()),
-            material: packed_material(material),
+            material0,
+            material1,
+            material2,
             light_counts: counts,
         });
         // Windows start at the dynamic-offset alignment: 16 words.
@@ -165,8 +198,9 @@ impl LitPass {
         let window = (windows.len() * 16) as u32;
         let points = list.points.iter().map(|&i| point_light(&lights.points[i as usize]));
         let spots = list.spots.iter().map(|&i| spot_light(&lights.spots[i as usize]));
-        windows.extend(points.chain(spots).flatten());
-        windows.extend(list.rects.iter().flat_map(|&i| rect_light(&lights.rects[i as usize])));
+        windows.extend(points.chain(spots).flat_map(bytemuck::cast::<_, [[f32; 4]; POINT_SPOT_WORDS]>));
+        let rects = list.rects.iter().map(|&i| rect_light(&lights.rects[i as usize]));
+        windows.extend(rects.flat_map(bytemuck::cast::<_, [[f32; 4]; RECT_WORDS]>));
         (object, window)
     }
 
@@ -210,7 +244,8 @@ pub fn build_pipeline(
     variant: LitVariant,
     format: &PassFormat,
 ) -> wgpu::RenderPipeline {
-    let module = shared::shader_module(device, "lit.wgsl", variant.source());
+    let module = shared::shader_module(device, "lit.wgsl", &variant.source());
+    let constants = variant.constants();
     let (vertex_entry, fragment_entry) = variant.entry_points();
     let stencil = if variant.masked { crate::passes::cockpit::scene_stencil() } else { wgpu::StencilState::default() };
     let label = format!("{variant:?}");
@@ -229,6 +264,7 @@ pub fn build_pipeline(
             label: &label,
             layout,
             module: &module,
+            constants: &constants,
             vertex_entry,
             fragment_entry: Some(fragment_entry),
             buffers: &streams[..stream_count],

@@ -5,6 +5,7 @@ use bytemuck::Pod;
 
 use crate::gpu::Gpu;
 use crate::plan::PassFormat;
+use crate::wgsl::Composed;
 
 /// A uniform buffer binding; `dynamic` ones are addressed with offsets into the uniform arena.
 pub fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages, dynamic: bool) -> wgpu::BindGroupLayoutEntry {
@@ -50,10 +51,11 @@ pub fn layouts(
     (bind_group_layout, layout)
 }
 
-pub fn shader_module(device: &wgpu::Device, label: &str, source: String) -> wgpu::ShaderModule {
+/// The module of a composed shader, labelled with its root file.
+pub fn shader_module(device: &wgpu::Device, label: &str, source: &Composed) -> wgpu::ShaderModule {
     device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
+        source: wgpu::ShaderSource::Wgsl(source.text().into()),
     })
 }
 
@@ -82,6 +84,8 @@ pub struct PipelineSpec<'a> {
     pub label: &'a str,
     pub layout: &'a wgpu::PipelineLayout,
     pub module: &'a wgpu::ShaderModule,
+    /// The module's pipeline-overridable constants, by name.
+    pub constants: &'a [(&'a str, f64)],
     pub vertex_entry: &'a str,
     pub fragment_entry: Option<&'a str>,
     pub buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
@@ -99,7 +103,7 @@ pub fn render_pipeline(device: &wgpu::Device, spec: &PipelineSpec<'_>, format: &
         vertex: wgpu::VertexState {
             module: spec.module,
             entry_point: Some(spec.vertex_entry),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions { constants: spec.constants, ..Default::default() },
             buffers: spec.buffers,
         },
         primitive: spec.primitive,
@@ -114,7 +118,7 @@ pub fn render_pipeline(device: &wgpu::Device, spec: &PipelineSpec<'_>, format: &
         fragment: spec.fragment_entry.map(|entry| wgpu::FragmentState {
             module: spec.module,
             entry_point: Some(entry),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions { constants: spec.constants, ..Default::default() },
             // A depth-only pipeline has no colour target at all, not an empty slot.
             targets: if format.color.is_some() { &color_targets } else { &[] },
         }),

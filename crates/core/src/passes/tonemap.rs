@@ -5,14 +5,7 @@
 use crate::passes::shared::{self, DepthUse, PipelineSpec, UniformArena};
 use crate::plan::PassFormat;
 use crate::settings::ToneMapper;
-use crate::shaders;
-
-impl ToneMapper {
-    /// The WGSL of this operator: its constant, the tone curves and the pass.
-    pub fn source(self) -> String {
-        format!("const OPERATOR: u32 = {}u;\n\n{}\n{}", self.index(), shaders::TONE_CURVES, shaders::TONEMAP)
-    }
-}
+use crate::{shaders, wgsl};
 
 /// tonemap.wgsl's `Params`.
 #[repr(C)]
@@ -56,7 +49,8 @@ impl TonemapPass {
     }
 
     pub fn pipeline(&self, device: &wgpu::Device, operator: ToneMapper, format: &PassFormat) -> wgpu::RenderPipeline {
-        let module = shared::shader_module(device, "tonemap.wgsl", operator.source());
+        let source = wgsl::compose(shaders::TONEMAP.name).expect("tonemap.wgsl imports only files of shaders/");
+        let module = shared::shader_module(device, shaders::TONEMAP.name, &source);
         let label = format!("tonemap {}", operator.name());
         shared::render_pipeline(
             device,
@@ -64,6 +58,7 @@ impl TonemapPass {
                 label: &label,
                 layout: &self.layout,
                 module: &module,
+                constants: &[("OPERATOR", operator.index() as f64)],
                 vertex_entry: "vs_fullscreen",
                 fragment_entry: Some("fs_tonemap"),
                 buffers: &[],
