@@ -104,4 +104,131 @@ pub mod tests {
             validate_with(&source, &[("OPERATOR", operator.index() as f64)], TONEMAP.entry_points);
         }
     }
+
+    /// The `u32` constants of `module` whose names start with `prefix`.
+    fn u32_constants(module: &naga::Module, prefix: &str) -> Vec<(String, u32)> {
+        module
+            .constants
+            .iter()
+            .filter_map(|(_, constant)| {
+                let name = constant.name.as_deref()?.strip_prefix(prefix)?;
+                match module.global_expressions[constant.init] {
+                    naga::Expression::Literal(naga::Literal::U32(value)) => Some((name.to_string(), value)),
+                    ref other => panic!("{prefix}{name} is {other:?}"),
+                }
+            })
+            .collect()
+    }
+
+    /// `BlinnPhong` as a WGSL constant's name: `BLINN_PHONG`.
+    fn screaming_snake(name: &str) -> String {
+        let mut snake = String::new();
+        for (i, c) in name.chars().enumerate() {
+            if c.is_uppercase() && i > 0 {
+                snake.push('_');
+            }
+            snake.push(c.to_ascii_uppercase());
+        }
+        snake
+    }
+
+    /// The constants that name Rust enums' values in WGSL have the values of those enums' `index`.
+    #[test]
+    fn shader_constants_follow_the_rust_enums() {
+        use crate::settings::{AreaMode, ToneMapper};
+        use nvmc_scene::material::ShadingModel;
+        let lit = wgsl::compose(LIT.name).unwrap().validate().unwrap().0;
+        let mut models = u32_constants(&lit, "MODEL_");
+        models.sort_by_key(|(_, value)| *value);
+        let expected: Vec<(String, u32)> =
+            ShadingModel::ALL.iter().map(|m| (screaming_snake(&format!("{m:?}")), m.index())).collect();
+        assert_eq!(models, expected, "lit_lights.wgsl's MODEL_* against ShadingModel::index");
+
+        let mut areas = u32_constants(&lit, "AREA_");
+        areas.sort_by_key(|(_, value)| *value);
+        let expected = [("BOOK".to_string(), AreaMode::Book.index()), ("EXACT".to_string(), AreaMode::Exact.index())];
+        assert_eq!(areas, expected, "lit_lights.wgsl's AREA_* against AreaMode::index");
+        assert!(
+            areas.iter().all(|(_, value)| *value != AreaMode::Reference(4).index()),
+            "reference samples are lit_lights.wgsl's remaining AREA_MODE"
+        );
+
+        let curves = wgsl::compose(TONE_CURVES.name).unwrap().validate().unwrap().0;
+        let mut operators = u32_constants(&curves, "OPERATOR_");
+        operators.sort_by_key(|(_, value)| *value);
+        let expected: Vec<(String, u32)> =
+            ToneMapper::ALL.iter().map(|t| (screaming_snake(&format!("{t:?}")), t.index())).collect();
+        assert_eq!(operators, expected, "tone_curves.wgsl's OPERATOR_* against ToneMapper::index");
+
+        let light_words = u32_constants(&lit, "LIGHT_WORDS");
+        assert_eq!(light_words, [(String::new(), crate::lit_variant::LIGHT_WORDS as u32)]);
+    }
+
+    /// The size and member offsets of a WGSL struct of `module`.
+    fn wgsl_layout(module: &naga::Module, name: &str) -> (usize, Vec<(String, usize)>) {
+        let (_, ty) = module
+            .types
+            .iter()
+            .find(|(_, ty)| ty.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no struct {name}"));
+        let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("{name} is not a struct") };
+        let offsets = members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize)).collect();
+        (*span as usize, offsets)
+    }
+
+    /// The size and the offsets of the named fields of a Rust struct.
+    macro_rules! rust_layout {
+        ($ty:ty { $($field:ident),* }) => {
+            (
+                std::mem::size_of::<$ty>(),
+                vec![$((stringify!($field).to_string(), std::mem::offset_of!($ty, $field))),*],
+            )
+        };
+    }
+
+    /// Each uniform block the renderer writes has the layout naga gives its WGSL struct. Uniform
+    /// blocks are bound in whole 16-byte rows, so a Rust block may end in padding.
+    #[test]
+    fn uniform_blocks_have_the_layout_of_their_wgsl_structs() {
+        use crate::passes::{flat, lit, tonemap};
+        let module_of = |file: &ShaderFile| wgsl::compose(file.name).unwrap().validate().unwrap().0;
+        let (lit_module, flat_module, tonemap_module) = (module_of(&LIT), module_of(&FLAT), module_of(&TONEMAP));
+        let cases = [
+            (
+                &lit_module,
+                "Frame",
+                rust_layout!(lit::FrameUniforms {
+                    view_proj,
+                    camera_position,
+                    sun_direction,
+                    sun_color,
+                    ambient,
+                    attenuation,
+                    display
+                }),
+            ),
+            (
+                &lit_module,
+                "Object",
+                rust_layout!(lit::ObjectUniforms {
+                    model,
+                    normal_matrix,
+                    material0,
+                    material1,
+                    material2,
+                    light_counts
+                }),
+            ),
+            (&lit_module, "PointSpot", rust_layout!(lit::PointSpotRecord { position, direction, color })),
+            (&lit_module, "Rect", rust_layout!(lit::RectRecord { center, half_u, half_v, normal, color })),
+            (&flat_module, "Frame", rust_layout!(flat::FrameUniforms { view_proj })),
+            (&flat_module, "Object", rust_layout!(flat::ObjectUniforms { model, fill_color })),
+            (&tonemap_module, "Params", rust_layout!(tonemap::Params { exposure })),
+        ];
+        for (module, name, (rust_size, rust_offsets)) in cases {
+            let (wgsl_size, wgsl_offsets) = wgsl_layout(module, name);
+            assert_eq!(rust_offsets, wgsl_offsets, "{name}: member offsets");
+            assert_eq!(rust_size, wgsl_size.next_multiple_of(16), "{name}: size");
+        }
+    }
 }
