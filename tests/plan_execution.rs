@@ -159,6 +159,7 @@ fn lit_frames_render_at_every_depth_and_sample_setting() {
 fn every_lit_variant_is_a_pipeline_on_the_device() {
     let gpu = Gpu::headless().expect("a GPU");
     let pass = nvmc_core::passes::lit::LitPass::new(&gpu.device);
+    let mut slowest = (std::time::Duration::ZERO, String::new());
     for variant in LitVariant::all() {
         let color = match variant.output {
             LitOutput::Hdr => nvmc_core::plan::HDR_FORMAT,
@@ -167,9 +168,12 @@ fn every_lit_variant_is_a_pipeline_on_the_device() {
         let depth =
             if variant.masked { wgpu::TextureFormat::Depth24PlusStencil8 } else { wgpu::TextureFormat::Depth32Float };
         let format = PassFormat { color: Some(color), depth: Some(depth), samples: 1, reversed_z: true };
+        let started = std::time::Instant::now();
         let _pipeline = pass.pipeline(&gpu.device, variant, &format);
         gpu.check_errors().unwrap_or_else(|e| panic!("{variant:?}: {e}"));
+        slowest = slowest.max((started.elapsed(), format!("{variant:?}")));
     }
+    println!("slowest lit pipeline to create: {:?} for {}", slowest.0, slowest.1);
 }
 
 /// With background compiles (the play client), a frame that meets new light lists draws at once

@@ -192,6 +192,9 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             let lighting = lit(ShadingModel::Phong, ALL_LIGHTS, area);
             cases.push(chase(&format!("book-chapter4/chase/phong/{name}"), "book-chapter4", false, lighting));
         }
+        // The play client's frame-time lap: GGX at dusk, every light on.
+        let ggx = lit(ShadingModel::Ggx, ALL_LIGHTS, AreaMode::Book);
+        cases.push(chase("book-chapter4/chase/ggx/book-area", "book-chapter4", false, ggx));
         cases.push(chase("book-chapter4/chase/phong/unlit", "book-chapter4", false, unlit()));
     }
 
@@ -266,7 +269,16 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         None | Some("accuracy") => accuracy::measure(&gpu, &timer, renderer, race, &target)?,
         Some(_) => Vec::new(),
     };
-    report(&gpu, &timer, &results, &accuracy)
+    // The slowest pipeline to create, per race: what a frame would wait for without background
+    // compiles, and what the unroll limit of the light calls bounds.
+    let slowest: Vec<(String, String, f64)> = renderers
+        .iter()
+        .filter_map(|(name, _, renderer)| {
+            let (pipeline, took) = renderer.slowest_compile()?;
+            Some((name.to_string(), pipeline.to_string(), took.as_secs_f64() * 1000.0))
+        })
+        .collect();
+    report(&gpu, &timer, &results, &accuracy, &slowest)
 }
 
 fn percentile(values: &[f64], p: f64) -> f64 {
@@ -275,7 +287,13 @@ fn percentile(values: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
-fn report(gpu: &Gpu, timer: &FrameTimer, results: &[Measured], accuracy: &[accuracy::Row]) -> Result<(), String> {
+fn report(
+    gpu: &Gpu,
+    timer: &FrameTimer,
+    results: &[Measured],
+    accuracy: &[accuracy::Row],
+    slowest: &[(String, String, f64)],
+) -> Result<(), String> {
     println!(
         "{:<36} {:>10} {:>10} {:>10} {:>8} {:>10}  per pass (ms)",
         "case", "median ms", "p95 ms", "floor ms", "ratio", "wall ms"
@@ -292,6 +310,9 @@ fn report(gpu: &Gpu, timer: &FrameTimer, results: &[Measured], accuracy: &[accur
             r.wall_median,
             passes.join(", ")
         );
+    }
+    for (race, pipeline, ms) in slowest {
+        println!("slowest pipeline to create on {race}: {ms:.0} ms, {pipeline}");
     }
     let mut goals = Vec::new();
     for goal in GOALS {
@@ -326,6 +347,9 @@ fn report(gpu: &Gpu, timer: &FrameTimer, results: &[Measured], accuracy: &[accur
         })).collect::<Vec<_>>(),
         "goals": goals,
         "speed_against_accuracy": accuracy::to_json(accuracy),
+        "slowest_pipelines": slowest.iter().map(|(race, pipeline, ms)| serde_json::json!({
+            "race": race, "pipeline": pipeline, "ms": ms,
+        })).collect::<Vec<_>>(),
     });
     accuracy::print(accuracy);
     let path = workspace_root().join("target/bench.json");

@@ -448,9 +448,9 @@ impl App {
                 plan.triangles()
             ));
         });
-        egui::Window::new("Timings").default_pos([1020.0, 10.0]).show(ctx, |ui| {
-            timings_panel(ui, &self.frame_ms, &self.cpu_ms, &self.gpu_times, renderer)
-        });
+        egui::Window::new("Timings")
+            .default_pos([1020.0, 10.0])
+            .show(ctx, |ui| timings_panel(ui, &self.frame_ms, &self.cpu_ms, &self.gpu_times, renderer));
         egui::Window::new("Car").default_pos([1020.0, 170.0]).show(ctx, |ui| {
             let s = &self.car.state;
             ui.label(format!("position  {:8.2} {:8.2} {:8.2}", s.position.x, s.position.y, s.position.z));
@@ -619,7 +619,11 @@ fn timings_panel(
     renderer: &Renderer,
 ) {
     let frame = median(frame_ms.iter().map(|&v| v as f64));
-    ui.label(format!("frame {frame:.1} ms ({:.0} fps), CPU {:.1} ms", 1000.0 / frame.max(1e-3), median(cpu_ms.iter().map(|&v| v as f64))));
+    ui.label(format!(
+        "frame {frame:.1} ms ({:.0} fps), CPU {:.1} ms",
+        1000.0 / frame.max(1e-3),
+        median(cpu_ms.iter().map(|&v| v as f64))
+    ));
     let mut passes: Vec<&'static str> = Vec::new();
     for name in gpu_times.iter().flat_map(|t| t.passes.iter().map(|(name, _)| *name)) {
         if !passes.contains(&name) {
@@ -632,14 +636,19 @@ fn timings_panel(
         let per_pass: Vec<String> = passes
             .iter()
             .map(|name| {
-                let times = gpu_times.iter().flat_map(|t| t.passes.iter().filter(|(n, _)| n == name).map(|(_, ms)| *ms));
+                let times =
+                    gpu_times.iter().flat_map(|t| t.passes.iter().filter(|(n, _)| n == name).map(|(_, ms)| *ms));
                 format!("{name} {:.2}", median(times))
             })
             .collect();
         ui.label(format!("GPU {:.2} ms: {}", median(gpu_times.iter().map(PassTimes::total)), per_pass.join(", ")));
     }
     if renderer.compiles_pending() > 0 {
-        ui.label(format!("{} pipeline(s) compiling; {} draw(s) stand in", renderer.compiles_pending(), renderer.stand_ins()));
+        ui.label(format!(
+            "{} pipeline(s) compiling; {} draw(s) stand in",
+            renderer.compiles_pending(),
+            renderer.stand_ins()
+        ));
     }
     if let Some((pipeline, took)) = renderer.slowest_compile() {
         ui.label(format!("slowest compile {:.0} ms: {pipeline}", took.as_secs_f64() * 1000.0));

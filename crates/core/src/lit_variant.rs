@@ -19,8 +19,11 @@ pub enum LightCode {
     Loop,
 }
 
-/// The most calls of one light kind compiled as straight-line code.
-pub const UNROLLED_CALLS: u16 = 4;
+/// The most calls of one light kind compiled as straight-line code. At 16 the longest variant
+/// (16 lamps, 16 spots and 16 exact area lights under Cook-Torrance) takes 0.65 s to create on
+/// lavapipe and no draw of the book's chapter-4 race loops; at 4 its GGX frame at dusk cost 1.5
+/// times as much (`cargo xtask bench book-chapter4/chase/ggx`: 78.6 against 53.1 ms).
+pub const UNROLLED_CALLS: u16 = 16;
 
 impl LightCode {
     fn of(count: u16) -> LightCode {
@@ -211,8 +214,15 @@ impl LitVariant {
                 };
                 variants.extend(areas.iter().map(|&area| LitVariant::new(model, counts, area, false, LitOutput::Hdr)));
             }
-            // Every kind looped, and the fused tone map.
-            let crowd = LightCounts { sun: true, points: 9, spots: 9, rects: 9 };
+            // The longest straight-line code, every kind looped, and the fused tone map.
+            let most = LightCounts { sun: true, points: UNROLLED_CALLS, spots: UNROLLED_CALLS, rects: UNROLLED_CALLS };
+            variants.push(LitVariant::new(model, most, AreaMode::Exact, true, LitOutput::Hdr));
+            let crowd = LightCounts {
+                points: UNROLLED_CALLS + 1,
+                spots: UNROLLED_CALLS + 1,
+                rects: UNROLLED_CALLS + 1,
+                ..most
+            };
             variants.push(LitVariant::new(model, crowd, AreaMode::Exact, true, LitOutput::Hdr));
             for operator in ToneMapper::ALL {
                 variants.push(LitVariant::new(model, crowd, AreaMode::Book, false, LitOutput::Display(operator)));
@@ -251,7 +261,7 @@ mod tests {
     #[test]
     fn every_lit_variant_validates() {
         let variants = LitVariant::all();
-        assert_eq!(variants.len(), 8 * (8 + 8 * 3 + 1 + 3));
+        assert_eq!(variants.len(), 8 * (8 + 8 * 3 + 2 + 3));
         for variant in variants {
             let (vertex, fragment) = variant.entry_points();
             shaders::tests::validate_with(&variant.source(), &variant.constants(), &[vertex, fragment]);

@@ -174,8 +174,14 @@ impl LaggedTimer {
                             ty: wgpu::QueryType::Timestamp,
                             count: 2 * MAX_TIMED_PASSES as u32,
                         }),
-                        resolved: buffer("timestamps", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
-                        readback: buffer("timestamps readback", wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ),
+                        resolved: buffer(
+                            "timestamps",
+                            wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                        ),
+                        readback: buffer(
+                            "timestamps readback",
+                            wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                        ),
                         in_flight: None,
                     }
                 })
