@@ -49,6 +49,12 @@ pub fn run(args: &PlayArgs) -> Result<(), Failure> {
     }
 }
 
+/// A drawn frame's CPU times, milliseconds.
+struct DrawTimes {
+    cpu_ms: f64,
+    present_ms: f64,
+}
+
 /// One drawn frame's times, for `--frame-times`.
 struct FrameRecord {
     sim_time: f64,
@@ -56,6 +62,8 @@ struct FrameRecord {
     frame_ms: f64,
     /// From the frame's start to its submission: simulation, planning, egui and encoding.
     cpu_ms: f64,
+    /// Handing the picture to the window system (with lavapipe: waiting for the GPU and copying).
+    present_ms: f64,
     /// Arrives a few frames late; None where the adapter has no timestamps or the ring was full.
     gpu: Option<PassTimes>,
     /// Draws that used a general stand-in while their own pipeline compiled.
@@ -65,16 +73,17 @@ struct FrameRecord {
 
 /// Writes the records as CSV through a temporary file, so a failure leaves no half-written file.
 fn write_frame_times(path: &std::path::Path, records: &[FrameRecord]) -> Result<(), Failure> {
-    let mut csv = String::from("frame,sim_time_s,frame_ms,cpu_ms,gpu_ms,stand_ins,compiling,gpu_passes\n");
+    let mut csv = String::from("frame,sim_time_s,frame_ms,cpu_ms,present_ms,gpu_ms,stand_ins,compiling,gpu_passes\n");
     for (frame, r) in records.iter().enumerate() {
         let gpu = r.gpu.as_ref().map_or(String::new(), |g| format!("{:.3}", g.total()));
         let passes: Vec<String> =
             r.gpu.iter().flat_map(|g| &g.passes).map(|(name, ms)| format!("{name}={ms:.3}")).collect();
         csv += &format!(
-            "{frame},{:.4},{:.3},{:.3},{gpu},{},{},{}\n",
+            "{frame},{:.4},{:.3},{:.3},{:.3},{gpu},{},{},{}\n",
             r.sim_time,
             r.frame_ms,
             r.cpu_ms,
+            r.present_ms,
             r.stand_ins,
             r.compiling,
             passes.join(" ")
@@ -214,6 +223,10 @@ impl App {
         renderer.compile_in_background();
         let timer = LaggedTimer::new(&gpu);
         let egui_ctx = egui::Context::default();
+        egui_ctx.all_styles_mut(|style| {
+            style.visuals.window_shadow = egui::Shadow::NONE;
+            style.visuals.popup_shadow = egui::Shadow::NONE;
+        });
         let egui_state = egui_winit::State::new(
             egui_ctx,
             egui::ViewportId::ROOT,
@@ -222,7 +235,11 @@ impl App {
             None,
             Some(gpu.device.limits().max_texture_dimension_2d as usize),
         );
-        let egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
+        let egui_renderer = egui_wgpu::Renderer::new(
+            &gpu.device,
+            format,
+            egui_wgpu::RendererOptions { dithering: false, ..Default::default() },
+        );
         self.log(format!("adapter: {}, surface {format:?}", gpu.adapter_name()));
         Ok(Windowed { window, surface, config, gpu, renderer, egui_state, egui_renderer, timer })
     }
@@ -278,7 +295,7 @@ impl App {
         let outcome = self.draw(&mut windowed);
         self.windowed = Some(windowed);
         match outcome {
-            Ok(Some(cpu_ms)) => {
+            Ok(Some(DrawTimes { cpu_ms, present_ms })) => {
                 self.frames_drawn += 1;
                 push_bounded(&mut self.cpu_ms, cpu_ms as f32);
                 if self.args.frame_times.is_some() {
@@ -287,6 +304,7 @@ impl App {
                         sim_time: self.sim_time,
                         frame_ms,
                         cpu_ms,
+                        present_ms,
                         gpu: None,
                         stand_ins: w.renderer.stand_ins(),
                         compiling: w.renderer.compiles_pending(),
@@ -311,9 +329,9 @@ impl App {
         }
     }
 
-    /// Draws one frame and returns its CPU time until submission in milliseconds; `Ok(None)`
-    /// when the surface had nothing to draw into (minimised, lost).
-    fn draw(&mut self, w: &mut Windowed) -> Result<Option<f64>, String> {
+    /// Draws one frame and returns its CPU times; `Ok(None)` when the surface had nothing to
+    /// draw into (minimised, lost).
+    fn draw(&mut self, w: &mut Windowed) -> Result<Option<DrawTimes>, String> {
         let started = self.frame_started.unwrap_or_else(Instant::now);
         let size = w.window.inner_size();
         if size.width == 0 || size.height == 0 {
@@ -351,12 +369,11 @@ impl App {
         };
 
         let mut encoder = w.gpu.device.create_command_encoder(&Default::default());
-        let slot = w.timer.as_ref().and_then(|t| t.slot_for(&plan));
+        // The plan's passes and the panels' pass after them.
+        let slot = w.timer.as_ref().and_then(|t| t.slot_for(plan.passes.len() + 1));
         let queries = slot.and_then(|s| w.timer.as_ref().map(|t| t.queries(s)));
         w.renderer.encode(&w.gpu, &mut encoder, &plan, Some(&view), queries);
-        if let (Some(slot), Some(timer)) = (slot, &mut w.timer) {
-            timer.resolve(slot, &mut encoder, &plan, self.frames_drawn);
-        }
+
         for (id, deltas) in &full_output.textures_delta.set {
             for delta in deltas {
                 w.egui_renderer.update_texture(&w.gpu.device, &w.gpu.queue, *id, delta);
@@ -374,7 +391,11 @@ impl App {
                         ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
                     })],
                     depth_stencil_attachment: None,
-                    timestamp_writes: None,
+                    timestamp_writes: queries.map(|query_set| wgpu::RenderPassTimestampWrites {
+                        query_set,
+                        beginning_of_pass_write_index: Some(2 * plan.passes.len() as u32),
+                        end_of_pass_write_index: Some(2 * plan.passes.len() as u32 + 1),
+                    }),
                     occlusion_query_set: None,
                     multiview_mask: None,
                 })
@@ -383,6 +404,10 @@ impl App {
         }
         for id in &full_output.textures_delta.free {
             w.egui_renderer.free_texture(id);
+        }
+        if let (Some(slot), Some(timer)) = (slot, &mut w.timer) {
+            let names = plan.passes.iter().map(|p| p.name).chain(["panels"]).collect();
+            timer.resolve(slot, &mut encoder, names, self.frames_drawn);
         }
         let screenshot = self.screenshot_due();
         let readback = screenshot.as_ref().map(|_| offscreen::Readback::new(&w.gpu, &texture.texture));
@@ -403,8 +428,9 @@ impl App {
             crate::say(&format!("wrote {}", path.display()));
         }
         w.window.pre_present_notify();
+        let presenting = Instant::now();
         w.gpu.queue.present(texture);
-        Ok(Some(cpu_ms))
+        Ok(Some(DrawTimes { cpu_ms, present_ms: presenting.elapsed().as_secs_f64() * 1000.0 }))
     }
 
     /// The screenshot path when this is the last frame of a `--frames` run.
@@ -414,7 +440,7 @@ impl App {
     }
 
     fn panels(&mut self, ctx: &egui::Context, plan: &nvmc_core::FramePlan, renderer: &mut Renderer) {
-        egui::Window::new("Camera").default_pos([10.0, 10.0]).show(ctx, |ui| {
+        egui::Window::new("Camera").default_pos(panel_slot(0)).default_open(false).show(ctx, |ui| {
             let mut active = self.cameras.active;
             for kind in CameraKind::ALL {
                 ui.radio_value(&mut active, kind, format!("{kind:?}"));
@@ -449,27 +475,27 @@ impl App {
             ));
         });
         egui::Window::new("Timings")
-            .default_pos([1020.0, 10.0])
+            .default_pos(panel_slot(1))
+            .default_open(false)
             .show(ctx, |ui| timings_panel(ui, &self.frame_ms, &self.cpu_ms, &self.gpu_times, renderer));
-        egui::Window::new("Car").default_pos([1020.0, 170.0]).show(ctx, |ui| {
+        egui::Window::new("Car").default_pos(panel_slot(2)).default_open(false).show(ctx, |ui| {
             let s = &self.car.state;
             ui.label(format!("position  {:8.2} {:8.2} {:8.2}", s.position.x, s.position.y, s.position.z));
             ui.label(format!("heading   {:8.3} rad", s.heading));
             ui.label(format!("speed     {:8.2} m/s", s.speed()));
             ui.label(format!("race time {:8.2} s", self.sim_time));
         });
-        // Collapsed at first, so the scene (and the screenshot) is not hidden behind them.
         egui::Window::new("Lighting")
-            .default_pos([1020.0, 290.0])
+            .default_pos(panel_slot(3))
             .default_open(false)
             .show(ctx, |ui| lighting_panel(ui, &mut self.lit, &mut self.lighting, plan));
         egui::Window::new("Materials")
-            .default_pos([360.0, 10.0])
+            .default_pos(panel_slot(4))
             .default_open(false)
             .vscroll(true)
             .max_height(360.0)
             .show(ctx, |ui| materials_panel(ui, renderer));
-        egui::Window::new("Log").default_pos([10.0, 540.0]).show(ctx, |ui| {
+        egui::Window::new("Log").default_pos(panel_slot(5)).default_open(false).show(ctx, |ui| {
             egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
                 for line in &self.log {
                     ui.monospace(line);
@@ -595,6 +621,13 @@ fn material_editor(ui: &mut egui::Ui, material: &mut Material) {
 }
 
 /// A small line graph of recent frame times with its median.
+/// Where panel `index` starts: collapsed, side by side along the top, so none covers another or
+/// the road. Open panels cost frame time on a software rasteriser (the Timings panel shows the
+/// "panels" pass), so every panel starts closed.
+fn panel_slot(index: usize) -> [f32; 2] {
+    [10.0 + 150.0 * index as f32, 10.0]
+}
+
 fn push_bounded(history: &mut VecDeque<f32>, value: f32) {
     if history.len() == FRAME_HISTORY {
         history.pop_front();

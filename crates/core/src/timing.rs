@@ -190,9 +190,9 @@ impl LaggedTimer {
         })
     }
 
-    /// A free slot for a frame of `plan`, or None (the frame goes untimed).
-    pub fn slot_for(&self, plan: &FramePlan) -> Option<usize> {
-        let fits = !plan.passes.is_empty() && plan.passes.len() <= MAX_TIMED_PASSES;
+    /// A free slot for a frame of `passes` timed passes, or None (the frame goes untimed).
+    pub fn slot_for(&self, passes: usize) -> Option<usize> {
+        let fits = passes > 0 && passes <= MAX_TIMED_PASSES;
         fits.then(|| self.slots.iter().position(|s| s.in_flight.is_none())).flatten()
     }
 
@@ -200,13 +200,13 @@ impl LaggedTimer {
         &self.slots[slot].queries
     }
 
-    /// Records the resolve of `plan`'s timestamps after its passes, for frame `frame`.
-    pub fn resolve(&mut self, slot: usize, encoder: &mut wgpu::CommandEncoder, plan: &FramePlan, frame: u64) {
+    /// Records the resolve of frame `frame`'s timestamps after its passes, which wrote queries
+    /// 2i and 2i + 1 for the pass `names[i]`.
+    pub fn resolve(&mut self, slot: usize, encoder: &mut wgpu::CommandEncoder, names: Vec<&'static str>, frame: u64) {
         let s = &mut self.slots[slot];
-        let queries = 2 * plan.passes.len() as u32;
+        let queries = 2 * names.len() as u32;
         encoder.resolve_query_set(&s.queries, 0..queries, &s.resolved, 0);
         encoder.copy_buffer_to_buffer(&s.resolved, 0, &s.readback, 0, 8 * queries as u64);
-        let names = plan.passes.iter().map(|p| p.name).collect();
         s.in_flight = Some((frame, names, Default::default()));
     }
 
