@@ -58,7 +58,7 @@ struct DrawTimes {
 /// One drawn frame's times, for `--frame-times`.
 struct FrameRecord {
     sim_time: f64,
-    /// Wall time since the previous frame began: what the player sees.
+    /// From this frame's start to the next one's: what the player sees (0 for the last frame).
     frame_ms: f64,
     /// From the frame's start to its submission: simulation, planning, egui and encoding.
     cpu_ms: f64,
@@ -69,23 +69,27 @@ struct FrameRecord {
     /// Draws that used a general stand-in while their own pipeline compiled.
     stand_ins: usize,
     compiling: usize,
+    /// Pipelines created so far (a frame that first draws with one may take longer).
+    pipelines: usize,
 }
 
 /// Writes the records as CSV through a temporary file, so a failure leaves no half-written file.
 fn write_frame_times(path: &std::path::Path, records: &[FrameRecord]) -> Result<(), Failure> {
-    let mut csv = String::from("frame,sim_time_s,frame_ms,cpu_ms,present_ms,gpu_ms,stand_ins,compiling,gpu_passes\n");
+    let mut csv =
+        String::from("frame,sim_time_s,frame_ms,cpu_ms,present_ms,gpu_ms,stand_ins,compiling,pipelines,gpu_passes\n");
     for (frame, r) in records.iter().enumerate() {
         let gpu = r.gpu.as_ref().map_or(String::new(), |g| format!("{:.3}", g.total()));
         let passes: Vec<String> =
             r.gpu.iter().flat_map(|g| &g.passes).map(|(name, ms)| format!("{name}={ms:.3}")).collect();
         csv += &format!(
-            "{frame},{:.4},{:.3},{:.3},{:.3},{gpu},{},{},{}\n",
+            "{frame},{:.4},{:.3},{:.3},{:.3},{gpu},{},{},{},{}\n",
             r.sim_time,
             r.frame_ms,
             r.cpu_ms,
             r.present_ms,
             r.stand_ins,
             r.compiling,
+            r.pipelines,
             passes.join(" ")
         );
     }
@@ -288,7 +292,10 @@ impl App {
 
     fn redraw(&mut self) {
         let started = Instant::now();
-        let frame_ms = self.frame_started.map_or(0.0, |t| started.duration_since(t).as_secs_f64() * 1000.0);
+        // The previous frame lasted until this one starts.
+        if let (Some(previous), Some(record)) = (self.frame_started, self.records.last_mut()) {
+            record.frame_ms = started.duration_since(previous).as_secs_f64() * 1000.0;
+        }
         self.frame_started = Some(started);
         self.simulate();
         let Some(mut windowed) = self.windowed.take() else { return };
@@ -302,12 +309,13 @@ impl App {
                     let w = self.windowed.as_ref().expect("put back above");
                     self.records.push(FrameRecord {
                         sim_time: self.sim_time,
-                        frame_ms,
+                        frame_ms: 0.0,
                         cpu_ms,
                         present_ms,
                         gpu: None,
                         stand_ins: w.renderer.stand_ins(),
                         compiling: w.renderer.compiles_pending(),
+                        pipelines: w.renderer.pipelines_made(),
                     });
                 }
             }
