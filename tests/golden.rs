@@ -165,3 +165,17 @@ fn tiny_frames_are_the_large_frame_point_sampled() {
         }
     }
 }
+
+/// The README's picture is what its first command writes: `nvmc render --out nvmc.png`, the full
+/// look from the chase camera at the start, 1280×720.
+#[test]
+fn the_readme_picture_is_the_first_command() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let settings = nvmc_core::settings::Look::Full.settings();
+    let image =
+        Shot::new(&renderer, &race, CameraKind::Chase, 0.0, &settings).render(&gpu, &mut renderer).expect("render");
+    assert_eq!((image.width, image.height), (1280, 720));
+    assert_golden("readme-full-chase", &image, Tolerance { mean: 0.01, visible_share: 0.005 });
+}

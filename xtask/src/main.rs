@@ -14,6 +14,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nvmc_core::offscreen::OffscreenTarget;
 use nvmc_core::plan::FramePlan;
 use nvmc_core::race_view::{self, Shot};
+use nvmc_core::settings::Look;
 use nvmc_core::timing::FrameTimer;
 use nvmc_core::{AreaMode, Gpu, Lighting, RenderSettings, Renderer};
 use nvmc_scene::Race;
@@ -54,6 +55,14 @@ fn lit(model: ShadingModel, time_of_day: TimeOfDay, area: AreaMode) -> Option<Li
 }
 
 /// The lit frame's own cost, every light out of reach: linear HDR, tone mapping, normals.
+/// A look's lighting at dusk, when every light is on.
+fn at_dusk(look: Look) -> Option<Lighting> {
+    look.lighting().map(|mut lighting| {
+        lighting.lights.time_of_day = ALL_LIGHTS;
+        lighting
+    })
+}
+
 fn unlit() -> Option<Lighting> {
     let mut unlit = lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book);
     if let Some(lighting) = unlit.as_mut() {
@@ -96,7 +105,7 @@ const GOALS: &[Goal] = &[
     },
     Goal {
         description: "book chapter-4 race, chase, at most 7 ms (book client: 20 ms)",
-        case: "book-chapter4/chase/msaa1",
+        case: "book-chapter4/chase/book-4.1",
         limit: Limit::Milliseconds(7.0),
     },
     Goal {
@@ -106,7 +115,7 @@ const GOALS: &[Goal] = &[
     },
     Goal {
         description: "book chapter-4 race, Phong, every light, book area lights, at most 25 ms (book client: 196 ms)",
-        case: "book-chapter4/chase/phong/book-area",
+        case: "book-chapter4/chase/book-6.3",
         limit: Limit::Milliseconds(25.0),
     },
     Goal {
@@ -187,14 +196,13 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
     ));
     cases.push(chase("default/chase/phong/unlit", "default", false, unlit()));
     if book.is_some() {
-        cases.push(chase("book-chapter4/chase/msaa1", "book-chapter4", true, None));
-        for (name, area) in [("book-area", AreaMode::Book), ("exact-area", AreaMode::Exact)] {
-            let lighting = lit(ShadingModel::Phong, ALL_LIGHTS, area);
-            cases.push(chase(&format!("book-chapter4/chase/phong/{name}"), "book-chapter4", false, lighting));
-        }
-        // The play client's frame-time lap: GGX at dusk, every light on.
-        let ggx = lit(ShadingModel::Ggx, ALL_LIGHTS, AreaMode::Book);
-        cases.push(chase("book-chapter4/chase/ggx/book-area", "book-chapter4", false, ggx));
+        // The peer cases carry the look of the book client they are compared with (peers.md).
+        cases.push(chase("book-chapter4/chase/book-4.1", "book-chapter4", true, Look::Book4_1.lighting()));
+        cases.push(chase("book-chapter4/chase/book-6.3", "book-chapter4", false, at_dusk(Look::Book6_3)));
+        let exact = lit(ShadingModel::Phong, ALL_LIGHTS, AreaMode::Exact);
+        cases.push(chase("book-chapter4/chase/phong/exact-area", "book-chapter4", false, exact));
+        // Everything nvmc draws, as `nvmc play` starts: the frame-time lap's look.
+        cases.push(chase("book-chapter4/chase/full", "book-chapter4", false, at_dusk(Look::Full)));
         cases.push(chase("book-chapter4/chase/phong/unlit", "book-chapter4", false, unlit()));
     }
 

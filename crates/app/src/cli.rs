@@ -8,6 +8,7 @@ use clap::builder::PossibleValue;
 use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Args, CommandFactory, Parser, ValueEnum};
 use nvmc_core::settings::EXPOSURE_RANGE;
+use nvmc_core::settings::Look;
 use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
 use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::TimeOfDay;
@@ -111,6 +112,10 @@ struct RaceFlags {
 struct RenderFlags {
     #[command(flatten)]
     race: RaceFlags,
+    /// The feature set of a book client (book-4.1: flat colours and edges; book-6.3: Phong under
+    /// every light), or everything nvmc draws; other flags override parts of it
+    #[arg(long, value_enum, default_value_t = LookArg::default())]
+    look: LookArg,
     /// The camera the frame is seen from
     #[arg(long, value_enum, default_value_t = Camera::Chase)]
     camera: Camera,
@@ -131,7 +136,7 @@ struct RenderFlags {
     #[arg(long, value_name = "on|off", value_enum)]
     #[arg(default_value_t = Switch::from(RenderSettings::default().reversed_z))]
     reversed_z: Switch,
-    /// Every triangle's edges over the solids (book §2.5.3; the chapters 2-5 look, not lit) [default: on]
+    /// Every triangle's edges over the solids (book §2.5.3; the chapters 2-5 look, not lit) [default: on when unlit]
     #[arg(long, value_name = "on|off", value_enum)]
     edges: Option<Switch>,
     /// The PNG to write, in a folder that exists
@@ -149,6 +154,9 @@ struct RenderFlags {
 struct PlayFlags {
     #[command(flatten)]
     race: RaceFlags,
+    /// The look the window starts with (see nvmc render --help); the Lighting panel changes it
+    #[arg(long, value_enum, default_value_t = LookArg::default())]
+    look: LookArg,
     /// Samples per pixel, 1 or 4
     #[arg(long, value_name = "1|4", default_value_t = 1, value_parser = parse_msaa)]
     msaa: u32,
@@ -209,10 +217,15 @@ impl LightingFlags {
         .collect()
     }
 
-    fn lighting(self) -> Option<Lighting> {
+    /// The look's lighting with these flags over it; any of them lights an unlit look, from
+    /// `Lighting::default()`.
+    fn over(self, look: Look) -> Option<Lighting> {
         let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure } = self;
-        (!self.given().is_empty()).then(|| {
-            let default = Lighting::default();
+        if self.given().is_empty() {
+            return look.lighting();
+        }
+        Some({
+            let default = look.lighting().unwrap_or_default();
             let mut lighting = Lighting {
                 model: shading.map_or(default.model, |s| s.0),
                 area: area_lights.map_or(default.area, AreaMode::from),
@@ -230,22 +243,24 @@ impl LightingFlags {
 
 impl RenderFlags {
     fn into_args(self) -> Result<RenderArgs, UsageError> {
-        let lighting_flags = self.lighting.given();
-        if self.edges == Some(Switch::On) && !lighting_flags.is_empty() {
+        let look = self.look.0;
+        let lighting = self.lighting.over(look);
+        if self.edges == Some(Switch::On) && lighting.is_some() {
+            let flags = self.lighting.given();
+            let why = if flags.is_empty() { format!("the {} look", look.name()) } else { flags.join(", ") };
             return Err(UsageError(format!(
-                "--edges: on draws the chapters 2-5 wireframe, but a lit frame (book chapter 6; lit by {}) has no edges",
-                lighting_flags.join(", ")
+                "--edges: on draws the chapters 2-5 wireframe, but a lit frame (book chapter 6; lit by {why}) has \
+                 no edges; use --look book-4.1"
             )));
         }
-        let default = RenderSettings::default();
         let settings = RenderSettings {
             width: self.size.width,
             height: self.size.height,
             msaa: self.msaa,
             depth: self.depth.into(),
             reversed_z: self.reversed_z.into(),
-            edges: self.edges.map_or(default.edges, bool::from),
-            lighting: self.lighting.lighting(),
+            edges: self.edges.map_or(lighting.is_none(), bool::from),
+            lighting,
         };
         Ok(RenderArgs {
             race: self.race.race,
@@ -270,7 +285,7 @@ impl PlayFlags {
             msaa: self.msaa,
             frames: self.frames,
             screenshot: self.screenshot,
-            lighting: self.lighting.lighting(),
+            lighting: self.lighting.over(self.look.0),
             drive: self.drive,
             frame_times: self.frame_times,
         })
@@ -418,6 +433,19 @@ macro_rules! value_enum_by_name {
 
 value_enum_by_name!(Shading, ShadingModel);
 value_enum_by_name!(ToneMap, ToneMapper);
+value_enum_by_name!(LookArg, Look);
+
+impl Default for LookArg {
+    fn default() -> Self {
+        LookArg(Look::Full)
+    }
+}
+
+impl std::fmt::Display for LookArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.0.name())
+    }
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Size {
@@ -532,6 +560,27 @@ mod tests {
         );
     }
 
+    /// A look sets the lighting and the edges; other flags override parts of it.
+    #[test]
+    fn looks_set_what_other_flags_override() {
+        let render = |line: &str| match parse(&args(line)).unwrap() {
+            Command::Render(r) => r.settings,
+            _ => panic!("{line}"),
+        };
+        assert_eq!(render("render"), RenderSettings { ..Look::Full.settings() }, "full by default");
+        let chapters_2_5 = render("render --look book-4.1");
+        assert_eq!((chapters_2_5.lighting, chapters_2_5.edges), (None, true));
+        assert!(!render("render --look book-4.1 --edges off").edges);
+        let book_6 = render("render --look book-6.3").lighting.expect("lit");
+        assert_eq!((book_6.model, book_6.area), (ShadingModel::Phong, AreaMode::Book));
+        assert_eq!(book_6.lights.lamps_on_below_sun_degrees, 90.0, "the book's lamps burn all day");
+        let overridden = render("render --look book-6.3 --shading ggx").lighting.expect("lit");
+        assert_eq!((overridden.model, overridden.lights.lamps_on_below_sun_degrees), (ShadingModel::Ggx, 90.0));
+        let lit_from_unlit = render("render --look book-4.1 --time-of-day 23:00");
+        assert_eq!(lit_from_unlit.lighting.map(|l| l.model), Some(Lighting::default().model));
+        assert!(!lit_from_unlit.edges, "a lighting flag lights the frame, which has no edges");
+    }
+
     #[test]
     fn bad_flags_name_themselves() {
         for (line, flag) in [
@@ -554,6 +603,9 @@ mod tests {
             ("play --time-of-day 24:00", "--time-of-day"),
             ("play --exposure 0", "--exposure"),
             ("render --edges on --time-of-day 23:00", "--edges"),
+            ("render --edges on", "--edges"),
+            ("render --look book-6.3 --edges on", "--edges"),
+            ("render --look book-5", "--look"),
             ("render --tonemap aces --edges on", "--edges"),
         ] {
             let UsageError(message) = parse(&args(line)).expect_err(line);
@@ -584,8 +636,10 @@ mod tests {
 
     #[test]
     fn lighting_flags_light_play_as_they_light_render() {
+        let Command::Play(p) = parse(&args("play --frames 2 --look book-4.1")).unwrap() else { panic!() };
+        assert_eq!(p.lighting, None, "the chapters 2-5 look is unlit");
         let Command::Play(p) = parse(&args("play --frames 2")).unwrap() else { panic!() };
-        assert_eq!(p.lighting, None, "no lighting flag: the chapters 2-5 look");
+        assert_eq!(p.lighting, Look::Full.lighting(), "the full look by default");
         let line =
             "--shading ggx --time-of-day 23:00 --headlights off --area-lights exact --tonemap clamp --exposure 2";
         let Command::Play(p) = parse(&args(&format!("play {line}"))).unwrap() else { panic!() };

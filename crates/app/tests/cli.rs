@@ -154,6 +154,24 @@ fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
     let chase = text(&render_ok("explain-chase", &["--camera", "chase", "--explain"]).stdout);
     assert!(chase.contains("frame plan") && chase.contains("total:"), "{chase}");
     assert!(!chase.contains("CockpitMask") && !chase.to_lowercase().contains("stencil"), "{chase}");
+
+    // Views, textures with their bytes, and passes with what each writes and reads: at four
+    // samples the lit pass resolves into an HDR texture that the tone-mapping pass reads.
+    let kept = text(&render_ok("explain-msaa", &["--msaa", "4", "--explain"]).stdout);
+    for needle in [
+        "view 0 \"main\"",
+        "texture 1 \"hdr colour\": 64x48 (frame-sized) Rgba16Float",
+        "MiB",
+        "pass \"lit\" (view 0 \"main\")",
+        "resolved into texture 1 \"hdr colour\"",
+        "pass \"tonemap\" (screen space)",
+        "reads texture 1 \"hdr colour\"",
+        "writes colour the output",
+    ] {
+        assert!(kept.contains(needle), "missing {needle:?} in: {kept}");
+    }
+    let fused = text(&render_ok("explain-fused", &["--explain"]).stdout);
+    assert!(!fused.contains("tonemap") && fused.contains("tone-mapped"), "one pass tone-maps at one sample: {fused}");
 }
 
 #[test]
@@ -392,7 +410,7 @@ fn explain_at_night_lists_the_lights_each_draw_evaluates() {
     // The headlights are on by default and light what is in front of the car.
     assert!(draws.iter().any(|d| !d.contains(" 0 spot")), "no draw evaluates a headlight: {night}");
 
-    let unlit = text(&render_ok("explain-unlit", &["--explain"]).stdout);
+    let unlit = text(&render_ok("explain-unlit", &["--look", "book-4.1", "--explain"]).stdout);
     assert!(!unlit.contains("evaluates") && !unlit.contains("lights:"), "unlit frames evaluate no lights: {unlit}");
 }
 

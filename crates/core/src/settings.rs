@@ -162,3 +162,47 @@ impl RenderSettings {
         self.width as f32 / self.height.max(1) as f32
     }
 }
+
+/// The feature set of one of the book's clients, or everything nvmc draws: what a frame looks
+/// like before other flags override parts of it. Each later chapter adds its client's look.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Look {
+    /// The chapters 2–5 clients (book §4.1's race): flat colours and every triangle's edges.
+    Book4_1,
+    /// The chapter-6 client (book §6.3 on): Phong shading under every light, the book's 3 × 2
+    /// samples per area light and lamps that burn all day, as its lamps do.
+    Book6_3,
+    /// Everything nvmc draws: GGX under every light that is on, the exact area-light integral.
+    Full,
+}
+
+impl Look {
+    pub const ALL: [Look; 3] = [Look::Book4_1, Look::Book6_3, Look::Full];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Look::Book4_1 => "book-4.1",
+            Look::Book6_3 => "book-6.3",
+            Look::Full => "full",
+        }
+    }
+
+    /// The look's lighting; None for the unlit chapters 2–5 look.
+    pub fn lighting(self) -> Option<Lighting> {
+        match self {
+            Look::Book4_1 => None,
+            Look::Book6_3 => {
+                let mut lighting = Lighting { model: ShadingModel::Phong, area: AreaMode::Book, ..Lighting::default() };
+                lighting.lights.lamps_on_below_sun_degrees = 90.0;
+                Some(lighting)
+            }
+            Look::Full => Some(Lighting { model: ShadingModel::Ggx, area: AreaMode::Exact, ..Lighting::default() }),
+        }
+    }
+
+    /// The look's settings at the default size and quality.
+    pub fn settings(self) -> RenderSettings {
+        let lighting = self.lighting();
+        RenderSettings { edges: lighting.is_none(), lighting, ..RenderSettings::default() }
+    }
+}
