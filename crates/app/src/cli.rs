@@ -547,10 +547,10 @@ mod tests {
 
     #[test]
     fn render_defaults_and_flags() {
-        let Command::Render(r) = parse(&args("render")).unwrap() else { panic!() };
+        let Command::Render(r) = parse(args("render")).unwrap() else { panic!() };
         assert_eq!((r.camera, r.settings.width, r.settings.height, r.settings.msaa), (CameraKind::Chase, 1280, 720, 1));
         let Command::Render(r) =
-            parse(&args("render --camera driver --size 64x32 --msaa 4 --time 2.5 --out a.png --explain")).unwrap()
+            parse(args("render --camera driver --size 64x32 --msaa 4 --time 2.5 --out a.png --explain")).unwrap()
         else {
             panic!()
         };
@@ -563,7 +563,7 @@ mod tests {
     /// A look sets the lighting and the edges; other flags override parts of it.
     #[test]
     fn looks_set_what_other_flags_override() {
-        let render = |line: &str| match parse(&args(line)).unwrap() {
+        let render = |line: &str| match parse(args(line)).unwrap() {
             Command::Render(r) => r.settings,
             _ => panic!("{line}"),
         };
@@ -608,7 +608,7 @@ mod tests {
             ("render --look book-5", "--look"),
             ("render --tonemap aces --edges on", "--edges"),
         ] {
-            let UsageError(message) = parse(&args(line)).expect_err(line);
+            let UsageError(message) = parse(args(line)).expect_err(line);
             assert!(message.contains(flag), "{line}: {message}");
         }
     }
@@ -616,18 +616,18 @@ mod tests {
     #[test]
     fn help_comes_from_clap() {
         for line in ["--help", "render --help", "play -h", "help render"] {
-            let Command::Print(help) = parse(&args(line)).expect(line) else { panic!("{line}") };
+            let Command::Print(help) = parse(args(line)).expect(line) else { panic!("{line}") };
             assert!(help.contains("Usage: nvmc"), "{line}: {help}");
         }
-        let Command::Print(help) = parse(&args("render --help")).unwrap() else { panic!() };
+        let Command::Print(help) = parse(args("render --help")).unwrap() else { panic!() };
         assert!(help.contains("--camera") && help.contains("--exposure"), "{help}");
-        let Command::Print(overview) = parse(&args("")).unwrap() else { panic!() };
+        let Command::Print(overview) = parse(args("")).unwrap() else { panic!() };
         assert!(overview.contains("render") && overview.contains("play"), "{overview}");
     }
 
     #[test]
     fn a_repeated_flag_takes_its_last_value() {
-        let Command::Render(r) = parse(&args("render --camera top --camera driver --size 8x8 --size 64x32")).unwrap()
+        let Command::Render(r) = parse(args("render --camera top --camera driver --size 8x8 --size 64x32")).unwrap()
         else {
             panic!()
         };
@@ -636,14 +636,14 @@ mod tests {
 
     #[test]
     fn lighting_flags_light_play_as_they_light_render() {
-        let Command::Play(p) = parse(&args("play --frames 2 --look book-4.1")).unwrap() else { panic!() };
+        let Command::Play(p) = parse(args("play --frames 2 --look book-4.1")).unwrap() else { panic!() };
         assert_eq!(p.lighting, None, "the chapters 2-5 look is unlit");
-        let Command::Play(p) = parse(&args("play --frames 2")).unwrap() else { panic!() };
+        let Command::Play(p) = parse(args("play --frames 2")).unwrap() else { panic!() };
         assert_eq!(p.lighting, Look::Full.lighting(), "the full look by default");
         let line =
             "--shading ggx --time-of-day 23:00 --headlights off --area-lights exact --tonemap clamp --exposure 2";
-        let Command::Play(p) = parse(&args(&format!("play {line}"))).unwrap() else { panic!() };
-        let Command::Render(r) = parse(&args(&format!("render {line}"))).unwrap() else { panic!() };
+        let Command::Play(p) = parse(args(&format!("play {line}"))).unwrap() else { panic!() };
+        let Command::Render(r) = parse(args(&format!("render {line}"))).unwrap() else { panic!() };
         let lighting = p.lighting.expect("lighting flags turn lighting on");
         assert_eq!(Some(lighting), r.settings.lighting);
         assert_eq!(
