@@ -195,6 +195,16 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book),
     ));
     cases.push(chase("default/chase/phong/unlit", "default", false, unlit()));
+    // Four samples keep the HDR image: the lit pass and the tone-mapping pass, timed apart.
+    cases.push(Case {
+        msaa: 4,
+        ..chase(
+            "default/chase/phong/all-lights/msaa4",
+            "default",
+            false,
+            lit(ShadingModel::Phong, ALL_LIGHTS, AreaMode::Book),
+        )
+    });
     if book.is_some() {
         // The peer cases carry the look of the book client they are compared with (peers.md).
         cases.push(chase("book-chapter4/chase/book-4.1", "book-chapter4", true, Look::Book4_1.lighting()));
