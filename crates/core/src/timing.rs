@@ -39,10 +39,45 @@ pub struct FrameTiming {
     pub gpu_ms: f64,
 }
 
-struct Timestamps {
+/// A timestamp query set for every pass of a frame, and the buffers its ticks are resolved into
+/// and read back from.
+struct QueryBuffers {
     queries: wgpu::QuerySet,
     resolved: wgpu::Buffer,
     readback: wgpu::Buffer,
+}
+
+impl QueryBuffers {
+    fn new(gpu: &Gpu) -> QueryBuffers {
+        let buffer = |label, usage| {
+            gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: QUERY_BYTES,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        QueryBuffers {
+            queries: gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2 * MAX_TIMED_PASSES as u32,
+            }),
+            resolved: buffer("timestamps", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
+            readback: buffer("timestamps readback", wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ),
+        }
+    }
+
+    /// Records the copy of the first `passes` passes' ticks into the read-back buffer.
+    fn resolve(&self, encoder: &mut wgpu::CommandEncoder, passes: usize) {
+        let queries = 2 * passes as u32;
+        encoder.resolve_query_set(&self.queries, 0..queries, &self.resolved, 0);
+        encoder.copy_buffer_to_buffer(&self.resolved, 0, &self.readback, 0, 8 * queries as u64);
+    }
+}
+
+struct Timestamps {
+    buffers: QueryBuffers,
     nanoseconds_per_tick: f64,
 }
 
@@ -54,26 +89,9 @@ const QUERY_BYTES: u64 = 8 * 2 * MAX_TIMED_PASSES as u64;
 
 impl FrameTimer {
     pub fn new(gpu: &Gpu) -> FrameTimer {
-        let timestamps = gpu.has(wgpu::Features::TIMESTAMP_QUERY).then(|| {
-            let queries = gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("pass timestamps"),
-                ty: wgpu::QueryType::Timestamp,
-                count: 2 * MAX_TIMED_PASSES as u32,
-            });
-            let buffer = |label, usage| {
-                gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some(label),
-                    size: QUERY_BYTES,
-                    usage,
-                    mapped_at_creation: false,
-                })
-            };
-            Timestamps {
-                queries,
-                resolved: buffer("timestamps", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
-                readback: buffer("timestamps readback", wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ),
-                nanoseconds_per_tick: gpu.queue.get_timestamp_period() as f64,
-            }
+        let timestamps = gpu.has(wgpu::Features::TIMESTAMP_QUERY).then(|| Timestamps {
+            buffers: QueryBuffers::new(gpu),
+            nanoseconds_per_tick: gpu.queue.get_timestamp_period() as f64,
         });
         FrameTimer { timestamps }
     }
@@ -96,13 +114,12 @@ impl FrameTimer {
         }
         let started = Instant::now();
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        renderer.encode(gpu, &mut encoder, plan, output, self.timestamps.as_ref().map(|t| &t.queries));
+        renderer.encode(gpu, &mut encoder, plan, output, self.timestamps.as_ref().map(|t| &t.buffers.queries));
         let queries = 2 * passes as u32;
         if let Some(t) = &self.timestamps
             && queries > 0
         {
-            encoder.resolve_query_set(&t.queries, 0..queries, &t.resolved, 0);
-            encoder.copy_buffer_to_buffer(&t.resolved, 0, &t.readback, 0, 8 * queries as u64);
+            t.buffers.resolve(&mut encoder, passes);
         }
         gpu.queue.submit([encoder.finish()]);
         gpu.wait_idle();
@@ -111,7 +128,7 @@ impl FrameTimer {
         let Some(t) = self.timestamps.as_ref().filter(|_| queries > 0) else {
             return Ok(FrameTiming { wall_ms, passes: Vec::new(), gpu_ms: wall_ms });
         };
-        let ticks: Vec<u64> = gpu.read_buffer(&t.readback, |mapped| {
+        let ticks: Vec<u64> = gpu.read_buffer(&t.buffers.readback, |mapped| {
             bytemuck::pod_collect_to_vec::<u8, u64>(&mapped[..8 * queries as usize])
         })?;
         let ms = |from: u64, to: u64| to.saturating_sub(from) as f64 * t.nanoseconds_per_tick / 1e6;
@@ -122,9 +139,7 @@ impl FrameTimer {
 
 /// One frame's query set and buffers in the lagged timer's ring.
 struct Slot {
-    queries: wgpu::QuerySet,
-    resolved: wgpu::Buffer,
-    readback: wgpu::Buffer,
+    buffers: QueryBuffers,
     /// The frame and pass names recorded into the slot, and whether its read-back is mapped.
     in_flight: Option<(u64, Vec<&'static str>, std::sync::Arc<std::sync::atomic::AtomicBool>)>,
 }
@@ -158,34 +173,7 @@ impl LaggedTimer {
     /// None where the adapter has no timestamp queries.
     pub fn new(gpu: &Gpu) -> Option<LaggedTimer> {
         gpu.has(wgpu::Features::TIMESTAMP_QUERY).then(|| LaggedTimer {
-            slots: (0..LAGGED_SLOTS)
-                .map(|_| {
-                    let buffer = |label, usage| {
-                        gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                            label: Some(label),
-                            size: QUERY_BYTES,
-                            usage,
-                            mapped_at_creation: false,
-                        })
-                    };
-                    Slot {
-                        queries: gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
-                            label: Some("lagged pass timestamps"),
-                            ty: wgpu::QueryType::Timestamp,
-                            count: 2 * MAX_TIMED_PASSES as u32,
-                        }),
-                        resolved: buffer(
-                            "timestamps",
-                            wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                        ),
-                        readback: buffer(
-                            "timestamps readback",
-                            wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                        ),
-                        in_flight: None,
-                    }
-                })
-                .collect(),
+            slots: (0..LAGGED_SLOTS).map(|_| Slot { buffers: QueryBuffers::new(gpu), in_flight: None }).collect(),
             nanoseconds_per_tick: gpu.queue.get_timestamp_period() as f64,
         })
     }
@@ -197,16 +185,14 @@ impl LaggedTimer {
     }
 
     pub fn queries(&self, slot: usize) -> &wgpu::QuerySet {
-        &self.slots[slot].queries
+        &self.slots[slot].buffers.queries
     }
 
     /// Records the resolve of frame `frame`'s timestamps after its passes, which wrote queries
     /// 2i and 2i + 1 for the pass `names[i]`.
     pub fn resolve(&mut self, slot: usize, encoder: &mut wgpu::CommandEncoder, names: Vec<&'static str>, frame: u64) {
         let s = &mut self.slots[slot];
-        let queries = 2 * names.len() as u32;
-        encoder.resolve_query_set(&s.queries, 0..queries, &s.resolved, 0);
-        encoder.copy_buffer_to_buffer(&s.resolved, 0, &s.readback, 0, 8 * queries as u64);
+        s.buffers.resolve(encoder, names.len());
         s.in_flight = Some((frame, names, Default::default()));
     }
 
@@ -214,7 +200,7 @@ impl LaggedTimer {
     pub fn submitted(&mut self, slot: usize) {
         let Some((_, _, mapped)) = &self.slots[slot].in_flight else { return };
         let mapped = mapped.clone();
-        self.slots[slot].readback.slice(..).map_async(wgpu::MapMode::Read, move |result| {
+        self.slots[slot].buffers.readback.slice(..).map_async(wgpu::MapMode::Read, move |result| {
             mapped.store(result.is_ok(), std::sync::atomic::Ordering::Release);
         });
     }
@@ -229,11 +215,11 @@ impl LaggedTimer {
                 continue;
             }
             let (frame, names, _) = slot.in_flight.take().expect("checked above");
-            let ticks: Vec<u64> = match slot.readback.slice(..).get_mapped_range() {
+            let ticks: Vec<u64> = match slot.buffers.readback.slice(..).get_mapped_range() {
                 Ok(mapped) => bytemuck::pod_collect_to_vec(&mapped[..16 * names.len()]),
                 Err(_) => Vec::new(),
             };
-            slot.readback.unmap();
+            slot.buffers.readback.unmap();
             let ms = |pair: &[u64]| pair[1].saturating_sub(pair[0]) as f64 * self.nanoseconds_per_tick / 1e6;
             let passes = names.into_iter().zip(ticks.chunks_exact(2).map(ms)).collect();
             done.push(PassTimes { frame, passes });
