@@ -52,6 +52,8 @@ struct Varyings {
     @location(4) @interpolate(flat) material2: vec4<f32>,
     // The draw's ambient term and the exposure.
     @location(5) @interpolate(flat) ambient_exposure: vec4<f32>,
+    @location(6) @interpolate(flat) light_counts: vec4<u32>,
+    @location(7) @interpolate(flat) eye: vec3<f32>,
 };
 
 @vertex
@@ -66,12 +68,15 @@ fn vs_lit(vertex: Vertex) -> Varyings {
     out.material2 = object.material2;
     let m = unpack_material(object.material0, object.material1, object.material2);
     out.ambient_exposure = vec4<f32>(ambient_term(m), frame.display.x);
+    out.light_counts = object.light_counts;
+    out.eye = frame.camera_position.xyz;
     return out;
 }
 
 // Per-fragment lighting (Phong shading, book §6.8).
 fn lit_color(in: Varyings) -> vec3<f32> {
-    let v = safe_normalize(frame.camera_position.xyz - in.world_position, vec3<f32>(0.0, 1.0, 0.0));
+    draw_light_counts = in.light_counts;
+    let v = safe_normalize(in.eye - in.world_position, vec3<f32>(0.0, 1.0, 0.0));
     // An interpolated normal with no length (degenerate input) faces the viewer.
     let n = safe_normalize(in.normal, v);
     let m = unpack_material(in.material0, in.material1, in.material2);
@@ -99,6 +104,7 @@ struct GouraudVaryings {
 // Gouraud shading (book §6.8): the same lighting at the vertices, colours interpolated.
 @vertex
 fn vs_gouraud(vertex: Vertex) -> GouraudVaryings {
+    draw_light_counts = object.light_counts;
     let world = object.model * vec4<f32>(vertex.position, 1.0);
     let v = safe_normalize(frame.camera_position.xyz - world.xyz, vec3<f32>(0.0, 1.0, 0.0));
     let n = safe_normalize(object.normal_matrix * vertex.normal, vec3<f32>(0.0, 1.0, 0.0));
@@ -135,6 +141,7 @@ struct FacetedVaryings {
 // turned towards the viewer, so highlights and lamp fall-off do not move across a face.
 @vertex
 fn vs_faceted(vertex: FacetedVertex) -> FacetedVaryings {
+    draw_light_counts = object.light_counts;
     let world = object.model * vec4<f32>(vertex.position, 1.0);
     let centre = (object.model * vec4<f32>(vertex.centroid, 1.0)).xyz;
     let v = safe_normalize(frame.camera_position.xyz - centre, vec3<f32>(0.0, 1.0, 0.0));

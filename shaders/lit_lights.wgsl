@@ -84,6 +84,10 @@ struct Rect {
 // storage array: llvmpipe reads storage at a per-lane index one lane at a time behind a bounds
 // check and a branch, uniforms with one gather.
 @group(0) @binding(2) var<uniform> draw_lights: array<vec4<f32>, LIGHT_WORDS>;
+// The draw's point, spot and rectangle counts for looped light kinds, set by each entry point:
+// from a flat varying in fragment shaders, where llvmpipe would read the uniform per fragment
+// and per loop test.
+var<private> draw_light_counts: vec4<u32>;
 
 fn point_spot_at(word: u32) -> PointSpot {
     return PointSpot(draw_lights[word], draw_lights[word + 1u], draw_lights[word + 2u]);

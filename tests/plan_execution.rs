@@ -184,7 +184,7 @@ fn stand_ins_draw_while_exact_pipelines_compile() {
     let gpu = Gpu::headless().expect("a GPU");
     let race = nvmc_scene::format::default_race();
     let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
-    renderer.compile_in_background();
+    renderer.compile_in_background(&gpu);
     let mut lighting = nvmc_core::Lighting { model: nvmc_scene::material::ShadingModel::Ggx, ..Default::default() };
     lighting.lights.time_of_day = nvmc_scene::lights::TimeOfDay::DUSK;
     let settings = RenderSettings { lighting: Some(lighting), edges: false, ..small(1) };

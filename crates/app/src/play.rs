@@ -224,7 +224,7 @@ impl App {
         surface.configure(&gpu.device, &config);
         let mut renderer = race_view::renderer_for(&gpu, &self.race, &self.car_drawables);
         // No frame waits for a new light list's pipeline: a general one draws meanwhile.
-        renderer.compile_in_background();
+        renderer.compile_in_background(&gpu);
         let timer = LaggedTimer::new(&gpu);
         let egui_ctx = egui::Context::default();
         egui_ctx.all_styles_mut(|style| {

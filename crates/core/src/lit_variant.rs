@@ -148,7 +148,7 @@ impl LitVariant {
     }
 
     /// draw_lights.wgsl for this variant: each light kind is straight-line calls or a loop over the
-    /// count in `object.light_counts`.
+    /// count in `draw_light_counts` (the object's `light_counts`).
     pub fn light_sum(&self) -> String {
         let c = self.lights;
         let mut body = String::new();
@@ -167,7 +167,7 @@ impl LitVariant {
                 }
                 LightCode::Loop => {
                     body += &format!(
-                        "    for (var i = 0u; i < object.light_counts.{count}; i++) {{\n\
+                        "    for (var i = 0u; i < draw_light_counts.{count}; i++) {{\n\
                          \x20       sum += {function}({accessor}(word), p, n, v, m);\n\
                          \x20       word += {words}u;\n    }}\n"
                     );
@@ -246,13 +246,13 @@ mod tests {
     fn many_lights_compile_to_one_loop() {
         let few = phong(LightCounts { points: UNROLLED_CALLS, ..Default::default() });
         assert_eq!(few.source().text().matches("+= point_light(").count(), UNROLLED_CALLS as usize);
-        assert!(!few.source().text().contains("object.light_counts"));
+        assert!(!few.source().text().contains("i < draw_light_counts"));
         let many = |points| phong(LightCounts { points, ..Default::default() });
         assert_eq!(many(UNROLLED_CALLS + 1), many(1000), "one pipeline for every count beyond the limit");
         let source = many(1000).source();
         let text = source.text();
         assert_eq!(text.matches("+= point_light(").count(), 1, "{text}");
-        assert!(text.contains("i < object.light_counts.x"));
+        assert!(text.contains("i < draw_light_counts.x"));
         assert!(text.len() < phong(LightCounts::default()).source().text().len() + 600);
     }
 
@@ -275,7 +275,7 @@ mod tests {
         assert!(shaders::DRAW_LIGHTS.text.ends_with(&format!("\n\n{}", general.light_sum())));
         assert_eq!(general.source().text(), wgsl::compose(shaders::LIT.name).unwrap().text());
         let unrolled = phong(LightCounts { points: 1, ..Default::default() }).source();
-        assert!(!unrolled.text().contains("i < object.light_counts.x"), "{}", unrolled.text());
+        assert!(!unrolled.text().contains("i < draw_light_counts.x"), "{}", unrolled.text());
     }
 
     /// A scene lit by the sun alone compiles no lamp, spot or area-light code.

@@ -62,6 +62,9 @@ type PipelineKey = (PipelineId, PassFormat);
 /// meeting a new light list never waits for the compiler: meanwhile its draws use the variant's
 /// general stand-in (`LitVariant::general`).
 struct BackgroundCompiles {
+    /// A second device on a driver that compiles shaders at their first draw (see
+    /// `passes::lit::warm_up`): each variant is drawn there once before the renderer adopts it.
+    warming: Option<std::sync::Arc<(wgpu::Device, wgpu::Queue)>>,
     sender: mpsc::Sender<(PipelineKey, wgpu::RenderPipeline, Duration)>,
     finished: mpsc::Receiver<(PipelineKey, wgpu::RenderPipeline, Duration)>,
     pending: HashSet<PipelineKey>,
@@ -87,6 +90,7 @@ pub struct Renderer {
     pipelines_made: usize,
     slowest_compile: Option<(PipelineId, Duration)>,
     background: Option<BackgroundCompiles>,
+
     /// The pipeline each draw of the last prepared plan is drawn with, pass by pass.
     chosen: Vec<Vec<PipelineId>>,
     stand_ins: usize,
@@ -118,6 +122,7 @@ impl Renderer {
             pipelines_made: 0,
             slowest_compile: None,
             background: None,
+
             chosen: Vec::new(),
             stand_ins: 0,
             pool: TexturePool::default(),
@@ -224,9 +229,30 @@ impl Renderer {
     /// From now on lit pipelines a plan lacks are compiled on other threads while their draws
     /// use a general stand-in (for the interactive client; headless renders keep compiling the
     /// exact variant before they draw).
-    pub fn compile_in_background(&mut self) {
+    pub fn compile_in_background(&mut self, gpu: &Gpu) {
+        if self.background.is_some() {
+            return;
+        }
+        // A software rasteriser compiles a pipeline's shaders again at its first draw, on the
+        // thread that executes draws: a device of its own takes that first draw.
+        let warming = (gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu)
+            .then(|| {
+                let descriptor = wgpu::DeviceDescriptor {
+                    label: Some("nvmc warm-up"),
+                    required_features: gpu.device.features(),
+                    required_limits: gpu.device.limits(),
+                    ..Default::default()
+                };
+                pollster::block_on(gpu.adapter.request_device(&descriptor)).ok()
+            })
+            .flatten()
+            .map(|(device, queue)| {
+                // Warming is best effort: an error there must not end the compile thread.
+                device.on_uncaptured_error(std::sync::Arc::new(|error| log::warn!("warm-up device: {error}")));
+                std::sync::Arc::new((device, queue))
+            });
         let (sender, finished) = mpsc::channel();
-        self.background.get_or_insert(BackgroundCompiles { sender, finished, pending: HashSet::new() });
+        self.background = Some(BackgroundCompiles { warming, sender, finished, pending: HashSet::new() });
     }
 
     /// Pipelines still compiling in the background.
@@ -299,7 +325,11 @@ impl Renderer {
         if background.pending.insert((id, format)) {
             let (device, layout) = (device.clone(), self.lit.as_ref().expect("made before its pipelines").layout());
             let sender = background.sender.clone();
+            let warming = background.warming.clone();
             std::thread::spawn(move || {
+                if let Some(warming) = warming {
+                    crate::passes::lit::warm_up(&warming.0, &warming.1, variant, &format);
+                }
                 let started = Instant::now();
                 let pipeline = crate::passes::lit::build_pipeline(&device, &layout, variant, &format);
                 // The renderer may be gone by now; then nobody needs the pipeline.

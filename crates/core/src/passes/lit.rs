@@ -237,6 +237,82 @@ impl LitPass {
     }
 }
 
+/// Draws `variant` once into one pixel of `format` on `device`. A driver that compiles a shader
+/// at its first draw and keeps what it compiled in its disk cache (lavapipe: 100–400 ms for a
+/// long variant, on the thread that executes draws) then finds it there when the renderer's own
+/// device first draws with the same pipeline, instead of stalling that frame.
+pub fn warm_up(device: &wgpu::Device, queue: &wgpu::Queue, variant: LitVariant, format: &PassFormat) {
+    let pass = LitPass::new(device);
+    let pipeline = pass.pipeline(device, variant, format);
+    let identity = Mat4::IDENTITY.to_cols_array_2d();
+    let mut arena = UniformArena::new(device);
+    let frame = arena.push(&FrameUniforms { view_proj: identity, ..Zeroable::zeroed() });
+    let object = arena.push(&ObjectUniforms { model: identity, ..Zeroable::zeroed() });
+    arena.upload_to(device, queue);
+    let group = pass.bind_group(device, &arena);
+    // One triangle over the pixel, in front of a cleared depth buffer either way round.
+    let corners: [[f32; 3]; 3] = [[-1.0, -1.0, 0.5], [3.0, -1.0, 0.5], [-1.0, 3.0, 0.5]];
+    let stream = wgpu::util::DeviceExt::create_buffer_init(
+        device,
+        &wgpu::util::BufferInitDescriptor {
+            label: Some("warm-up triangle"),
+            contents: bytemuck::cast_slice(&corners),
+            usage: wgpu::BufferUsages::VERTEX,
+        },
+    );
+    let pixel = |texel: wgpu::TextureFormat| {
+        device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("warm-up pixel"),
+                size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: format.samples,
+                dimension: wgpu::TextureDimension::D2,
+                format: texel,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            })
+            .create_view(&Default::default())
+    };
+    let color = format.color.map(pixel);
+    let depth = format.depth.map(pixel);
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let color_attachment = color.as_ref().map(|view| wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Discard },
+        });
+        let depth_format = format.depth;
+        let mut render = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("warm-up"),
+            color_attachments: if color_attachment.is_some() { std::slice::from_ref(&color_attachment) } else { &[] },
+            depth_stencil_attachment: depth.as_ref().map(|view| wgpu::RenderPassDepthStencilAttachment {
+                view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(if format.reversed_z { 0.0 } else { 1.0 }),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: depth_format
+                    .filter(|f| f.has_stencil_aspect())
+                    .map(|_| wgpu::Operations { load: wgpu::LoadOp::Clear(0), store: wgpu::StoreOp::Discard }),
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        render.set_pipeline(&pipeline);
+        render.set_bind_group(0, &group, &[frame, object, 0]);
+        for slot in 0..3 {
+            render.set_vertex_buffer(slot, stream.slice(..));
+        }
+        render.draw(0..3, 0..1);
+    }
+    queue.submit([encoder.finish()]);
+    let _ = device.poll(wgpu::PollType::wait_indefinitely());
+}
+
 /// Compiles one lit variant for a pass of `format`; callable from any thread.
 pub fn build_pipeline(
     device: &wgpu::Device,

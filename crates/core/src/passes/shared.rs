@@ -157,13 +157,18 @@ impl UniformArena {
 
     /// Writes what was staged, after growing the buffer if it must.
     pub fn upload(&mut self, gpu: &Gpu) {
+        self.upload_to(&gpu.device, &gpu.queue);
+    }
+
+    /// `upload` on any device and queue.
+    pub fn upload_to(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) {
         // A block bound at the last offset reaches up to one alignment past it.
         let needed = (self.staged.len() + UNIFORM_ALIGNMENT) as u64;
         if needed > self.buffer.size() {
-            self.buffer = arena_buffer(&gpu.device, needed.next_power_of_two());
+            self.buffer = arena_buffer(device, needed.next_power_of_two());
         }
         if !self.staged.is_empty() {
-            gpu.queue.write_buffer(&self.buffer, 0, &self.staged);
+            queue.write_buffer(&self.buffer, 0, &self.staged);
         }
     }
 
