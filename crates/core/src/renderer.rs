@@ -19,6 +19,7 @@ use nvmc_scene::material::Material;
 use nvmc_scene::world::{self, Drawable, Part};
 
 use crate::gpu::Gpu;
+use crate::lit_variant::LitVariant;
 use crate::mesh_store::MeshStore;
 use crate::passes::cockpit::CockpitPass;
 use crate::passes::flat::FlatPass;
@@ -61,13 +62,18 @@ type PipelineKey = (PipelineId, PassFormat);
 /// Lit pipelines compiled on other threads (wgpu's `Device` is `Send + Sync`), so that a frame
 /// meeting a new light list never waits for the compiler: meanwhile its draws use the variant's
 /// general stand-in (`LitVariant::general`).
+/// One worker thread compiles the variants in the order frames asked for them: one at a time, so
+/// the frames keep the other core (on lavapipe a dozen compiles at once slowed frames 4×).
 struct BackgroundCompiles {
-    /// A second device on a driver that compiles shaders at their first draw (see
-    /// `passes::lit::warm_up`): each variant is drawn there once before the renderer adopts it.
-    warming: Option<std::sync::Arc<(wgpu::Device, wgpu::Queue)>>,
-    sender: mpsc::Sender<(PipelineKey, wgpu::RenderPipeline, Duration)>,
+    jobs: mpsc::Sender<CompileJob>,
     finished: mpsc::Receiver<(PipelineKey, wgpu::RenderPipeline, Duration)>,
     pending: HashSet<PipelineKey>,
+}
+
+struct CompileJob {
+    variant: LitVariant,
+    format: PassFormat,
+    layout: wgpu::PipelineLayout,
 }
 
 /// The uniform offsets one draw is bound with.
@@ -251,8 +257,25 @@ impl Renderer {
                 device.on_uncaptured_error(std::sync::Arc::new(|error| log::warn!("warm-up device: {error}")));
                 std::sync::Arc::new((device, queue))
             });
+        let (jobs, queued) = mpsc::channel::<CompileJob>();
         let (sender, finished) = mpsc::channel();
-        self.background = Some(BackgroundCompiles { warming, sender, finished, pending: HashSet::new() });
+        let device = gpu.device.clone();
+        std::thread::spawn(move || {
+            // Ends when the renderer, and with it the job sender, is gone.
+            while let Ok(CompileJob { variant, format, layout }) = queued.recv() {
+                // A second device on a driver that compiles shaders at their first draw draws
+                // each variant once first (see `passes::lit::warm_up`).
+                if let Some(warming) = &warming {
+                    crate::passes::lit::warm_up(&warming.0, &warming.1, variant, &format);
+                }
+                let started = Instant::now();
+                let pipeline = crate::passes::lit::build_pipeline(&device, &layout, variant, &format);
+                if sender.send(((PipelineId::Lit(variant), format), pipeline, started.elapsed())).is_err() {
+                    break;
+                }
+            }
+        });
+        self.background = Some(BackgroundCompiles { jobs, finished, pending: HashSet::new() });
     }
 
     /// Pipelines still compiling in the background.
@@ -323,18 +346,9 @@ impl Renderer {
             return id;
         };
         if background.pending.insert((id, format)) {
-            let (device, layout) = (device.clone(), self.lit.as_ref().expect("made before its pipelines").layout());
-            let sender = background.sender.clone();
-            let warming = background.warming.clone();
-            std::thread::spawn(move || {
-                if let Some(warming) = warming {
-                    crate::passes::lit::warm_up(&warming.0, &warming.1, variant, &format);
-                }
-                let started = Instant::now();
-                let pipeline = crate::passes::lit::build_pipeline(&device, &layout, variant, &format);
-                // The renderer may be gone by now; then nobody needs the pipeline.
-                let _ = sender.send(((id, format), pipeline, started.elapsed()));
-            });
+            let layout = self.lit.as_ref().expect("made before its pipelines").layout();
+            // A worker that died (a panic in the driver) leaves the stand-in drawing.
+            let _ = background.jobs.send(CompileJob { variant, format, layout });
         }
         let general = PipelineId::Lit(variant.general());
         if !self.pipelines.contains_key(&(general, format)) {
