@@ -5,7 +5,7 @@
 use glam::{Mat4, Vec2, Vec3};
 use nvmc_core::offscreen::OffscreenTarget;
 use nvmc_core::plan::{Draw, MeshHandle};
-use nvmc_core::{DepthPrecision, FrameState, Gpu, RenderSettings, Renderer};
+use nvmc_core::{DepthPrecision, Gpu, RenderSettings, Renderer, View};
 use nvmc_scene::camera::{CameraKind, Projection};
 use nvmc_scene::mesh::Mesh;
 use nvmc_scene::world::{Drawable, Part};
@@ -57,12 +57,12 @@ impl Walls {
         let settings = RenderSettings { width: 4, height: 4, msaa: 1, depth, reversed_z, edges: false, lighting: None };
         let projection = Projection::Perspective { fov_y: 45f32.to_radians(), near: NEAR, far: FAR };
         let far_wall = -(self.near_wall as f64 + gap as f64) as f32;
-        let frame = FrameState {
+        let view = View {
             view_proj: projection.matrix(1.0, reversed_z),
             car_frame: Mat4::from_translation(Vec3::new(0.0, 0.0, far_wall)),
-            camera_position: Vec3::ZERO,
+            eye: Vec3::ZERO,
         };
-        let plan = self.renderer.plan(CameraKind::Chase, &frame.view(), &settings, nvmc_core::offscreen::FORMAT);
+        let plan = self.renderer.plan(CameraKind::Chase, &view, &settings, nvmc_core::offscreen::FORMAT);
         assert!(
             matches!(
                 plan.passes[0].draws[..],

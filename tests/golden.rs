@@ -3,7 +3,7 @@
 //!
 //! Update the references with `NVMC_UPDATE_GOLDEN=1 cargo test --release -p nvmc-tests --test golden`.
 
-use nvmc_core::offscreen::Image;
+use nvmc_core::offscreen::{self, Image};
 use nvmc_core::race_view::{self, Shot};
 use nvmc_core::{Gpu, RenderSettings, Renderer};
 use nvmc_scene::Race;
@@ -122,8 +122,12 @@ fn extreme_planes_and_aspect_ratios_draw_a_frame() {
             let cameras = race_view::headless_cameras(&race, CameraKind::Chase, &shot.car);
             let mut view = cameras.view(shot.car.state.frame(), &race, settings.aspect());
             view.projection = Projection::Perspective { fov_y: 45f32.to_radians(), near, far };
-            shot.frame = race_view::frame_state(&view, &shot.car, &settings);
-            let matrix = shot.frame.view_proj.to_cols_array();
+            // The plan holds its views: plan the frame again through the extreme projection.
+            shot.view = race_view::frame_view(&view, &shot.car, &settings);
+            shot.plan =
+                race_view::plan_frame(&renderer, &race, CameraKind::Chase, &settings, offscreen::FORMAT, &shot.view);
+            assert_eq!(shot.plan.views[0].view, shot.view);
+            let matrix = shot.view.view_proj.to_cols_array();
             assert!(matrix.iter().all(|v| v.is_finite()), "{width}x{height} near {near}: {matrix:?}");
             let image = shot.render(&gpu, &mut renderer).expect("render");
             assert_eq!(image.rgba.len(), (width * height * 4) as usize);

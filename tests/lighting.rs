@@ -293,10 +293,10 @@ fn flat_shading_gives_each_face_one_colour() {
     let mut renderer = Renderer::new(&gpu, &[Drawable::new(Part::Ground, quad)], &[]);
     let projection = glam::camera::rh::proj::directx::perspective(50f32.to_radians(), 1.0, 0.1, 100.0);
     let eye = Vec3::new(0.0, 40.0, 0.1);
-    let frame = nvmc_core::FrameState {
+    let view = nvmc_core::View {
         view_proj: projection * glam::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y),
         car_frame: Mat4::IDENTITY,
-        camera_position: eye,
+        eye,
     };
     let lamp = PointLight { position: Vec3::new(8.0, 1.0, 8.0), color: Vec3::splat(3.0), range: 60.0 };
     let mut colours = |model| {
@@ -304,14 +304,8 @@ fn flat_shading_gives_each_face_one_colour() {
         let settings =
             RenderSettings { width: 64, height: 64, msaa: 1, lighting: Some(lighting), ..RenderSettings::default() };
         let lights = SceneLights { points: vec![lamp], ambient: Vec3::splat(0.05), ..Default::default() };
-        let plan = renderer.plan_lit(
-            CameraKind::Chase,
-            &frame.view(),
-            &settings,
-            &lighting,
-            nvmc_core::offscreen::FORMAT,
-            lights,
-        );
+        let plan =
+            renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, nvmc_core::offscreen::FORMAT, lights);
         let target = nvmc_core::offscreen::OffscreenTarget::new(&gpu, 64, 64);
         let image = target.render(&gpu, &mut renderer, &plan).expect("render");
         let sky = image.rgba[..4].to_vec();

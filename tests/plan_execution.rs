@@ -58,7 +58,7 @@ fn every_pipeline_variant_validates() {
                         let floor = FramePlan::depth_only(
                             &renderer.scene(),
                             camera,
-                            &shot.frame.view(),
+                            &shot.view,
                             &settings,
                             renderer.capabilities(),
                         );
@@ -124,6 +124,9 @@ fn vertex_data_is_uploaded_only_for_draws_that_read_it() {
     assert_eq!((renderer.uploaded(VertexInput::Positions), renderer.uploaded(VertexInput::Edges)), (0, 0));
     Shot::new(&renderer, &race, CameraKind::Chase, 1.0, &small(1)).render(&gpu, &mut renderer).expect("render");
     assert!(renderer.uploaded(VertexInput::Edges) > 0);
+    // Fills and edges read one position buffer per mesh.
+    assert_eq!(renderer.uploaded_position_buffers(), renderer.uploaded(VertexInput::Positions));
+    assert_eq!(renderer.uploaded(VertexInput::Positions), renderer.uploaded(VertexInput::Edges));
     assert_eq!(renderer.uploaded(VertexInput::Shaded), drawn, "the flat look uploads no normals");
 }
 

@@ -243,13 +243,8 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             ..RenderSettings::default()
         };
         let shot = Shot::new(renderer, race, case.camera, TIME, &settings);
-        let floor_plan = FramePlan::depth_only(
-            &renderer.scene(),
-            case.camera,
-            &shot.frame.view(),
-            &settings,
-            renderer.capabilities(),
-        );
+        let floor_plan =
+            FramePlan::depth_only(&renderer.scene(), case.camera, &shot.view, &settings, renderer.capabilities());
         // Floor and frame alternate frame by frame, so drifting machine load (large on a shared
         // 2-core VM) hits both alike and their ratio stays meaningful.
         let (mut floor, mut frames, mut walls) = (Vec::new(), Vec::new(), Vec::new());

@@ -362,9 +362,15 @@ impl App {
             ..self.settings
         };
         let camera_view = self.cameras.view(self.car.state.frame(), &self.race, settings.aspect());
-        let frame = race_view::frame_state(&camera_view, &self.car, &settings);
-        let plan =
-            race_view::plan_frame(&w.renderer, &self.race, self.cameras.active, &settings, w.config.format, &frame);
+        let frame_view = race_view::frame_view(&camera_view, &self.car, &settings);
+        let plan = race_view::plan_frame(
+            &w.renderer,
+            &self.race,
+            self.cameras.active,
+            &settings,
+            w.config.format,
+            &frame_view,
+        );
 
         let raw_input = w.egui_state.take_egui_input(&w.window);
         let ctx = w.egui_state.egui_ctx().clone();

@@ -19,5 +19,6 @@ pub mod wgsl;
 
 pub use gpu::{Gpu, GpuError};
 pub use plan::FramePlan;
-pub use renderer::{FrameState, Renderer};
+pub use plan::View;
+pub use renderer::Renderer;
 pub use settings::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};

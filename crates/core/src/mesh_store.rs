@@ -1,7 +1,8 @@
 //! One store for every mesh the renderer can draw: the world as the chapters 2–5 look draws it,
 //! the same world cut into lighting cells, and the car. A draw names its mesh by handle, so any
 //! pass can draw any mesh. Each mesh keeps its CPU data; the vertex data a pipeline reads
-//! (positions, the edge list, smoothed normals) is uploaded the first time a draw needs it.
+//! (positions, the triangle or edge list, smoothed normals, faces) is uploaded the first time a
+//! draw needs it, and once: fills and edges share one position buffer.
 
 use nvmc_scene::material::Material;
 use nvmc_scene::mesh::Mesh;
@@ -23,7 +24,9 @@ struct StoredMesh {
     /// The chapters 2–5 look's colour (display values).
     fill_color: [f32; 4],
     mesh: Mesh,
-    positions: Option<Geometry>,
+    /// The mesh's own positions, read by its triangle and edge lists.
+    positions: Option<wgpu::Buffer>,
+    triangles: Option<Geometry>,
     edges: Option<Geometry>,
     /// With normals smoothed at this crease angle (book §6.6).
     shaded: Option<(f32, Geometry)>,
@@ -35,12 +38,26 @@ pub struct MeshStore {
     meshes: Vec<StoredMesh>,
 }
 
-fn buffer(device: &wgpu::Device, label: &str, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
-    device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+/// A vertex buffer of one `vec3<f32>` attribute.
+fn vertex_stream(device: &wgpu::Device, label: &str, values: &[glam::Vec3]) -> wgpu::Buffer {
+    let values: Vec<[f32; 3]> = values.iter().map(|v| v.to_array()).collect();
+    let usage = wgpu::BufferUsages::VERTEX;
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::cast_slice(&values),
+        usage,
+    })
 }
 
-fn positions_of(mesh: &Mesh) -> Vec<[f32; 3]> {
-    mesh.positions.iter().map(|p| p.to_array()).collect()
+/// Vertex streams drawn with an index list.
+fn geometry(device: &wgpu::Device, label: &str, streams: Vec<wgpu::Buffer>, indices: &[u32]) -> Geometry {
+    let usage = wgpu::BufferUsages::INDEX;
+    let contents = bytemuck::cast_slice(indices);
+    Geometry {
+        streams,
+        indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage }),
+        index_count: indices.len() as u32,
+    }
 }
 
 impl MeshStore {
@@ -60,6 +77,7 @@ impl MeshStore {
             fill_color: drawable.color,
             mesh: drawable.mesh.clone(),
             positions: None,
+            triangles: None,
             edges: None,
             shaded: None,
             faceted: None,
@@ -95,100 +113,41 @@ impl MeshStore {
     pub fn prepare(&mut self, device: &wgpu::Device, handle: MeshHandle, input: VertexInput, crease_degrees: f32) {
         let stored = &mut self.meshes[handle.0 as usize];
         let mesh = &stored.mesh;
+        let mut positions =
+            || stored.positions.get_or_insert_with(|| vertex_stream(device, "positions", &mesh.positions)).clone();
         match input {
-            VertexInput::Positions => {
-                stored.positions.get_or_insert_with(|| Geometry {
-                    streams: vec![buffer(
-                        device,
-                        "positions",
-                        bytemuck::cast_slice(&positions_of(mesh)),
-                        wgpu::BufferUsages::VERTEX,
-                    )],
-                    indices: buffer(
-                        device,
-                        "triangles",
-                        bytemuck::cast_slice(&mesh.indices),
-                        wgpu::BufferUsages::INDEX,
-                    ),
-                    index_count: mesh.indices.len() as u32,
-                });
+            VertexInput::Positions if stored.triangles.is_none() => {
+                stored.triangles = Some(geometry(device, "triangles", vec![positions()], &mesh.indices));
             }
-            VertexInput::Edges => {
-                stored.edges.get_or_insert_with(|| {
-                    let edges = mesh.edge_indices();
-                    Geometry {
-                        streams: vec![buffer(
-                            device,
-                            "positions",
-                            bytemuck::cast_slice(&positions_of(mesh)),
-                            wgpu::BufferUsages::VERTEX,
-                        )],
-                        indices: buffer(device, "edges", bytemuck::cast_slice(&edges), wgpu::BufferUsages::INDEX),
-                        index_count: edges.len() as u32,
-                    }
-                });
+            VertexInput::Edges if stored.edges.is_none() => {
+                stored.edges = Some(geometry(device, "edges", vec![positions()], &mesh.edge_indices()));
             }
-            VertexInput::Faceted => {
-                stored.faceted.get_or_insert_with(|| {
-                    let faces = nvmc_scene::normals::faceted(mesh);
-                    let stream = |label, values: &[glam::Vec3]| {
-                        let values: Vec<[f32; 3]> = values.iter().map(|v| v.to_array()).collect();
-                        buffer(device, label, bytemuck::cast_slice(&values), wgpu::BufferUsages::VERTEX)
-                    };
-                    let corners: Vec<u32> = (0..faces.positions.len() as u32).collect();
-                    Geometry {
-                        streams: vec![
-                            stream("face corners", &faces.positions),
-                            stream("face normals", &faces.normals),
-                            stream("face centroids", &faces.centroids),
-                        ],
-                        indices: buffer(
-                            device,
-                            "face triangles",
-                            bytemuck::cast_slice(&corners),
-                            wgpu::BufferUsages::INDEX,
-                        ),
-                        index_count: corners.len() as u32,
-                    }
-                });
+            VertexInput::Faceted if stored.faceted.is_none() => {
+                let faces = nvmc_scene::normals::faceted(mesh);
+                let streams = vec![
+                    vertex_stream(device, "face corners", &faces.positions),
+                    vertex_stream(device, "face normals", &faces.normals),
+                    vertex_stream(device, "face centroids", &faces.centroids),
+                ];
+                let corners: Vec<u32> = (0..faces.positions.len() as u32).collect();
+                stored.faceted = Some(geometry(device, "face triangles", streams, &corners));
             }
-            VertexInput::Shaded => {
-                if stored.shaded.as_ref().is_none_or(|(crease, _)| *crease != crease_degrees) {
-                    let smooth = nvmc_scene::normals::smooth_normals(mesh, crease_degrees);
-                    let normals: Vec<[f32; 3]> = smooth.normals.iter().map(|n| n.to_array()).collect();
-                    let geometry = Geometry {
-                        streams: vec![
-                            buffer(
-                                device,
-                                "shaded positions",
-                                bytemuck::cast_slice(&positions_of(&smooth)),
-                                wgpu::BufferUsages::VERTEX,
-                            ),
-                            buffer(
-                                device,
-                                "shaded normals",
-                                bytemuck::cast_slice(&normals),
-                                wgpu::BufferUsages::VERTEX,
-                            ),
-                        ],
-                        indices: buffer(
-                            device,
-                            "shaded triangles",
-                            bytemuck::cast_slice(&smooth.indices),
-                            wgpu::BufferUsages::INDEX,
-                        ),
-                        index_count: smooth.indices.len() as u32,
-                    };
-                    stored.shaded = Some((crease_degrees, geometry));
-                }
+            VertexInput::Shaded if stored.shaded.as_ref().is_none_or(|(crease, _)| *crease != crease_degrees) => {
+                let smooth = nvmc_scene::normals::smooth_normals(mesh, crease_degrees);
+                let streams = vec![
+                    vertex_stream(device, "shaded positions", &smooth.positions),
+                    vertex_stream(device, "shaded normals", &smooth.normals),
+                ];
+                stored.shaded = Some((crease_degrees, geometry(device, "shaded triangles", streams, &smooth.indices)));
             }
+            _ => {}
         }
     }
 
     fn geometry(&self, handle: MeshHandle, input: VertexInput) -> Option<&Geometry> {
         let stored = self.get(handle);
         match input {
-            VertexInput::Positions => stored.positions.as_ref(),
+            VertexInput::Positions => stored.triangles.as_ref(),
             VertexInput::Edges => stored.edges.as_ref(),
             VertexInput::Shaded => stored.shaded.as_ref().map(|(_, g)| g),
             VertexInput::Faceted => stored.faceted.as_ref(),
@@ -203,6 +162,11 @@ impl MeshStore {
         }
         pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..geometry.index_count, 0, 0..1);
+    }
+
+    /// How many meshes have their own positions on the GPU (fills and edges share them).
+    pub fn position_buffers(&self) -> usize {
+        self.meshes.iter().filter(|m| m.positions.is_some()).count()
     }
 
     /// How many meshes have the vertex data of `input` on the GPU.

@@ -9,7 +9,8 @@ use nvmc_scene::{Race, lights, sim, world};
 use crate::gpu::{Gpu, GpuError};
 use crate::offscreen::{self, Image, OffscreenTarget};
 use crate::plan::FramePlan;
-use crate::renderer::{FrameState, Renderer};
+use crate::plan::View;
+use crate::renderer::Renderer;
 use crate::settings::RenderSettings;
 
 /// Uploads the race's static world and the car (`world::car_choice_drawables`).
@@ -17,12 +18,12 @@ pub fn renderer_for(gpu: &Gpu, race: &Race, car: &[Drawable]) -> Renderer {
     Renderer::new(gpu, &world::static_drawables(race), car)
 }
 
-/// The matrices of one frame seen through `view`.
-pub fn frame_state(view: &CameraView, car: &Car, settings: &RenderSettings) -> FrameState {
-    FrameState {
-        view_proj: view.projection.matrix(settings.aspect(), settings.reversed_z) * view.view,
+/// The main view of a frame seen through `camera` with the car where it is.
+pub fn frame_view(camera: &CameraView, car: &Car, settings: &RenderSettings) -> View {
+    View {
+        view_proj: camera.projection.matrix(settings.aspect(), settings.reversed_z) * camera.view,
         car_frame: car.state.frame(),
-        camera_position: view.view.inverse().w_axis.truncate(),
+        eye: camera.view.inverse().w_axis.truncate(),
     }
 }
 
@@ -34,13 +35,13 @@ pub fn plan_frame(
     camera: CameraKind,
     settings: &RenderSettings,
     color_format: wgpu::TextureFormat,
-    frame: &FrameState,
+    view: &View,
 ) -> FramePlan {
     match &settings.lighting {
-        None => renderer.plan(camera, &frame.view(), settings, color_format),
+        None => renderer.plan(camera, view, settings, color_format),
         Some(lighting) => {
-            let lights = lights::scene_lights(race, frame.car_frame, &lighting.lights);
-            renderer.plan_lit(camera, &frame.view(), settings, lighting, color_format, lights)
+            let lights = lights::scene_lights(race, view.car_frame, &lighting.lights);
+            renderer.plan_lit(camera, view, settings, lighting, color_format, lights)
         }
     }
 }
@@ -59,7 +60,7 @@ pub fn headless_cameras(race: &Race, camera: CameraKind, car: &Car) -> Cameras {
 /// from `camera`.
 pub struct Shot {
     pub plan: FramePlan,
-    pub frame: FrameState,
+    pub view: View,
     pub car: Car,
 }
 
@@ -67,9 +68,9 @@ impl Shot {
     pub fn new(renderer: &Renderer, race: &Race, camera: CameraKind, time: f32, settings: &RenderSettings) -> Shot {
         let car = sim::simulate_scripted(race, time);
         let cameras = headless_cameras(race, camera, &car);
-        let view = cameras.view(car.state.frame(), race, settings.aspect());
-        let frame = frame_state(&view, &car, settings);
-        Shot { plan: plan_frame(renderer, race, camera, settings, offscreen::FORMAT, &frame), frame, car }
+        let camera_view = cameras.view(car.state.frame(), race, settings.aspect());
+        let view = frame_view(&camera_view, &car, settings);
+        Shot { plan: plan_frame(renderer, race, camera, settings, offscreen::FORMAT, &view), view, car }
     }
 
     pub fn render(&self, gpu: &Gpu, renderer: &mut Renderer) -> Result<Image, GpuError> {

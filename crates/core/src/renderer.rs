@@ -12,7 +12,6 @@ use std::collections::{HashMap, HashSet};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use glam::{Mat4, Vec3};
 use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::SceneLights;
 use nvmc_scene::material::Material;
@@ -26,27 +25,12 @@ use crate::passes::flat::FlatPass;
 use crate::passes::lit::LitPass;
 use crate::passes::shared::UniformArena;
 use crate::passes::tonemap::TonemapPass;
-use crate::plan::{Draw, FramePlan, MeshSummary, PassFormat, PipelineId, Placement, Target, VertexInput, View};
+use crate::plan::{
+    Draw, FramePlan, MeshHandle, MeshSummary, PassFormat, PipelineId, Placement, Target, VertexInput, View,
+};
 use crate::planner::Capabilities;
 use crate::settings::{Lighting, RenderSettings};
 use crate::texture_pool::{PoolKey, TexturePool};
-
-/// What changes from frame to frame: the main camera and the car.
-#[derive(Clone, Copy, Debug)]
-pub struct FrameState {
-    /// Projection times view, for the plan's depth convention.
-    pub view_proj: Mat4,
-    /// The car's frame (car space to world space).
-    pub car_frame: Mat4,
-    /// Where the eye is, in world space (lighting needs the view vector).
-    pub camera_position: Vec3,
-}
-
-impl FrameState {
-    pub fn view(&self) -> View {
-        View { view_proj: self.view_proj, car_frame: self.car_frame, eye: self.camera_position }
-    }
-}
 
 /// Meshes that share a part and a material, edited together.
 #[derive(Clone, Debug, PartialEq)]
@@ -88,15 +72,14 @@ enum Binding {
 pub struct Renderer {
     store: MeshStore,
     /// The world in one piece per part, and the car: what the chapters 2–5 look draws.
-    flat_scene: Vec<MeshSummary>,
+    flat_scene: Vec<MeshHandle>,
     /// The world cut into cells of `world::LIGHTING_CELL`, so a lit draw evaluates only the
     /// lights near it, and the car.
-    lit_scene: Vec<MeshSummary>,
+    lit_scene: Vec<MeshHandle>,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     pipelines_made: usize,
     slowest_compile: Option<(PipelineId, Duration)>,
     background: Option<BackgroundCompiles>,
-
     /// The pipeline each draw of the last prepared plan is drawn with, pass by pass.
     chosen: Vec<Vec<PipelineId>>,
     stand_ins: usize,
@@ -114,9 +97,9 @@ impl Renderer {
     /// look and in lighting cells for lit frames; nothing is uploaded until a plan draws it.
     pub fn new(gpu: &Gpu, world: &[Drawable], car: &[Drawable]) -> Renderer {
         let mut store = MeshStore::default();
-        let mut add = |world: &[Drawable]| -> Vec<MeshSummary> {
+        let mut add = |world: &[Drawable]| -> Vec<MeshHandle> {
             let placed = world.iter().map(|d| (d, Placement::World)).chain(car.iter().map(|d| (d, Placement::Car)));
-            placed.map(|(drawable, placement)| store.add(drawable, placement)).collect()
+            placed.map(|(drawable, placement)| store.add(drawable, placement).handle).collect()
         };
         let flat_scene = add(world);
         let lit_scene = add(&world::chunked(world, world::LIGHTING_CELL));
@@ -128,7 +111,6 @@ impl Renderer {
             pipelines_made: 0,
             slowest_compile: None,
             background: None,
-
             chosen: Vec::new(),
             stand_ins: 0,
             pool: TexturePool::default(),
@@ -143,12 +125,12 @@ impl Renderer {
 
     /// The scene the chapters 2–5 look draws, as the planner sees it.
     pub fn scene(&self) -> Vec<MeshSummary> {
-        self.flat_scene.clone()
+        self.flat_scene.iter().map(|&handle| self.store.summary(handle)).collect()
     }
 
     /// The scene lit frames draw, as the planner sees it.
     pub fn lit_scene(&self) -> Vec<MeshSummary> {
-        self.lit_scene.iter().map(|m| self.store.summary(m.handle)).collect()
+        self.lit_scene.iter().map(|&handle| self.store.summary(handle)).collect()
     }
 
     pub fn capabilities(&self) -> Capabilities {
@@ -163,7 +145,7 @@ impl Renderer {
         settings: &RenderSettings,
         color_format: wgpu::TextureFormat,
     ) -> FramePlan {
-        FramePlan::flat(&self.flat_scene, camera, view, settings, self.caps, color_format)
+        FramePlan::flat(&self.scene(), camera, view, settings, self.caps, color_format)
     }
 
     /// Plans a lit frame (book chapter 6) for this scene under `lights`.
@@ -183,8 +165,8 @@ impl Renderer {
     /// panel edits. Cells of one part share an entry.
     pub fn material_groups(&self) -> Vec<MaterialGroup> {
         let mut groups: Vec<MaterialGroup> = Vec::new();
-        for mesh in &self.lit_scene {
-            let (part, material) = (mesh.part, *self.store.material(mesh.handle));
+        for &handle in &self.lit_scene {
+            let (part, material) = (self.store.summary(handle).part, *self.store.material(handle));
             if !groups.iter().any(|g| g.part == part && g.material == material) {
                 let same_part = groups.iter().filter(|g| g.part == part).count();
                 let label = if same_part == 0 { format!("{part:?}") } else { format!("{part:?} {}", same_part + 1) };
@@ -200,9 +182,9 @@ impl Renderer {
     pub fn set_group_material(&mut self, group: &MaterialGroup, material: Material) -> bool {
         let material = material.sanitized();
         let mut found = false;
-        for mesh in &self.lit_scene {
-            if mesh.part == group.part && *self.store.material(mesh.handle) == group.material {
-                self.store.set_material(mesh.handle, material);
+        for &handle in &self.lit_scene {
+            if self.store.summary(handle).part == group.part && *self.store.material(handle) == group.material {
+                self.store.set_material(handle, material);
                 found = true;
             }
         }
@@ -372,6 +354,11 @@ impl Renderer {
         self.store.uploaded(VertexInput::Edges)
     }
 
+    /// How many meshes have their own positions on the GPU.
+    pub fn uploaded_position_buffers(&self) -> usize {
+        self.store.position_buffers()
+    }
+
     /// How many meshes have their vertex data for `input` on the GPU.
     pub fn uploaded(&self, input: VertexInput) -> usize {
         self.store.uploaded(input)
@@ -419,14 +406,11 @@ impl Renderer {
         self.arena.get_or_insert_with(|| UniformArena::new(device));
         let frame = (plan.output.width, plan.output.height);
         let keys: Vec<PoolKey> = plan.textures.iter().map(|t| PoolKey::new(&t.desc, frame)).collect();
-        let names: Vec<&str> = plan.textures.iter().map(|t| t.name).collect();
-        let mut next_name = names.iter();
         self.pool
-            .assign(&keys, |key| {
-                let name = next_name.next().copied().unwrap_or("pooled");
+            .assign(&keys, |index, key| {
                 device
                     .create_texture(&wgpu::TextureDescriptor {
-                        label: Some(name),
+                        label: Some(plan.textures[index].name),
                         size: wgpu::Extent3d {
                             width: key.width,
                             height: key.height,
@@ -511,10 +495,14 @@ impl Renderer {
         }
         let arena = self.arena.as_ref().expect("prepared");
         let uses = |wanted: fn(&Binding) -> bool| bindings.iter().flatten().any(wanted);
-        let flat_group = uses(|b| matches!(b, Binding::Flat(_)))
-            .then(|| self.flat.as_ref().expect("prepared").bind_group(device, arena));
-        let lit_group = uses(|b| matches!(b, Binding::Lit(_)))
-            .then(|| self.lit.as_ref().expect("prepared").bind_group(device, arena));
+        let flat_group = match &mut self.flat {
+            Some(flat) if uses(|b| matches!(b, Binding::Flat(_))) => Some(flat.bind_group(device, arena)),
+            _ => None,
+        };
+        let lit_group = match &mut self.lit {
+            Some(lit) if uses(|b| matches!(b, Binding::Lit(_))) => Some(lit.bind_group(device, arena)),
+            _ => None,
+        };
         let view_of = |target: Target| match target {
             Target::Output => output.expect("a plan that writes the output is given one"),
             Target::Texture(id) => &textures[id.0 as usize],
@@ -548,10 +536,10 @@ impl Renderer {
                     }),
                 }
             });
-            let tonemap_group = pass_plan.reads.first().and_then(|&hdr| {
-                let tonemap = self.tonemap.as_ref()?;
-                Some(tonemap.bind_group(device, &textures[hdr.0 as usize], arena))
-            });
+            let tonemap_group = match (pass_plan.reads.first(), &mut self.tonemap) {
+                (Some(&hdr), Some(tonemap)) => Some(tonemap.bind_group(device, &textures[hdr.0 as usize], arena)),
+                _ => None,
+            };
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some(pass_plan.name),
                 color_attachments: if color_attachment.is_some() {
@@ -571,21 +559,17 @@ impl Renderer {
             for ((draw, binding), chosen) in pass_plan.draws.iter().zip(&bindings[index]).zip(&self.chosen[index]) {
                 let id = draw.pipeline();
                 pass.set_pipeline(&self.pipelines[&(*chosen, format)]);
-                if format.depth.is_some_and(|d| d.has_stencil_aspect()) && matches!(draw, Draw::Mesh { .. }) {
-                    // Masked scene draws pass where the cabin left the stencil at 0.
-                    pass.set_stencil_reference(0);
-                }
                 match (*draw, *binding) {
                     (Draw::Mesh { mesh, .. }, Binding::Flat(offsets)) => {
-                        pass.set_bind_group(0, flat_group.as_ref(), &offsets);
+                        pass.set_bind_group(0, flat_group, &offsets);
                         self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
                     }
                     (Draw::Mesh { mesh, .. }, Binding::Lit(offsets)) => {
-                        pass.set_bind_group(0, lit_group.as_ref(), &offsets);
+                        pass.set_bind_group(0, lit_group, &offsets);
                         self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
                     }
                     (Draw::Tonemap(_), Binding::Tonemap(offset)) => {
-                        pass.set_bind_group(0, tonemap_group.as_ref(), &[offset]);
+                        pass.set_bind_group(0, tonemap_group, &[offset]);
                         TonemapPass::draw(&mut pass);
                     }
                     (Draw::Cabin { .. }, _) => self.cockpit.as_ref().expect("prepared").draw_cabin(&mut pass),

@@ -46,14 +46,15 @@ impl<T> Default for TexturePool<T> {
 
 impl<T> TexturePool<T> {
     /// Hands out one texture per key, in order: kept ones where a texture with the same key
-    /// exists, new ones made by `make` where none is left; every texture not handed out is freed.
-    pub fn assign(&mut self, keys: &[PoolKey], mut make: impl FnMut(&PoolKey) -> T) -> Vec<&T> {
+    /// exists, new ones made by `make` (given the key's index) where none is left; every
+    /// texture not handed out is freed.
+    pub fn assign(&mut self, keys: &[PoolKey], mut make: impl FnMut(usize, &PoolKey) -> T) -> Vec<&T> {
         let mut old: Vec<Option<(PoolKey, T)>> = std::mem::take(&mut self.entries).into_iter().map(Some).collect();
-        for key in keys {
+        for (index, key) in keys.iter().enumerate() {
             let reused = old.iter_mut().find(|e| e.as_ref().is_some_and(|(k, _)| k == key)).and_then(Option::take);
             let entry = reused.unwrap_or_else(|| {
                 self.made += 1;
-                (*key, make(key))
+                (*key, make(index, key))
             });
             self.entries.push(entry);
         }
@@ -97,7 +98,7 @@ mod tests {
         let frame_sized = desc(TextureSize::Frame);
         let shadow = desc(TextureSize::Fixed { width: 2048, height: 2048 });
         let mut serial = 0;
-        let mut make = |_: &PoolKey| {
+        let mut make = |_: usize, _: &PoolKey| {
             serial += 1;
             serial
         };
@@ -113,7 +114,7 @@ mod tests {
         let mut pool = TexturePool::default();
         let key = PoolKey::new(&desc(TextureSize::Frame), (64, 64));
         let mut serial = 0;
-        let mut make = |_: &PoolKey| {
+        let mut make = |_: usize, _: &PoolKey| {
             serial += 1;
             serial
         };

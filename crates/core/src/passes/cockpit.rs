@@ -100,10 +100,13 @@ impl CockpitPass {
         )
     }
 
+    /// Draws the cabin with stencil reference 1, then leaves the reference at 0 for the scene's
+    /// masked draws, which pass where the cabin left the stencil alone.
     pub fn draw_cabin(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.set_stencil_reference(CABIN_STENCIL);
         pass.set_vertex_buffer(0, self.cabin.slice(..));
         pass.draw(0..self.cabin_vertices, 0..1);
+        pass.set_stencil_reference(0);
     }
 
     pub fn draw_windshield(&self, pass: &mut wgpu::RenderPass<'_>) {

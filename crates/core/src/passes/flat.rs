@@ -4,7 +4,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::Mat4;
 
-use crate::passes::shared::{self, DepthUse, PipelineSpec, UniformArena};
+use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec, UniformArena};
 use crate::plan::{PassFormat, PipelineId, View};
 use crate::{shaders, wgsl};
 
@@ -30,6 +30,7 @@ const POSITION: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float
 pub struct FlatPass {
     bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
+    group: CachedBindGroup<wgpu::Buffer>,
 }
 
 impl FlatPass {
@@ -40,7 +41,7 @@ impl FlatPass {
             "flat",
             &[shared::uniform_entry(0, stages, true), shared::uniform_entry(1, stages, true)],
         );
-        FlatPass { bind_group_layout, layout }
+        FlatPass { bind_group_layout, layout, group: CachedBindGroup::default() }
     }
 
     /// Builds one of the flat pass's pipelines for a pass of `format`.
@@ -113,14 +114,17 @@ impl FlatPass {
     }
 
     /// The frame's bind group, after the arena is uploaded.
-    pub fn bind_group(&self, device: &wgpu::Device, arena: &UniformArena) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("flat"),
-            layout: &self.bind_group_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: arena.binding::<FrameUniforms>() },
-                wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<ObjectUniforms>() },
-            ],
+    pub fn bind_group(&mut self, device: &wgpu::Device, arena: &UniformArena) -> &wgpu::BindGroup {
+        let layout = &self.bind_group_layout;
+        self.group.get(arena.buffer().clone(), || {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("flat"),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: arena.binding::<FrameUniforms>() },
+                    wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<ObjectUniforms>() },
+                ],
+            })
         })
     }
 }

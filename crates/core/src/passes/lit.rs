@@ -13,7 +13,7 @@ use nvmc_scene::material::{Material, ShadingModel};
 
 use crate::gpu::Gpu;
 use crate::lit_variant::{LIGHT_WORDS, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
-use crate::passes::shared::{self, DepthUse, PipelineSpec, UniformArena};
+use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec, UniformArena};
 use crate::plan::{LightingPlan, PassFormat, View};
 
 /// lit_lights.wgsl's `Frame`.
@@ -124,6 +124,7 @@ pub struct LitPass {
     /// Every draw's light window, one after the other; grows to fit.
     draw_lights: wgpu::Buffer,
     staged_lights: Vec<[f32; 4]>,
+    group: CachedBindGroup<(wgpu::Buffer, wgpu::Buffer)>,
 }
 
 impl LitPass {
@@ -138,7 +139,13 @@ impl LitPass {
                 shared::uniform_entry(2, stages, true),
             ],
         );
-        LitPass { bind_group_layout, layout, draw_lights: light_windows(device, 0), staged_lights: Vec::new() }
+        LitPass {
+            bind_group_layout,
+            layout,
+            draw_lights: light_windows(device, 0),
+            staged_lights: Vec::new(),
+            group: CachedBindGroup::default(),
+        }
     }
 
     pub fn pipeline(&self, device: &wgpu::Device, variant: LitVariant, format: &PassFormat) -> wgpu::RenderPipeline {
@@ -217,22 +224,25 @@ impl LitPass {
     }
 
     /// The frame's bind group, after the arena and the light windows are uploaded.
-    pub fn bind_group(&self, device: &wgpu::Device, arena: &UniformArena) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("lit"),
-            layout: &self.bind_group_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: arena.binding::<FrameUniforms>() },
-                wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<ObjectUniforms>() },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &self.draw_lights,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(LIGHT_WINDOW_BYTES),
-                    }),
-                },
-            ],
+    pub fn bind_group(&mut self, device: &wgpu::Device, arena: &UniformArena) -> &wgpu::BindGroup {
+        let (layout, draw_lights) = (&self.bind_group_layout, &self.draw_lights);
+        self.group.get((arena.buffer().clone(), draw_lights.clone()), || {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("lit"),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: arena.binding::<FrameUniforms>() },
+                    wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<ObjectUniforms>() },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: draw_lights,
+                            offset: 0,
+                            size: wgpu::BufferSize::new(LIGHT_WINDOW_BYTES),
+                        }),
+                    },
+                ],
+            })
         })
     }
 }
@@ -242,7 +252,7 @@ impl LitPass {
 /// long variant, on the thread that executes draws) then finds it there when the renderer's own
 /// device first draws with the same pipeline, instead of stalling that frame.
 pub fn warm_up(device: &wgpu::Device, queue: &wgpu::Queue, variant: LitVariant, format: &PassFormat) {
-    let pass = LitPass::new(device);
+    let mut pass = LitPass::new(device);
     let pipeline = pass.pipeline(device, variant, format);
     let identity = Mat4::IDENTITY.to_cols_array_2d();
     let mut arena = UniformArena::new(device);
@@ -303,7 +313,7 @@ pub fn warm_up(device: &wgpu::Device, queue: &wgpu::Queue, variant: LitVariant, 
             multiview_mask: None,
         });
         render.set_pipeline(&pipeline);
-        render.set_bind_group(0, &group, &[frame, object, 0]);
+        render.set_bind_group(0, group, &[frame, object, 0]);
         for slot in 0..3 {
             render.set_vertex_buffer(slot, stream.slice(..));
         }

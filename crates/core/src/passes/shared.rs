@@ -127,6 +127,28 @@ pub fn render_pipeline(device: &wgpu::Device, spec: &PipelineSpec<'_>, format: &
     })
 }
 
+/// A bind group kept while what it binds stays the same: the arena's buffer and the pooled
+/// textures change only when they grow or a resize remakes them, not every frame.
+pub struct CachedBindGroup<K> {
+    cached: Option<(K, wgpu::BindGroup)>,
+}
+
+impl<K> Default for CachedBindGroup<K> {
+    fn default() -> Self {
+        CachedBindGroup { cached: None }
+    }
+}
+
+impl<K: PartialEq> CachedBindGroup<K> {
+    /// The bind group for `key`, made by `make` when the key differs from the kept one's.
+    pub fn get(&mut self, key: K, make: impl FnOnce() -> wgpu::BindGroup) -> &wgpu::BindGroup {
+        if self.cached.as_ref().is_none_or(|(kept, _)| *kept != key) {
+            self.cached = Some((key, make()));
+        }
+        &self.cached.as_ref().expect("kept above").1
+    }
+}
+
 /// Uniform slots are addressed with dynamic offsets, which must be 256-byte aligned.
 pub const UNIFORM_ALIGNMENT: usize = 256;
 
@@ -170,6 +192,11 @@ impl UniformArena {
         if !self.staged.is_empty() {
             queue.write_buffer(&self.buffer, 0, &self.staged);
         }
+    }
+
+    /// The buffer the blocks are bound from; a new one only when the arena grows.
+    pub fn buffer(&self) -> &wgpu::Buffer {
+        &self.buffer
     }
 
     /// A binding of one `T` block, at the dynamic offset given when drawing.

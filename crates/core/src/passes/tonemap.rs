@@ -2,7 +2,7 @@
 //! (sRGB-encoded values in an 8-bit `…Unorm` target, see `renderer`). Plans use it only where
 //! the HDR image is kept; otherwise the lit pass tone-maps in its own fragment shader.
 
-use crate::passes::shared::{self, DepthUse, PipelineSpec, UniformArena};
+use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec, UniformArena};
 use crate::plan::PassFormat;
 use crate::settings::ToneMapper;
 use crate::{shaders, wgsl};
@@ -19,6 +19,7 @@ pub struct Params {
 pub struct TonemapPass {
     bind_group_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
+    group: CachedBindGroup<(wgpu::TextureView, wgpu::Buffer)>,
 }
 
 impl TonemapPass {
@@ -29,7 +30,7 @@ impl TonemapPass {
             "tonemap",
             &[shared::texture_entry(0, stage), shared::uniform_entry(1, stage, true)],
         );
-        TonemapPass { bind_group_layout, layout }
+        TonemapPass { bind_group_layout, layout, group: CachedBindGroup::default() }
     }
 
     pub fn push_params(arena: &mut UniformArena, exposure: f32) -> u32 {
@@ -37,14 +38,22 @@ impl TonemapPass {
     }
 
     /// The bind group of a pass that reads `hdr`, after the arena is uploaded.
-    pub fn bind_group(&self, device: &wgpu::Device, hdr: &wgpu::TextureView, arena: &UniformArena) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("tonemap"),
-            layout: &self.bind_group_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(hdr) },
-                wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<Params>() },
-            ],
+    pub fn bind_group(
+        &mut self,
+        device: &wgpu::Device,
+        hdr: &wgpu::TextureView,
+        arena: &UniformArena,
+    ) -> &wgpu::BindGroup {
+        let layout = &self.bind_group_layout;
+        self.group.get((hdr.clone(), arena.buffer().clone()), || {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("tonemap"),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(hdr) },
+                    wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<Params>() },
+                ],
+            })
         })
     }
 
