@@ -560,6 +560,14 @@ mod tests {
         );
     }
 
+    #[test]
+    fn play_drives_by_script_and_writes_frame_times() {
+        let Command::Play(p) = parse(args("play --drive scripted --frame-times times.csv")).unwrap() else { panic!() };
+        assert_eq!((p.drive, p.frame_times), (Drive::Scripted, Some(PathBuf::from("times.csv"))));
+        let Command::Play(p) = parse(args("play")).unwrap() else { panic!() };
+        assert_eq!((p.drive, p.frame_times), (Drive::Keys, None));
+    }
+
     /// A look sets the lighting and the edges; other flags override parts of it.
     #[test]
     fn looks_set_what_other_flags_override() {
@@ -606,6 +614,9 @@ mod tests {
             ("render --edges on", "--edges"),
             ("render --look book-6.3 --edges on", "--edges"),
             ("render --look book-5", "--look"),
+            ("play --drive robot", "--drive"),
+            ("play --frame-times times.txt", "--frame-times"),
+            ("play --frame-times /no/such/folder/times.csv", "--frame-times"),
             ("render --tonemap aces --edges on", "--edges"),
         ] {
             let UsageError(message) = parse(args(line)).expect_err(line);
