@@ -172,48 +172,42 @@ fn rect_book(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material)
 }
 
 // Lambert's vector form factor of a polygon seen from the origin, F = Σ θᵢ · unit(vᵢ × vᵢ₊₁) / 2π,
-// accumulated edge by edge while the rectangle is clipped to the half-space above the tangent
-// plane (Sutherland-Hodgman against one plane, streamed): no arrays, whose per-lane indexing
-// made this path 3x slower than 16 point samples on llvmpipe.
+// of the rectangle clipped to the half-space above the tangent plane. Each edge adds its part
+// above the plane, and the plane closes the polygon from where it leaves the half-space (exit)
+// to where it comes back (entry): the edges a Sutherland-Hodgman clip would emit, chosen with
+// selects. llvmpipe runs both sides of every branch, so this costs 5 edges where clipping with
+// branches cost 9; and no arrays, whose per-lane indexing made this path 3x slower than 16
+// point samples on llvmpipe.
 struct Clip {
     form_factor: vec3<f32>,
-    first: vec3<f32>,
-    last: vec3<f32>,
-    count: u32,
+    exit: vec3<f32>,
+    entry: vec3<f32>,
+    crossed: bool,
 };
 
-fn edge_form_factor(a: vec3<f32>, b: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    let u = safe_normalize(a, n);
-    let w = safe_normalize(b, n);
+// One edge's term, between unit directions u and w.
+fn edge_form_factor(u: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
     let edge_normal = cross(u, w);
     let sine = length(edge_normal);
     return select(vec3<f32>(0.0), edge_normal * (atan2(sine, dot(u, w)) / max(sine, EPSILON)), sine > EPSILON);
 }
 
-fn emit(clip: Clip, q: vec3<f32>, n: vec3<f32>) -> Clip {
-    var next = clip;
-    if clip.count == 0u {
-        next.first = q;
-    } else {
-        next.form_factor += edge_form_factor(clip.last, q, n);
-    }
-    next.last = q;
-    next.count += 1u;
-    return next;
-}
-
-// One edge a → b of the rectangle: keep a if it is above the plane, and the crossing if the
-// edge crosses it.
-fn clip_edge(clip: Clip, a: vec3<f32>, b: vec3<f32>, n: vec3<f32>) -> Clip {
+// The edge a → b (corners relative to the shaded point; ua, ub their unit directions): its
+// part above the plane, and where it crosses the plane.
+fn clip_edge(clip: Clip, a: vec3<f32>, b: vec3<f32>, ua: vec3<f32>, ub: vec3<f32>, n: vec3<f32>) -> Clip {
     let da = dot(a, n);
     let db = dot(b, n);
+    let a_above = da >= 0.0;
+    let b_above = db >= 0.0;
+    let crosses = a_above != b_above;
+    let crossing = safe_normalize(mix(a, b, da / select(1.0, da - db, crosses)), n);
+    let start = select(crossing, ua, a_above);
+    let end = select(crossing, ub, b_above);
     var next = clip;
-    if da >= 0.0 {
-        next = emit(next, a, n);
-    }
-    if (da >= 0.0) != (db >= 0.0) {
-        next = emit(next, mix(a, b, da / (da - db)), n);
-    }
+    next.form_factor += select(vec3<f32>(0.0), edge_form_factor(start, end), a_above || b_above);
+    next.exit = select(clip.exit, crossing, a_above && !b_above);
+    next.entry = select(clip.entry, crossing, b_above && !a_above);
+    next.crossed = clip.crossed || crosses;
     return next;
 }
 
@@ -227,15 +221,18 @@ fn rect_exact(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material
     let c1 = c + u - w;
     let c2 = c + u + w;
     let c3 = c - u + w;
-    var clip = Clip(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), 0u);
-    clip = clip_edge(clip, c0, c1, n);
-    clip = clip_edge(clip, c1, c2, n);
-    clip = clip_edge(clip, c2, c3, n);
-    clip = clip_edge(clip, c3, c0, n);
-    if clip.count < 3u {
-        return vec3<f32>(0.0);
-    }
-    let form_factor = (clip.form_factor + edge_form_factor(clip.last, clip.first, n)) / (2.0 * PI);
+    let u0 = safe_normalize(c0, n);
+    let u1 = safe_normalize(c1, n);
+    let u2 = safe_normalize(c2, n);
+    let u3 = safe_normalize(c3, n);
+    var clip = Clip(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), false);
+    clip = clip_edge(clip, c0, c1, u0, u1, n);
+    clip = clip_edge(clip, c1, c2, u1, u2, n);
+    clip = clip_edge(clip, c2, c3, u2, u3, n);
+    clip = clip_edge(clip, c3, c0, u3, u0, n);
+    let closing = select(vec3<f32>(0.0), edge_form_factor(clip.exit, clip.entry), clip.crossed);
+    // Wholly below the plane, every term is zero and so is the light.
+    let form_factor = (clip.form_factor + closing) / (2.0 * PI);
     let cosine = abs(dot(n, form_factor));
     let l = safe_normalize(form_factor * sign(dot(n, form_factor)), n);
     let n_dot_l = max(dot(n, l), EPSILON);

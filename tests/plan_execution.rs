@@ -204,3 +204,62 @@ fn stand_ins_draw_while_exact_pipelines_compile() {
     let (slowest, took) = renderer.slowest_compile().expect("pipelines were compiled");
     assert!(took.as_secs_f64() < 5.0, "{slowest} took {took:?}");
 }
+
+/// The pipelines `nvmc play` compiles while a race loads cover every frame of the scripted lap,
+/// from the chase and the driver's seat; compiled beforehand, with their stand-ins, a lap's
+/// frames compile nothing and no draw stands in.
+#[test]
+fn the_loaded_lap_compiles_nothing_while_it_runs() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let mut lighting = nvmc_core::Lighting { model: nvmc_scene::material::ShadingModel::Ggx, ..Default::default() };
+    lighting.lights.time_of_day = nvmc_scene::lights::TimeOfDay::DUSK;
+    let settings = RenderSettings { lighting: Some(lighting), edges: false, ..small(1) };
+    let format = nvmc_core::offscreen::FORMAT;
+    let keys = race_view::lap_pipelines(&renderer, &race, &CameraKind::ALL, &settings, format);
+    let lit = keys.iter().filter(|(id, _)| matches!(id, PipelineId::Lit(_))).count();
+    assert!(lit > 1, "{lit} lit pipelines for a lap at dusk");
+
+    // The scripted driver, which leaves the centreline in corners, every quarter second of a lap.
+    let driver = nvmc_scene::sim::ScriptedDriver::new(&race);
+    let mut car = nvmc_scene::sim::Car::on_start(&race);
+    let mut unforeseen = Vec::new();
+    for step in 0..(40.0 / nvmc_scene::sim::STEP) as usize {
+        car.step(driver.controls(&car.state));
+        if step % 15 != 0 {
+            continue;
+        }
+        for camera in [CameraKind::Chase, CameraKind::Driver] {
+            let cameras = race_view::headless_cameras(&race, camera, &car);
+            let view =
+                race_view::frame_view(&cameras.view(car.state.frame(), &race, settings.aspect()), &car, &settings);
+            let plan = race_view::plan_frame(&renderer, &race, camera, &settings, format, &view);
+            unforeseen.extend(plan.pipeline_keys().into_iter().filter(|key| !keys.contains(key)).map(|(id, _)| id));
+        }
+    }
+    assert!(unforeseen.is_empty(), "the lap met pipelines it did not foresee: {unforeseen:?}");
+
+    let mut progress = Vec::new();
+    renderer.precompile(&gpu, &keys, |done, total| progress.push((done, total)));
+    let made = renderer.pipelines_made();
+    let stand_ins = keys.iter().filter_map(|&(id, f)| match id {
+        PipelineId::Lit(v) => Some((PipelineId::Lit(v.general()), f)),
+        _ => None,
+    });
+    let mut wanted = keys.clone();
+    wanted.extend(stand_ins);
+    wanted.sort_by_key(|(id, _)| *id);
+    wanted.dedup();
+    assert_eq!(made, wanted.len(), "every foreseen pipeline and stand-in, each once");
+    assert_eq!(progress.last(), Some(&(made, made)));
+    assert!(progress.windows(2).all(|w| w[1].0 == w[0].0 + 1), "progress counts one by one");
+
+    renderer.compile_in_background(&gpu);
+    for time in [1.0, 6.0, 12.0] {
+        let shot = Shot::new(&renderer, &race, CameraKind::Chase, time, &settings);
+        shot.render(&gpu, &mut renderer).expect("render");
+        assert_eq!(renderer.stand_ins(), 0, "a draw stood in at {time} s");
+    }
+    assert_eq!(renderer.pipelines_made(), made, "a frame of the lap compiled a pipeline");
+}

@@ -32,6 +32,8 @@ const WARM_UP_FRAMES: usize = 5;
 const FRAMES: usize = 120;
 /// Seconds of scripted driving before the benchmarked frame.
 const TIME: f32 = 3.0;
+/// Where the scripted lap of the book's chapter-4 race at dusk is slowest to draw.
+const LAP_SLOWEST_SECONDS: f32 = 22.85;
 
 struct Case {
     name: String,
@@ -42,6 +44,8 @@ struct Case {
     edges: bool,
     /// None: the chapters 2–5 look.
     lighting: Option<Lighting>,
+    /// Seconds of scripted driving before the benchmarked frame.
+    time: f32,
 }
 
 /// Dusk: the sun is still up and the lamps and headlights are on, so a frame has every kind of
@@ -170,7 +174,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
     for camera in CameraKind::ALL {
         for msaa in [1, 4] {
             let name = format!("default/{}/msaa{msaa}", format!("{camera:?}").to_lowercase());
-            cases.push(Case { name, race: "default", camera, msaa, edges: true, lighting: None });
+            cases.push(Case { name, race: "default", camera, msaa, edges: true, lighting: None, time: TIME });
         }
     }
     let chase = |name: &str, race: &'static str, edges, lighting| Case {
@@ -180,6 +184,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         msaa: 1,
         edges,
         lighting,
+        time: TIME,
     };
     cases.push(chase("default/chase/msaa1/no-edges", "default", false, None));
     cases.push(chase(
@@ -214,6 +219,13 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         // Everything nvmc draws, as `nvmc play` starts: the frame-time lap's look.
         cases.push(chase("book-chapter4/chase/full", "book-chapter4", false, at_dusk(Look::Full)));
         cases.push(chase("book-chapter4/chase/phong/unlit", "book-chapter4", false, unlit()));
+        // The lap's slowest stretch (see the README's frame-time lap): inside the second tunnel,
+        // its area lights exact under GGX.
+        let full = at_dusk(Look::Full);
+        cases.push(Case {
+            time: LAP_SLOWEST_SECONDS,
+            ..chase("book-chapter4/tunnel/full", "book-chapter4", false, full)
+        });
     }
 
     cases.retain(|case| filter.is_none_or(|f| case.name.contains(f)));
@@ -242,7 +254,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             lighting: case.lighting,
             ..RenderSettings::default()
         };
-        let shot = Shot::new(renderer, race, case.camera, TIME, &settings);
+        let shot = Shot::new(renderer, race, case.camera, case.time, &settings);
         let floor_plan =
             FramePlan::depth_only(&renderer.scene(), case.camera, &shot.view, &settings, renderer.capabilities());
         // Floor and frame alternate frame by frame, so drifting machine load (large on a shared

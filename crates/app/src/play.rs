@@ -223,7 +223,11 @@ impl App {
         };
         surface.configure(&gpu.device, &config);
         let mut renderer = race_view::renderer_for(&gpu, &self.race, &self.car_drawables);
-        // No frame waits for a new light list's pipeline: a general one draws meanwhile.
+        if self.lit {
+            self.compile_the_lap(&gpu, &mut renderer, &window, &config);
+        }
+        // No frame waits for a pipeline the lap did not foresee (a light list off the road, a
+        // panel's new model): a general one draws while it compiles.
         renderer.compile_in_background(&gpu);
         let timer = LaggedTimer::new(&gpu);
         let egui_ctx = egui::Context::default();
@@ -246,6 +250,46 @@ impl App {
         );
         self.log(format!("adapter: {}, surface {format:?}", gpu.adapter_name()));
         Ok(Windowed { window, surface, config, gpu, renderer, egui_state, egui_renderer, timer })
+    }
+
+    /// Compiles, before the first frame, the lit pipelines a lap along the road draws with from
+    /// every camera (`race_view::lap_pipelines`), with a progress bar on the terminal and in the
+    /// window's title.
+    fn compile_the_lap(
+        &mut self,
+        gpu: &Gpu,
+        renderer: &mut Renderer,
+        window: &Window,
+        config: &wgpu::SurfaceConfiguration,
+    ) {
+        let started = Instant::now();
+        let settings = RenderSettings {
+            width: config.width,
+            height: config.height,
+            lighting: Some(self.lighting),
+            ..self.settings
+        };
+        let keys = race_view::lap_pipelines(renderer, &self.race, &CameraKind::ALL, &settings, config.format);
+        let planned = started.elapsed();
+        let bar = indicatif::ProgressBar::new(keys.len() as u64).with_message("compiling the lap's pipelines");
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} {elapsed}").expect("a valid template"),
+        );
+        let title = window.title();
+        renderer.precompile(gpu, &keys, |done, total| {
+            bar.set_position(done as u64);
+            window.set_title(&format!("{title} — compiling pipelines {done}/{total}"));
+        });
+        bar.finish_and_clear();
+        window.set_title(&title);
+        let line = format!(
+            "compiled {} pipelines for the lap in {:.1} s (planned in {:.2} s)",
+            keys.len(),
+            started.elapsed().as_secs_f64(),
+            planned.as_secs_f64()
+        );
+        crate::say(&line);
+        self.log(line);
     }
 
     /// Advances the simulation by the wall time since the last frame, in fixed steps.

@@ -421,6 +421,21 @@ impl FramePlan {
         &self.meshes[index]
     }
 
+    /// Every pipeline the plan draws with, by what it depends on, each once.
+    pub fn pipeline_keys(&self) -> Vec<(PipelineId, PassFormat)> {
+        let mut keys = Vec::new();
+        for (index, pass) in self.passes.iter().enumerate() {
+            let format = self.pass_format(index);
+            for draw in &pass.draws {
+                let key = (draw.pipeline(), format);
+                if !keys.contains(&key) {
+                    keys.push(key);
+                }
+            }
+        }
+        keys
+    }
+
     /// The formats and sample count pass `index` renders with.
     pub fn pass_format(&self, index: usize) -> PassFormat {
         let pass = &self.passes[index];

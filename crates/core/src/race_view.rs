@@ -1,6 +1,7 @@
 //! A race made ready to draw: its meshes on the GPU and the camera matrices of a frame. Shared
 //! by the headless renderer, the window client, the tests and the benchmark.
 
+use glam::Vec3;
 use nvmc_scene::camera::{CameraKind, CameraView, Cameras};
 use nvmc_scene::sim::Car;
 use nvmc_scene::world::Drawable;
@@ -8,8 +9,7 @@ use nvmc_scene::{Race, lights, sim, world};
 
 use crate::gpu::{Gpu, GpuError};
 use crate::offscreen::{self, Image, OffscreenTarget};
-use crate::plan::FramePlan;
-use crate::plan::View;
+use crate::plan::{FramePlan, PassFormat, PipelineId, View};
 use crate::renderer::Renderer;
 use crate::settings::RenderSettings;
 
@@ -78,4 +78,51 @@ impl Shot {
         let target = OffscreenTarget::new(gpu, size.width, size.height);
         target.render(gpu, renderer, &self.plan)
     }
+}
+
+/// How far apart, along the road, `lap_pipelines` plans its frames.
+pub const LAP_SAMPLE_SPACING: f32 = 2.0;
+/// Where across the road (0 the left curb, 1 the right) and at which angles to the road's
+/// direction (radians) `lap_pipelines` puts the car: a driver is seldom on the centreline, and
+/// the headlights sweep the cells beside the road in corners.
+const LAP_ACROSS: [f32; 3] = [0.25, 0.5, 0.75];
+const LAP_YAWS: [f32; 3] = [-0.15, 0.0, 0.15];
+
+/// The pipelines a lap of `race` draws with: frames planned, not drawn, with the car on the road
+/// every `LAP_SAMPLE_SPACING` metres heading about the way the race runs, seen from each of
+/// `cameras`. Which lights reach a draw depends only on where the car and its headlights are, so
+/// a car on the road meets these variants; `nvmc play` compiles them while the race loads.
+pub fn lap_pipelines(
+    renderer: &Renderer,
+    race: &Race,
+    cameras: &[CameraKind],
+    settings: &RenderSettings,
+    color_format: wgpu::TextureFormat,
+) -> Vec<(PipelineId, PassFormat)> {
+    let (left, right) = (&race.track.left, &race.track.right);
+    let mut keys = Vec::new();
+    for index in 0..left.len() {
+        let next = (index + 1) % left.len();
+        let centre = |i: usize| 0.5 * (left[i] + right[i]);
+        let along = centre(next) - centre(index);
+        let steps = (along.length() / LAP_SAMPLE_SPACING).ceil().max(1.0) as usize;
+        let heading = along.x.atan2(along.z);
+        for step in 0..steps {
+            let t = step as f32 / steps as f32;
+            let (l, r): (Vec3, Vec3) = (left[index].lerp(left[next], t), right[index].lerp(right[next], t));
+            for (across, yaw) in LAP_ACROSS.iter().flat_map(|&a| LAP_YAWS.iter().map(move |&y| (a, y))) {
+                let car = Car::new(race.car, l.lerp(r, across), heading + yaw);
+                for &camera in cameras {
+                    let views = headless_cameras(race, camera, &car);
+                    let view = frame_view(&views.view(car.state.frame(), race, settings.aspect()), &car, settings);
+                    for key in plan_frame(renderer, race, camera, settings, color_format, &view).pipeline_keys() {
+                        if !keys.contains(&key) {
+                            keys.push(key);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    keys
 }

@@ -243,12 +243,16 @@ impl Renderer {
         let (sender, finished) = mpsc::channel();
         let device = gpu.device.clone();
         std::thread::spawn(move || {
+            let warming = warming.map(|shared| {
+                let pass = LitPass::new(&shared.0);
+                (shared, pass)
+            });
             // Ends when the renderer, and with it the job sender, is gone.
             while let Ok(CompileJob { variant, format, layout }) = queued.recv() {
                 // A second device on a driver that compiles shaders at their first draw draws
                 // each variant once first (see `passes::lit::warm_up`).
-                if let Some(warming) = &warming {
-                    crate::passes::lit::warm_up(&warming.0, &warming.1, variant, &format);
+                if let Some(((device, queue), pass)) = warming.as_ref().map(|(shared, pass)| (&**shared, pass)) {
+                    crate::passes::lit::warm_up(device, queue, &pass.pipeline(device, variant, &format), &format);
                 }
                 let started = Instant::now();
                 let pipeline = crate::passes::lit::build_pipeline(&device, &layout, variant, &format);
@@ -258,6 +262,90 @@ impl Renderer {
             }
         });
         self.background = Some(BackgroundCompiles { jobs, finished, pending: HashSet::new() });
+    }
+
+    /// Creates the resources of the pass module that draws with `id`, unless they exist.
+    fn make_pass_of(&mut self, device: &wgpu::Device, id: PipelineId) {
+        match id {
+            PipelineId::Fill { .. } | PipelineId::Edges { .. } | PipelineId::DepthOnly => {
+                self.flat.get_or_insert_with(|| FlatPass::new(device));
+            }
+            PipelineId::Lit(_) => {
+                self.lit.get_or_insert_with(|| LitPass::new(device));
+            }
+            PipelineId::Tonemap(_) => {
+                self.tonemap.get_or_insert_with(|| TonemapPass::new(device));
+            }
+            PipelineId::CockpitMask | PipelineId::CabinStencil | PipelineId::CabinOverlay | PipelineId::Windshield => {
+                self.cockpit.get_or_insert_with(|| CockpitPass::new(device));
+            }
+        }
+    }
+
+    /// Compiles every pipeline of `keys` not made yet, and the general stand-in of each lit one,
+    /// before a frame draws with it: what the client does while a race loads, so no frame of the
+    /// race waits for, or shares the cores with, a compile it could foresee. Lit pipelines
+    /// compile on one thread per core and, on a CPU adapter, are drawn once each (see
+    /// `passes::lit::warm_up`); `progress(done, total)` follows each one.
+    pub fn precompile(&mut self, gpu: &Gpu, keys: &[PipelineKey], mut progress: impl FnMut(usize, usize)) {
+        let device = &gpu.device;
+        // With each lit variant its general stand-in, so a light list no one foresaw costs a
+        // frame no compile on the render thread.
+        let stand_ins = keys.iter().filter_map(|&(id, format)| match id {
+            PipelineId::Lit(variant) => Some((PipelineId::Lit(variant.general()), format)),
+            _ => None,
+        });
+        let mut wanted: Vec<PipelineKey> = Vec::with_capacity(keys.len());
+        for key in keys.iter().copied().chain(stand_ins) {
+            if !wanted.contains(&key) {
+                wanted.push(key);
+            }
+        }
+        let missing: Vec<PipelineKey> = wanted
+            .into_iter()
+            .filter(|key| !self.pipelines.contains_key(key))
+            .filter(|key| self.background.as_ref().is_none_or(|b| !b.pending.contains(key)))
+            .collect();
+        let total = missing.len();
+        let (lit, others): (Vec<PipelineKey>, Vec<PipelineKey>) =
+            missing.into_iter().partition(|(id, _)| matches!(id, PipelineId::Lit(_)));
+        for (done, &key) in others.iter().enumerate() {
+            self.make_pass_of(device, key.0);
+            self.compile(device, key);
+            progress(done + 1, total);
+        }
+        let Some(&(first, _)) = lit.first() else { return };
+        self.make_pass_of(device, first);
+        let layout = self.lit.as_ref().expect("just made").layout();
+        let warm = gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(lit.len());
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let (sender, finished) = mpsc::channel();
+        std::thread::scope(|scope| {
+            for _ in 0..threads {
+                let (sender, next, layout, lit) = (sender.clone(), &next, &layout, &lit);
+                scope.spawn(move || {
+                    while let Some(&(id, format)) = lit.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed)) {
+                        let PipelineId::Lit(variant) = id else { unreachable!("partitioned") };
+                        let started = Instant::now();
+                        let pipeline = crate::passes::lit::build_pipeline(device, layout, variant, &format);
+                        let took = started.elapsed();
+                        if warm {
+                            crate::passes::lit::warm_up(device, &gpu.queue, &pipeline, &format);
+                        }
+                        if sender.send(((id, format), pipeline, took)).is_err() {
+                            break;
+                        }
+                    }
+                });
+            }
+            drop(sender);
+            for (done, (key, pipeline, took)) in finished.iter().enumerate() {
+                self.note_compile(key.0, took);
+                self.pipelines.insert(key, pipeline);
+                progress(others.len() + done + 1, total);
+            }
+        });
     }
 
     /// Pipelines still compiling in the background.
@@ -378,23 +466,7 @@ impl Renderer {
             let mut chosen = Vec::with_capacity(pass.draws.len());
             for draw in &pass.draws {
                 let id = draw.pipeline();
-                match id {
-                    PipelineId::Fill { .. } | PipelineId::Edges { .. } | PipelineId::DepthOnly => {
-                        self.flat.get_or_insert_with(|| FlatPass::new(device));
-                    }
-                    PipelineId::Lit(_) => {
-                        self.lit.get_or_insert_with(|| LitPass::new(device));
-                    }
-                    PipelineId::Tonemap(_) => {
-                        self.tonemap.get_or_insert_with(|| TonemapPass::new(device));
-                    }
-                    PipelineId::CockpitMask
-                    | PipelineId::CabinStencil
-                    | PipelineId::CabinOverlay
-                    | PipelineId::Windshield => {
-                        self.cockpit.get_or_insert_with(|| CockpitPass::new(device));
-                    }
-                }
+                self.make_pass_of(device, id);
                 chosen.push(self.pipeline_for(device, id, format));
                 if let (Draw::Mesh { mesh, .. }, Some(input)) = (draw, id.vertex_input()) {
                     self.store.prepare(device, *mesh, input, crease);

@@ -126,16 +126,17 @@ pub fn model_drawables(model: &crate::model::CarModel) -> Vec<Drawable> {
 
 /// Side of the XZ cells that [`chunked`] splits the world into, in metres. A draw may only
 /// evaluate the lights that reach it, so draws must be spatially compact: a smaller cell means
-/// fewer lights per draw but more draw calls. 40 m is a little more than the spacing of the
-/// default race's lamps (about 33 m), so a few lamps reach each cell, and its 200 m square makes
-/// at most 5 × 5 draws per part.
-pub const LIGHTING_CELL: f32 = 40.0;
+/// fewer lights per draw but more draw calls. At 20 m the book's chapter-4 race at dusk draws
+/// its start straight (a dozen lamps) and its second tunnel (5 area lights a draw at 40 m) for
+/// about 0.85 and 0.9 times the 40 m cost, and the frame without lights in reach costs 2.3 times
+/// its depth-only floor (`cargo xtask bench book-chapter4`); at 10 m that frame costs 2.8 times.
+pub const LIGHTING_CELL: f32 = 20.0;
 
 /// Splits each drawable's triangles by the XZ grid cell (side `cell` metres) of their centroid,
 /// keeping part, colour and material; triangles wider than a cell (the ground's two) are first
-/// bisected along their longest edge until they fit, or no light could be culled from them; cells with no triangles are dropped; unreferenced vertices
-/// are dropped and indices re-based. Chunks keep the input order, and a drawable's chunks come by
-/// cell, x then z. A drawable that already fits in one cell comes back unchanged, and so does
+/// bisected along their longest edge until they fit (within a budget of added triangles); cells
+/// with no triangles are dropped; unreferenced vertices are dropped and indices re-based. Chunks
+/// keep the input order, and a drawable's chunks come by cell, x then z. A drawable that already fits in one cell comes back unchanged, and so does
 /// everything when `cell` is not a positive finite size, and a mesh whose attributes or indices
 /// do not match its positions (splitting cannot mend it; the renderer reports it).
 pub fn chunked(drawables: &[Drawable], cell: f32) -> Vec<Drawable> {
@@ -666,10 +667,11 @@ mod tests {
 
     #[test]
     fn a_drawable_inside_one_cell_comes_back_unchanged() {
-        let inside = cube_at(Vec3::new(20.0, 1.0, 20.0));
+        let half = 0.5 * LIGHTING_CELL;
+        let inside = cube_at(Vec3::new(half, 1.0, half));
         assert_eq!(chunked(std::slice::from_ref(&inside), LIGHTING_CELL), vec![inside.clone()]);
-        // The same cube across the x = 40 m line splits, and loses the unused vertex.
-        let across = cube_at(Vec3::new(40.0, 1.0, 20.0));
+        // The same cube across the line x = one cell splits, and loses the unused vertex.
+        let across = cube_at(Vec3::new(LIGHTING_CELL, 1.0, half));
         let halves = chunked(std::slice::from_ref(&across), LIGHTING_CELL);
         assert_eq!(halves.len(), 2);
         assert!(halves.iter().all(|d| !d.mesh.positions.contains(&Vec3::ZERO)));

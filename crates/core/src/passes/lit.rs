@@ -226,40 +226,47 @@ impl LitPass {
     /// The frame's bind group, after the arena and the light windows are uploaded.
     pub fn bind_group(&mut self, device: &wgpu::Device, arena: &UniformArena) -> &wgpu::BindGroup {
         let (layout, draw_lights) = (&self.bind_group_layout, &self.draw_lights);
-        self.group.get((arena.buffer().clone(), draw_lights.clone()), || {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("lit"),
-                layout,
-                entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: arena.binding::<FrameUniforms>() },
-                    wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<ObjectUniforms>() },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                            buffer: draw_lights,
-                            offset: 0,
-                            size: wgpu::BufferSize::new(LIGHT_WINDOW_BYTES),
-                        }),
-                    },
-                ],
-            })
-        })
+        self.group.get((arena.buffer().clone(), draw_lights.clone()), || bind_group(device, layout, arena, draw_lights))
     }
 }
 
-/// Draws `variant` once into one pixel of `format` on `device`. A driver that compiles a shader
-/// at its first draw and keeps what it compiled in its disk cache (lavapipe: 100–400 ms for a
-/// long variant, on the thread that executes draws) then finds it there when the renderer's own
-/// device first draws with the same pipeline, instead of stalling that frame.
-pub fn warm_up(device: &wgpu::Device, queue: &wgpu::Queue, variant: LitVariant, format: &PassFormat) {
-    let mut pass = LitPass::new(device);
-    let pipeline = pass.pipeline(device, variant, format);
+/// The lit bind group: the arena's frame and object blocks, and a window of `draw_lights`.
+fn bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    arena: &UniformArena,
+    draw_lights: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("lit"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: arena.binding::<FrameUniforms>() },
+            wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<ObjectUniforms>() },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: draw_lights,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(LIGHT_WINDOW_BYTES),
+                }),
+            },
+        ],
+    })
+}
+
+/// Draws `pipeline` (a lit pipeline made on `device` for a pass of `format`) once into one
+/// pixel. A driver that compiles a shader again at its first draw (lavapipe: 100–400 ms for a
+/// long variant, on the thread that executes draws) does it here rather than in a frame, and
+/// lavapipe keeps what it compiled in its disk cache, where another device finds it.
+pub fn warm_up(device: &wgpu::Device, queue: &wgpu::Queue, pipeline: &wgpu::RenderPipeline, format: &PassFormat) {
     let identity = Mat4::IDENTITY.to_cols_array_2d();
     let mut arena = UniformArena::new(device);
     let frame = arena.push(&FrameUniforms { view_proj: identity, ..Zeroable::zeroed() });
     let object = arena.push(&ObjectUniforms { model: identity, ..Zeroable::zeroed() });
     arena.upload_to(device, queue);
-    let group = pass.bind_group(device, &arena);
+    let draw_lights = light_windows(device, 0);
+    let group = &bind_group(device, &pipeline.get_bind_group_layout(0), &arena, &draw_lights);
     // One triangle over the pixel, in front of a cleared depth buffer either way round.
     let corners: [[f32; 3]; 3] = [[-1.0, -1.0, 0.5], [3.0, -1.0, 0.5], [-1.0, 3.0, 0.5]];
     let stream = wgpu::util::DeviceExt::create_buffer_init(
@@ -312,7 +319,7 @@ pub fn warm_up(device: &wgpu::Device, queue: &wgpu::Queue, variant: LitVariant, 
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        render.set_pipeline(&pipeline);
+        render.set_pipeline(pipeline);
         render.set_bind_group(0, group, &[frame, object, 0]);
         for slot in 0..3 {
             render.set_vertex_buffer(slot, stream.slice(..));
