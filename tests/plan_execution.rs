@@ -263,3 +263,35 @@ fn the_loaded_lap_compiles_nothing_while_it_runs() {
     }
     assert_eq!(renderer.pipelines_made(), made, "a frame of the lap compiled a pipeline");
 }
+
+/// Texture coordinates and tangents reach the GPU only for draws that read them, beside the
+/// shaded streams they share, and are made again for a new crease angle.
+#[test]
+fn uvs_and_tangents_are_uploaded_only_for_textured_draws() {
+    use nvmc_core::mesh_store::MeshStore;
+    use nvmc_core::plan::Placement;
+    let gpu = Gpu::headless().expect("a GPU");
+    let world = nvmc_scene::world::static_drawables(&nvmc_scene::format::default_race());
+    let mut store = MeshStore::default();
+    let handles: Vec<_> = world.iter().map(|d| store.add(d, Placement::World).handle).collect();
+    // A trunk: its sides meet at 22.5°, smooth at the default crease angle and sharp at 1°.
+    let trunk = world.iter().position(|d| d.part == nvmc_scene::world::Part::TreeTrunks).expect("trees");
+    let (mesh, drawable) = (handles[trunk], &world[trunk]);
+    let crease = nvmc_scene::normals::DEFAULT_CREASE_DEGREES;
+    store.prepare(&gpu.device, mesh, VertexInput::Shaded, crease);
+    assert_eq!(store.uploaded(VertexInput::Textured), 0, "a shaded draw uploads no uvs or tangents");
+    let shaded = store.vertex_buffers();
+    store.prepare(&gpu.device, mesh, VertexInput::Textured, crease);
+    assert_eq!(store.uploaded(VertexInput::Textured), 1);
+    assert_eq!(store.vertex_buffers(), shaded + 2, "positions and normals are shared, uvs and tangents added");
+    let vertices = nvmc_scene::normals::smooth_normals(&drawable.mesh, crease).positions.len() as u64;
+    let sizes = store.stream_sizes(mesh, VertexInput::Textured).expect("uploaded");
+    assert_eq!(sizes, vec![12 * vertices, 12 * vertices, 8 * vertices, 16 * vertices]);
+
+    // A sharper crease splits more vertices: every stream is made again.
+    store.prepare(&gpu.device, mesh, VertexInput::Textured, 1.0);
+    let split = nvmc_scene::normals::smooth_normals(&drawable.mesh, 1.0).positions.len() as u64;
+    let sizes = store.stream_sizes(mesh, VertexInput::Textured).expect("uploaded");
+    assert_eq!(sizes[2], 8 * split);
+    assert!(split > vertices, "{split} vertices at 1°, {vertices} at {crease}°");
+}

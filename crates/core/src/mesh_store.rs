@@ -1,8 +1,9 @@
 //! One store for every mesh the renderer can draw: the world as the chapters 2–5 look draws it,
 //! the same world cut into lighting cells, and the car. A draw names its mesh by handle, so any
 //! pass can draw any mesh. Each mesh keeps its CPU data; the vertex data a pipeline reads
-//! (positions, the triangle or edge list, smoothed normals, faces) is uploaded the first time a
-//! draw needs it, and once: fills and edges share one position buffer.
+//! (positions, the triangle or edge list, smoothed normals, uvs and tangents, faces) is uploaded
+//! the first time a draw needs it, and once: fills and edges share one position buffer, shaded
+//! and textured draws their positions and normals.
 
 use nvmc_scene::material::Material;
 use nvmc_scene::mesh::Mesh;
@@ -30,6 +31,8 @@ struct StoredMesh {
     edges: Option<Geometry>,
     /// With normals smoothed at this crease angle (book §6.6).
     shaded: Option<(f32, Geometry)>,
+    /// The shaded streams (shared when both are there) with uvs and tangents.
+    textured: Option<(f32, Geometry)>,
     faceted: Option<Geometry>,
 }
 
@@ -38,13 +41,12 @@ pub struct MeshStore {
     meshes: Vec<StoredMesh>,
 }
 
-/// A vertex buffer of one `vec3<f32>` attribute.
-fn vertex_stream(device: &wgpu::Device, label: &str, values: &[glam::Vec3]) -> wgpu::Buffer {
-    let values: Vec<[f32; 3]> = values.iter().map(|v| v.to_array()).collect();
+/// A vertex buffer of one attribute (`vec2`, `vec3` or `vec4<f32>`).
+fn vertex_stream<T: bytemuck::Pod>(device: &wgpu::Device, label: &str, values: &[T]) -> wgpu::Buffer {
     let usage = wgpu::BufferUsages::VERTEX;
     device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(label),
-        contents: bytemuck::cast_slice(&values),
+        contents: bytemuck::cast_slice(values),
         usage,
     })
 }
@@ -80,6 +82,7 @@ impl MeshStore {
             triangles: None,
             edges: None,
             shaded: None,
+            textured: None,
             faceted: None,
         });
         summary
@@ -134,11 +137,31 @@ impl MeshStore {
             }
             VertexInput::Shaded if stored.shaded.as_ref().is_none_or(|(crease, _)| *crease != crease_degrees) => {
                 let smooth = nvmc_scene::normals::smooth_normals(mesh, crease_degrees);
-                let streams = vec![
-                    vertex_stream(device, "shaded positions", &smooth.positions),
-                    vertex_stream(device, "shaded normals", &smooth.normals),
-                ];
+                let textured = stored.textured.as_ref().filter(|(crease, _)| *crease == crease_degrees);
+                let streams = match textured {
+                    Some((_, g)) => g.streams[..2].to_vec(),
+                    None => vec![
+                        vertex_stream(device, "shaded positions", &smooth.positions),
+                        vertex_stream(device, "shaded normals", &smooth.normals),
+                    ],
+                };
                 stored.shaded = Some((crease_degrees, geometry(device, "shaded triangles", streams, &smooth.indices)));
+            }
+            VertexInput::Textured if stored.textured.as_ref().is_none_or(|(crease, _)| *crease != crease_degrees) => {
+                let smooth = nvmc_scene::normals::smooth_normals(mesh, crease_degrees);
+                // The shaded streams when they are there for this crease angle: the same vertices.
+                let shaded = stored.shaded.as_ref().filter(|(crease, _)| *crease == crease_degrees);
+                let mut streams = match shaded {
+                    Some((_, g)) => g.streams.clone(),
+                    None => vec![
+                        vertex_stream(device, "shaded positions", &smooth.positions),
+                        vertex_stream(device, "shaded normals", &smooth.normals),
+                    ],
+                };
+                streams.push(vertex_stream(device, "uvs", &smooth.uvs));
+                streams.push(vertex_stream(device, "tangents", &nvmc_scene::normals::tangents(&smooth)));
+                stored.textured =
+                    Some((crease_degrees, geometry(device, "textured triangles", streams, &smooth.indices)));
             }
             _ => {}
         }
@@ -150,6 +173,7 @@ impl MeshStore {
             VertexInput::Positions => stored.triangles.as_ref(),
             VertexInput::Edges => stored.edges.as_ref(),
             VertexInput::Shaded => stored.shaded.as_ref().map(|(_, g)| g),
+            VertexInput::Textured => stored.textured.as_ref().map(|(_, g)| g),
             VertexInput::Faceted => stored.faceted.as_ref(),
         }
     }
@@ -162,6 +186,27 @@ impl MeshStore {
         }
         pass.set_index_buffer(geometry.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..geometry.index_count, 0, 0..1);
+    }
+
+    /// The byte size of each vertex buffer a draw of `handle` with `input` binds, in slot order;
+    /// None before it is uploaded.
+    pub fn stream_sizes(&self, handle: MeshHandle, input: VertexInput) -> Option<Vec<u64>> {
+        self.geometry(handle, input).map(|g| g.streams.iter().map(wgpu::Buffer::size).collect())
+    }
+
+    /// How many distinct vertex buffers the store holds: streams two kinds of draw share count once.
+    pub fn vertex_buffers(&self) -> usize {
+        let mut buffers: Vec<&wgpu::Buffer> = Vec::new();
+        for stored in &self.meshes {
+            let geometries = [&stored.triangles, &stored.edges, &stored.faceted].into_iter().flatten();
+            let smoothed = [&stored.shaded, &stored.textured].into_iter().flatten().map(|(_, g)| g);
+            for stream in geometries.chain(smoothed).flat_map(|g| &g.streams) {
+                if !buffers.contains(&stream) {
+                    buffers.push(stream);
+                }
+            }
+        }
+        buffers.len()
     }
 
     /// How many meshes have their own positions on the GPU (fills and edges share them).

@@ -61,6 +61,9 @@ pub enum VertexInput {
     Edges,
     /// Positions and normals smoothed at the lighting's crease angle, vertices split at creases.
     Shaded,
+    /// `Shaded`'s streams, then texture coordinates and tangents (xyz, and w the handedness) for
+    /// textures and tangent-space normal maps (book §7.4, §7.8.3).
+    Textured,
     /// Every face on its own corners with its normal and centroid: flat shading (book §6.8).
     Faceted,
 }

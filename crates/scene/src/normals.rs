@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use glam::{Mat3, Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec3, Vec4};
 
 use crate::mesh::Mesh;
 
@@ -113,6 +113,53 @@ fn vec3_key(v: Vec3) -> [u32; 3] {
     v.to_array().map(float_key)
 }
 
+/// Per-vertex tangents for tangent-space normal maps (book §7.8.3): the direction in which the
+/// texture's u grows, accumulated over each vertex's triangles (weighted by their area, as the
+/// normals are), made orthogonal to the vertex normal (Gram-Schmidt) and unit; w is the
+/// handedness, +1 where (normal × tangent) points the way v grows and −1 where the texture is
+/// mirrored. A vertex whose triangles have no uv area (or a zero normal) gets some unit vector
+/// orthogonal to its normal, so no tangent is ever NaN. `mesh` carries the normals it is shaded
+/// with (`smooth_normals`); the result has one tangent per position.
+pub fn tangents(mesh: &Mesh) -> Vec<Vec4> {
+    let count = mesh.positions.len();
+    let (mut along_u, mut along_v) = (vec![Vec3::ZERO; count], vec![Vec3::ZERO; count]);
+    let uv = |i: usize| mesh.uvs.get(i).copied().unwrap_or_default();
+    for t in mesh.indices.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| i as usize);
+        if [a, b, c].iter().any(|&i| i >= count) {
+            continue;
+        }
+        let (e1, e2) = (mesh.positions[b] - mesh.positions[a], mesh.positions[c] - mesh.positions[a]);
+        let (d1, d2) = (uv(b) - uv(a), uv(c) - uv(a));
+        let det = d1.x * d2.y - d2.x * d1.y;
+        if !det.is_finite() || det == 0.0 {
+            continue;
+        }
+        // The edges as combinations of ∂p/∂u and ∂p/∂v; scaled by |det|, each triangle weighs by
+        // its area, and a mirrored one keeps the sign of its own v direction.
+        let sign = det.signum();
+        let u_dir = (e1 * d2.y - e2 * d1.y) * sign;
+        let v_dir = (e2 * d1.x - e1 * d2.x) * sign;
+        if !(u_dir.is_finite() && v_dir.is_finite()) {
+            continue;
+        }
+        for i in [a, b, c] {
+            along_u[i] += u_dir;
+            along_v[i] += v_dir;
+        }
+    }
+    (0..count)
+        .map(|i| {
+            let normal = mesh.normals.get(i).copied().unwrap_or_default().try_normalize().unwrap_or(Vec3::Y);
+            let tangent = (along_u[i] - normal * normal.dot(along_u[i]))
+                .try_normalize()
+                .unwrap_or_else(|| normal.any_orthonormal_vector());
+            let handedness = if normal.cross(tangent).dot(along_v[i]) < 0.0 { -1.0 } else { 1.0 };
+            tangent.extend(handedness)
+        })
+        .collect()
+}
+
 /// The matrix that takes normals from model to world space: the inverse transpose of the upper
 /// 3×3 (book eq. 6.29–6.30). The inverse transpose is the cofactor matrix over the determinant;
 /// we keep only the determinant's sign, which keeps outward normals outward under a mirror and
@@ -162,6 +209,60 @@ pub fn faceted(mesh: &Mesh) -> Faceted {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A unit quad on the ground facing up, u along +x and v along −z (as the ground's uvs run).
+    fn ground_quad(uvs: [glam::Vec2; 4]) -> Mesh {
+        let mut mesh = Mesh::default();
+        let corners =
+            [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, 0.0, -1.0), Vec3::new(0.0, 0.0, -1.0)];
+        mesh.push_quad_with_uvs(corners, Vec3::Y, uvs);
+        mesh
+    }
+
+    #[test]
+    fn tangents_follow_u_and_flip_their_handedness_where_the_texture_is_mirrored() {
+        use glam::Vec2;
+        let straight =
+            ground_quad([Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)]);
+        for t in tangents(&straight) {
+            assert!(t.truncate().abs_diff_eq(Vec3::X, 1e-6), "{t}");
+            // normal × tangent = +y × +x = −z, the way v grows.
+            assert_eq!(t.w, 1.0);
+        }
+        let mirrored =
+            ground_quad([Vec2::new(1.0, 0.0), Vec2::new(0.0, 0.0), Vec2::new(0.0, 1.0), Vec2::new(1.0, 1.0)]);
+        for t in tangents(&mirrored) {
+            assert!(t.truncate().abs_diff_eq(-Vec3::X, 1e-6), "{t}");
+            assert_eq!(t.w, -1.0);
+        }
+    }
+
+    #[test]
+    fn tangents_are_unit_orthogonal_and_finite_even_without_uv_area() {
+        let flat_uvs = ground_quad([glam::Vec2::ZERO; 4]);
+        let huge = Mesh {
+            positions: flat_uvs.positions.iter().map(|p| *p * 1e30).collect(),
+            ..ground_quad([
+                glam::Vec2::new(0.0, 0.0),
+                glam::Vec2::new(1e-30, 0.0),
+                glam::Vec2::new(1e-30, 1e-30),
+                glam::Vec2::new(0.0, 1e-30),
+            ])
+        };
+        let world = crate::world::static_drawables(&crate::format::default_race());
+        let smoothed = world.iter().map(|d| smooth_normals(&d.mesh, DEFAULT_CREASE_DEGREES));
+        for mesh in [flat_uvs.clone(), huge].into_iter().chain(smoothed) {
+            let tangents = tangents(&mesh);
+            assert_eq!(tangents.len(), mesh.positions.len());
+            for (t, n) in tangents.iter().zip(&mesh.normals) {
+                assert!(t.is_finite() && t.w.abs() == 1.0, "{t}");
+                assert!((t.truncate().length() - 1.0).abs() < 1e-5, "{t}");
+                if let Some(n) = n.try_normalize() {
+                    assert!(t.truncate().dot(n).abs() < 1e-5, "{t} against {n}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn faces_carry_their_own_normal_and_centroid() {
