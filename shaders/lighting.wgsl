@@ -69,7 +69,11 @@ fn reflect_blinn_phong(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, m: Material) ->
 
 fn fresnel_schlick(f0: vec3<f32>, cosine: f32) -> vec3<f32> {
     // Schlick: F0 + (1 − F0)(1 − cos)⁵; the book's eq. 6.66 multiplies where it should add.
-    let k = pow(1.0 - clamp(cosine, 0.0, 1.0), 5.0);
+    // Three products, not pow: llvmpipe computes pow as exp2(5·log2 x), and GGX's diffuse lobe
+    // takes this term twice per light.
+    let x = 1.0 - clamp(cosine, 0.0, 1.0);
+    let x2 = x * x;
+    let k = x2 * x2 * x;
     return f0 + (vec3<f32>(1.0) - f0) * k;
 }
 

@@ -185,11 +185,16 @@ struct Clip {
     crossed: bool,
 };
 
-// One edge's term, between unit directions u and w.
+// One edge's term over 2π, between unit directions u and w: (u × w) · θ / (2π sin θ), with
+// θ / sin θ from Hill and Heitz's rational fit (the LTC area-light code, 2016), where atan2, a
+// square root and a division cost llvmpipe about twice as much. For an edge wider than a right
+// angle the fit is taken on the supplement.
 fn edge_form_factor(u: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
-    let edge_normal = cross(u, w);
-    let sine = length(edge_normal);
-    return select(vec3<f32>(0.0), edge_normal * (atan2(sine, dot(u, w)) / max(sine, EPSILON)), sine > EPSILON);
+    let x = dot(u, w);
+    let y = abs(x);
+    let fit = (0.8543985 + (0.4965155 + 0.0145206 * y) * y) / (3.4175940 + (4.1616724 + y) * y);
+    let theta_over_sine = select(0.5 * inverseSqrt(max(1.0 - x * x, 1e-7)) - fit, fit, x > 0.0);
+    return cross(u, w) * theta_over_sine;
 }
 
 // The edge a → b (corners relative to the shaded point; ua, ub their unit directions): its
@@ -232,7 +237,7 @@ fn rect_exact(light: Rect, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material
     clip = clip_edge(clip, c3, c0, u3, u0, n);
     let closing = select(vec3<f32>(0.0), edge_form_factor(clip.exit, clip.entry), clip.crossed);
     // Wholly below the plane, every term is zero and so is the light.
-    let form_factor = (clip.form_factor + closing) / (2.0 * PI);
+    let form_factor = clip.form_factor + closing;
     let cosine = abs(dot(n, form_factor));
     let l = safe_normalize(form_factor * sign(dot(n, form_factor)), n);
     let n_dot_l = max(dot(n, l), EPSILON);
