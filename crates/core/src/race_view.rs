@@ -15,7 +15,8 @@ use crate::settings::RenderSettings;
 
 /// Uploads the race's static world and the car (`world::car_choice_drawables`).
 pub fn renderer_for(gpu: &Gpu, race: &Race, car: &[Drawable]) -> Renderer {
-    Renderer::new(gpu, &world::static_drawables(race), car)
+    let world = world::static_drawables(race);
+    Renderer::with_lighting_cells(gpu, &world, &world::lighting_chunks(race, &world), car)
 }
 
 /// The main view of a frame seen through `camera` with the car where it is.

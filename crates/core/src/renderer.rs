@@ -96,13 +96,19 @@ impl Renderer {
     /// Keeps the static world (world space) and the car (car space), whole for the chapters 2–5
     /// look and in lighting cells for lit frames; nothing is uploaded until a plan draws it.
     pub fn new(gpu: &Gpu, world: &[Drawable], car: &[Drawable]) -> Renderer {
+        Renderer::with_lighting_cells(gpu, world, &world::chunked(world, world::LIGHTING_CELL), car)
+    }
+
+    /// As `new`, with the world already cut into the cells lit draws use (`lit_world`, as
+    /// `world::lighting_chunks` cuts a race's).
+    pub fn with_lighting_cells(gpu: &Gpu, world: &[Drawable], lit_world: &[Drawable], car: &[Drawable]) -> Renderer {
         let mut store = MeshStore::default();
         let mut add = |world: &[Drawable]| -> Vec<MeshHandle> {
             let placed = world.iter().map(|d| (d, Placement::World)).chain(car.iter().map(|d| (d, Placement::Car)));
             placed.map(|(drawable, placement)| store.add(drawable, placement).handle).collect()
         };
         let flat_scene = add(world);
-        let lit_scene = add(&world::chunked(world, world::LIGHTING_CELL));
+        let lit_scene = add(lit_world);
         Renderer {
             store,
             flat_scene,

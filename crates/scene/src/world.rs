@@ -7,9 +7,10 @@ use glam::{Mat4, Vec2, Vec3};
 
 use crate::Race;
 use crate::geom;
+use crate::lights::{self, LightSettings, TimeOfDay};
 use crate::material::Material;
 use crate::mesh::{Mesh, cone, cube, cylinder};
-use crate::race::{Building, Lamp, Track, Tree, Tunnel};
+use crate::race::{Aabb, Building, Lamp, Track, Tree, Tunnel};
 
 /// What a mesh represents; decides its colour in the chapters 2–5 look.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -126,28 +127,97 @@ pub fn model_drawables(model: &crate::model::CarModel) -> Vec<Drawable> {
 
 /// Side of the XZ cells that [`chunked`] splits the world into, in metres. A draw may only
 /// evaluate the lights that reach it, so draws must be spatially compact: a smaller cell means
-/// fewer lights per draw but more draw calls. At 20 m the book's chapter-4 race at dusk draws
-/// its start straight (a dozen lamps) and its second tunnel (5 area lights a draw at 40 m) for
-/// about 0.85 and 0.9 times the 40 m cost, and the frame without lights in reach costs 2.3 times
-/// its depth-only floor (`cargo xtask bench book-chapter4`); at 10 m that frame costs 2.8 times.
-pub const LIGHTING_CELL: f32 = 20.0;
+/// fewer lights per draw but more draw calls. 40 m is a little more than the spacing of the
+/// default race's lamps (about 33 m), so a few lamps reach each cell, and its 200 m square makes
+/// at most 5 × 5 draws per part. Cut into 20 m everywhere, the book's chapter-4 race at dusk cost
+/// about 0.85 times as much, but the default race's frame with every light out of reach went from
+/// 2.3 to 2.8 times its depth-only floor: `lighting_chunks` quarters only crowded cells.
+pub const LIGHTING_CELL: f32 = 40.0;
+
+/// Lighting cells reached by more of the race's lamps and area lights than this are quartered,
+/// down to `FINEST_LIGHTING_CELL`: where lights crowd (a dozen lamps a draw on the book's
+/// chapter-4 start straight) each fragment then evaluates fewer of them, and elsewhere the draws
+/// stay few. With 8 and 20 m that race's dusk frames cost 0.9–0.95 times the 40 m grid's and the
+/// default race's unlit frame stays at 2.3 times its floor (`cargo xtask bench chase/`); with 4
+/// and 5 m the tunnel, whose area lights reach 12 m, gained nothing and the unlit frame cost 2.8.
+pub const CROWDED_CELL_LIGHTS: usize = 8;
+/// The smallest lighting cell, metres.
+pub const FINEST_LIGHTING_CELL: f32 = 20.0;
 
 /// Splits each drawable's triangles by the XZ grid cell (side `cell` metres) of their centroid,
 /// keeping part, colour and material; triangles wider than a cell (the ground's two) are first
 /// bisected along their longest edge until they fit (within a budget of added triangles); cells
 /// with no triangles are dropped; unreferenced vertices are dropped and indices re-based. Chunks
-/// keep the input order, and a drawable's chunks come by cell, x then z. A drawable that already fits in one cell comes back unchanged, and so does
-/// everything when `cell` is not a positive finite size, and a mesh whose attributes or indices
-/// do not match its positions (splitting cannot mend it; the renderer reports it).
+/// keep the input order, and a drawable's chunks come by cell, x then z. A drawable that already
+/// fits in one cell comes back unchanged, and so does everything when `cell` is not a positive
+/// finite size, and a mesh whose attributes or indices do not match its positions (splitting
+/// cannot mend it; the renderer reports it).
 pub fn chunked(drawables: &[Drawable], cell: f32) -> Vec<Drawable> {
     if !(cell.is_finite() && cell > 0.0) {
         return drawables.to_vec();
     }
-    drawables.iter().flat_map(|drawable| cell_chunks(drawable, cell)).collect()
+    let grid = CellGrid { coarse: cell, finest: cell, crowded: &|_| false, memo: Default::default() };
+    drawables.iter().flat_map(|drawable| cell_chunks(drawable, &grid)).collect()
 }
 
-/// One drawable split as [`chunked`] describes.
-fn cell_chunks(drawable: &Drawable, cell: f32) -> Vec<Drawable> {
+/// The static world cut for lit draws: [`chunked`] into cells of `LIGHTING_CELL`, each quartered
+/// while more than `CROWDED_CELL_LIGHTS` of the race's lamps and area lights (at their default
+/// reach, every lamp on) can reach it, down to `FINEST_LIGHTING_CELL`. A drawable's chunks come
+/// by cell size, then x, then z.
+pub fn lighting_chunks(race: &Race, drawables: &[Drawable]) -> Vec<Drawable> {
+    let settings = LightSettings { time_of_day: TimeOfDay::NIGHT, headlights: false, ..LightSettings::default() };
+    let lights = lights::scene_lights(race, Mat4::IDENTITY, &settings);
+    let boxes = drawables.iter().filter_map(|d| d.mesh.bounds());
+    let (low, high) =
+        boxes.fold((f32::INFINITY, f32::NEG_INFINITY), |(low, high), b| (low.min(b.min.y), high.max(b.max.y)));
+    let crowded = |(min, max): (Vec2, Vec2)| {
+        let column = Aabb { min: Vec3::new(min.x, low, min.y), max: Vec3::new(max.x, high, max.y) };
+        let reaching = lights.reaching(&column);
+        reaching.points.len() + reaching.rects.len() > CROWDED_CELL_LIGHTS
+    };
+    let grid =
+        CellGrid { coarse: LIGHTING_CELL, finest: FINEST_LIGHTING_CELL, crowded: &crowded, memo: Default::default() };
+    drawables.iter().flat_map(|drawable| cell_chunks(drawable, &grid)).collect()
+}
+
+/// A quadtree over XZ: cells of side `coarse`, each quartered while `crowded` says so of its
+/// square (min and max corner) and its quarters are at least `finest` wide.
+struct CellGrid<'a> {
+    coarse: f32,
+    finest: f32,
+    crowded: &'a dyn Fn((Vec2, Vec2)) -> bool,
+    memo: std::cell::RefCell<HashMap<CellKey, bool>>,
+}
+
+/// A cell by its quartering depth and its column and row at that depth's size.
+type CellKey = (u8, i32, i32);
+
+impl CellGrid<'_> {
+    /// The cell a point lies in, and its side.
+    fn cell_of(&self, point: Vec3) -> (CellKey, f32) {
+        let mut size = self.coarse;
+        let mut depth = 0u8;
+        loop {
+            // `as` saturates and turns NaN into 0, so far-away and broken points still get a cell.
+            let key = (depth, (point.x / size).floor() as i32, (point.z / size).floor() as i32);
+            if size * 0.5 < self.finest || depth == u8::MAX || !self.is_crowded(key, size) {
+                return (key, size);
+            }
+            size *= 0.5;
+            depth += 1;
+        }
+    }
+
+    fn is_crowded(&self, key: CellKey, size: f32) -> bool {
+        *self.memo.borrow_mut().entry(key).or_insert_with(|| {
+            let min = Vec2::new(key.1 as f32, key.2 as f32) * size;
+            (self.crowded)((min, min + Vec2::splat(size)))
+        })
+    }
+}
+
+/// One drawable split as [`chunked`] describes, in the cells of `grid`.
+fn cell_chunks(drawable: &Drawable, grid: &CellGrid) -> Vec<Drawable> {
     let mesh = &drawable.mesh;
     let vertex_count = mesh.positions.len();
     let consistent = mesh.normals.len() == vertex_count
@@ -157,15 +227,12 @@ fn cell_chunks(drawable: &Drawable, cell: f32) -> Vec<Drawable> {
     if !consistent {
         return vec![drawable.clone()];
     }
-    let split = subdivided(mesh, cell);
+    let split = subdivided(mesh, &|centroid| grid.cell_of(centroid).1);
     let mesh = split.as_ref().unwrap_or(mesh);
-    let mut cells: BTreeMap<(i32, i32), Vec<&[u32]>> = BTreeMap::new();
+    let mut cells: BTreeMap<CellKey, Vec<&[u32]>> = BTreeMap::new();
     for triangle in mesh.indices.chunks_exact(3) {
         let [a, b, c] = [0, 1, 2].map(|k| mesh.positions[triangle[k] as usize]);
-        let centroid = (a + b + c) / 3.0;
-        // `as` saturates and turns NaN into 0, so far-away and broken triangles still get a cell.
-        let key = ((centroid.x / cell).floor() as i32, (centroid.z / cell).floor() as i32);
-        cells.entry(key).or_default().push(triangle);
+        cells.entry(grid.cell_of((a + b + c) / 3.0).0).or_default().push(triangle);
     }
     if cells.len() <= 1 {
         return vec![Drawable { mesh: mesh.clone(), ..drawable.clone() }];
@@ -186,17 +253,16 @@ const MAX_BISECTIONS: u32 = 12;
 /// Most triangles bisection may add to one mesh, so a hostile race cannot blow memory up.
 const MAX_ADDED_TRIANGLES: usize = 16384;
 
-/// `mesh` with every triangle wider than `cell` in x or z bisected at the midpoint of its longest
-/// edge, recursively; None when no triangle is that wide. Triangles that share their longest
+/// `mesh` with every triangle wider in x or z than the cell its centroid lies in (`cell_size`)
+/// bisected at the midpoint of its longest edge, recursively; None when no triangle is that wide. Triangles that share their longest
 /// edge (the two halves of a quad) split it at the same point, so the ground stays crack-free.
-fn subdivided(mesh: &Mesh, cell: f32) -> Option<Mesh> {
-    let wide = |t: [u32; 3]| {
-        let p = t.map(|i| mesh.positions[i as usize]);
+fn subdivided(mesh: &Mesh, cell_size: &dyn Fn(Vec3) -> f32) -> Option<Mesh> {
+    let wide = |p: [Vec3; 3]| {
         let (min, max) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
-        (max.x - min.x).max(max.z - min.z) > cell
+        (max.x - min.x).max(max.z - min.z) > cell_size((p[0] + p[1] + p[2]) / 3.0)
     };
     let triangles: Vec<[u32; 3]> = mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
-    if !triangles.iter().any(|&t| wide(t)) {
+    if !triangles.iter().any(|&t| wide(t.map(|i| mesh.positions[i as usize]))) {
         return None;
     }
     let mut out = Mesh {
@@ -210,7 +276,7 @@ fn subdivided(mesh: &Mesh, cell: f32) -> Option<Mesh> {
     while let Some((t, depth)) = stack.pop() {
         let p = t.map(|i| out.positions[i as usize]);
         let (min, max) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
-        let fits = (max.x - min.x).max(max.z - min.z) <= cell;
+        let fits = !wide(p);
         let budget_spent = out.indices.len() / 3 + stack.len() >= mesh.triangle_count() + MAX_ADDED_TRIANGLES;
         if fits || budget_spent || depth >= MAX_BISECTIONS || !min.is_finite() || !max.is_finite() {
             out.indices.extend_from_slice(&t);
@@ -613,7 +679,7 @@ mod tests {
             for part in world.iter().map(|d| d.part) {
                 let whole = world.iter().filter(|d| d.part == part);
                 let split = chunks.iter().filter(|d| d.part == part);
-                let wide = whole.clone().any(|d| subdivided(&d.mesh, cell).is_some());
+                let wide = whole.clone().any(|d| subdivided(&d.mesh, &|_| cell).is_some());
                 if wide {
                     // Bisected (the ground): the same surface in more, smaller triangles.
                     assert!(split.clone().count() > 1, "{part:?} at {cell} m");
@@ -663,6 +729,45 @@ mod tests {
         let world = static_drawables(&default_race());
         let road_chunks = chunked(&world, LIGHTING_CELL).into_iter().filter(|d| d.part == Part::Road).count();
         assert!(road_chunks >= 4, "{road_chunks} road chunks");
+    }
+
+    #[test]
+    fn crowded_cells_are_quartered_and_the_rest_kept_whole() {
+        // Cells west of x = 0 count as crowded.
+        let crowded = |(min, _): (Vec2, Vec2)| min.x < 0.0;
+        let grid = CellGrid { coarse: 40.0, finest: 20.0, crowded: &crowded, memo: Default::default() };
+        assert_eq!(grid.cell_of(Vec3::new(-30.0, 0.0, 10.0)), ((1, -2, 0), 20.0));
+        assert_eq!(grid.cell_of(Vec3::new(30.0, 0.0, 10.0)), ((0, 0, 0), 40.0));
+        let mut ground = Mesh::default();
+        let corners = [
+            Vec3::new(-80.0, 0.0, 80.0),
+            Vec3::new(80.0, 0.0, 80.0),
+            Vec3::new(80.0, 0.0, -80.0),
+            Vec3::new(-80.0, 0.0, -80.0),
+        ];
+        ground.push_quad(corners, Vec3::Y);
+        let area = |mesh: &Mesh| -> f32 {
+            mesh.indices
+                .chunks_exact(3)
+                .map(|t| {
+                    let [a, b, c] = [0, 1, 2].map(|k| mesh.positions[t[k] as usize]);
+                    0.5 * (b - a).cross(c - a).length()
+                })
+                .sum()
+        };
+        let chunks = cell_chunks(&Drawable::new(Part::Ground, ground.clone()), &grid);
+        let total: f32 = chunks.iter().map(|d| area(&d.mesh)).sum();
+        assert!((total - area(&ground)).abs() < 1e-2, "{total} of {}", area(&ground));
+        for chunk in &chunks {
+            let bounds = chunk.mesh.bounds().expect("triangles");
+            let width = (bounds.max.x - bounds.min.x).max(bounds.max.z - bounds.min.z);
+            let limit = if bounds.center().x < 0.0 { 20.0 } else { 40.0 };
+            assert!(width <= limit + 1e-3, "{width} m wide at {:?}", bounds.center());
+        }
+        let west = chunks.iter().filter(|d| d.mesh.bounds().is_some_and(|b| b.center().x < 0.0)).count();
+        let east = chunks.len() - west;
+        // The 160 m square: 80 × 160 m in 20 m cells to the west, in 40 m cells to the east.
+        assert_eq!((west, east), (4 * 8, 2 * 4));
     }
 
     #[test]
