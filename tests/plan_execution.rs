@@ -295,3 +295,52 @@ fn uvs_and_tangents_are_uploaded_only_for_textured_draws() {
     assert_eq!(sizes[2], 8 * split);
     assert!(split > vertices, "{split} vertices at 1°, {vertices} at {crease}°");
 }
+
+/// Every pass of a frame is timed, by name and in order (wgpu-profiler's pass queries); the lagged
+/// timer of the play client hands the same back a few frames late without waiting.
+#[test]
+fn every_pass_is_timed_now_and_a_few_frames_late() {
+    use nvmc_core::timing::{Clock, FrameTimer, LaggedTimer};
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    // Four samples keep the HDR image: a lit pass and a tone-mapping pass.
+    let settings = RenderSettings { lighting: Some(nvmc_core::Lighting::default()), edges: false, ..small(4) };
+    let shot = Shot::new(&renderer, &race, CameraKind::Chase, 1.0, &settings);
+    let names: Vec<&str> = shot.plan.passes.iter().map(|p| p.name).collect();
+    assert_eq!(names, ["lit", "tonemap"]);
+    let target = nvmc_core::offscreen::OffscreenTarget::new(&gpu, 64, 36);
+    let timer = FrameTimer::new(&gpu);
+    assert_eq!(timer.clock(), Clock::GpuTimestamps, "lavapipe has timestamp queries");
+    for _ in 0..3 {
+        let timing = timer.time_frame(&gpu, &mut renderer, &shot.plan, Some(target.view())).expect("a frame");
+        let timed: Vec<&str> = timing.passes.iter().map(|(name, _)| *name).collect();
+        assert_eq!(timed, names);
+        let sum: f64 = timing.passes.iter().map(|(_, ms)| ms).sum();
+        assert!(timing.passes.iter().all(|(_, ms)| ms.is_finite() && *ms >= 0.0), "{:?}", timing.passes);
+        assert!(sum > 0.0 && sum <= timing.gpu_ms + 1e-6, "{sum} ms of passes in {} ms", timing.gpu_ms);
+        assert!(timing.gpu_ms <= timing.wall_ms, "{timing:?}");
+    }
+
+    let mut lagged = LaggedTimer::new(&gpu).expect("timestamps");
+    let mut collected = Vec::new();
+    for frame in 0..6u64 {
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        let profiler = lagged.for_frame();
+        let timed = profiler.is_some();
+        renderer.encode(&gpu, &mut encoder, &shot.plan, Some(target.view()), profiler);
+        if timed {
+            lagged.resolve(&mut encoder);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        if timed {
+            lagged.submitted(frame, names.clone());
+        }
+        collected.extend(lagged.collect(&gpu));
+    }
+    gpu.wait_idle();
+    collected.extend(lagged.collect(&gpu));
+    let frames: Vec<u64> = collected.iter().map(|t| t.frame).collect();
+    assert!(frames.windows(2).all(|w| w[0] < w[1]) && !frames.is_empty(), "{frames:?}");
+    assert!(collected.iter().all(|t| t.passes.iter().map(|(n, _)| *n).eq(names.iter().copied()) && t.total() > 0.0));
+}

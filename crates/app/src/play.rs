@@ -428,9 +428,9 @@ impl App {
 
         let mut encoder = w.gpu.device.create_command_encoder(&Default::default());
         // The plan's passes and the panels' pass after them.
-        let slot = w.timer.as_ref().and_then(|t| t.slot_for(plan.passes.len() + 1));
-        let queries = slot.and_then(|s| w.timer.as_ref().map(|t| t.queries(s)));
-        w.renderer.encode(&w.gpu, &mut encoder, &plan, Some(&view), queries);
+        let profiler = w.timer.as_ref().and_then(LaggedTimer::for_frame);
+        let timed = profiler.is_some();
+        w.renderer.encode(&w.gpu, &mut encoder, &plan, Some(&view), profiler);
 
         for (id, deltas) in &full_output.textures_delta.set {
             for delta in deltas {
@@ -439,6 +439,7 @@ impl App {
         }
         let extra = w.egui_renderer.update_buffers(&w.gpu.device, &w.gpu.queue, &mut encoder, &jobs, &screen);
         {
+            let query = profiler.map(|p| p.begin_pass_query("panels", &mut encoder));
             let mut pass = encoder
                 .begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some("egui"),
@@ -449,23 +450,22 @@ impl App {
                         ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
                     })],
                     depth_stencil_attachment: None,
-                    timestamp_writes: queries.map(|query_set| wgpu::RenderPassTimestampWrites {
-                        query_set,
-                        beginning_of_pass_write_index: Some(2 * plan.passes.len() as u32),
-                        end_of_pass_write_index: Some(2 * plan.passes.len() as u32 + 1),
-                    }),
+                    timestamp_writes: query.as_ref().and_then(|q| q.render_pass_timestamp_writes()),
                     occlusion_query_set: None,
                     multiview_mask: None,
                 })
                 .forget_lifetime();
             w.egui_renderer.render(&mut pass, &jobs, &screen);
+            drop(pass);
+            if let (Some(profiler), Some(query)) = (profiler, query) {
+                profiler.end_query(&mut encoder, query);
+            }
         }
         for id in &full_output.textures_delta.free {
             w.egui_renderer.free_texture(id);
         }
-        if let (Some(slot), Some(timer)) = (slot, &mut w.timer) {
-            let names = plan.passes.iter().map(|p| p.name).chain(["panels"]).collect();
-            timer.resolve(slot, &mut encoder, names, self.frames_drawn);
+        if let Some(timer) = w.timer.as_mut().filter(|_| timed) {
+            timer.resolve(&mut encoder);
         }
         let screenshot = self.screenshot_due();
         let readback = screenshot.as_ref().map(|_| offscreen::Readback::new(&w.gpu, &texture.texture));
@@ -474,8 +474,9 @@ impl App {
         }
         w.gpu.queue.submit(extra.into_iter().chain([encoder.finish()]));
         let cpu_ms = started.elapsed().as_secs_f64() * 1000.0;
-        if let (Some(slot), Some(timer)) = (slot, &mut w.timer) {
-            timer.submitted(slot);
+        if let Some(timer) = w.timer.as_mut().filter(|_| timed) {
+            let names = plan.passes.iter().map(|p| p.name).chain(["panels"]).collect();
+            timer.submitted(self.frames_drawn, names);
         }
         w.gpu.check_errors().map_err(|e| e.to_string())?;
         if let (Some(path), Some(readback)) = (screenshot, readback) {

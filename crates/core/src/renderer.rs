@@ -553,15 +553,15 @@ impl Renderer {
     }
 
     /// Records `plan` into `encoder`, drawing into `output` (the plan's output format and size;
-    /// unused by plans that do not write it). With `timestamps`, pass i writes queries 2i and
-    /// 2i + 1 at its start and end.
+    /// unused by plans that do not write it). With `profiler`, each pass is timed by a pass query
+    /// of its own name, in the order of the plan's passes.
     pub fn encode(
         &mut self,
         gpu: &Gpu,
         encoder: &mut wgpu::CommandEncoder,
         plan: &FramePlan,
         output: Option<&wgpu::TextureView>,
-        timestamps: Option<&wgpu::QuerySet>,
+        profiler: Option<&wgpu_profiler::GpuProfiler>,
     ) {
         let textures = self.prepare(gpu, plan);
         let bindings = self.stage_uniforms(plan);
@@ -618,6 +618,7 @@ impl Renderer {
                 (Some(&hdr), Some(tonemap)) => Some(tonemap.bind_group(device, &textures[hdr.0 as usize], arena)),
                 _ => None,
             };
+            let query = profiler.map(|p| p.begin_pass_query(pass_plan.name, encoder));
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some(pass_plan.name),
                 color_attachments: if color_attachment.is_some() {
@@ -626,11 +627,7 @@ impl Renderer {
                     &[]
                 },
                 depth_stencil_attachment,
-                timestamp_writes: timestamps.map(|query_set| wgpu::RenderPassTimestampWrites {
-                    query_set,
-                    beginning_of_pass_write_index: Some(2 * index as u32),
-                    end_of_pass_write_index: Some(2 * index as u32 + 1),
-                }),
+                timestamp_writes: query.as_ref().and_then(|q| q.render_pass_timestamp_writes()),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
@@ -654,6 +651,10 @@ impl Renderer {
                     (Draw::Windshield, _) => self.cockpit.as_ref().expect("prepared").draw_windshield(&mut pass),
                     (draw, binding) => unreachable!("{draw:?} staged as {binding:?}"),
                 }
+            }
+            drop(pass);
+            if let (Some(profiler), Some(query)) = (profiler, query) {
+                profiler.end_query(encoder, query);
             }
         }
     }

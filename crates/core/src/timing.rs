@@ -1,8 +1,12 @@
-//! Frame timing for benchmarks and the play client: GPU timestamp queries at the start and end
-//! of each pass where the adapter has them, and always the wall-clock time of the whole frame
+//! Frame timing for benchmarks and the play client: GPU timestamps at the start and end of each
+//! pass where the adapter has them (wgpu-profiler's pass queries), and always the wall-clock time of the whole frame
 //! (encoding, submission and the wait for the GPU: what the book client's frame time counts).
 
+use std::cell::RefCell;
+use std::collections::VecDeque;
 use std::time::Instant;
+
+use wgpu_profiler::{GpuProfiler, GpuProfilerSettings, GpuTimerQueryResult};
 
 use crate::gpu::{Gpu, GpuError};
 use crate::plan::FramePlan;
@@ -24,9 +28,6 @@ impl Clock {
     }
 }
 
-/// The most passes a timed frame may have.
-pub const MAX_TIMED_PASSES: usize = 32;
-
 /// One timed frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrameTiming {
@@ -39,65 +40,31 @@ pub struct FrameTiming {
     pub gpu_ms: f64,
 }
 
-/// A timestamp query set for every pass of a frame, and the buffers its ticks are resolved into
-/// and read back from.
-struct QueryBuffers {
-    queries: wgpu::QuerySet,
-    resolved: wgpu::Buffer,
-    readback: wgpu::Buffer,
+/// A profiler of `gpu` that keeps at most `pending` frames in flight; None where the adapter has
+/// no timestamp queries.
+fn profiler(gpu: &Gpu, pending: usize) -> Option<GpuProfiler> {
+    let settings =
+        GpuProfilerSettings { enable_timer_queries: true, enable_debug_groups: false, max_num_pending_frames: pending };
+    gpu.has(wgpu::Features::TIMESTAMP_QUERY).then(|| GpuProfiler::new(&gpu.device, settings).ok()).flatten()
 }
 
-impl QueryBuffers {
-    fn new(gpu: &Gpu) -> QueryBuffers {
-        let buffer = |label, usage| {
-            gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: QUERY_BYTES,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
-        QueryBuffers {
-            queries: gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("pass timestamps"),
-                ty: wgpu::QueryType::Timestamp,
-                count: 2 * MAX_TIMED_PASSES as u32,
-            }),
-            resolved: buffer("timestamps", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
-            readback: buffer("timestamps readback", wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ),
-        }
-    }
-
-    /// Records the copy of the first `passes` passes' ticks into the read-back buffer.
-    fn resolve(&self, encoder: &mut wgpu::CommandEncoder, passes: usize) {
-        let queries = 2 * passes as u32;
-        encoder.resolve_query_set(&self.queries, 0..queries, &self.resolved, 0);
-        encoder.copy_buffer_to_buffer(&self.resolved, 0, &self.readback, 0, 8 * queries as u64);
-    }
+/// Milliseconds between a query's start and end.
+fn milliseconds(result: &GpuTimerQueryResult) -> f64 {
+    result.time.as_ref().map_or(0.0, |t| (t.end - t.start).max(0.0) * 1000.0)
 }
 
-struct Timestamps {
-    buffers: QueryBuffers,
-    nanoseconds_per_tick: f64,
-}
-
+/// Frame timing for the benchmark: each frame waits for the GPU and comes back with its times.
 pub struct FrameTimer {
-    timestamps: Option<Timestamps>,
+    profiler: Option<RefCell<GpuProfiler>>,
 }
-
-const QUERY_BYTES: u64 = 8 * 2 * MAX_TIMED_PASSES as u64;
 
 impl FrameTimer {
     pub fn new(gpu: &Gpu) -> FrameTimer {
-        let timestamps = gpu.has(wgpu::Features::TIMESTAMP_QUERY).then(|| Timestamps {
-            buffers: QueryBuffers::new(gpu),
-            nanoseconds_per_tick: gpu.queue.get_timestamp_period() as f64,
-        });
-        FrameTimer { timestamps }
+        FrameTimer { profiler: profiler(gpu, 1).map(RefCell::new) }
     }
 
     pub fn clock(&self) -> Clock {
-        if self.timestamps.is_some() { Clock::GpuTimestamps } else { Clock::WallClock }
+        if self.profiler.is_some() { Clock::GpuTimestamps } else { Clock::WallClock }
     }
 
     /// Renders `plan` once, waits for the GPU and returns the frame's times.
@@ -108,52 +75,43 @@ impl FrameTimer {
         plan: &FramePlan,
         output: Option<&wgpu::TextureView>,
     ) -> Result<FrameTiming, GpuError> {
-        let passes = plan.passes.len();
-        if passes > MAX_TIMED_PASSES {
-            return Err(GpuError::Validation(format!("{passes} passes: at most {MAX_TIMED_PASSES} can be timed")));
-        }
         let started = Instant::now();
+        let mut profiler = self.profiler.as_ref().map(RefCell::borrow_mut);
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        renderer.encode(gpu, &mut encoder, plan, output, self.timestamps.as_ref().map(|t| &t.buffers.queries));
-        let queries = 2 * passes as u32;
-        if let Some(t) = &self.timestamps
-            && queries > 0
-        {
-            t.buffers.resolve(&mut encoder, passes);
+        renderer.encode(gpu, &mut encoder, plan, output, profiler.as_deref());
+        if let Some(profiler) = profiler.as_deref_mut() {
+            profiler.resolve_queries(&mut encoder);
         }
         gpu.queue.submit([encoder.finish()]);
+        if let Some(profiler) = profiler.as_deref_mut() {
+            profiler.end_frame().map_err(|e| GpuError::Validation(format!("pass timestamps: {e}")))?;
+        }
         gpu.wait_idle();
         let wall_ms = started.elapsed().as_secs_f64() * 1000.0;
         gpu.check_errors()?;
-        let Some(t) = self.timestamps.as_ref().filter(|_| queries > 0) else {
+        // The wait above delivered the read-back that `end_frame` asked for.
+        let results = profiler.as_deref_mut().and_then(|p| p.process_finished_frame(gpu.queue.get_timestamp_period()));
+        let Some(results) = results.filter(|r| r.len() == plan.passes.len() && !r.is_empty()) else {
             return Ok(FrameTiming { wall_ms, passes: Vec::new(), gpu_ms: wall_ms });
         };
-        let ticks: Vec<u64> = gpu.read_buffer(&t.buffers.readback, |mapped| {
-            bytemuck::pod_collect_to_vec::<u8, u64>(&mapped[..8 * queries as usize])
-        })?;
-        let ms = |from: u64, to: u64| to.saturating_sub(from) as f64 * t.nanoseconds_per_tick / 1e6;
-        let per_pass = plan.passes.iter().zip(ticks.chunks_exact(2)).map(|(p, pair)| (p.name, ms(pair[0], pair[1])));
-        Ok(FrameTiming { wall_ms, passes: per_pass.collect(), gpu_ms: ms(ticks[0], ticks[ticks.len() - 1]) })
+        let passes = plan.passes.iter().zip(&results).map(|(p, r)| (p.name, milliseconds(r))).collect();
+        let span = |r: &GpuTimerQueryResult| r.time.clone().unwrap_or(0.0..0.0);
+        let gpu_ms = (span(&results[results.len() - 1]).end - span(&results[0]).start).max(0.0) * 1000.0;
+        Ok(FrameTiming { wall_ms, passes, gpu_ms })
     }
 }
 
-/// One frame's query set and buffers in the lagged timer's ring.
-struct Slot {
-    buffers: QueryBuffers,
-    /// The frame and pass names recorded into the slot, and whether its read-back is mapped.
-    in_flight: Option<(u64, Vec<&'static str>, std::sync::Arc<std::sync::atomic::AtomicBool>)>,
-}
-
 /// GPU pass times for the interactive client, read back a few frames late, so that no frame
-/// waits for the GPU to measure the one before: each frame takes a free slot of a small ring
-/// (or goes untimed when all are in flight) and a later frame collects it.
+/// waits for the GPU to measure the one before: a frame is timed while fewer than
+/// `LAGGED_FRAMES` timed frames are in flight, and goes untimed otherwise.
 pub struct LaggedTimer {
-    slots: Vec<Slot>,
-    nanoseconds_per_tick: f64,
+    profiler: GpuProfiler,
+    /// The timed frames in flight, oldest first, with their passes' names.
+    in_flight: VecDeque<(u64, Vec<&'static str>)>,
 }
 
 /// Frames a timestamp may lag behind before frames go untimed.
-const LAGGED_SLOTS: usize = 4;
+const LAGGED_FRAMES: usize = 4;
 
 /// A timed frame's GPU times, milliseconds.
 #[derive(Clone, Debug, PartialEq)]
@@ -172,59 +130,37 @@ impl PassTimes {
 impl LaggedTimer {
     /// None where the adapter has no timestamp queries.
     pub fn new(gpu: &Gpu) -> Option<LaggedTimer> {
-        gpu.has(wgpu::Features::TIMESTAMP_QUERY).then(|| LaggedTimer {
-            slots: (0..LAGGED_SLOTS).map(|_| Slot { buffers: QueryBuffers::new(gpu), in_flight: None }).collect(),
-            nanoseconds_per_tick: gpu.queue.get_timestamp_period() as f64,
-        })
+        Some(LaggedTimer { profiler: profiler(gpu, LAGGED_FRAMES)?, in_flight: VecDeque::new() })
     }
 
-    /// A free slot for a frame of `passes` timed passes, or None (the frame goes untimed).
-    pub fn slot_for(&self, passes: usize) -> Option<usize> {
-        let fits = passes > 0 && passes <= MAX_TIMED_PASSES;
-        fits.then(|| self.slots.iter().position(|s| s.in_flight.is_none())).flatten()
+    /// The profiler to record this frame's passes with, or None (the frame goes untimed).
+    pub fn for_frame(&self) -> Option<&GpuProfiler> {
+        (self.in_flight.len() < LAGGED_FRAMES).then_some(&self.profiler)
     }
 
-    pub fn queries(&self, slot: usize) -> &wgpu::QuerySet {
-        &self.slots[slot].buffers.queries
+    /// Records the resolve of the timed frame's queries, after its last pass.
+    pub fn resolve(&mut self, encoder: &mut wgpu::CommandEncoder) {
+        self.profiler.resolve_queries(encoder);
     }
 
-    /// Records the resolve of frame `frame`'s timestamps after its passes, which wrote queries
-    /// 2i and 2i + 1 for the pass `names[i]`.
-    pub fn resolve(&mut self, slot: usize, encoder: &mut wgpu::CommandEncoder, names: Vec<&'static str>, frame: u64) {
-        let s = &mut self.slots[slot];
-        s.buffers.resolve(encoder, names.len());
-        s.in_flight = Some((frame, names, Default::default()));
-    }
-
-    /// Starts reading the slot back once the frame's commands are submitted.
-    pub fn submitted(&mut self, slot: usize) {
-        let Some((_, _, mapped)) = &self.slots[slot].in_flight else { return };
-        let mapped = mapped.clone();
-        self.slots[slot].buffers.readback.slice(..).map_async(wgpu::MapMode::Read, move |result| {
-            mapped.store(result.is_ok(), std::sync::atomic::Ordering::Release);
-        });
+    /// Starts reading the timed frame `frame` back once its commands are submitted; `names` are
+    /// its passes in the order they ran.
+    pub fn submitted(&mut self, frame: u64, names: Vec<&'static str>) {
+        match self.profiler.end_frame() {
+            Ok(()) => self.in_flight.push_back((frame, names)),
+            Err(error) => log::warn!("pass timestamps of frame {frame}: {error}"),
+        }
     }
 
     /// The times of every frame whose read-back has arrived, oldest first; never waits.
     pub fn collect(&mut self, gpu: &Gpu) -> Vec<PassTimes> {
         let _ = gpu.device.poll(wgpu::PollType::Poll);
         let mut done = Vec::new();
-        for slot in &mut self.slots {
-            let ready = slot.in_flight.as_ref().is_some_and(|(_, _, m)| m.load(std::sync::atomic::Ordering::Acquire));
-            if !ready {
-                continue;
-            }
-            let (frame, names, _) = slot.in_flight.take().expect("checked above");
-            let ticks: Vec<u64> = match slot.buffers.readback.slice(..).get_mapped_range() {
-                Ok(mapped) => bytemuck::pod_collect_to_vec(&mapped[..16 * names.len()]),
-                Err(_) => Vec::new(),
-            };
-            slot.buffers.readback.unmap();
-            let ms = |pair: &[u64]| pair[1].saturating_sub(pair[0]) as f64 * self.nanoseconds_per_tick / 1e6;
-            let passes = names.into_iter().zip(ticks.chunks_exact(2).map(ms)).collect();
+        while let Some(results) = self.profiler.process_finished_frame(gpu.queue.get_timestamp_period()) {
+            let Some((frame, names)) = self.in_flight.pop_front() else { break };
+            let passes = names.into_iter().zip(&results).map(|(name, r)| (name, milliseconds(r))).collect();
             done.push(PassTimes { frame, passes });
         }
-        done.sort_by_key(|t| t.frame);
         done
     }
 }
