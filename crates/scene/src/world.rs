@@ -395,8 +395,10 @@ fn mean_width(left: &[Vec3], right: &[Vec3]) -> f32 {
 }
 
 /// The road strip between the curbs, closed back to the first pair, lifted by [`ROAD_LIFT`].
-/// UVs: u goes across (0 on the left curb, 1 on the right), v along the road in road widths, so
-/// the texture keeps its aspect; the first pair is repeated at the end with the full length.
+/// UVs: u goes across (0 on the left curb, 1 on the right), v along the road in about road widths,
+/// so the texture keeps its aspect; the first pair is repeated at the end, where v has counted a
+/// whole number of repeats (the loop's length in road widths, rounded), so a tiling texture meets
+/// itself there without a jump.
 pub fn road_mesh(track: &Track) -> Mesh {
     let count = track.left.len().min(track.right.len());
     let mut mesh = Mesh::default();
@@ -405,9 +407,13 @@ pub fn road_mesh(track: &Track) -> Mesh {
     }
     let distances = strip_distances(&track.left, &track.right, true);
     let width = mean_width(&track.left, &track.right);
+    let length = distances.last().copied().unwrap_or(0.0);
+    let repeats = (length / width).round().max(1.0);
+    // Per metre along the road; a loop of no length (every curb pair on one spot) has none.
+    let scale = if length > 0.0 && length.is_finite() { repeats / length } else { 0.0 };
     let lift = Vec3::new(0.0, ROAD_LIFT, 0.0);
     for (i, distance) in distances.iter().enumerate() {
-        let v = distance / width;
+        let v = distance * scale;
         mesh.push_vertex(track.left[i % count] + lift, Vec3::Y, Vec2::new(0.0, v));
         mesh.push_vertex(track.right[i % count] + lift, Vec3::Y, Vec2::new(1.0, v));
     }

@@ -410,12 +410,30 @@ fn road_uvs_go_across_and_along() {
         let radius = Vec2::new(p.x, p.z).length();
         assert_eq!(uv.x, if radius < 23.0 { 0.0 } else { 1.0 });
     }
-    // Along: v grows steadily and the last (repeated first) pair ends the loop.
+    // Along: v grows steadily and the last (repeated first) pair ends the loop after a whole
+    // number of repeats, the loop's length in road widths rounded, so the texture has no seam.
     let vs: Vec<f32> = mesh.uvs.iter().step_by(2).map(|uv| uv.y).collect();
     assert!(vs.windows(2).all(|w| w[1] > w[0]));
     let middle_perimeter = 24.0 * 2.0 * 23.0 * (std::f32::consts::PI / 24.0).sin();
-    assert!((vs.last().unwrap() - middle_perimeter / width).abs() < 1e-3);
+    let last = *vs.last().unwrap();
+    assert_eq!(last, (middle_perimeter / width).round(), "{last} repeats for {} road widths", middle_perimeter / width);
     assert_eq!(vs.len(), track.left.len() + 1);
+    // Each step along the road is as long in v as it is in road widths, to within the rounding.
+    let stretch = last / (middle_perimeter / width);
+    assert!((stretch - 1.0).abs() <= 0.5 / last, "stretched {stretch}x");
+}
+
+#[test]
+fn the_ground_repeats_its_texture_once_a_metre() {
+    let race = nvmc_scene::format::default_race();
+    let ground = nvmc_scene::world::ground_mesh(&race);
+    let (min, max) = (race.bbox.min, race.bbox.max);
+    for (p, uv) in ground.positions.iter().zip(&ground.uvs) {
+        // u along +x, v along −z, in metres from the race box's (min x, max z) corner.
+        assert_eq!(*uv, Vec2::new(p.x - min.x, max.z - p.z));
+    }
+    let extent = ground.uvs.iter().fold(Vec2::ZERO, |m, uv| m.max(*uv));
+    assert_eq!(extent, Vec2::new(max.x - min.x, max.z - min.z));
 }
 
 #[test]
