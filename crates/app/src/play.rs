@@ -178,6 +178,11 @@ impl App {
         app
     }
 
+    /// The window's title.
+    fn title(&self) -> String {
+        format!("nvmc — {}", self.race.name)
+    }
+
     fn log(&mut self, line: String) {
         if self.log.len() == LOG_LINES {
             self.log.pop_front();
@@ -187,7 +192,7 @@ impl App {
 
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<Windowed, String> {
         let attributes = Window::default_attributes()
-            .with_title(format!("nvmc — {}", self.race.name))
+            .with_title(self.title())
             .with_inner_size(winit::dpi::PhysicalSize::new(self.settings.width, self.settings.height));
         let window =
             Arc::new(event_loop.create_window(attributes).map_err(|e| format!("cannot create the window: {e}"))?);
@@ -275,7 +280,9 @@ impl App {
         bar.set_style(
             indicatif::ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} {elapsed}").expect("a valid template"),
         );
-        let title = window.title();
+        // Not `window.title()`: winit's X11 backend answers it with an empty string, and a window
+        // left without its title cannot be found by name (`.ci/resize-smoke`).
+        let title = self.title();
         renderer.precompile(gpu, &keys, |done, total| {
             bar.set_position(done as u64);
             window.set_title(&format!("{title} — compiling pipelines {done}/{total}"));
