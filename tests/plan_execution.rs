@@ -11,6 +11,13 @@ fn small(msaa: u32) -> RenderSettings {
     RenderSettings { width: 64, height: 36, msaa, ..RenderSettings::default() }
 }
 
+/// A small lit frame under GGX at dusk: the sun low, the lamps and headlights on.
+fn ggx_at_dusk() -> RenderSettings {
+    let mut lighting = nvmc_core::Lighting { model: nvmc_scene::material::ShadingModel::Ggx, ..Default::default() };
+    lighting.lights.time_of_day = nvmc_scene::lights::TimeOfDay::DUSK;
+    RenderSettings { lighting: Some(lighting), edges: false, ..small(1) }
+}
+
 #[test]
 fn only_what_the_plan_names_is_created() {
     let gpu = Gpu::headless().expect("a GPU");
@@ -188,9 +195,7 @@ fn stand_ins_draw_while_exact_pipelines_compile() {
     let race = nvmc_scene::format::default_race();
     let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
     renderer.compile_in_background(&gpu);
-    let mut lighting = nvmc_core::Lighting { model: nvmc_scene::material::ShadingModel::Ggx, ..Default::default() };
-    lighting.lights.time_of_day = nvmc_scene::lights::TimeOfDay::DUSK;
-    let settings = RenderSettings { lighting: Some(lighting), edges: false, ..small(1) };
+    let settings = ggx_at_dusk();
     let shot = Shot::new(&renderer, &race, CameraKind::Chase, 1.0, &settings);
     let lit_draws = shot.plan.passes[0].draws.iter().filter(|d| matches!(d.pipeline(), PipelineId::Lit(_))).count();
     let standing_in = shot.render(&gpu, &mut renderer).expect("render");
@@ -213,9 +218,7 @@ fn the_loaded_lap_compiles_nothing_while_it_runs() {
     let gpu = Gpu::headless().expect("a GPU");
     let race = nvmc_scene::format::default_race();
     let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
-    let mut lighting = nvmc_core::Lighting { model: nvmc_scene::material::ShadingModel::Ggx, ..Default::default() };
-    lighting.lights.time_of_day = nvmc_scene::lights::TimeOfDay::DUSK;
-    let settings = RenderSettings { lighting: Some(lighting), edges: false, ..small(1) };
+    let settings = ggx_at_dusk();
     let format = nvmc_core::offscreen::FORMAT;
     let keys = race_view::lap_pipelines(&renderer, &race, &CameraKind::ALL, &settings, format);
     let lit = keys.iter().filter(|(id, _)| matches!(id, PipelineId::Lit(_))).count();
@@ -280,10 +283,10 @@ fn uvs_and_tangents_are_uploaded_only_for_textured_draws() {
     let crease = nvmc_scene::normals::DEFAULT_CREASE_DEGREES;
     store.prepare(&gpu.device, mesh, VertexInput::Shaded, crease);
     assert_eq!(store.uploaded(VertexInput::Textured), 0, "a shaded draw uploads no uvs or tangents");
-    let shaded = store.vertex_buffers();
+    let shaded = store.buffers();
     store.prepare(&gpu.device, mesh, VertexInput::Textured, crease);
     assert_eq!(store.uploaded(VertexInput::Textured), 1);
-    assert_eq!(store.vertex_buffers(), shaded + 2, "positions and normals are shared, uvs and tangents added");
+    assert_eq!(store.buffers(), shaded + 2, "positions, normals and indices are shared, uvs and tangents added");
     let vertices = nvmc_scene::normals::smooth_normals(&drawable.mesh, crease).positions.len() as u64;
     let sizes = store.stream_sizes(mesh, VertexInput::Textured).expect("uploaded");
     assert_eq!(sizes, vec![12 * vertices, 12 * vertices, 8 * vertices, 16 * vertices]);
@@ -294,6 +297,14 @@ fn uvs_and_tangents_are_uploaded_only_for_textured_draws() {
     let sizes = store.stream_sizes(mesh, VertexInput::Textured).expect("uploaded");
     assert_eq!(sizes[2], 8 * split);
     assert!(split > vertices, "{split} vertices at 1°, {vertices} at {crease}°");
+
+    // The other way round: a shaded draw after a textured one uploads nothing.
+    let other = world.iter().position(|d| d.part == nvmc_scene::world::Part::Lamps).expect("lamps");
+    store.prepare(&gpu.device, handles[other], VertexInput::Textured, crease);
+    let textured = store.buffers();
+    store.prepare(&gpu.device, handles[other], VertexInput::Shaded, crease);
+    assert_eq!(store.buffers(), textured);
+    assert_eq!(store.stream_sizes(handles[other], VertexInput::Shaded).expect("shaded").len(), 2);
 }
 
 /// Every pass of a frame is timed, by name and in order (wgpu-profiler's pass queries); the lagged

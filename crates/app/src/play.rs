@@ -283,6 +283,7 @@ impl App {
         // Not `window.title()`: winit's X11 backend answers it with an empty string, and a window
         // left without its title cannot be found by name (`.ci/resize-smoke`).
         let title = self.title();
+        let made_before = renderer.pipelines_made();
         renderer.precompile(gpu, &keys, |done, total| {
             bar.set_position(done as u64);
             window.set_title(&format!("{title} — compiling pipelines {done}/{total}"));
@@ -290,7 +291,8 @@ impl App {
         bar.finish_and_clear();
         window.set_title(&title);
         let line = format!(
-            "compiled {} pipelines for the lap in {:.1} s (planned in {:.2} s)",
+            "compiled {} pipelines for the lap ({} foreseen, and their stand-ins) in {:.1} s (planned in {:.2} s)",
+            renderer.pipelines_made() - made_before,
             keys.len(),
             started.elapsed().as_secs_f64(),
             planned.as_secs_f64()

@@ -3,7 +3,7 @@
 //! pass can draw any mesh. Each mesh keeps its CPU data; the vertex data a pipeline reads
 //! (positions, the triangle or edge list, smoothed normals, uvs and tangents, faces) is uploaded
 //! the first time a draw needs it, and once: fills and edges share one position buffer, shaded
-//! and textured draws their positions and normals.
+//! and textured draws their positions, normals and indices.
 
 use nvmc_scene::material::Material;
 use nvmc_scene::mesh::Mesh;
@@ -13,6 +13,7 @@ use wgpu::util::DeviceExt;
 use crate::plan::{MeshHandle, MeshSummary, Placement, VertexInput};
 
 /// A vertex buffer per attribute and the index buffer of one kind of draw.
+#[derive(Clone)]
 struct Geometry {
     streams: Vec<wgpu::Buffer>,
     indices: wgpu::Buffer,
@@ -49,6 +50,15 @@ fn vertex_stream<T: bytemuck::Pod>(device: &wgpu::Device, label: &str, values: &
         contents: bytemuck::cast_slice(values),
         usage,
     })
+}
+
+/// Positions and smoothed normals, drawn with the smoothed mesh's index list.
+fn shaded_geometry(device: &wgpu::Device, smooth: &Mesh) -> Geometry {
+    let streams = vec![
+        vertex_stream(device, "shaded positions", &smooth.positions),
+        vertex_stream(device, "shaded normals", &smooth.normals),
+    ];
+    geometry(device, "shaded triangles", streams, &smooth.indices)
 }
 
 /// Vertex streams drawn with an index list.
@@ -136,32 +146,23 @@ impl MeshStore {
                 stored.faceted = Some(geometry(device, "face triangles", streams, &corners));
             }
             VertexInput::Shaded if stored.shaded.as_ref().is_none_or(|(crease, _)| *crease != crease_degrees) => {
-                let smooth = nvmc_scene::normals::smooth_normals(mesh, crease_degrees);
-                let textured = stored.textured.as_ref().filter(|(crease, _)| *crease == crease_degrees);
-                let streams = match textured {
-                    Some((_, g)) => g.streams[..2].to_vec(),
-                    None => vec![
-                        vertex_stream(device, "shaded positions", &smooth.positions),
-                        vertex_stream(device, "shaded normals", &smooth.normals),
-                    ],
+                // A textured draw at this crease angle already holds the same vertices and indices.
+                let shaded = match stored.textured.as_ref().filter(|(crease, _)| *crease == crease_degrees) {
+                    Some((_, textured)) => Geometry { streams: textured.streams[..2].to_vec(), ..textured.clone() },
+                    None => shaded_geometry(device, &nvmc_scene::normals::smooth_normals(mesh, crease_degrees)),
                 };
-                stored.shaded = Some((crease_degrees, geometry(device, "shaded triangles", streams, &smooth.indices)));
+                stored.shaded = Some((crease_degrees, shaded));
             }
             VertexInput::Textured if stored.textured.as_ref().is_none_or(|(crease, _)| *crease != crease_degrees) => {
                 let smooth = nvmc_scene::normals::smooth_normals(mesh, crease_degrees);
-                // The shaded streams when they are there for this crease angle: the same vertices.
-                let shaded = stored.shaded.as_ref().filter(|(crease, _)| *crease == crease_degrees);
-                let mut streams = match shaded {
-                    Some((_, g)) => g.streams.clone(),
-                    None => vec![
-                        vertex_stream(device, "shaded positions", &smooth.positions),
-                        vertex_stream(device, "shaded normals", &smooth.normals),
-                    ],
+                // The shaded vertices and indices when they are there for this crease angle.
+                let mut textured = match stored.shaded.as_ref().filter(|(crease, _)| *crease == crease_degrees) {
+                    Some((_, shaded)) => shaded.clone(),
+                    None => shaded_geometry(device, &smooth),
                 };
-                streams.push(vertex_stream(device, "uvs", &smooth.uvs));
-                streams.push(vertex_stream(device, "tangents", &nvmc_scene::normals::tangents(&smooth)));
-                stored.textured =
-                    Some((crease_degrees, geometry(device, "textured triangles", streams, &smooth.indices)));
+                textured.streams.push(vertex_stream(device, "uvs", &smooth.uvs));
+                textured.streams.push(vertex_stream(device, "tangents", &nvmc_scene::normals::tangents(&smooth)));
+                stored.textured = Some((crease_degrees, textured));
             }
             _ => {}
         }
@@ -194,13 +195,16 @@ impl MeshStore {
         self.geometry(handle, input).map(|g| g.streams.iter().map(wgpu::Buffer::size).collect())
     }
 
-    /// How many distinct vertex buffers the store holds: streams two kinds of draw share count once.
-    pub fn vertex_buffers(&self) -> usize {
+    /// How many distinct GPU buffers (vertex streams and index lists) the store holds: what two
+    /// kinds of draw share counts once.
+    pub fn buffers(&self) -> usize {
         let mut buffers: Vec<&wgpu::Buffer> = Vec::new();
         for stored in &self.meshes {
             let geometries = [&stored.triangles, &stored.edges, &stored.faceted].into_iter().flatten();
             let smoothed = [&stored.shaded, &stored.textured].into_iter().flatten().map(|(_, g)| g);
-            for stream in geometries.chain(smoothed).flat_map(|g| &g.streams) {
+            let positions = stored.positions.iter();
+            let all = geometries.chain(smoothed).flat_map(|g| g.streams.iter().chain([&g.indices]));
+            for stream in all.chain(positions) {
                 if !buffers.contains(&stream) {
                     buffers.push(stream);
                 }

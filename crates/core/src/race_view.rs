@@ -82,7 +82,7 @@ impl Shot {
 }
 
 /// How far apart, along the road, `lap_pipelines` plans its frames.
-pub const LAP_SAMPLE_SPACING: f32 = 2.0;
+const LAP_SAMPLE_SPACING: f32 = 2.0;
 /// Where across the road (0 the left curb, 1 the right) and at which angles to the road's
 /// direction (radians) `lap_pipelines` puts the car: a driver is seldom on the centreline, and
 /// the headlights sweep the cells beside the road in corners.
@@ -101,9 +101,10 @@ pub fn lap_pipelines(
     color_format: wgpu::TextureFormat,
 ) -> Vec<(PipelineId, PassFormat)> {
     let (left, right) = (&race.track.left, &race.track.right);
+    let pairs = left.len().min(right.len());
     let mut keys = Vec::new();
-    for index in 0..left.len() {
-        let next = (index + 1) % left.len();
+    for index in 0..pairs {
+        let next = (index + 1) % pairs;
         let centre = |i: usize| 0.5 * (left[i] + right[i]);
         let along = centre(next) - centre(index);
         let steps = (along.length() / LAP_SAMPLE_SPACING).ceil().max(1.0) as usize;

@@ -36,7 +36,7 @@ pub struct TextureError {
 pub fn load(path: &Path, budget: u64) -> Result<TexelImage, TextureError> {
     let file = path.display().to_string();
     let error = |field, message: String| TextureError { file: file.clone(), field, message };
-    // A compressed file is never larger than what it decodes to, so the budget bounds it too.
+    // The file is read whole, so it must fit the budget too.
     let length = std::fs::metadata(path).map_err(|e| error("file", e.to_string()))?.len();
     if length > budget {
         return Err(error("file", format!("{length} bytes, more than the budget of {budget}")));
