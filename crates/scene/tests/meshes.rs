@@ -704,3 +704,31 @@ fn at_the_default_crease_buildings_stay_sharp_and_the_car_turns_smooth() {
     }
     assert!(smoothed_corners > 100, "only {smoothed_corners} car corners are smoothed");
 }
+
+/// The book's chapter-4 race crowds a dozen lamps on its start straight: its lit world is cut
+/// finer there than into the plain 40 m cells, with every triangle's area kept.
+#[test]
+fn crowded_lighting_cells_are_cut_finer() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/nvmc-book/race-chapter4.js");
+    if !path.is_file() {
+        println!("note: {} is absent; skipping the crowded cells of the book's race", path.display());
+        return;
+    }
+    let race = nvmc_scene::format::load_race(&path).unwrap_or_else(|e| panic!("{e}"));
+    let world = static_drawables(&race);
+    let coarse = nvmc_scene::world::chunked(&world, nvmc_scene::world::LIGHTING_CELL);
+    let cells = nvmc_scene::world::lighting_chunks(&race, &world);
+    assert!(cells.len() > coarse.len(), "{} chunks against {} in 40 m cells", cells.len(), coarse.len());
+    let area = |drawables: &[nvmc_scene::world::Drawable], part: Part| -> f32 {
+        drawables
+            .iter()
+            .filter(|d| d.part == part)
+            .flat_map(|d| triangles(&d.mesh))
+            .map(|[a, b, c]| 0.5 * (b - a).cross(c - a).length())
+            .sum()
+    };
+    for part in world.iter().map(|d| d.part) {
+        let (whole, cut) = (area(&world, part), area(&cells, part));
+        assert!((whole - cut).abs() <= 1e-4 * whole.max(1.0), "{part:?}: {cut} m² of {whole}");
+    }
+}
