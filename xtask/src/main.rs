@@ -5,6 +5,7 @@
 //! against a reference render of the same frame. Writes `target/bench.json`.
 //!
 //! `cargo xtask car`: regenerates `assets/car.glb`, our own car model (see `car_model`).
+//! `cargo xtask textures`: regenerates `assets/textures/`, our own textures (see `textures`).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -25,6 +26,7 @@ use nvmc_scene::world::{self, CarChoice};
 
 mod accuracy;
 mod car_model;
+mod textures;
 
 const WIDTH: u32 = 1280;
 const HEIGHT: u32 = 720;
@@ -139,12 +141,15 @@ enum Task {
     },
     /// Regenerates assets/car.glb, our own car model
     Car,
+    /// Regenerates assets/textures/, our own tiling textures and normal maps
+    Textures,
 }
 
 fn main() -> ExitCode {
     let outcome = match Task::parse() {
         Task::Bench { filter } => bench(filter.as_deref()),
         Task::Car => car_model::write(&car_model::asset_path()).map(|summary| println!("{summary}")),
+        Task::Textures => textures::write(&textures::folder()).map(|summary| println!("{summary}")),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,

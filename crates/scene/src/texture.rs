@@ -22,6 +22,17 @@ pub struct TexelImage {
     pub rgba: Vec<u8>,
 }
 
+impl TexelImage {
+    /// The same image upside down: the book's UV origin is the bottom-left corner (§7.1), and
+    /// its client flips rows on upload.
+    pub fn flipped_vertically(mut self) -> TexelImage {
+        let row = 4 * self.width as usize;
+        let rows: Vec<u8> = self.rgba.chunks_exact(row).rev().flatten().copied().collect();
+        self.rgba = rows;
+        self
+    }
+}
+
 /// Why an image was refused: `"{file}: {field}: {message}"`, where field is `file`, `format`,
 /// `size` or `data`.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]

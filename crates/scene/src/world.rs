@@ -11,6 +11,7 @@ use crate::lights::{self, LightSettings, TimeOfDay};
 use crate::material::Material;
 use crate::mesh::{Mesh, cone, cube, cylinder};
 use crate::race::{Aabb, Building, Lamp, Track, Tree, Tunnel};
+use crate::surface::{FACADES, Surface};
 
 /// What a mesh represents; decides its colour in the chapters 2–5 look.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -43,19 +44,25 @@ impl Part {
     }
 }
 
-/// A mesh, what it is, its flat colour (display RGBA) and its material for lit views.
+/// A mesh, what it is, its flat colour (display RGBA), its material for lit views and the
+/// texture it wears in textured views.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Drawable {
     pub part: Part,
     pub mesh: Mesh,
     pub color: [f32; 4],
     pub material: Material,
+    pub surface: Option<Surface>,
 }
 
 impl Drawable {
-    /// A drawable in its part's colour and material.
+    /// A drawable in its part's colour, material and surface.
     pub fn new(part: Part, mesh: Mesh) -> Drawable {
-        Drawable { part, mesh, color: part.color(), material: Material::for_part(part) }
+        Drawable { part, mesh, color: part.color(), material: Material::for_part(part), surface: Surface::for_part(part) }
+    }
+
+    fn wearing(self, surface: Surface) -> Drawable {
+        Drawable { surface: Some(surface), ..self }
     }
 }
 
@@ -67,9 +74,13 @@ pub fn static_drawables(race: &Race) -> Vec<Drawable> {
     if !race.tunnels.is_empty() {
         drawables.push(Drawable::new(Part::Tunnels, merged(race.tunnels.iter().map(tunnel_mesh))));
     }
-    if !race.buildings.is_empty() {
-        drawables.push(Drawable::new(Part::Buildings, merged(race.buildings.iter().map(building_mesh))));
+    // book §7.4: the facades go to the buildings in turn; the roofs have a texture of their own.
+    for facade in 0..FACADES {
+        let walls = race.buildings.iter().skip(facade as usize).step_by(FACADES as usize).map(building_walls_mesh);
+        drawables.push(Drawable::new(Part::Buildings, merged(walls)).wearing(Surface::Facade(facade)));
     }
+    let roofs = merged(race.buildings.iter().map(building_roof_mesh));
+    drawables.push(Drawable::new(Part::Buildings, roofs).wearing(Surface::Roof));
     if !race.trees.is_empty() {
         drawables.push(Drawable::new(Part::TreeTrunks, merged(race.trees.iter().map(tree_trunk_mesh))));
         drawables.push(Drawable::new(Part::TreeCrowns, merged(race.trees.iter().map(tree_crown_mesh))));
@@ -120,6 +131,7 @@ pub fn model_drawables(model: &crate::model::CarModel) -> Vec<Drawable> {
                 mesh,
                 color: [r, g, b, 1.0],
                 material,
+                surface: None,
             })
         })
         .collect()
@@ -239,12 +251,7 @@ fn cell_chunks(drawable: &Drawable, grid: &CellGrid) -> Vec<Drawable> {
     }
     cells
         .into_values()
-        .map(|triangles| Drawable {
-            part: drawable.part,
-            mesh: sub_mesh(mesh, &triangles),
-            color: drawable.color,
-            material: drawable.material,
-        })
+        .map(|triangles| Drawable { mesh: sub_mesh(mesh, &triangles), ..drawable.clone() })
         .collect()
 }
 
@@ -467,12 +474,8 @@ pub fn tunnel_mesh(tunnel: &Tunnel) -> Mesh {
         push_two_sided_wall(&mut mesh, [r0, r1, r1 + up, r0 + up], [-inward0, -inward1], [s0, s1], tunnel.height);
         // Ceiling: inside faces down.
         let ceiling = [l0 + up, l1 + up, r1 + up, r0 + up];
-        let ceiling_uvs = [
-            Vec2::new(0.0, s0 / width),
-            Vec2::new(0.0, s1 / width),
-            Vec2::new(1.0, s1 / width),
-            Vec2::new(1.0, s0 / width),
-        ];
+        // Like the road, in metres: u across from the left wall, v along.
+        let ceiling_uvs = [Vec2::new(0.0, s0), Vec2::new(0.0, s1), Vec2::new(width, s1), Vec2::new(width, s0)];
         push_two_sided_quad(&mut mesh, ceiling, [Vec3::NEG_Y; 2], ceiling_uvs);
     }
     mesh
@@ -518,13 +521,21 @@ fn push_two_sided_quad(mesh: &mut Mesh, corners: [Vec3; 4], inside_normals: [Vec
 /// footprint may be concave) and lifted to the per-corner heights, so it may slope or step.
 /// No floor: it stands on the ground.
 pub fn building_mesh(building: &Building) -> Mesh {
-    let footprint = &building.footprint;
-    let n = footprint.len().min(building.heights.len());
+    merged([building_walls_mesh(building), building_roof_mesh(building)])
+}
+
+/// The footprint's corners, as many as it has heights for; none below three.
+fn footprint(building: &Building) -> &[Vec3] {
+    let n = building.footprint.len().min(building.heights.len());
+    if n < 3 { &[] } else { &building.footprint[..n] }
+}
+
+/// A building's walls, UVs in metres: u along the perimeter, v up, so a facade's windows are
+/// upright and the same size on every wall.
+pub fn building_walls_mesh(building: &Building) -> Mesh {
+    let footprint = footprint(building);
+    let n = footprint.len();
     let mut mesh = Mesh::default();
-    if n < 3 {
-        return mesh;
-    }
-    let footprint = &footprint[..n];
     let clockwise = geom::signed_area_xz(footprint) < 0.0;
     let top = |i: usize| footprint[i] + Vec3::new(0.0, building.heights[i], 0.0);
     let mut perimeter = 0.0;
@@ -543,6 +554,18 @@ pub fn building_mesh(building: &Building) -> Mesh {
         mesh.push_quad_with_uvs([footprint[a], footprint[b], top(b), top(a)], outward, uvs);
         perimeter += length;
     }
+    mesh
+}
+
+/// A building's roof, UVs planar in metres (x, and −z so that u and v turn like x and y seen
+/// from above).
+pub fn building_roof_mesh(building: &Building) -> Mesh {
+    let footprint = footprint(building);
+    let mut mesh = Mesh::default();
+    if footprint.is_empty() {
+        return mesh;
+    }
+    let top = |i: usize| footprint[i] + Vec3::new(0.0, building.heights[i], 0.0);
     for [a, b, c] in geom::triangulate_polygon_xz(footprint) {
         let corners = [a, b, c].map(|i| top(i as usize));
         mesh.push_flat_triangle(corners, corners.map(|p| Vec2::new(p.x, -p.z)));
@@ -815,7 +838,9 @@ mod tests {
         assert_eq!(chunked(&world, LIGHTING_CELL), chunks);
         let mut parts: Vec<Part> = chunks.iter().map(|d| d.part).collect();
         parts.dedup();
-        assert_eq!(parts, world.iter().map(|d| d.part).collect::<Vec<_>>());
+        let mut world_parts: Vec<Part> = world.iter().map(|d| d.part).collect();
+        world_parts.dedup();
+        assert_eq!(parts, world_parts);
     }
 
     #[test]

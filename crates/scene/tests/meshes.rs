@@ -8,6 +8,7 @@ use nvmc_scene::Race;
 use nvmc_scene::geom::{ground_xy, signed_area_xz, triangulate_polygon_xz};
 use nvmc_scene::mesh::{Mesh, cone, cube, cylinder};
 use nvmc_scene::race::{Aabb, Building, Lamp, StartPose, Track, Tree, Tunnel, Weather};
+use nvmc_scene::surface::Surface;
 use nvmc_scene::world::{
     Part, ROAD_LIFT, WHEEL_CENTRES, building_mesh, car_body_mesh, car_drawables, car_wheels_mesh, ground_mesh,
     lamp_mesh, road_mesh, static_drawables, tree_crown_mesh, tree_trunk_mesh, tunnel_mesh,
@@ -660,17 +661,70 @@ fn static_drawables_omit_missing_parts() {
     full.lamps = vec![Lamp { position: Vec3::new(1.0, 0.0, -1.0), height: 5.0 }];
     let drawables = static_drawables(&full);
     let parts: Vec<Part> = drawables.iter().map(|d| d.part).collect();
+    // One building: its walls (the first facade) and its roof.
     assert_eq!(
         parts,
-        vec![Part::Ground, Part::Road, Part::Tunnels, Part::Buildings, Part::TreeTrunks, Part::TreeCrowns, Part::Lamps]
+        vec![
+            Part::Ground,
+            Part::Road,
+            Part::Tunnels,
+            Part::Buildings,
+            Part::Buildings,
+            Part::TreeTrunks,
+            Part::TreeCrowns,
+            Part::Lamps
+        ]
     );
-    let trunks = &drawables[4].mesh;
+    let surfaces: Vec<Option<Surface>> = drawables.iter().map(|d| d.surface).collect();
+    assert_eq!(
+        surfaces,
+        [
+            Some(Surface::Grass),
+            Some(Surface::Road),
+            Some(Surface::Concrete),
+            Some(Surface::Facade(0)),
+            Some(Surface::Roof),
+            Some(Surface::Bark),
+            Some(Surface::Leaves),
+            None
+        ]
+    );
+    let trunks = &drawables[5].mesh;
     assert_eq!(trunks.triangle_count(), 2 * 4 * 16);
     assert_closed(trunks);
     for drawable in &drawables {
         assert_normals_agree(&drawable.mesh);
         assert!(drawable.mesh.indices.iter().all(|&i| (i as usize) < drawable.mesh.positions.len()));
     }
+}
+
+/// book §7.4: the buildings wear the facades in turn, and every roof the roof texture; the
+/// walls and roofs together are the buildings' meshes.
+#[test]
+fn buildings_take_the_facades_in_turn() {
+    let mut race = tiny_race();
+    let building = |x: f32, height: f32| Building {
+        footprint: [(0.0, 0.0), (4.0, 0.0), (4.0, -4.0), (0.0, -4.0)].map(|(a, b)| Vec3::new(x + a, 0.0, b)).to_vec(),
+        heights: vec![height; 4],
+    };
+    race.buildings = (0..5).map(|i| building(10.0 * i as f32, 5.0 + i as f32)).collect();
+    let drawables = static_drawables(&race);
+    let wearing = |surface| drawables.iter().find(|d| d.surface == Some(surface)).map(|d| &d.mesh);
+    let tops = |mesh: &Mesh| {
+        let mut heights: Vec<u32> = mesh.positions.iter().map(|p| p.y as u32).filter(|&y| y > 0).collect();
+        heights.sort();
+        heights.dedup();
+        heights
+    };
+    assert_eq!(tops(wearing(Surface::Facade(0)).unwrap()), [5, 8], "buildings 0 and 3");
+    assert_eq!(tops(wearing(Surface::Facade(1)).unwrap()), [6, 9], "buildings 1 and 4");
+    assert_eq!(tops(wearing(Surface::Facade(2)).unwrap()), [7], "building 2");
+    assert_eq!(tops(wearing(Surface::Roof).unwrap()), [5, 6, 7, 8, 9]);
+    let walls_and_roofs: usize = drawables.iter().filter(|d| d.part == Part::Buildings).map(|d| d.mesh.triangle_count()).sum();
+    let whole: usize = race.buildings.iter().map(|b| building_mesh(b).triangle_count()).sum();
+    assert_eq!(walls_and_roofs, whole);
+    let roof = wearing(Surface::Roof).unwrap();
+    assert!(roof.normals.iter().all(|n| n.y > 0.99), "roofs face up");
 }
 
 // ---------------------------------------------------------------- normals at the default crease

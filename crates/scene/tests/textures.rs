@@ -134,3 +134,81 @@ fn loading_names_the_file_and_bounds_its_size() {
     assert!(missing.to_string().contains("facade9.jpg: file: "), "{missing}");
     std::fs::remove_dir_all(&folder).ok();
 }
+
+fn temp_folder(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("nvmc-book-textures-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// An image whose top row is red and the rest blue.
+fn red_top(width: u32, height: u32) -> DynamicImage {
+    DynamicImage::ImageRgb8(image::RgbImage::from_fn(width, height, |_, y| {
+        if y == 0 { image::Rgb([255, 0, 0]) } else { image::Rgb([0, 0, 255]) }
+    }))
+}
+
+/// The book's folder is read by its file names; what is missing falls back to ours, with one
+/// note naming it; images are flipped so that v = 0 is their bottom row (book §7.1).
+#[test]
+fn the_book_folder_is_read_by_name_and_falls_back_to_ours() {
+    use nvmc_scene::surface::{Surface, TextureSet};
+    let dir = temp_folder("partial");
+    std::fs::write(dir.join("street4.png"), encoded(&red_top(4, 3), ImageFormat::Png)).unwrap();
+    std::fs::write(dir.join("facade2.jpg"), encoded(&red_top(8, 8), ImageFormat::Jpeg)).unwrap();
+    let (set, note) = TextureSet::from_book_folder(&dir, DEFAULT_TEXTURE_BUDGET).expect("a usable folder");
+    let ours = TextureSet::ours();
+    let road = set.get(Surface::Road);
+    assert_eq!((road.albedo.width, road.albedo.height), (4, 3));
+    // Flipped: the image's top row is the texture's last.
+    assert_eq!(&road.albedo.rgba[..4], &[0, 0, 255, 255]);
+    assert_eq!(&road.albedo.rgba[4 * 4 * 2..4 * 4 * 2 + 4], &[255, 0, 0, 255]);
+    assert_eq!(road.normal, None, "the book's road without its normal map has none, not ours");
+    assert!(set.get(Surface::Facade(1)).source.ends_with("facade2.jpg"));
+    for fallback in [Surface::Grass, Surface::Facade(0), Surface::Facade(2), Surface::Roof, Surface::Bark] {
+        assert_eq!(set.get(fallback), ours.get(fallback), "{fallback:?} keeps ours");
+    }
+    let note = note.expect("a note for what is missing");
+    assert!(!note.contains('\n'), "{note}");
+    for name in ["grass_tile_003_col.png", "facade1.jpg", "facade3.jpg", "concreteplane2k.jpg", "asphalt_normal_map.jpg"] {
+        assert!(note.contains(name), "{note} names {name}");
+    }
+    assert!(!note.contains("street4.png"), "{note}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A hostile image in the folder is an error naming it, not a fallback; so are a folder that
+/// is not there and a link that leads out of the folder.
+#[test]
+fn a_bad_image_in_the_book_folder_is_an_error_naming_it() {
+    use nvmc_scene::surface::TextureSet;
+    let dir = temp_folder("hostile");
+    std::fs::write(dir.join("grass_tile_003_col.png"), b"not a png at all").unwrap();
+    let error = TextureSet::from_book_folder(&dir, DEFAULT_TEXTURE_BUDGET).expect_err("a hostile image");
+    assert!(error.file.ends_with("grass_tile_003_col.png") && error.field == "format", "{error}");
+    std::fs::remove_file(dir.join("grass_tile_003_col.png")).unwrap();
+
+    let outside = temp_folder("outside");
+    std::fs::write(outside.join("secret.png"), encoded(&red_top(2, 2), ImageFormat::Png)).unwrap();
+    std::os::unix::fs::symlink(outside.join("secret.png"), dir.join("street4.png")).unwrap();
+    let error = TextureSet::from_book_folder(&dir, DEFAULT_TEXTURE_BUDGET).expect_err("a link out");
+    assert!(error.file.ends_with("street4.png") && error.message.contains("leaves"), "{error}");
+
+    let error = TextureSet::from_book_folder(&dir.join("nothing here"), DEFAULT_TEXTURE_BUDGET).expect_err("missing");
+    assert_eq!(error.field, "folder", "{error}");
+    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(&outside).unwrap();
+}
+
+/// Ours cover every surface, decode, and the normal maps are where the relief shows.
+#[test]
+fn our_textures_cover_every_surface() {
+    use nvmc_scene::surface::{Surface, TextureSet};
+    let set = TextureSet::ours();
+    for surface in Surface::all() {
+        let images = set.get(surface);
+        assert!(images.albedo.width >= 128 && images.albedo.height >= 128, "{surface:?}");
+        assert_eq!(images.normal.is_some(), matches!(surface, Surface::Road | Surface::Facade(_)), "{surface:?}");
+    }
+}
