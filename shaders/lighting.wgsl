@@ -56,6 +56,11 @@ fn reflect_phong(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<
     return m.base_color * (m.diffuse * n_dot_l) + vec3<f32>(m.specular * highlight);
 }
 
+// The ideal diffuse reflector (book §6.7.2): kD · albedo · cos θ, nothing towards the viewer.
+fn reflect_lambert(n: vec3<f32>, l: vec3<f32>, m: Material) -> vec3<f32> {
+    return m.base_color * (m.diffuse * max(dot(n, l), 0.0));
+}
+
 // Blinn-Phong: N·H instead of R·V (eq. 6.55) with H normalised (the book's (L + V)/2 is not).
 fn reflect_blinn_phong(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
     let n_dot_l = dot(n, l);

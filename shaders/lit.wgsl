@@ -75,11 +75,14 @@ fn vs_lit(vertex: Vertex) -> Varyings {
 
 // Per-fragment lighting (Phong shading, book §6.8).
 fn lit_color(in: Varyings) -> vec3<f32> {
+    let m = unpack_material(in.material0, in.material1, in.material2);
+    if SHADING_MODEL == MODEL_UNLIT {
+        return m.base_color;
+    }
     draw_light_counts = in.light_counts;
     let v = safe_normalize(in.eye - in.world_position, vec3<f32>(0.0, 1.0, 0.0));
     // An interpolated normal with no length (degenerate input) faces the viewer.
     let n = safe_normalize(in.normal, v);
-    let m = unpack_material(in.material0, in.material1, in.material2);
     // A draw's own window starts at word 0.
     return shade_over(in.ambient_exposure.rgb, in.world_position, n, v, m, 0u);
 }
@@ -163,4 +166,108 @@ fn fs_faceted(in: FacetedVaryings) -> @location(0) vec4<f32> {
 @fragment
 fn fs_faceted_display(in: FacetedVaryings) -> @location(0) vec4<f32> {
     return display_color(in.color.rgb, in.color.w);
+}
+
+// Textured surfaces (book chapter 7): the albedo from the draw's colour texture, in linear light
+// (its sRGB format decodes it), and with a normal map the normal from it (book §7.8).
+
+// Set per pipeline (`LitVariant::constants`): 0 no normal map, 1 tangent space, 2 the road's
+// object space.
+override NORMAL_MAP: u32 = 0u;
+
+@group(1) @binding(0) var albedo_map: texture_2d<f32>;
+@group(1) @binding(1) var normal_map: texture_2d<f32>;
+@group(1) @binding(2) var surface_sampler: sampler;
+
+struct TexturedVertex {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    // xyz along +u, w the handedness of the bitangent (`normals::tangents`).
+    @location(3) tangent: vec4<f32>,
+};
+
+struct TexturedVaryings {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world_position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) @interpolate(flat) material0: vec4<f32>,
+    @location(3) @interpolate(flat) material1: vec4<f32>,
+    @location(4) @interpolate(flat) material2: vec4<f32>,
+    // The draw's ambient light times kA (the albedo comes per fragment), and the exposure.
+    @location(5) @interpolate(flat) ambient_exposure: vec4<f32>,
+    @location(6) @interpolate(flat) light_counts: vec4<u32>,
+    // The eye, and the mip bias.
+    @location(7) @interpolate(flat) eye_bias: vec4<f32>,
+    // Perspective-correct, as every varying not marked `linear` (book §7.3.3).
+    @location(8) uv: vec2<f32>,
+    @location(9) tangent: vec4<f32>,
+};
+
+@vertex
+fn vs_textured(vertex: TexturedVertex) -> TexturedVaryings {
+    let world = object.model * vec4<f32>(vertex.position, 1.0);
+    var out: TexturedVaryings;
+    out.clip = frame.view_proj * world;
+    out.world_position = world.xyz;
+    out.normal = object.normal_matrix * vertex.normal;
+    out.material0 = object.material0;
+    out.material1 = object.material1;
+    out.material2 = object.material2;
+    out.ambient_exposure = vec4<f32>(object.material0.a * frame.ambient.rgb, frame.display.x);
+    out.light_counts = object.light_counts;
+    out.eye_bias = vec4<f32>(frame.camera_position.xyz, frame.display.y);
+    out.uv = vertex.uv * object.surface.xy;
+    // Tangents are directions: the model matrix itself moves them.
+    out.tangent = vec4<f32>((object.model * vec4<f32>(vertex.tangent.xyz, 0.0)).xyz, vertex.tangent.w);
+    return out;
+}
+
+// The normal a normal-map texel stands for: (2 · texel − 1), in the surface's tangent frame or,
+// for the road, in its object space with blue up (book §7.8.2 swizzles z into y). The road is
+// placed in world space, so its object space is the world's.
+fn mapped_normal(texel: vec3<f32>, n: vec3<f32>, tangent: vec4<f32>) -> vec3<f32> {
+    let d = texel * 2.0 - vec3<f32>(1.0);
+    if NORMAL_MAP == 2u {
+        return safe_normalize(vec3<f32>(d.x, d.z, d.y), n);
+    }
+    // Gram-Schmidt against the interpolated normal; without a tangent (no uv area) any
+    // direction across the normal serves, and a flat texel still gives n.
+    let across = select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 0.0, 1.0), abs(n.x) > 0.9);
+    let t = safe_normalize(tangent.xyz - n * dot(n, tangent.xyz), safe_normalize(cross(n, across), n));
+    let b = cross(n, t) * select(1.0, -1.0, tangent.w < 0.0);
+    return safe_normalize(t * d.x + b * d.y + n * d.z, n);
+}
+
+fn textured_color(in: TexturedVaryings) -> vec3<f32> {
+    let bias = in.eye_bias.w;
+    let albedo = textureSampleBias(albedo_map, surface_sampler, in.uv, bias).rgb;
+    // Sampled before any branch on the model's result: derivatives need every pixel of the quad
+    // (a branch on a pipeline constant is uniform).
+    var texel = vec3<f32>(0.5, 0.5, 1.0);
+    if NORMAL_MAP != 0u {
+        texel = textureSampleBias(normal_map, surface_sampler, in.uv, bias).rgb;
+    }
+    var m = unpack_material(in.material0, in.material1, in.material2);
+    m.base_color = albedo;
+    if SHADING_MODEL == MODEL_UNLIT {
+        return albedo;
+    }
+    draw_light_counts = in.light_counts;
+    let v = safe_normalize(in.eye_bias.xyz - in.world_position, vec3<f32>(0.0, 1.0, 0.0));
+    var n = safe_normalize(in.normal, v);
+    if NORMAL_MAP != 0u {
+        n = mapped_normal(texel, n, in.tangent);
+    }
+    return shade_over(albedo * in.ambient_exposure.rgb, in.world_position, n, v, m, 0u);
+}
+
+@fragment
+fn fs_textured(in: TexturedVaryings) -> @location(0) vec4<f32> {
+    return vec4<f32>(textured_color(in), 1.0);
+}
+
+@fragment
+fn fs_textured_display(in: TexturedVaryings) -> @location(0) vec4<f32> {
+    return display_color(textured_color(in), in.ambient_exposure.w);
 }

@@ -13,6 +13,9 @@ const MODEL_COOK_TORRANCE: u32 = 4u;
 const MODEL_GGX: u32 = 5u;
 const MODEL_OREN_NAYAR: u32 = 6u;
 const MODEL_MINNAERT: u32 = 7u;
+const MODEL_LAMBERT: u32 = 8u;
+// Unlit draws evaluate no light; `lit.wgsl` returns their albedo.
+const MODEL_UNLIT: u32 = 9u;
 
 const AREA_BOOK: u32 = 0u;
 const AREA_EXACT: u32 = 1u;
@@ -42,7 +45,7 @@ struct Frame {
     ambient: vec4<f32>,
     // constant, linear, quadratic (book §6.7.4 lamps), unused.
     attenuation: vec4<f32>,
-    // The exposure of the `_display` entry points, unused ×3.
+    // The exposure of the `_display` entry points, the mip bias of textured draws, unused ×2.
     display: vec4<f32>,
 };
 
@@ -55,6 +58,8 @@ struct Object {
     material2: vec4<f32>,
     // How many points, spots and rectangles the draw's window holds, for looped light kinds.
     light_counts: vec4<u32>,
+    // Textured draws: texture repeats per unit of the mesh's uvs, unused ×2.
+    surface: vec4<f32>,
 };
 
 // A lamp (its direction is unused) or a headlight: 3 words of `draw_lights`.
@@ -104,6 +109,8 @@ fn reflect_model(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<
         case MODEL_GGX: { return reflect_ggx(n, l, v, m); }
         case MODEL_OREN_NAYAR: { return reflect_oren_nayar(n, l, v, m); }
         case MODEL_MINNAERT: { return reflect_minnaert(n, l, v, m); }
+        case MODEL_LAMBERT: { return reflect_lambert(n, l, m); }
+        case MODEL_UNLIT: { return vec3<f32>(0.0); }
         // Flat and Gouraud are shading techniques (book §6.8) over the Phong model.
         default: { return reflect_phong(n, l, v, m); }
     }

@@ -522,6 +522,8 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
         material2,
         // Read only by looped light kinds, which no test list is long enough for.
         light_counts: [0; 4],
+        // Read only by textured draws.
+        surface: [1.0, 1.0, 0.0, 0.0],
     };
 
     let mut window = Vec::new();

@@ -7,8 +7,7 @@ use std::sync::LazyLock;
 use clap::builder::PossibleValue;
 use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Args, CommandFactory, Parser, ValueEnum};
-use nvmc_core::settings::EXPOSURE_RANGE;
-use nvmc_core::settings::Look;
+use nvmc_core::settings::{ANISOTROPY_LEVELS, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE, Texturing};
 use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
 use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::TimeOfDay;
@@ -28,6 +27,8 @@ pub struct RenderArgs {
     pub settings: RenderSettings,
     pub out: PathBuf,
     pub explain: bool,
+    /// The book client's texture folder, read by its file names; None: ours.
+    pub textures: Option<PathBuf>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -42,6 +43,10 @@ pub struct PlayArgs {
     pub drive: Drive,
     /// Where each frame's CPU and GPU times go, written when the client quits.
     pub frame_times: Option<PathBuf>,
+    /// The textures the window starts with; the Textures panel changes them.
+    pub texturing: Option<Texturing>,
+    /// The book client's texture folder; None: ours.
+    pub textures: Option<PathBuf>,
 }
 
 /// Who drives the car in `nvmc play`.
@@ -73,11 +78,15 @@ const NOTES: &str = "\
 race files: ours (.ron, .json) or the book's (.js); without --race the built-in default race
 lighting (book chapter 6): any of --shading, --time-of-day, --headlights, --area-lights, --tonemap
 and --exposure lights the frame in linear HDR; without them it has the chapters 2-5 flat look
+textures (book chapter 7): any of --textures, --filter, --anisotropy, --mip-bias and --normal-maps
+textures a lit frame (and lights an unlit look, as the lighting flags do); --shading unlit draws
+the textures alone, as the book's chapter-7 clients do
 cars: the book's chapter-4 box, our glTF car (the default), or a .glb/.gltf file
 
 examples:
   nvmc render --camera driver --size 640x360 --out driver.png
   nvmc render --shading ggx --time-of-day 17:30 --explain
+  nvmc render --look book-7.0 --textures path/to/book/textures --filter bilinear
   nvmc play --car box --msaa 4";
 
 /// The car-racing world of "Introduction to Computer Graphics: A Practical Learning Approach".
@@ -113,7 +122,8 @@ struct RenderFlags {
     #[command(flatten)]
     race: RaceFlags,
     /// The feature set of a book client (book-4.1: flat colours and edges; book-6.3: Phong under
-    /// every light), or everything nvmc draws; other flags override parts of it
+    /// every light; book-7.0: textures, unlit), or everything nvmc draws; other flags override
+    /// parts of it
     #[arg(long, value_enum, default_value_t = LookArg::default())]
     look: LookArg,
     /// The camera the frame is seen from
@@ -147,6 +157,8 @@ struct RenderFlags {
     explain: bool,
     #[command(flatten)]
     lighting: LightingFlags,
+    #[command(flatten)]
+    texturing: TexturingFlags,
 }
 
 #[derive(Args)]
@@ -174,6 +186,61 @@ struct PlayFlags {
     frame_times: Option<PathBuf>,
     #[command(flatten)]
     lighting: LightingFlags,
+    #[command(flatten)]
+    texturing: TexturingFlags,
+}
+
+/// Any of them textures the frame (book chapter 7); the ones not given keep the look's, or
+/// `Texturing::default()`.
+#[derive(Args, Clone)]
+#[command(next_help_heading = "Textures (book chapter 7; any of these textures the frame)")]
+struct TexturingFlags {
+    /// The book client's texture folder, read by its file names (grass_tile_003_col.png,
+    /// street4.png, facade1-3.jpg, concreteplane2k.jpg, asphalt_normal_map.jpg); what is missing
+    /// stays ours [default: ours]
+    #[arg(long, value_name = "DIR")]
+    textures: Option<PathBuf>,
+    /// Between texels and mip levels: nearest, bilinear (nearest level) or trilinear [default: trilinear]
+    #[arg(long, value_enum)]
+    filter: Option<FilterArg>,
+    /// Anisotropic filtering, with trilinear only: 1, 2, 4, 8 or 16 [default: 8 in the full look, else 1]
+    #[arg(long, value_name = "N", value_parser = parse_anisotropy)]
+    anisotropy: Option<u16>,
+    /// Added to the mip level the texel footprint selects, -16 to 16 [default: 0]
+    #[arg(long, value_name = "X", value_parser = parse_mip_bias, allow_negative_numbers = true)]
+    mip_bias: Option<f32>,
+    /// Normal maps on the road (object space, book §7.8.2) and the facades (tangent space) [default: on]
+    #[arg(long, value_name = "on|off", value_enum)]
+    normal_maps: Option<Switch>,
+}
+
+impl TexturingFlags {
+    fn given(&self) -> bool {
+        let TexturingFlags { textures, filter, anisotropy, mip_bias, normal_maps } = self;
+        textures.is_some() || filter.is_some() || anisotropy.is_some() || mip_bias.is_some() || normal_maps.is_some()
+    }
+
+    /// The look's texturing with these flags over it.
+    fn over(&self, look: Look) -> Option<Texturing> {
+        if !self.given() {
+            return look.texturing();
+        }
+        let default = look.texturing().unwrap_or_default();
+        Some(Texturing {
+            filter: self.filter.map_or(default.filter, |f| f.0),
+            anisotropy: self.anisotropy.unwrap_or(default.anisotropy),
+            mip_bias: self.mip_bias.unwrap_or(default.mip_bias),
+            normal_maps: self.normal_maps.map_or(default.normal_maps, bool::from),
+            ..default
+        })
+    }
+
+    /// The frame's lighting and texturing: a textured frame is lit.
+    fn with(&self, lighting: &LightingFlags, look: Look) -> (Option<Lighting>, Option<Texturing>) {
+        let texturing = self.over(look);
+        let lighting = lighting.over(look).or_else(|| texturing.map(|_| Lighting::default()));
+        (lighting, texturing)
+    }
 }
 
 /// Any of them lights the frame (book chapter 6); the ones not given keep `Lighting::default()`.
@@ -244,9 +311,12 @@ impl LightingFlags {
 impl RenderFlags {
     fn into_args(self) -> Result<RenderArgs, UsageError> {
         let look = self.look.0;
-        let lighting = self.lighting.over(look);
+        let (lighting, texturing) = self.texturing.with(&self.lighting, look);
         if self.edges == Some(Switch::On) && lighting.is_some() {
-            let flags = self.lighting.given();
+            let mut flags = self.lighting.given();
+            if self.texturing.given() {
+                flags.push("texture flags");
+            }
             let why = if flags.is_empty() { format!("the {} look", look.name()) } else { flags.join(", ") };
             return Err(UsageError(format!(
                 "--edges: on draws the chapters 2-5 wireframe, but a lit frame (book chapter 6; lit by {why}) has \
@@ -261,6 +331,7 @@ impl RenderFlags {
             reversed_z: self.reversed_z.into(),
             edges: self.edges.map_or(lighting.is_none(), bool::from),
             lighting,
+            texturing,
         };
         Ok(RenderArgs {
             race: self.race.race,
@@ -270,6 +341,7 @@ impl RenderFlags {
             settings,
             out: self.out,
             explain: self.explain,
+            textures: self.texturing.textures,
         })
     }
 }
@@ -279,15 +351,18 @@ impl PlayFlags {
         if self.screenshot.is_some() && self.frames.is_none() {
             return Err(UsageError("--screenshot: needs --frames N (the frame to save)".into()));
         }
+        let (lighting, texturing) = self.texturing.with(&self.lighting, self.look.0);
         Ok(PlayArgs {
             race: self.race.race,
             car: self.race.car,
             msaa: self.msaa,
             frames: self.frames,
             screenshot: self.screenshot,
-            lighting: self.lighting.over(self.look.0),
+            lighting,
             drive: self.drive,
             frame_times: self.frame_times,
+            texturing,
+            textures: self.texturing.textures,
         })
     }
 }
@@ -434,6 +509,7 @@ macro_rules! value_enum_by_name {
 value_enum_by_name!(Shading, ShadingModel);
 value_enum_by_name!(ToneMap, ToneMapper);
 value_enum_by_name!(LookArg, Look);
+value_enum_by_name!(FilterArg, Filter);
 
 impl Default for LookArg {
     fn default() -> Self {
@@ -516,6 +592,20 @@ fn parse_exposure(v: &str) -> Result<f32, String> {
 /// A `.png` path in a folder that exists. Checked with the other flags, before any window or GPU
 /// starts: a typo in the folder should not cost a render, and GPU drivers may print to stderr,
 /// which would bury the one error line.
+fn parse_anisotropy(v: &str) -> Result<u16, String> {
+    v.parse::<u16>()
+        .ok()
+        .filter(|n| ANISOTROPY_LEVELS.contains(n))
+        .ok_or_else(|| format!("{v:?} is not 1, 2, 4, 8 or 16"))
+}
+
+fn parse_mip_bias(v: &str) -> Result<f32, String> {
+    match v.parse::<f32>() {
+        Ok(x) if MIP_BIAS_RANGE.contains(&x) => Ok(x),
+        _ => Err(format!("{v:?} is not a number from -16 to 16")),
+    }
+}
+
 fn parse_png_path(v: &str) -> Result<PathBuf, String> {
     output_path(v, "png")
 }
@@ -618,6 +708,13 @@ mod tests {
             ("play --frame-times times.txt", "--frame-times"),
             ("play --frame-times /no/such/folder/times.csv", "--frame-times"),
             ("render --tonemap aces --edges on", "--edges"),
+            ("render --filter linear", "--filter"),
+            ("render --anisotropy 3", "--anisotropy"),
+            ("render --anisotropy 32", "--anisotropy"),
+            ("render --mip-bias 17", "--mip-bias"),
+            ("render --mip-bias nan", "--mip-bias"),
+            ("render --normal-maps maybe", "--normal-maps"),
+            ("render --look book-4.1 --filter nearest --edges on", "--edges"),
         ] {
             let UsageError(message) = parse(args(line)).expect_err(line);
             assert!(message.contains(flag), "{line}: {message}");
@@ -643,6 +740,28 @@ mod tests {
             panic!()
         };
         assert_eq!((r.camera, r.settings.width, r.settings.height), (CameraKind::Driver, 64, 32));
+    }
+
+    /// Texture flags texture the frame over the look's textures, and light an unlit look.
+    #[test]
+    fn texture_flags_texture_the_frame() {
+        let render = |line: &str| match parse(args(line)).unwrap() {
+            Command::Render(r) => r,
+            _ => panic!("{line}"),
+        };
+        assert_eq!(render("render --look book-6.3").settings.texturing, None, "the chapter-6 look is untextured");
+        let book_7 = render("render --look book-7.0").settings;
+        let texturing = book_7.texturing.expect("textured");
+        assert_eq!((texturing.filter, texturing.anisotropy, texturing.book_surfaces_only), (Filter::Trilinear, 1, true));
+        assert_eq!(book_7.lighting.map(|l| l.model), Some(ShadingModel::Unlit));
+        let r = render("render --look book-4.1 --filter nearest --mip-bias -1.5 --normal-maps off --textures book");
+        let texturing = r.settings.texturing.expect("texture flags texture the frame");
+        assert_eq!((texturing.filter, texturing.mip_bias, texturing.normal_maps), (Filter::Nearest, -1.5, false));
+        assert!(r.settings.lighting.is_some() && !r.settings.edges, "and light it");
+        assert_eq!(r.textures, Some(PathBuf::from("book")));
+        assert_eq!(render("render --anisotropy 16").settings.texturing.map(|t| t.anisotropy), Some(16));
+        let Command::Play(p) = parse(args("play --look book-6.3 --filter bilinear")).unwrap() else { panic!() };
+        assert_eq!(p.texturing.map(|t| t.filter), Some(Filter::Bilinear));
     }
 
     #[test]

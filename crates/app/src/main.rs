@@ -56,6 +56,19 @@ pub fn load_car(choice: &nvmc_scene::world::CarChoice) -> Result<Vec<nvmc_scene:
     nvmc_scene::world::car_choice_drawables(choice).map_err(|e| Failure::Input(e.to_string()))
 }
 
+/// The book client's texture folder named by `--textures`, with the note of what fell back to
+/// ours on stderr; None: ours.
+pub fn load_textures(folder: Option<&std::path::Path>) -> Result<Option<nvmc_scene::surface::TextureSet>, Failure> {
+    let Some(folder) = folder else { return Ok(None) };
+    let budget = nvmc_scene::texture::DEFAULT_TEXTURE_BUDGET;
+    let (set, note) = nvmc_scene::surface::TextureSet::from_book_folder(folder, budget)
+        .map_err(|e| Failure::Input(format!("--textures: {e}")))?;
+    if let Some(note) = note {
+        eprintln!("note: {note}");
+    }
+    Ok(Some(set))
+}
+
 /// The race named by `--race`, or the built-in default race.
 pub fn load_race(path: Option<&std::path::Path>) -> Result<Race, Failure> {
     match path {

@@ -10,7 +10,7 @@ use std::time::Instant;
 use nvmc_core::offscreen;
 use nvmc_core::race_view;
 use nvmc_core::renderer::MaterialGroup;
-use nvmc_core::settings::EXPOSURE_RANGE;
+use nvmc_core::settings::{ANISOTROPY_LEVELS, EXPOSURE_RANGE, Filter, Texturing};
 use nvmc_core::timing::{LaggedTimer, PassTimes};
 use nvmc_core::{AreaMode, DepthPrecision, Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
 use nvmc_scene::Race;
@@ -18,6 +18,7 @@ use nvmc_scene::camera::{CameraKind, Cameras, Key, ObserverMode};
 use nvmc_scene::lights::TimeOfDay;
 use nvmc_scene::material::{MAX_MINNAERT_K, MAX_SHININESS, MIN_ROUGHNESS, Material, ShadingModel};
 use nvmc_scene::sim::{self, Car, ScriptedDriver, StepClock};
+use nvmc_scene::surface::TextureSet;
 use nvmc_scene::world::Drawable;
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, WindowEvent};
@@ -37,8 +38,10 @@ const LAST_MINUTE: u32 = 24 * 60 - 1;
 pub fn run(args: &PlayArgs) -> Result<(), Failure> {
     let race = crate::load_race(args.race.as_deref())?;
     let car = crate::load_car(&args.car)?;
+    let textures = crate::load_textures(args.textures.as_deref())?;
     let event_loop = EventLoop::new().map_err(|e| Failure::System(format!("cannot open a window: {e}")))?;
     let mut app = App::new(args.clone(), race, car);
+    app.texture_set = textures;
     event_loop.run_app(&mut app).map_err(|e| Failure::System(format!("window event loop failed: {e}")))?;
     if let Some(failure) = app.failure.take() {
         return Err(failure);
@@ -129,6 +132,12 @@ struct App {
     lit: bool,
     /// The Lighting panel's values, kept while the frame is unlit so switching back restores them.
     lighting: Lighting,
+    /// Textured (book chapter 7), when lit.
+    textured: bool,
+    /// The Textures panel's values, kept while the frame is untextured.
+    texturing: Texturing,
+    /// `--textures`: the book's images, handed to the renderer when the window opens.
+    texture_set: Option<TextureSet>,
     windowed: Option<Windowed>,
     frames_drawn: u64,
     sim_time: f64,
@@ -157,6 +166,9 @@ impl App {
             car_drawables,
             lit: args.lighting.is_some(),
             lighting: args.lighting.unwrap_or_default(),
+            textured: args.texturing.is_some(),
+            texturing: args.texturing.unwrap_or_default(),
+            texture_set: None,
             args,
             settings,
             windowed: None,
@@ -228,6 +240,9 @@ impl App {
         };
         surface.configure(&gpu.device, &config);
         let mut renderer = race_view::renderer_for(&gpu, &self.race, &self.car_drawables);
+        if let Some(set) = self.texture_set.take() {
+            renderer.set_textures(set);
+        }
         if self.lit {
             self.compile_the_lap(&gpu, &mut renderer, &window, &config);
         }
@@ -272,6 +287,7 @@ impl App {
             width: config.width,
             height: config.height,
             lighting: Some(self.lighting),
+            texturing: self.textured.then_some(self.texturing),
             ..self.settings
         };
         let keys = race_view::lap_pipelines(renderer, &self.race, &CameraKind::ALL, &settings, config.format);
@@ -412,6 +428,7 @@ impl App {
             width: w.config.width,
             height: w.config.height,
             lighting: self.lit.then_some(self.lighting),
+            texturing: self.textured.then_some(self.texturing),
             ..self.settings
         };
         let camera_view = self.cameras.view(self.car.state.frame(), &self.race, settings.aspect());
@@ -563,7 +580,11 @@ impl App {
             .vscroll(true)
             .max_height(360.0)
             .show(ctx, |ui| materials_panel(ui, renderer));
-        egui::Window::new("Log").default_pos(panel_slot(5)).default_open(false).show(ctx, |ui| {
+        egui::Window::new("Textures")
+            .default_pos(panel_slot(5))
+            .default_open(false)
+            .show(ctx, |ui| textures_panel(ui, self.lit, &mut self.textured, &mut self.texturing, plan, renderer));
+        egui::Window::new("Log").default_pos(panel_slot(6)).default_open(false).show(ctx, |ui| {
             egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
                 for line in &self.log {
                     ui.monospace(line);
@@ -643,6 +664,50 @@ fn lighting_panel(ui: &mut egui::Ui, lit: &mut bool, lighting: &mut Lighting, pl
             if lit_plan.left_out > 0 {
                 ui.label(format!("{} light(s) left out: a draw keeps its nearest", lit_plan.left_out));
             }
+        }
+    });
+}
+
+/// The chapter 7 switches: textures or material colours, and how textures are sampled; each
+/// sampled surface's mip levels.
+fn textures_panel(
+    ui: &mut egui::Ui,
+    lit: bool,
+    textured: &mut bool,
+    texturing: &mut Texturing,
+    plan: &nvmc_core::FramePlan,
+    renderer: &Renderer,
+) {
+    ui.horizontal(|ui| {
+        ui.radio_value(textured, false, "material colours");
+        ui.radio_value(textured, true, "textured (chapter 7)");
+    });
+    if !lit {
+        ui.label("textures show on lit frames (Lighting panel)");
+    }
+    ui.add_enabled_ui(*textured, |ui| {
+        egui::ComboBox::from_label("filter").selected_text(texturing.filter.name()).show_ui(ui, |ui| {
+            for filter in Filter::ALL {
+                ui.selectable_value(&mut texturing.filter, filter, filter.name());
+            }
+        });
+        egui::ComboBox::from_label("anisotropy (trilinear only)")
+            .selected_text(texturing.anisotropy.to_string())
+            .show_ui(ui, |ui| {
+                for level in ANISOTROPY_LEVELS {
+                    ui.selectable_value(&mut texturing.anisotropy, level, level.to_string());
+                }
+            });
+        ui.add(egui::Slider::new(&mut texturing.mip_bias, -4.0..=4.0).text("mip bias"));
+        ui.checkbox(&mut texturing.normal_maps, "normal maps (§7.8)");
+        ui.checkbox(&mut texturing.book_surfaces_only, "only what the book textures");
+        ui.separator();
+        for surface in plan.surfaces() {
+            let levels = renderer.surface_textures().and_then(|t| t.levels(surface)).unwrap_or(&[]);
+            let sizes: Vec<String> = levels.iter().map(|(w, h)| format!("{w}×{h}")).collect();
+            let source = renderer.surface_textures().map_or(String::new(), |t| t.set().get(surface).source.clone());
+            ui.label(format!("{surface:?}: {} levels {}", levels.len(), sizes.join(" ")));
+            ui.small(source);
         }
     });
 }

@@ -12,9 +12,13 @@ use crate::cli::RenderArgs;
 pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let race = crate::load_race(args.race.as_deref())?;
     let car = crate::load_car(&args.car)?;
+    let textures = crate::load_textures(args.textures.as_deref())?;
     let settings = args.settings;
     let gpu = Gpu::headless().map_err(|e| Failure::System(e.to_string()))?;
     let mut renderer = race_view::renderer_for(&gpu, &race, &car);
+    if let Some(set) = textures {
+        renderer.set_textures(set);
+    }
     let shot = Shot::new(&renderer, &race, args.camera, args.time, &settings);
     if args.explain {
         crate::say(&format!("race {:?}: car at {:.2?} after {} s", race.name, shot.car.state.position, args.time));

@@ -13,6 +13,7 @@ pub mod race_view;
 pub mod renderer;
 pub mod settings;
 pub mod shaders;
+pub mod surface_textures;
 pub mod texture_pool;
 pub mod timing;
 pub mod wgsl;

@@ -4,6 +4,7 @@
 
 use nvmc_scene::lights::{LightCounts, LightKinds};
 use nvmc_scene::material::ShadingModel;
+use nvmc_scene::surface::NormalSpace;
 
 use crate::settings::{AreaMode, ToneMapper};
 use crate::{shaders, wgsl};
@@ -71,6 +72,29 @@ pub enum LitOutput {
     Display(ToneMapper),
 }
 
+/// What a lit pipeline samples from its draw's surface textures (book chapter 7).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum LitTexture {
+    /// Material colours only.
+    #[default]
+    None,
+    /// The albedo from the surface's colour texture (decoded to linear by its sRGB format).
+    Albedo,
+    /// The albedo, and the normal from the surface's normal map (book §7.8).
+    NormalMapped(NormalSpace),
+}
+
+impl LitTexture {
+    /// lit.wgsl's `NORMAL_MAP`.
+    fn normal_map_index(self) -> u32 {
+        match self {
+            LitTexture::None | LitTexture::Albedo => 0,
+            LitTexture::NormalMapped(NormalSpace::Tangent) => 1,
+            LitTexture::NormalMapped(NormalSpace::Object) => 2,
+        }
+    }
+}
+
 /// One lit pipeline's compile-time choices.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct LitVariant {
@@ -81,6 +105,8 @@ pub struct LitVariant {
     /// Only where the cockpit stencil is 0.
     pub masked: bool,
     pub output: LitOutput,
+    /// Only with a model shaded per fragment (flat and Gouraud shading are not textured).
+    pub texture: LitTexture,
 }
 
 /// The words (vec4s) of one draw's light window in lit.wgsl, WebGPU's default 64 KiB uniform binding.
@@ -107,7 +133,19 @@ impl LitVariant {
             spots: LightCode::of(counts.spots),
             rects: LightCode::of(counts.rects),
         };
-        LitVariant { model, lights, area: if counts.rects > 0 { area } else { AreaMode::Book }, masked, output }
+        let area = if counts.rects > 0 { area } else { AreaMode::Book };
+        LitVariant { model, lights, area, masked, output, texture: LitTexture::None }
+    }
+
+    /// Whether the model shades per fragment, where a texture can be read.
+    pub fn can_texture(model: ShadingModel) -> bool {
+        !matches!(model, ShadingModel::Flat | ShadingModel::Gouraud)
+    }
+
+    /// The same variant reading `texture` (none for models that cannot be textured).
+    pub fn with_texture(self, texture: LitTexture) -> LitVariant {
+        let texture = if LitVariant::can_texture(self.model) { texture } else { LitTexture::None };
+        LitVariant { texture, ..self }
     }
 
     /// The variant that stands in for this one while it compiles: every light kind a loop over
@@ -129,7 +167,7 @@ impl LitVariant {
     }
 
     /// The values of lit.wgsl's pipeline-overridable constants for this variant.
-    pub fn constants(&self) -> [(&'static str, f64); 5] {
+    pub fn constants(&self) -> [(&'static str, f64); 6] {
         let area_samples = match self.area {
             AreaMode::Reference(n) => n.max(1),
             AreaMode::Book | AreaMode::Exact => 1,
@@ -144,6 +182,7 @@ impl LitVariant {
             ("AREA_MODE", self.area.index() as f64),
             ("AREA_SAMPLES", area_samples as f64),
             ("OPERATOR", operator.index() as f64),
+            ("NORMAL_MAP", self.texture.normal_map_index() as f64),
         ]
     }
 
@@ -185,6 +224,12 @@ impl LitVariant {
     /// Vertex and fragment entry points: flat shading lights faces, Gouraud vertices, every other
     /// model fragments.
     pub fn entry_points(&self) -> (&'static str, &'static str) {
+        if self.texture != LitTexture::None {
+            return match self.output {
+                LitOutput::Hdr => ("vs_textured", "fs_textured"),
+                LitOutput::Display(_) => ("vs_textured", "fs_textured_display"),
+            };
+        }
         match (self.model, self.output) {
             (ShadingModel::Flat, LitOutput::Hdr) => ("vs_faceted", "fs_faceted"),
             (ShadingModel::Flat, LitOutput::Display(_)) => ("vs_faceted", "fs_faceted_display"),
@@ -227,6 +272,18 @@ impl LitVariant {
             for operator in ToneMapper::ALL {
                 variants.push(LitVariant::new(model, crowd, AreaMode::Book, false, LitOutput::Display(operator)));
             }
+            if LitVariant::can_texture(model) {
+                let sun = LightCounts { sun: true, spots: 2, ..Default::default() };
+                for texture in [
+                    LitTexture::Albedo,
+                    LitTexture::NormalMapped(NormalSpace::Tangent),
+                    LitTexture::NormalMapped(NormalSpace::Object),
+                ] {
+                    for output in [LitOutput::Hdr, LitOutput::Display(ToneMapper::Aces)] {
+                        variants.push(LitVariant::new(model, sun, AreaMode::Book, false, output).with_texture(texture));
+                    }
+                }
+            }
         }
         variants
     }
@@ -261,7 +318,9 @@ mod tests {
     #[test]
     fn every_lit_variant_validates() {
         let variants = LitVariant::all();
-        assert_eq!(variants.len(), 8 * (8 + 8 * 3 + 2 + 3));
+        // Per model: 16 light mixes (3 area modes where a rectangle is), the longest, the crowd,
+        // the fused tone maps; per-fragment models also 3 textures × 2 outputs.
+        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3) + 8 * 6);
         for variant in variants {
             let (vertex, fragment) = variant.entry_points();
             shaders::tests::validate_with(&variant.source(), &variant.constants(), &[vertex, fragment]);

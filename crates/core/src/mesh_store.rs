@@ -10,7 +10,7 @@ use nvmc_scene::mesh::Mesh;
 use nvmc_scene::world::Drawable;
 use wgpu::util::DeviceExt;
 
-use crate::plan::{MeshHandle, MeshSummary, Placement, VertexInput};
+use crate::plan::{MeshHandle, MeshSummary, Placement, SurfaceSummary, VertexInput};
 
 /// A vertex buffer per attribute and the index buffer of one kind of draw.
 #[derive(Clone)]
@@ -82,6 +82,8 @@ impl MeshStore {
             triangles: drawable.mesh.triangle_count() as u32,
             bounds: drawable.mesh.bounds(),
             model: drawable.material.model,
+            // Whether a normal map is there is the renderer's to say, from its texture set.
+            surface: drawable.surface.map(|surface| SurfaceSummary { surface, normal_map: false }),
         };
         self.meshes.push(StoredMesh {
             summary,

@@ -15,8 +15,9 @@ use nvmc_scene::material::ShadingModel;
 use nvmc_scene::race::Aabb;
 use nvmc_scene::world::Part;
 
-use crate::lit_variant::{self, LightCode, LitOutput, LitVariant};
-use crate::settings::{Lighting, ToneMapper};
+use crate::lit_variant::{self, LightCode, LitOutput, LitTexture, LitVariant};
+use crate::settings::{Lighting, Texturing, ToneMapper};
+use nvmc_scene::surface::{NormalSpace, Surface};
 
 /// The colour format lit passes shade into when the HDR image is kept (linear, beyond 1).
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
@@ -74,6 +75,7 @@ impl PipelineId {
         match self {
             PipelineId::Fill { .. } | PipelineId::DepthOnly => Some(VertexInput::Positions),
             PipelineId::Edges { .. } => Some(VertexInput::Edges),
+            PipelineId::Lit(v) if v.texture != LitTexture::None => Some(VertexInput::Textured),
             PipelineId::Lit(v) if v.model == ShadingModel::Flat => Some(VertexInput::Faceted),
             PipelineId::Lit(_) => Some(VertexInput::Shaded),
             _ => None,
@@ -104,11 +106,17 @@ impl fmt::Display for PipelineId {
                 let kinds = if kinds.is_empty() { "ambient only".to_owned() } else { kinds.join(" + ") };
                 let area = if c.rects.is_present() { format!(", area {}", v.area.name()) } else { String::new() };
                 let masked = if v.masked { ", masked" } else { "" };
+                let texture = match v.texture {
+                    LitTexture::None => "",
+                    LitTexture::Albedo => ", textured",
+                    LitTexture::NormalMapped(NormalSpace::Tangent) => ", textured, tangent-space normal map",
+                    LitTexture::NormalMapped(NormalSpace::Object) => ", textured, object-space normal map",
+                };
                 let output = match v.output {
                     LitOutput::Hdr => String::new(),
                     LitOutput::Display(operator) => format!(", tone-mapped {}", operator.name()),
                 };
-                write!(f, "Lit({}, {kinds}{area}{masked}{output})", v.model)
+                write!(f, "Lit({}, {kinds}{area}{texture}{masked}{output})", v.model)
             }
             PipelineId::Tonemap(operator) => write!(f, "Tonemap({})", operator.name()),
             other => write!(f, "{other:?}"),
@@ -136,6 +144,15 @@ pub struct MeshSummary {
     pub bounds: Option<Aabb>,
     /// The material's own reflection model, if it names one.
     pub model: Option<ShadingModel>,
+    /// What it wears when the frame is textured.
+    pub surface: Option<SurfaceSummary>,
+}
+
+/// A mesh's surface, and whether the renderer's texture set has a normal map for it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SurfaceSummary {
+    pub surface: Surface,
+    pub normal_map: bool,
 }
 
 /// What one pass draws, in order.
@@ -391,6 +408,8 @@ pub struct LightingPlan {
     pub reaching: BTreeMap<MeshHandle, LightList>,
     /// Lights that reach a draw but did not fit its light window: the farthest ones.
     pub left_out: usize,
+    /// How the frame's textures are sampled; None for an untextured frame.
+    pub texturing: Option<Texturing>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -528,6 +547,24 @@ impl FramePlan {
             .sum()
     }
 
+    /// The surfaces whose textures the frame samples, each once, in order.
+    pub fn surfaces(&self) -> Vec<Surface> {
+        let mut surfaces: Vec<Surface> = self
+            .passes
+            .iter()
+            .flat_map(|p| &p.draws)
+            .filter_map(|d| match *d {
+                Draw::Mesh { pipeline: PipelineId::Lit(v), mesh } if v.texture != LitTexture::None => {
+                    self.mesh(mesh).surface.map(|s| s.surface)
+                }
+                _ => None,
+            })
+            .collect();
+        surfaces.sort();
+        surfaces.dedup();
+        surfaces
+    }
+
     /// The light kinds the lit pipelines were built for (none for the chapters 2–5 look).
     pub fn light_kinds(&self) -> LightKinds {
         self.lighting.as_ref().map_or_else(LightKinds::default, |l| l.lights.kinds())
@@ -596,6 +633,18 @@ impl fmt::Display for FramePlan {
                 lighting.settings.tone_mapper.name(),
                 lighting.settings.exposure,
             )?;
+            if let Some(t) = &lighting.texturing {
+                let surfaces: Vec<String> = self.surfaces().iter().map(|s| format!("{s:?}")).collect();
+                writeln!(
+                    f,
+                    "  textures: {} filtering, anisotropy {}, mip bias {}, normal maps {}; samples {}",
+                    t.filter.name(),
+                    t.anisotropy,
+                    t.mip_bias,
+                    if t.normal_maps { "on" } else { "off" },
+                    if surfaces.is_empty() { "none".to_owned() } else { surfaces.join(", ") }
+                )?;
+            }
             if lighting.left_out > 0 {
                 writeln!(
                     f,

@@ -9,7 +9,8 @@ use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::{LightList, SceneLights};
 use nvmc_scene::world::Part;
 
-use crate::lit_variant::{self, LitOutput, LitVariant};
+use crate::lit_variant::{self, LitOutput, LitTexture, LitVariant};
+use nvmc_scene::material::ShadingModel;
 use crate::plan::{
     ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, LightingPlan, MeshSummary, OutputPlan, PassPlan,
     PipelineId, Placement, Target, TextureDesc, TextureId, TexturePlan, View, ViewId, ViewPlan,
@@ -183,12 +184,27 @@ impl FramePlan {
             let cabin = if fused { PipelineId::CockpitMask } else { PipelineId::CabinStencil };
             draws.push(Draw::Cabin { pipeline: cabin });
         }
+        let texturing = settings.texturing;
         for mesh in visible_front_to_back(scene, cockpit, view) {
-            let list = lights_reaching(mesh, &lights, view, &mut left_out);
-            let model = mesh.model.unwrap_or(lighting.model);
+            let surface = texturing.and_then(|t| {
+                mesh.surface.filter(|s| !t.book_surfaces_only || s.surface.book_file_name().is_some())
+            });
+            let untextured_model = texturing.and_then(|t| t.untextured_model).filter(|_| surface.is_none());
+            let model = mesh.model.or(untextured_model).unwrap_or(lighting.model);
+            // An unlit draw evaluates no light.
+            let list = if model == ShadingModel::Unlit {
+                LightList::default()
+            } else {
+                lights_reaching(mesh, &lights, view, &mut left_out)
+            };
+            let texture = match (surface, texturing) {
+                (Some(s), Some(t)) if t.normal_maps && s.normal_map => LitTexture::NormalMapped(s.surface.normal_space()),
+                (Some(_), _) => LitTexture::Albedo,
+                (None, _) => LitTexture::None,
+            };
             // Each draw's pipeline has the code of the light kinds that reach it and no other:
             // llvmpipe runs both sides of a divergent branch, so unused light code still costs.
-            let variant = LitVariant::new(model, list.counts(), lighting.area, cockpit, output);
+            let variant = LitVariant::new(model, list.counts(), lighting.area, cockpit, output).with_texture(texture);
             draws.push(Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle });
             reaching.insert(mesh.handle, list);
         }
@@ -226,7 +242,7 @@ impl FramePlan {
                 draws: overlay,
             });
         }
-        let lighting = LightingPlan { settings: *lighting, lights, reaching, left_out };
+        let lighting = LightingPlan { settings: *lighting, lights, reaching, left_out, texturing };
         builder.finish(passes, Vec::new(), scene, Some(lighting))
     }
 
@@ -331,7 +347,7 @@ mod tests {
 
     fn summary(handle: u32, part: Part, placement: Placement, triangles: u32) -> MeshSummary {
         let bounds = Some(Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) });
-        MeshSummary { handle: MeshHandle(handle), part, placement, triangles, bounds, model: None }
+        MeshSummary { handle: MeshHandle(handle), part, placement, triangles, bounds, model: None, surface: None }
     }
 
     /// A view that takes in every test mesh: the whole scene shrunk into the middle of clip space.
@@ -624,6 +640,7 @@ mod tests {
             triangles: 12,
             bounds: Some(Aabb { min: centre - half, max: centre + half }),
             model: None,
+            surface: None,
         };
         let cube = Vec3::ONE;
         assert!(view.may_see(&at(0, Vec3::new(0.0, 0.0, -10.0), cube, Placement::World)), "ahead");

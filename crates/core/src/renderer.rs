@@ -18,11 +18,11 @@ use nvmc_scene::material::Material;
 use nvmc_scene::world::{self, Drawable, Part};
 
 use crate::gpu::Gpu;
-use crate::lit_variant::LitVariant;
+use crate::lit_variant::{LitTexture, LitVariant};
 use crate::mesh_store::MeshStore;
 use crate::passes::cockpit::CockpitPass;
 use crate::passes::flat::FlatPass;
-use crate::passes::lit::LitPass;
+use crate::passes::lit::{LitLayouts, LitPass};
 use crate::passes::shared::UniformArena;
 use crate::passes::tonemap::TonemapPass;
 use crate::plan::{
@@ -30,7 +30,9 @@ use crate::plan::{
 };
 use crate::planner::Capabilities;
 use crate::settings::{Lighting, RenderSettings};
+use crate::surface_textures::{SamplerKey, SurfaceTextures};
 use crate::texture_pool::{PoolKey, TexturePool};
+use nvmc_scene::surface::{Surface, TextureSet};
 
 /// Meshes that share a part and a material, edited together.
 #[derive(Clone, Debug, PartialEq)]
@@ -57,7 +59,17 @@ struct BackgroundCompiles {
 struct CompileJob {
     variant: LitVariant,
     format: PassFormat,
-    layout: wgpu::PipelineLayout,
+    layouts: LitLayouts,
+}
+
+/// The surface a textured lit draw samples.
+fn textured_surface(store: &MeshStore, draw: &Draw) -> Option<Surface> {
+    match *draw {
+        Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh } if variant.texture != LitTexture::None => {
+            store.summary(mesh).surface.map(|s| s.surface)
+        }
+        _ => None,
+    }
 }
 
 /// The uniform offsets one draw is bound with.
@@ -65,7 +77,8 @@ struct CompileJob {
 enum Binding {
     None,
     Flat([u32; 2]),
-    Lit([u32; 3]),
+    /// With the surface whose textures a textured draw samples.
+    Lit([u32; 3], Option<Surface>),
     Tonemap(u32),
 }
 
@@ -89,6 +102,9 @@ pub struct Renderer {
     lit: Option<LitPass>,
     tonemap: Option<TonemapPass>,
     cockpit: Option<CockpitPass>,
+    /// The surfaces' textures, ours unless `set_textures` gives others; uploaded as plans sample
+    /// them.
+    surface_textures: Option<SurfaceTextures>,
     caps: Capabilities,
 }
 
@@ -125,6 +141,7 @@ impl Renderer {
             lit: None,
             tonemap: None,
             cockpit: None,
+            surface_textures: None,
             caps: Capabilities { depth32_stencil8: gpu.has(wgpu::Features::DEPTH32FLOAT_STENCIL8) },
         }
     }
@@ -136,7 +153,30 @@ impl Renderer {
 
     /// The scene lit frames draw, as the planner sees it.
     pub fn lit_scene(&self) -> Vec<MeshSummary> {
-        self.lit_scene.iter().map(|&handle| self.store.summary(handle)).collect()
+        let has_normal_map = |surface: Surface| match &self.surface_textures {
+            Some(textures) => textures.has_normal_map(surface),
+            None => surface.normal_file_name().is_some(),
+        };
+        self.lit_scene
+            .iter()
+            .map(|&handle| {
+                let mut summary = self.store.summary(handle);
+                if let Some(s) = &mut summary.surface {
+                    s.normal_map = has_normal_map(s.surface);
+                }
+                summary
+            })
+            .collect()
+    }
+
+    /// The images textured frames put on the surfaces from now on (ours by default).
+    pub fn set_textures(&mut self, set: TextureSet) {
+        self.surface_textures = Some(SurfaceTextures::new(set));
+    }
+
+    /// The surfaces' textures, once a textured plan or `set_textures` made them.
+    pub fn surface_textures(&self) -> Option<&SurfaceTextures> {
+        self.surface_textures.as_ref()
     }
 
     pub fn capabilities(&self) -> Capabilities {
@@ -254,14 +294,15 @@ impl Renderer {
                 (shared, pass)
             });
             // Ends when the renderer, and with it the job sender, is gone.
-            while let Ok(CompileJob { variant, format, layout }) = queued.recv() {
+            while let Ok(CompileJob { variant, format, layouts }) = queued.recv() {
                 // A second device on a driver that compiles shaders at their first draw draws
                 // each variant once first (see `passes::lit::warm_up`).
                 if let Some(((device, queue), pass)) = warming.as_ref().map(|(shared, pass)| (&**shared, pass)) {
-                    crate::passes::lit::warm_up(device, queue, &pass.pipeline(device, variant, &format), &format);
+                    let pipeline = pass.pipeline(device, variant, &format);
+                    crate::passes::lit::warm_up(device, queue, &pipeline, &variant, &format);
                 }
                 let started = Instant::now();
-                let pipeline = crate::passes::lit::build_pipeline(&device, &layout, variant, &format);
+                let pipeline = crate::passes::lit::build_pipeline(&device, &layouts, variant, &format);
                 if sender.send(((PipelineId::Lit(variant), format), pipeline, started.elapsed())).is_err() {
                     break;
                 }
@@ -322,22 +363,22 @@ impl Renderer {
         }
         let Some(&(first, _)) = lit.first() else { return };
         self.make_pass_of(device, first);
-        let layout = self.lit.as_ref().expect("just made").layout();
+        let layouts = self.lit.as_ref().expect("just made").layouts();
         let warm = gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(lit.len());
         let next = std::sync::atomic::AtomicUsize::new(0);
         let (sender, finished) = mpsc::channel();
         std::thread::scope(|scope| {
             for _ in 0..threads {
-                let (sender, next, layout, lit) = (sender.clone(), &next, &layout, &lit);
+                let (sender, next, layouts, lit) = (sender.clone(), &next, &layouts, &lit);
                 scope.spawn(move || {
                     while let Some(&(id, format)) = lit.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed)) {
                         let PipelineId::Lit(variant) = id else { unreachable!("partitioned") };
                         let started = Instant::now();
-                        let pipeline = crate::passes::lit::build_pipeline(device, layout, variant, &format);
+                        let pipeline = crate::passes::lit::build_pipeline(device, layouts, variant, &format);
                         let took = started.elapsed();
                         if warm {
-                            crate::passes::lit::warm_up(device, &gpu.queue, &pipeline, &format);
+                            crate::passes::lit::warm_up(device, &gpu.queue, &pipeline, &variant, &format);
                         }
                         if sender.send(((id, format), pipeline, took)).is_err() {
                             break;
@@ -422,9 +463,9 @@ impl Renderer {
             return id;
         };
         if background.pending.insert((id, format)) {
-            let layout = self.lit.as_ref().expect("made before its pipelines").layout();
+            let layouts = self.lit.as_ref().expect("made before its pipelines").layouts();
             // A worker that died (a panic in the driver) leaves the stand-in drawing.
-            let _ = background.jobs.send(CompileJob { variant, format, layout });
+            let _ = background.jobs.send(CompileJob { variant, format, layouts });
         }
         let general = PipelineId::Lit(variant.general());
         if !self.pipelines.contains_key(&(general, format)) {
@@ -477,6 +518,10 @@ impl Renderer {
                 if let (Draw::Mesh { mesh, .. }, Some(input)) = (draw, id.vertex_input()) {
                     self.store.prepare(device, *mesh, input, crease);
                 }
+                if let Some(surface) = textured_surface(&self.store, draw) {
+                    let textures = self.surface_textures.get_or_insert_with(|| SurfaceTextures::new(TextureSet::ours()));
+                    textures.prepare(device, &gpu.queue, surface);
+                }
             }
             chosen_by_pass.push(chosen);
         }
@@ -528,10 +573,12 @@ impl Renderer {
                         let frame = *lit_view.get_or_insert_with(|| LitPass::push_view(arena, &view, lighting));
                         let model = view.model(self.store.summary(mesh).placement);
                         let list = &lighting.reaching[&mesh];
+                        let surface = textured_surface(&self.store, draw);
+                        let uv_scale = surface.map_or(glam::Vec2::ONE, Surface::uv_scale);
                         let lit = self.lit.as_mut().expect("prepared");
                         let (object, window) =
-                            lit.push_draw(arena, model, self.store.material(mesh), list, &lighting.lights);
-                        Binding::Lit([frame, object, window])
+                            lit.push_draw(arena, model, self.store.material(mesh), list, &lighting.lights, uv_scale);
+                        Binding::Lit([frame, object, window], surface)
                     }
                     Draw::Mesh { mesh, .. } => {
                         let view = view.expect("mesh draws have a view");
@@ -578,9 +625,26 @@ impl Renderer {
             _ => None,
         };
         let lit_group = match &mut self.lit {
-            Some(lit) if uses(|b| matches!(b, Binding::Lit(_))) => Some(lit.bind_group(device, arena)),
+            Some(lit) if uses(|b| matches!(b, Binding::Lit(..))) => Some(lit.bind_group(device, arena).clone()),
             _ => None,
         };
+        // Each sampled surface's textures and the frame's sampler.
+        let mut surface_groups: HashMap<Surface, wgpu::BindGroup> = HashMap::new();
+        if let (Some(lit), Some(textures), Some(texturing)) = (
+            &self.lit,
+            &mut self.surface_textures,
+            plan.lighting.as_ref().and_then(|l| l.texturing),
+        ) {
+            let key = SamplerKey::of(&texturing);
+            for surface in bindings.iter().flatten().filter_map(|b| match b {
+                Binding::Lit(_, surface) => *surface,
+                _ => None,
+            }) {
+                surface_groups
+                    .entry(surface)
+                    .or_insert_with(|| textures.bind_group(device, lit.surface_layout(), surface, key).clone());
+            }
+        }
         let view_of = |target: Target| match target {
             Target::Output => output.expect("a plan that writes the output is given one"),
             Target::Texture(id) => &textures[id.0 as usize],
@@ -639,8 +703,11 @@ impl Renderer {
                         pass.set_bind_group(0, flat_group, &offsets);
                         self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
                     }
-                    (Draw::Mesh { mesh, .. }, Binding::Lit(offsets)) => {
-                        pass.set_bind_group(0, lit_group, &offsets);
+                    (Draw::Mesh { mesh, .. }, Binding::Lit(offsets, surface)) => {
+                        pass.set_bind_group(0, lit_group.as_ref(), &offsets);
+                        if let Some(surface) = surface {
+                            pass.set_bind_group(1, &surface_groups[&surface], &[]);
+                        }
                         self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
                     }
                     (Draw::Tonemap(_), Binding::Tonemap(offset)) => {

@@ -128,6 +128,69 @@ impl Default for Lighting {
     }
 }
 
+/// How a texture is filtered (book §7.3.1–7.3.2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Filter {
+    /// The texel under the sample, from the nearest mip level.
+    Nearest,
+    /// Four texels blended, from the nearest level (WebGL's `LINEAR_MIPMAP_NEAREST`).
+    Bilinear,
+    /// Bilinear in the two nearest levels, blended (`LINEAR_MIPMAP_LINEAR`, the book's choice).
+    Trilinear,
+}
+
+impl Filter {
+    pub const ALL: [Filter; 3] = [Filter::Nearest, Filter::Bilinear, Filter::Trilinear];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Filter::Nearest => "nearest",
+            Filter::Bilinear => "bilinear",
+            Filter::Trilinear => "trilinear",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<Filter> {
+        Filter::ALL.into_iter().find(|f| f.name() == text)
+    }
+}
+
+/// The anisotropy levels a sampler may take: 1 is isotropic.
+pub const ANISOTROPY_LEVELS: [u16; 5] = [1, 2, 4, 8, 16];
+/// The mip bias range the settings accept: beyond ±16 every sample is the base or the last level.
+pub const MIP_BIAS_RANGE: std::ops::RangeInclusive<f32> = -16.0..=16.0;
+
+/// Textures (book chapter 7): what a lit frame's surfaces wear and how they are sampled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Texturing {
+    pub filter: Filter,
+    /// 1, 2, 4, 8 or 16; only with bilinear filtering between texels (wgpu requires it).
+    pub anisotropy: u16,
+    /// Added to the mip level the derivatives select (book §7.3.2's L = log2 ρ).
+    pub mip_bias: f32,
+    /// Perturb normals by the surfaces' normal maps (book §7.8).
+    pub normal_maps: bool,
+    /// Texture only what the book's chapter-7 client textures: the ground, the road, the
+    /// facades and the roofs.
+    pub book_surfaces_only: bool,
+    /// The reflection model of draws that wear no texture, where it differs from the frame's
+    /// (the book's chapter-7 client lights its trees and car by Lambert while textures are unlit).
+    pub untextured_model: Option<ShadingModel>,
+}
+
+impl Default for Texturing {
+    fn default() -> Self {
+        Texturing {
+            filter: Filter::Trilinear,
+            anisotropy: 1,
+            mip_bias: 0.0,
+            normal_maps: true,
+            book_surfaces_only: false,
+            untextured_model: None,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
     pub width: u32,
@@ -141,6 +204,8 @@ pub struct RenderSettings {
     pub edges: bool,
     /// None: the chapters 2–5 look, flat colours with no lights. Some: lit in linear HDR.
     pub lighting: Option<Lighting>,
+    /// Textures on lit frames; None draws material colours only.
+    pub texturing: Option<Texturing>,
 }
 
 impl Default for RenderSettings {
@@ -153,6 +218,7 @@ impl Default for RenderSettings {
             reversed_z: true,
             edges: true,
             lighting: None,
+            texturing: None,
         }
     }
 }
@@ -172,17 +238,21 @@ pub enum Look {
     /// The chapter-6 client (book §6.3 on): Phong shading under every light, the book's 3 × 2
     /// samples per area light and lamps that burn all day, as its lamps do.
     Book6_3,
+    /// The chapter-7 client (book §7.4): the ground, the road, the facades and the roofs
+    /// textured (trilinear, repeat) and unlit; the trees and the car lit by the sun, Lambert.
+    Book7_0,
     /// Everything nvmc draws: GGX under every light that is on, the exact area-light integral.
     Full,
 }
 
 impl Look {
-    pub const ALL: [Look; 3] = [Look::Book4_1, Look::Book6_3, Look::Full];
+    pub const ALL: [Look; 4] = [Look::Book4_1, Look::Book6_3, Look::Book7_0, Look::Full];
 
     pub fn name(self) -> &'static str {
         match self {
             Look::Book4_1 => "book-4.1",
             Look::Book6_3 => "book-6.3",
+            Look::Book7_0 => "book-7.0",
             Look::Full => "full",
         }
     }
@@ -196,13 +266,34 @@ impl Look {
                 lighting.lights.lamps_on_below_sun_degrees = 90.0;
                 Some(lighting)
             }
+            Look::Book7_0 => {
+                // Its only light is the sun (the chapter-7 client has no lamps or headlights).
+                let mut lighting = Lighting { model: ShadingModel::Unlit, ..Lighting::default() };
+                lighting.lights.lamps_on_below_sun_degrees = -90.0;
+                lighting.lights.headlights = false;
+                Some(lighting)
+            }
             Look::Full => Some(Lighting { model: ShadingModel::Ggx, area: AreaMode::Exact, ..Lighting::default() }),
+        }
+    }
+
+    /// The look's textures; None for the looks before chapter 7.
+    pub fn texturing(self) -> Option<Texturing> {
+        match self {
+            Look::Book4_1 | Look::Book6_3 => None,
+            Look::Book7_0 => Some(Texturing {
+                normal_maps: false,
+                book_surfaces_only: true,
+                untextured_model: Some(ShadingModel::Lambert),
+                ..Texturing::default()
+            }),
+            Look::Full => Some(Texturing { anisotropy: 8, ..Texturing::default() }),
         }
     }
 
     /// The look's settings at the default size and quality.
     pub fn settings(self) -> RenderSettings {
         let lighting = self.lighting();
-        RenderSettings { edges: lighting.is_none(), lighting, ..RenderSettings::default() }
+        RenderSettings { edges: lighting.is_none(), lighting, texturing: self.texturing(), ..RenderSettings::default() }
     }
 }

@@ -41,12 +41,18 @@ pub const LIT: ShaderFile = shader_file!(
         "fs_gouraud_display",
         "vs_faceted",
         "fs_faceted",
-        "fs_faceted_display"
+        "fs_faceted_display",
+        "vs_textured",
+        "fs_textured",
+        "fs_textured_display"
     ]
 );
 
+/// Mip levels on the GPU (book §7.3.2).
+pub const MIPMAP: ShaderFile = shader_file!("mipmap.wgsl", ["vs_fullscreen", "fs_downsample"]);
+
 /// Every file of `shaders/`; a test checks that the folder holds no other.
-pub const ALL: &[ShaderFile] = &[FLAT, COCKPIT, LIGHTING, TONE_CURVES, TONEMAP, LIT_LIGHTS, DRAW_LIGHTS, LIT];
+pub const ALL: &[ShaderFile] = &[FLAT, COCKPIT, LIGHTING, TONE_CURVES, TONEMAP, LIT_LIGHTS, DRAW_LIGHTS, LIT, MIPMAP];
 
 /// The file `#import name` names.
 pub fn file(name: &str) -> Option<&'static ShaderFile> {

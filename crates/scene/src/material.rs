@@ -27,10 +27,15 @@ pub enum ShadingModel {
     OrenNayar,
     /// Lambert with a darkening factor, for velvet and the moon (book §6.10.3).
     Minnaert,
+    /// The ideal diffuse reflector alone (book §6.7.2): what the book's chapter-7 clients light
+    /// their trees and car with.
+    Lambert,
+    /// No lighting: the albedo alone, as the book's chapter-7 clients draw textured surfaces.
+    Unlit,
 }
 
 impl ShadingModel {
-    pub const ALL: [ShadingModel; 8] = [
+    pub const ALL: [ShadingModel; 10] = [
         ShadingModel::Flat,
         ShadingModel::Gouraud,
         ShadingModel::Phong,
@@ -39,6 +44,8 @@ impl ShadingModel {
         ShadingModel::Ggx,
         ShadingModel::OrenNayar,
         ShadingModel::Minnaert,
+        ShadingModel::Lambert,
+        ShadingModel::Unlit,
     ];
 
     /// The name used on the command line, in the panel and in [`ShadingModel::parse`].
@@ -52,6 +59,8 @@ impl ShadingModel {
             ShadingModel::Ggx => "ggx",
             ShadingModel::OrenNayar => "oren-nayar",
             ShadingModel::Minnaert => "minnaert",
+            ShadingModel::Lambert => "lambert",
+            ShadingModel::Unlit => "unlit",
         }
     }
 

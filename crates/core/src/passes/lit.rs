@@ -7,12 +7,13 @@
 //! lit only by the sun contains no lamp, spot or area-light code, and the model switch folds away.
 
 use bytemuck::{Pod, Zeroable};
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 use nvmc_scene::lights::{LightList, PointLight, RectLight, SceneLights, SpotLight};
 use nvmc_scene::material::{Material, ShadingModel};
 
 use crate::gpu::Gpu;
-use crate::lit_variant::{LIGHT_WORDS, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
+use crate::lit_variant::{LIGHT_WORDS, LitTexture, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
+use crate::surface_textures;
 use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec, UniformArena};
 use crate::plan::{LightingPlan, PassFormat, View};
 
@@ -39,6 +40,7 @@ pub struct ObjectUniforms {
     pub material1: [f32; 4],
     pub material2: [f32; 4],
     pub light_counts: [u32; 4],
+    pub surface: [f32; 4],
 }
 
 /// lit_lights.wgsl's `PointSpot`: position and 1 / range²; unit axis and cosine of the cutoff;
@@ -72,6 +74,9 @@ const POSITION: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float
 const NORMAL: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![1 => Float32x3];
 /// Flat shading's third stream: the face's centroid at each of its corners.
 const CENTROID: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![2 => Float32x3];
+/// Textured draws' third and fourth streams.
+const UV: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![2 => Float32x2];
+const TANGENT: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![3 => Float32x4];
 
 /// What lit.wgsl's range window takes: 1 / range², finite (a light without range is culled).
 pub fn inverse_range_squared(range: f32) -> f32 {
@@ -117,10 +122,24 @@ fn packed_material(m: &Material) -> [[f32; 4]; 3] {
 
 const LIGHT_WINDOW_BYTES: u64 = (LIGHT_WORDS * 16) as u64;
 
+/// The pipeline layouts of lit variants: textured ones add group 1, the surface's textures.
+#[derive(Clone)]
+pub struct LitLayouts {
+    plain: wgpu::PipelineLayout,
+    textured: wgpu::PipelineLayout,
+}
+
+impl LitLayouts {
+    fn of(&self, variant: &LitVariant) -> &wgpu::PipelineLayout {
+        if variant.texture == LitTexture::None { &self.plain } else { &self.textured }
+    }
+}
+
 /// The lit pass's layouts and every draw's light window: created the first time a plan is lit.
 pub struct LitPass {
     bind_group_layout: wgpu::BindGroupLayout,
-    layout: wgpu::PipelineLayout,
+    surface_layout: wgpu::BindGroupLayout,
+    layouts: LitLayouts,
     /// Every draw's light window, one after the other; grows to fit.
     draw_lights: wgpu::Buffer,
     staged_lights: Vec<[f32; 4]>,
@@ -130,7 +149,7 @@ pub struct LitPass {
 impl LitPass {
     pub fn new(device: &wgpu::Device) -> LitPass {
         let stages = wgpu::ShaderStages::VERTEX_FRAGMENT;
-        let (bind_group_layout, layout) = shared::layouts(
+        let (bind_group_layout, plain) = shared::layouts(
             device,
             "lit",
             &[
@@ -139,9 +158,16 @@ impl LitPass {
                 shared::uniform_entry(2, stages, true),
             ],
         );
+        let surface_layout = surface_textures::bind_group_layout(device);
+        let textured = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("lit textured"),
+            bind_group_layouts: &[Some(&bind_group_layout), Some(&surface_layout)],
+            immediate_size: 0,
+        });
         LitPass {
             bind_group_layout,
-            layout,
+            surface_layout,
+            layouts: LitLayouts { plain, textured },
             draw_lights: light_windows(device, 0),
             staged_lights: Vec::new(),
             group: CachedBindGroup::default(),
@@ -149,12 +175,17 @@ impl LitPass {
     }
 
     pub fn pipeline(&self, device: &wgpu::Device, variant: LitVariant, format: &PassFormat) -> wgpu::RenderPipeline {
-        build_pipeline(device, &self.layout, variant, format)
+        build_pipeline(device, &self.layouts, variant, format)
     }
 
-    /// The pipeline layout, for compiling pipelines on another thread.
-    pub fn layout(&self) -> wgpu::PipelineLayout {
-        self.layout.clone()
+    /// The pipeline layouts, for compiling pipelines on another thread.
+    pub fn layouts(&self) -> LitLayouts {
+        self.layouts.clone()
+    }
+
+    /// Group 1 of textured variants.
+    pub fn surface_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.surface_layout
     }
 
     /// Starts a frame's light windows.
@@ -162,7 +193,7 @@ impl LitPass {
         self.staged_lights.clear();
     }
 
-    /// Stages a view's block: the camera, the sun, the ambient term and the exposure.
+    /// Stages a view's block: the camera, the sun, the ambient term, the exposure and the mip bias.
     pub fn push_view(arena: &mut UniformArena, view: &View, lighting: &LightingPlan) -> u32 {
         let lights = &lighting.lights;
         let sun = lights.sun.map_or((Vec3::Y, Vec3::ZERO), |s| (s.direction, s.color));
@@ -174,11 +205,12 @@ impl LitPass {
             sun_color: sun.1.extend(0.0).to_array(),
             ambient: lights.ambient.extend(0.0).to_array(),
             attenuation: [a.constant, a.linear, a.quadratic, 0.0],
-            display: [lighting.settings.exposure, 0.0, 0.0, 0.0],
+            display: [lighting.settings.exposure, lighting.texturing.map_or(0.0, |t| t.mip_bias), 0.0, 0.0],
         })
     }
 
-    /// Stages one draw's block and its light window; returns their offsets.
+    /// Stages one draw's block and its light window; returns their offsets. `uv_scale`: texture
+    /// repeats per unit of the mesh's uvs (`Surface::uv_scale`).
     pub fn push_draw(
         &mut self,
         arena: &mut UniformArena,
@@ -186,6 +218,7 @@ impl LitPass {
         material: &Material,
         list: &LightList,
         lights: &SceneLights,
+        uv_scale: Vec2,
     ) -> (u32, u32) {
         let normal = nvmc_scene::normals::normal_matrix(model);
         let counts = [list.points.len() as u32, list.spots.len() as u32, list.rects.len() as u32, 0];
@@ -198,6 +231,7 @@ impl LitPass {
             material1,
             material2,
             light_counts: counts,
+            surface: [uv_scale.x, uv_scale.y, 0.0, 0.0],
         });
         // Windows start at the dynamic-offset alignment: 16 words.
         let windows = &mut self.staged_lights;
@@ -259,7 +293,14 @@ fn bind_group(
 /// pixel. A driver that compiles a shader again at its first draw (lavapipe: 100–400 ms for a
 /// long variant, on the thread that executes draws) does it here rather than in a frame, and
 /// lavapipe keeps what it compiled in its disk cache, where another device finds it.
-pub fn warm_up(device: &wgpu::Device, queue: &wgpu::Queue, pipeline: &wgpu::RenderPipeline, format: &PassFormat) {
+pub fn warm_up(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    pipeline: &wgpu::RenderPipeline,
+    variant: &LitVariant,
+    format: &PassFormat,
+) {
+    let textured = variant.texture != LitTexture::None;
     let identity = Mat4::IDENTITY.to_cols_array_2d();
     let mut arena = UniformArena::new(device);
     let frame = arena.push(&FrameUniforms { view_proj: identity, ..Zeroable::zeroed() });
@@ -267,8 +308,29 @@ pub fn warm_up(device: &wgpu::Device, queue: &wgpu::Queue, pipeline: &wgpu::Rend
     arena.upload_to(device, queue);
     let draw_lights = light_windows(device, 0);
     let group = &bind_group(device, &pipeline.get_bind_group_layout(0), &arena, &draw_lights);
-    // One triangle over the pixel, in front of a cleared depth buffer either way round.
-    let corners: [[f32; 3]; 3] = [[-1.0, -1.0, 0.5], [3.0, -1.0, 0.5], [-1.0, 3.0, 0.5]];
+    // A textured variant's group 1: one texel for each map.
+    let surface = textured.then(|| {
+        let texel = |format| {
+            device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some("warm-up texel"),
+                    size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        };
+        let sampler = device.create_sampler(&Default::default());
+        let (albedo, normal) = (texel(wgpu::TextureFormat::Rgba8UnormSrgb), texel(wgpu::TextureFormat::Rgba8Unorm));
+        surface_textures::bind_group(device, &pipeline.get_bind_group_layout(1), &albedo, &normal, &sampler)
+    });
+    // One triangle over the pixel, in front of a cleared depth buffer either way round; padded
+    // to the 48 bytes the tangent stream (16 a vertex) reads from the same buffer.
+    let corners: [f32; 12] = [-1.0, -1.0, 0.5, 3.0, -1.0, 0.5, -1.0, 3.0, 0.5, 0.0, 0.0, 0.0];
     let stream = wgpu::util::DeviceExt::create_buffer_init(
         device,
         &wgpu::util::BufferInitDescriptor {
@@ -321,7 +383,10 @@ pub fn warm_up(device: &wgpu::Device, queue: &wgpu::Queue, pipeline: &wgpu::Rend
         });
         render.set_pipeline(pipeline);
         render.set_bind_group(0, group, &[frame, object, 0]);
-        for slot in 0..3 {
+        if let Some(surface) = &surface {
+            render.set_bind_group(1, surface, &[]);
+        }
+        for slot in 0..4 {
             render.set_vertex_buffer(slot, stream.slice(..));
         }
         render.draw(0..3, 0..1);
@@ -333,24 +398,27 @@ pub fn warm_up(device: &wgpu::Device, queue: &wgpu::Queue, pipeline: &wgpu::Rend
 /// Compiles one lit variant for a pass of `format`; callable from any thread.
 pub fn build_pipeline(
     device: &wgpu::Device,
-    layout: &wgpu::PipelineLayout,
+    layouts: &LitLayouts,
     variant: LitVariant,
     format: &PassFormat,
 ) -> wgpu::RenderPipeline {
+    let layout = layouts.of(&variant);
     let module = shared::shader_module(device, "lit.wgsl", &variant.source());
     let constants = variant.constants();
     let (vertex_entry, fragment_entry) = variant.entry_points();
     let stencil = if variant.masked { crate::passes::cockpit::scene_stencil() } else { wgpu::StencilState::default() };
     let label = format!("{variant:?}");
-    let stream = |location: &'static [wgpu::VertexAttribute]| {
-        Some(wgpu::VertexBufferLayout {
-            array_stride: 12,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: location,
-        })
+    let stream = |location: &'static [wgpu::VertexAttribute], array_stride| {
+        Some(wgpu::VertexBufferLayout { array_stride, step_mode: wgpu::VertexStepMode::Vertex, attributes: location })
     };
-    let streams = [stream(&POSITION), stream(&NORMAL), stream(&CENTROID)];
-    let stream_count = if variant.model == ShadingModel::Flat { 3 } else { 2 };
+    let position_normal = [stream(&POSITION, 12), stream(&NORMAL, 12)];
+    let streams: Vec<_> = if variant.texture != LitTexture::None {
+        position_normal.into_iter().chain([stream(&UV, 8), stream(&TANGENT, 16)]).collect()
+    } else if variant.model == ShadingModel::Flat {
+        position_normal.into_iter().chain([stream(&CENTROID, 12)]).collect()
+    } else {
+        position_normal.to_vec()
+    };
     shared::render_pipeline(
         device,
         &PipelineSpec {
@@ -360,7 +428,7 @@ pub fn build_pipeline(
             constants: &constants,
             vertex_entry,
             fragment_entry: Some(fragment_entry),
-            buffers: &streams[..stream_count],
+            buffers: &streams,
             primitive: wgpu::PrimitiveState {
                 front_face: wgpu::FrontFace::Ccw,
                 cull_mode: Some(wgpu::Face::Back),

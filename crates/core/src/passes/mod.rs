@@ -5,5 +5,6 @@
 pub mod cockpit;
 pub mod flat;
 pub mod lit;
+pub mod mipmap;
 pub mod shared;
 pub mod tonemap;

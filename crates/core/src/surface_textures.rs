@@ -1,0 +1,221 @@
+//! The surfaces' textures on the GPU (book §7.4): each surface's colour image in an sRGB format
+//! (sampled in linear light) and its normal map, uploaded with a full mip chain made on the GPU
+//! the first time a plan samples the surface, and the samplers of the filtering settings.
+
+use std::collections::HashMap;
+
+use nvmc_scene::surface::{Surface, TextureSet};
+use nvmc_scene::texture::TexelImage;
+
+use crate::passes::mipmap::{self, MipmapPass};
+use crate::settings::{Filter, Texturing};
+
+/// A sampler by what it is made from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SamplerKey {
+    pub filter: Filter,
+    pub anisotropy: u16,
+}
+
+impl SamplerKey {
+    /// The sampler of `texturing`. wgpu allows anisotropy only when every filter is linear:
+    /// with nearest or bilinear (nearest between levels) filtering it is 1.
+    pub fn of(texturing: &Texturing) -> SamplerKey {
+        let anisotropy = if texturing.filter == Filter::Trilinear { texturing.anisotropy.clamp(1, 16) } else { 1 };
+        SamplerKey { filter: texturing.filter, anisotropy }
+    }
+
+    pub fn descriptor(self) -> wgpu::SamplerDescriptor<'static> {
+        use wgpu::{FilterMode as F, MipmapFilterMode as M};
+        let (texels, levels) = match self.filter {
+            Filter::Nearest => (F::Nearest, M::Nearest),
+            Filter::Bilinear => (F::Linear, M::Nearest),
+            Filter::Trilinear => (F::Linear, M::Linear),
+        };
+        wgpu::SamplerDescriptor {
+            label: Some("surface"),
+            // book §7.4: the textures tile.
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            address_mode_w: wgpu::AddressMode::Repeat,
+            mag_filter: texels,
+            min_filter: texels,
+            mipmap_filter: levels,
+            anisotropy_clamp: self.anisotropy,
+            ..Default::default()
+        }
+    }
+}
+
+struct Uploaded {
+    albedo: wgpu::TextureView,
+    /// None: the flat normal map stands in.
+    normal: Option<wgpu::TextureView>,
+    levels: Vec<(u32, u32)>,
+}
+
+/// The textures of a `TextureSet` as far as plans have sampled them.
+pub struct SurfaceTextures {
+    set: TextureSet,
+    uploaded: HashMap<Surface, Uploaded>,
+    /// (0.5, 0.5, 1): the normal of a surface without a normal map.
+    flat_normal: Option<wgpu::TextureView>,
+    samplers: HashMap<SamplerKey, wgpu::Sampler>,
+    groups: HashMap<(Surface, SamplerKey), wgpu::BindGroup>,
+    mipmaps: Option<MipmapPass>,
+}
+
+/// The lit pass's group 1: the colour texture, the normal map and the sampler.
+pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let texture = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("surface textures"),
+        entries: &[
+            texture(0),
+            texture(1),
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ],
+    })
+}
+
+/// A bind group of group 1's layout from these views and sampler.
+pub fn bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    albedo: &wgpu::TextureView,
+    normal: &wgpu::TextureView,
+    sampler: &wgpu::Sampler,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("surface textures"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(albedo) },
+            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(normal) },
+            wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::Sampler(sampler) },
+        ],
+    })
+}
+
+/// Uploads `image` as level 0 of a texture with a full mip chain and makes the other levels on
+/// the GPU; `format` sRGB for colours, linear for normal maps.
+pub fn upload(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    mipmaps: &mut MipmapPass,
+    label: &str,
+    image: &TexelImage,
+    format: wgpu::TextureFormat,
+    normals: bool,
+) -> wgpu::Texture {
+    let size = wgpu::Extent3d { width: image.width, height: image.height, depth_or_array_layers: 1 };
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size,
+        mip_level_count: mipmap::level_count(image.width, image.height),
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_DST
+            | wgpu::TextureUsages::RENDER_ATTACHMENT
+            | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    queue.write_texture(
+        texture.as_image_copy(),
+        &image.rgba,
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * image.width), rows_per_image: None },
+        size,
+    );
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("mipmaps") });
+    mipmaps.generate(device, &mut encoder, &texture, normals);
+    queue.submit([encoder.finish()]);
+    texture
+}
+
+impl SurfaceTextures {
+    pub fn new(set: TextureSet) -> SurfaceTextures {
+        SurfaceTextures {
+            set,
+            uploaded: HashMap::new(),
+            flat_normal: None,
+            samplers: HashMap::new(),
+            groups: HashMap::new(),
+            mipmaps: None,
+        }
+    }
+
+    pub fn set(&self) -> &TextureSet {
+        &self.set
+    }
+
+    /// Whether `surface` has a normal map in this set.
+    pub fn has_normal_map(&self, surface: Surface) -> bool {
+        self.set.get(surface).normal.is_some()
+    }
+
+    /// Uploads `surface`'s images unless they are there.
+    pub fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, surface: Surface) {
+        if self.uploaded.contains_key(&surface) {
+            return;
+        }
+        let mipmaps = self.mipmaps.get_or_insert_with(|| MipmapPass::new(device));
+        let images = self.set.get(surface);
+        let name = format!("{surface:?}");
+        let albedo = upload(device, queue, mipmaps, &name, &images.albedo, wgpu::TextureFormat::Rgba8UnormSrgb, false);
+        let normal = images.normal.as_ref().map(|image| {
+            upload(device, queue, mipmaps, &format!("{name} normals"), image, wgpu::TextureFormat::Rgba8Unorm, true)
+        });
+        let levels = (0..albedo.mip_level_count())
+            .map(|level| ((albedo.width() >> level).max(1), (albedo.height() >> level).max(1)))
+            .collect();
+        let view = |t: &wgpu::Texture| t.create_view(&Default::default());
+        self.uploaded.insert(surface, Uploaded { albedo: view(&albedo), normal: normal.as_ref().map(view), levels });
+        if self.flat_normal.is_none() {
+            let flat = TexelImage { width: 1, height: 1, rgba: vec![128, 128, 255, 255] };
+            let texture = upload(device, queue, mipmaps, "flat normals", &flat, wgpu::TextureFormat::Rgba8Unorm, true);
+            self.flat_normal = Some(view(&texture));
+        }
+    }
+
+    /// The sizes of `surface`'s mip levels once uploaded: for panels and tests.
+    pub fn levels(&self, surface: Surface) -> Option<&[(u32, u32)]> {
+        self.uploaded.get(&surface).map(|u| u.levels.as_slice())
+    }
+
+    /// How many surfaces are on the GPU.
+    pub fn uploaded(&self) -> usize {
+        self.uploaded.len()
+    }
+
+    /// The bind group of `surface` (prepared) sampled with `key`.
+    pub fn bind_group(
+        &mut self,
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        surface: Surface,
+        key: SamplerKey,
+    ) -> &wgpu::BindGroup {
+        let sampler = self.samplers.entry(key).or_insert_with(|| device.create_sampler(&key.descriptor()));
+        let uploaded = &self.uploaded[&surface];
+        let flat = self.flat_normal.as_ref().expect("made with the first upload");
+        self.groups.entry((surface, key)).or_insert_with(|| {
+            bind_group(device, layout, &uploaded.albedo, uploaded.normal.as_ref().unwrap_or(flat), sampler)
+        })
+    }
+}
