@@ -34,7 +34,8 @@ fn only_what_the_plan_names_is_created() {
     let mut expected = [without_edges.plan.pipelines(), chase.plan.pipelines()].concat();
     expected.sort();
     assert_eq!(renderer.created_pipelines(), expected);
-    assert_eq!(renderer.uploaded_edge_lists(), renderer.scene().len());
+    let edge_draws = chase.plan.passes[0].draws.iter().filter(|d| matches!(d.pipeline(), PipelineId::Edges { .. }));
+    assert_eq!(renderer.uploaded_edge_lists(), edge_draws.count(), "an edge list for each mesh in view");
     assert!(!renderer.has_cockpit_geometry(), "no cockpit buffers without the driver camera");
 
     let driver = Shot::new(&renderer, &race, CameraKind::Driver, 1.0, &small(1));

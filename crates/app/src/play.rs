@@ -701,6 +701,7 @@ fn textures_panel(
         ui.add(egui::Slider::new(&mut texturing.mip_bias, -4.0..=4.0).text("mip bias"));
         ui.checkbox(&mut texturing.normal_maps, "normal maps (§7.8)");
         ui.checkbox(&mut texturing.book_surfaces_only, "only what the book textures");
+        ui.checkbox(&mut texturing.level_view, "mip levels in false colours (Fig. 7.9)");
         ui.separator();
         for surface in plan.surfaces() {
             let levels = renderer.surface_textures().and_then(|t| t.levels(surface)).unwrap_or(&[]);

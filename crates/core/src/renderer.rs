@@ -640,9 +640,10 @@ impl Renderer {
                 Binding::Lit(_, surface) => *surface,
                 _ => None,
             }) {
-                surface_groups
-                    .entry(surface)
-                    .or_insert_with(|| textures.bind_group(device, lit.surface_layout(), surface, key).clone());
+                surface_groups.entry(surface).or_insert_with(|| {
+                    let layout = lit.surface_layout();
+                    textures.bind_group(device, &gpu.queue, layout, surface, key, texturing.level_view).clone()
+                });
             }
         }
         let view_of = |target: Target| match target {

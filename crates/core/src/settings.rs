@@ -176,6 +176,8 @@ pub struct Texturing {
     /// The reflection model of draws that wear no texture, where it differs from the frame's
     /// (the book's chapter-7 client lights its trees and car by Lambert while textures are unlit).
     pub untextured_model: Option<ShadingModel>,
+    /// Show which mip level each pixel samples, in false colours (book Fig. 7.9).
+    pub level_view: bool,
 }
 
 impl Default for Texturing {
@@ -187,6 +189,7 @@ impl Default for Texturing {
             normal_maps: true,
             book_surfaces_only: false,
             untextured_model: None,
+            level_view: false,
         }
     }
 }

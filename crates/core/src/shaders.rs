@@ -222,7 +222,8 @@ pub mod tests {
                     material0,
                     material1,
                     material2,
-                    light_counts
+                    light_counts,
+                    surface
                 }),
             ),
             (&lit_module, "PointSpot", rust_layout!(lit::PointSpotRecord { position, direction, color })),

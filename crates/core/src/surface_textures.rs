@@ -47,8 +47,29 @@ impl SamplerKey {
     }
 }
 
+/// The false colour of each mip level in the level view (book Fig. 7.9), display sRGB: level 0
+/// red, then orange, yellow, green, cyan, blue, violet, magenta, white; deeper levels grey.
+pub const LEVEL_COLORS: [[u8; 3]; 9] = [
+    [255, 0, 0],
+    [255, 128, 0],
+    [255, 255, 0],
+    [0, 255, 0],
+    [0, 255, 255],
+    [0, 0, 255],
+    [128, 0, 255],
+    [255, 0, 255],
+    [255, 255, 255],
+];
+
+/// The colour of level `level` in the level view.
+pub fn level_color(level: u32) -> [u8; 3] {
+    LEVEL_COLORS.get(level as usize).copied().unwrap_or([128, 128, 128])
+}
+
 struct Uploaded {
     albedo: wgpu::TextureView,
+    /// The same size and levels, each level one false colour: made when the level view asks.
+    level_colors: Option<wgpu::TextureView>,
     /// None: the flat normal map stands in.
     normal: Option<wgpu::TextureView>,
     levels: Vec<(u32, u32)>,
@@ -61,7 +82,7 @@ pub struct SurfaceTextures {
     /// (0.5, 0.5, 1): the normal of a surface without a normal map.
     flat_normal: Option<wgpu::TextureView>,
     samplers: HashMap<SamplerKey, wgpu::Sampler>,
-    groups: HashMap<(Surface, SamplerKey), wgpu::BindGroup>,
+    groups: HashMap<(Surface, SamplerKey, bool), wgpu::BindGroup>,
     mipmaps: Option<MipmapPass>,
 }
 
@@ -148,6 +169,32 @@ pub fn upload(
     texture
 }
 
+/// A texture with these level sizes, each level filled with its false colour.
+fn level_color_texture(device: &wgpu::Device, queue: &wgpu::Queue, levels: &[(u32, u32)]) -> wgpu::TextureView {
+    let (width, height) = levels[0];
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("mip level colours"),
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        mip_level_count: levels.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    for (level, &(w, h)) in levels.iter().enumerate() {
+        let [r, g, b] = level_color(level as u32);
+        let texels: Vec<u8> = std::iter::repeat_n([r, g, b, 255], (w * h) as usize).flatten().collect();
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo { mip_level: level as u32, ..texture.as_image_copy() },
+            &texels,
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: None },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+    }
+    texture.create_view(&Default::default())
+}
+
 impl SurfaceTextures {
     pub fn new(set: TextureSet) -> SurfaceTextures {
         SurfaceTextures {
@@ -185,7 +232,8 @@ impl SurfaceTextures {
             .map(|level| ((albedo.width() >> level).max(1), (albedo.height() >> level).max(1)))
             .collect();
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
-        self.uploaded.insert(surface, Uploaded { albedo: view(&albedo), normal: normal.as_ref().map(view), levels });
+        let uploaded = Uploaded { albedo: view(&albedo), level_colors: None, normal: normal.as_ref().map(view), levels };
+        self.uploaded.insert(surface, uploaded);
         if self.flat_normal.is_none() {
             let flat = TexelImage { width: 1, height: 1, rgba: vec![128, 128, 255, 255] };
             let texture = upload(device, queue, mipmaps, "flat normals", &flat, wgpu::TextureFormat::Rgba8Unorm, true);
@@ -203,19 +251,26 @@ impl SurfaceTextures {
         self.uploaded.len()
     }
 
-    /// The bind group of `surface` (prepared) sampled with `key`.
+    /// The bind group of `surface` (prepared) sampled with `key`; with `level_view` its colour
+    /// texture is replaced by one whose every mip level is a false colour (`level_color`).
     pub fn bind_group(
         &mut self,
         device: &wgpu::Device,
+        queue: &wgpu::Queue,
         layout: &wgpu::BindGroupLayout,
         surface: Surface,
         key: SamplerKey,
+        level_view: bool,
     ) -> &wgpu::BindGroup {
         let sampler = self.samplers.entry(key).or_insert_with(|| device.create_sampler(&key.descriptor()));
-        let uploaded = &self.uploaded[&surface];
+        let uploaded = self.uploaded.get_mut(&surface).expect("prepared before binding");
+        if level_view && uploaded.level_colors.is_none() {
+            uploaded.level_colors = Some(level_color_texture(device, queue, &uploaded.levels));
+        }
+        let albedo = if level_view { uploaded.level_colors.as_ref().expect("made above") } else { &uploaded.albedo };
         let flat = self.flat_normal.as_ref().expect("made with the first upload");
-        self.groups.entry((surface, key)).or_insert_with(|| {
-            bind_group(device, layout, &uploaded.albedo, uploaded.normal.as_ref().unwrap_or(flat), sampler)
+        self.groups.entry((surface, key, level_view)).or_insert_with(|| {
+            bind_group(device, layout, albedo, uploaded.normal.as_ref().unwrap_or(flat), sampler)
         })
     }
 }
