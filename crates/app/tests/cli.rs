@@ -420,3 +420,65 @@ fn night_is_darker_than_noon() {
     let night = mean_brightness("night", &["--shading", "phong", "--time-of-day", "23:00"]);
     assert!(night < noon * 0.8, "mean brightness at night {night:.1}, at noon {noon:.1}");
 }
+
+/// A PNG of `width × height` texels of one colour.
+fn png_of(width: u32, height: u32, rgb: [u8; 3]) -> Vec<u8> {
+    let image = image::RgbImage::from_pixel(width, height, image::Rgb(rgb));
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image.write_to(&mut bytes, image::ImageFormat::Png).expect("encodes");
+    bytes.into_inner()
+}
+
+/// `--textures DIR` reads the book's file names; what is missing falls back to ours with one
+/// note on stderr, and the frame changes where the book's images are used.
+#[test]
+fn the_book_texture_folder_is_used_by_name() {
+    let scratch = Scratch::new("book-textures");
+    let folder = scratch.join("textures");
+    std::fs::create_dir(&folder).unwrap();
+    let ours = mean_brightness("ours", &["--look", "book-7.0", "--camera", "top"]);
+    std::fs::write(folder.join("grass_tile_003_col.png"), png_of(8, 8, [250, 250, 250])).unwrap();
+    let output = render_ok("book-grass", &["--look", "book-7.0", "--textures", &path_arg(&folder)]);
+    let stderr = text(&output.stderr);
+    let notes: Vec<&str> = stderr.lines().collect();
+    assert_eq!(notes.len(), 1, "one note: {stderr}");
+    assert!(notes[0].starts_with("note:") && notes[0].contains("street4.png"), "{stderr}");
+    assert!(!notes[0].contains("grass_tile_003_col.png"), "{stderr}");
+    let white_grass =
+        mean_brightness("white-grass", &["--look", "book-7.0", "--textures", &path_arg(&folder), "--camera", "top"]);
+    assert!(white_grass > ours + 40.0, "white grass from above: {white_grass} against {ours}");
+}
+
+/// A hostile image, a folder that is not there and a file that is not an image each fail with
+/// one error line naming the file, exit 2 and no picture.
+#[test]
+fn bad_texture_folders_are_rejected_naming_the_file() {
+    let not_there = |scratch: &Scratch| vec!["--textures".into(), path_arg(&scratch.join("no-such-folder"))];
+    assert_render_rejected("textures-missing", not_there, &["--textures", "no-such-folder"]);
+    let hostile = |scratch: &Scratch| {
+        let folder = scratch.join("book");
+        std::fs::create_dir(&folder).unwrap();
+        // A PNG header that claims 100000 × 100000 texels.
+        let mut png = png_of(1, 1, [0, 0, 0]);
+        png[16..20].copy_from_slice(&100_000u32.to_be_bytes());
+        png[20..24].copy_from_slice(&100_000u32.to_be_bytes());
+        std::fs::write(folder.join("street4.png"), png).unwrap();
+        vec!["--textures".into(), path_arg(&folder)]
+    };
+    assert_render_rejected("textures-huge", hostile, &["street4.png"]);
+    let not_an_image = |scratch: &Scratch| {
+        let folder = scratch.join("book");
+        std::fs::create_dir(&folder).unwrap();
+        std::fs::write(folder.join("facade2.jpg"), "<html>not a photo</html>").unwrap();
+        vec!["--textures".into(), path_arg(&folder)]
+    };
+    assert_render_rejected("textures-text", not_an_image, &["facade2.jpg", "format"]);
+    let cut_short = |scratch: &Scratch| {
+        let folder = scratch.join("book");
+        std::fs::create_dir(&folder).unwrap();
+        let png = png_of(64, 64, [10, 200, 30]);
+        std::fs::write(folder.join("concreteplane2k.jpg"), &png[..png.len() / 2]).unwrap();
+        vec!["--textures".into(), path_arg(&folder)]
+    };
+    assert_render_rejected("textures-cut", cut_short, &["concreteplane2k.jpg"]);
+}
