@@ -171,6 +171,8 @@ fn fs_faceted_display(in: FacetedVaryings) -> @location(0) vec4<f32> {
 // Textured surfaces (book chapter 7): the albedo from the draw's colour texture, in linear light
 // (its sRGB format decodes it), and with a normal map the normal from it (book §7.8).
 
+#import normal_maps.wgsl
+
 // Set per pipeline (`LitVariant::constants`): 0 no normal map, 1 tangent space, 2 the road's
 // object space.
 override NORMAL_MAP: u32 = 0u;
@@ -223,11 +225,11 @@ fn vs_textured(vertex: TexturedVertex) -> TexturedVaryings {
     return out;
 }
 
-// The normal a normal-map texel stands for: (2 · texel − 1), in the surface's tangent frame or,
-// for the road, in its object space with blue up (book §7.8.2 swizzles z into y). The road is
-// placed in world space, so its object space is the world's.
+// The normal a normal-map texel stands for, in the surface's tangent frame or, for the road, in
+// its object space with blue up (book §7.8.2 swizzles z into y). The road is placed in world
+// space, so its object space is the world's.
 fn mapped_normal(texel: vec3<f32>, n: vec3<f32>, tangent: vec4<f32>) -> vec3<f32> {
-    let d = texel * 2.0 - vec3<f32>(1.0);
+    let d = decode_normal(texel);
     if NORMAL_MAP == 2u {
         return safe_normalize(vec3<f32>(d.x, d.z, d.y), n);
     }

@@ -1,8 +1,8 @@
 //! `cargo xtask textures`: our own tiling textures (book §7.4), generated from integer hashes so
 //! that every run writes the same bytes, into `assets/textures/`. Every noise octave repeats a
 //! whole number of times across the image, so each texture tiles without a seam. Colour images
-//! are sRGB; normal maps store a unit normal as (n + 1) / 2 with blue out of the surface and green
-//! towards +v (up the image, as the images are flipped on load).
+//! are sRGB; normal maps store a unit normal as 128 + 127 n (`normal_maps.wgsl`) with blue out of
+//! the surface and green towards +v (up the image, as the images are flipped on load).
 
 use std::path::{Path, PathBuf};
 
@@ -46,7 +46,8 @@ impl Field {
                 // Rows run down the image; v runs up it.
                 let dv = 0.5 * (self.at(x, y - 1) - self.at(x, y + 1));
                 let n = Vec3::new(-du * strength, -dv * strength, 1.0).normalize();
-                let encode = |c: f32| ((c * 0.5 + 0.5) * 255.0).round() as u8;
+                // normal_maps.wgsl's encoding: 0 is 128.
+                let encode = |c: f32| (c * 127.0 + 128.0).round() as u8;
                 texels.push([encode(n.x), encode(n.y), encode(n.z), 255]);
             }
         }
@@ -352,7 +353,7 @@ mod tests {
         for generated in generate().into_iter().filter(|g| g.name.ends_with("_normal.png")) {
             let image = nvmc_scene::texture::decode(generated.name, &generated.png, 1 << 30).unwrap();
             for texel in image.rgba.chunks_exact(4) {
-                let n = Vec3::new(texel[0] as f32, texel[1] as f32, texel[2] as f32) / 127.5 - Vec3::ONE;
+                let n = (Vec3::new(texel[0] as f32, texel[1] as f32, texel[2] as f32) - Vec3::splat(128.0)) / 127.0;
                 assert!((n.length() - 1.0).abs() < 0.02 && n.z > 0.2, "{}: {n}", generated.name);
             }
         }

@@ -48,11 +48,13 @@ pub const LIT: ShaderFile = shader_file!(
     ]
 );
 
+/// The 8-bit encoding of normal maps, shared by the lit pass and the mip levels.
+pub const NORMAL_MAPS: ShaderFile = shader_file!("normal_maps.wgsl", []);
 /// Mip levels on the GPU (book §7.3.2).
 pub const MIPMAP: ShaderFile = shader_file!("mipmap.wgsl", ["vs_fullscreen", "fs_downsample"]);
 
 /// Every file of `shaders/`; a test checks that the folder holds no other.
-pub const ALL: &[ShaderFile] = &[FLAT, COCKPIT, LIGHTING, TONE_CURVES, TONEMAP, LIT_LIGHTS, DRAW_LIGHTS, LIT, MIPMAP];
+pub const ALL: &[ShaderFile] = &[FLAT, COCKPIT, LIGHTING, TONE_CURVES, TONEMAP, LIT_LIGHTS, DRAW_LIGHTS, LIT, NORMAL_MAPS, MIPMAP];
 
 /// The file `#import name` names.
 pub fn file(name: &str) -> Option<&'static ShaderFile> {

@@ -239,6 +239,12 @@ impl TextureSet {
         Ok((TextureSet { surfaces }, note))
     }
 
+    /// The set with `surface`'s images replaced: for tools and tests that make their own.
+    pub fn with(mut self, surface: Surface, images: SurfaceImages) -> TextureSet {
+        self.surfaces.insert(surface, images);
+        self
+    }
+
     pub fn get(&self, surface: Surface) -> &SurfaceImages {
         &self.surfaces[&surface]
     }

@@ -1,0 +1,294 @@
+//! Textures on the GPU (book chapter 7): the mip level the texel footprint selects, extreme
+//! minification, normal maps that change nothing when flat, and goldens of textured frames with
+//! our images and with book-named images of our own.
+
+use glam::{Mat4, Vec2, Vec3};
+use nvmc_core::offscreen::{self, Image, OffscreenTarget};
+use nvmc_core::plan::View;
+use nvmc_core::race_view::{self, Shot};
+use nvmc_core::settings::{Filter, Look, Texturing};
+use nvmc_core::surface_textures::level_color;
+use nvmc_core::{Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
+use nvmc_scene::camera::{CameraKind, Projection};
+use nvmc_scene::lights::SceneLights;
+use nvmc_scene::material::{ShadingModel, linear_to_srgb, srgb_to_linear};
+use nvmc_scene::mesh::Mesh;
+use nvmc_scene::surface::{Surface, SurfaceImages, TextureSet};
+use nvmc_scene::texture::TexelImage;
+use nvmc_scene::world::{Drawable, Part};
+use nvmc_tests::{Tolerance, assert_golden};
+
+const SIDE: u32 = 64;
+const FOV_Y: f32 = std::f32::consts::FRAC_PI_4;
+
+/// A square of grass facing the eye at the origin, `distance` down −z, wider than the view, uvs in
+/// metres (one repeat of the 256-texel grass per metre).
+fn grass_wall(distance: f32) -> Drawable {
+    let s = 2.0 * distance;
+    let corners = [Vec3::new(-s, -s, -distance), Vec3::new(s, -s, -distance), Vec3::new(s, s, -distance), Vec3::new(-s, s, -distance)];
+    let mut mesh = Mesh::default();
+    mesh.push_quad_with_uvs(corners, Vec3::Z, corners.map(|c| Vec2::new(c.x, c.y)));
+    Drawable::new(Part::Ground, mesh)
+}
+
+/// Texels of the grass per pixel at the centre of a `SIDE`-pixel view of a wall at `distance`:
+/// the book's ρ (§7.3.2), here the same along x and y.
+fn footprint(distance: f32) -> f32 {
+    let metres_per_pixel = 2.0 * distance * (FOV_Y / 2.0).tan() / SIDE as f32;
+    256.0 * metres_per_pixel
+}
+
+/// The grass wall at `distance`, unlit and clamped, so each pixel shows the sampled texel.
+fn render_wall(gpu: &Gpu, distance: f32, texturing: Texturing) -> Image {
+    let mut renderer = Renderer::new(gpu, &[grass_wall(distance)], &[]);
+    let lighting = Lighting { model: ShadingModel::Unlit, tone_mapper: ToneMapper::Clamp, ..Lighting::default() };
+    let settings = RenderSettings {
+        width: SIDE,
+        height: SIDE,
+        edges: false,
+        lighting: Some(lighting),
+        texturing: Some(texturing),
+        ..RenderSettings::default()
+    };
+    let projection = Projection::Perspective { fov_y: FOV_Y, near: 0.1, far: 4.0 * distance + 10.0 };
+    let view = View { view_proj: projection.matrix(1.0, true), car_frame: Mat4::IDENTITY, eye: Vec3::ZERO };
+    let plan =
+        renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, SceneLights::default());
+    assert_eq!(plan.surfaces(), [Surface::Grass]);
+    OffscreenTarget::new(gpu, SIDE, SIDE).render(gpu, &mut renderer, &plan).expect("render")
+}
+
+fn pixel(image: &Image, x: u32, y: u32) -> [u8; 3] {
+    let i = 4 * (y * image.width + x) as usize;
+    [image.rgba[i], image.rgba[i + 1], image.rgba[i + 2]]
+}
+
+/// The level whose false colour `rgb` is.
+fn level_of(rgb: [u8; 3]) -> u32 {
+    (0..9).find(|&level| level_color(level).iter().zip(rgb).all(|(a, b)| a.abs_diff(b) <= 2)).unwrap_or_else(|| panic!("{rgb:?} is no level's colour"))
+}
+
+/// book §7.3.2: the level is L = log2 ρ, ρ the texel footprint of a pixel; sampling the nearest
+/// level shows the one within ½ of L, and a mip bias moves it by the bias.
+#[test]
+fn the_mip_level_follows_the_texel_footprint() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let texturing = Texturing { filter: Filter::Bilinear, level_view: true, ..Texturing::default() };
+    for predicted in [0.25f32, 1.75, 3.25, 4.75, 6.25, 7.75] {
+        let distance = predicted.exp2() / footprint(1.0);
+        assert!((footprint(distance).log2() - predicted).abs() < 1e-4);
+        let image = render_wall(&gpu, distance, texturing);
+        let shown = level_of(pixel(&image, SIDE / 2, SIDE / 2)) as f32;
+        assert!((shown - predicted).abs() <= 0.5, "at {distance:.3} m: level {shown}, log2 ρ = {predicted}");
+        if predicted < 7.0 {
+            let biased = render_wall(&gpu, distance, Texturing { mip_bias: 1.0, ..texturing });
+            assert_eq!(level_of(pixel(&biased, SIDE / 2, SIDE / 2)) as f32, shown + 1.0, "a bias of 1 at {predicted}");
+        }
+    }
+}
+
+/// The mean of an sRGB image in linear light, display-encoded again.
+fn linear_mean(image: &TexelImage) -> [f32; 3] {
+    let mut sum = [0.0f64; 3];
+    for texel in image.rgba.chunks_exact(4) {
+        for c in 0..3 {
+            sum[c] += srgb_to_linear(texel[c] as f32 / 255.0) as f64;
+        }
+    }
+    let count = (image.width * image.height) as f64;
+    sum.map(|s| 255.0 * linear_to_srgb((s / count) as f32))
+}
+
+/// 10,000 texels to a pixel: every pixel is the texture's average in linear light, with no
+/// aliasing (no pixel strays from it).
+#[test]
+fn extreme_minification_gives_the_average() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let distance = 10_000.0 / footprint(1.0);
+    let image = render_wall(&gpu, distance, Texturing::default());
+    let expected = linear_mean(&TextureSet::ours().get(Surface::Grass).albedo);
+    for y in 0..SIDE {
+        for x in 0..SIDE {
+            let got = pixel(&image, x, y);
+            for c in 0..3 {
+                assert!((got[c] as f32 - expected[c]).abs() <= 1.0, "pixel ({x}, {y}): {got:?} against {expected:?}");
+            }
+        }
+    }
+}
+
+/// A flat normal map, (0.5, 0.5, 1) everywhere, perturbs nothing: the frame is the frame with
+/// normal maps off.
+#[test]
+fn a_flat_normal_map_changes_nothing() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let flat = TexelImage { width: 1, height: 1, rgba: vec![128, 128, 255, 255] };
+    let mut set = TextureSet::ours();
+    for surface in Surface::all() {
+        let images = set.get(surface).clone();
+        if images.normal.is_some() {
+            set = set.with(surface, SurfaceImages { normal: Some(flat.clone()), ..images });
+        }
+    }
+    renderer.set_textures(set);
+    let mut settings = Look::Full.settings();
+    (settings.width, settings.height) = (320, 180);
+    let render = |renderer: &mut Renderer, settings: &RenderSettings| {
+        Shot::new(renderer, &race, CameraKind::Chase, 4.0, settings).render(&gpu, renderer).expect("render")
+    };
+    let mapped = render(&mut renderer, &settings);
+    settings.texturing = settings.texturing.map(|t| Texturing { normal_maps: false, ..t });
+    let unmapped = render(&mut renderer, &settings);
+    let (stats, _) = nvmc_tests::flip(&unmapped, &mapped);
+    assert!(stats.mean <= 0.001, "FLIP {:.5} between a flat normal map and none", stats.mean);
+}
+
+/// Book-named images of our own: a checker for the road, stripes for the facades, a plain grass.
+fn book_named_folder() -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("nvmc-book-named-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let save = |name: &str, image: image::RgbImage| image.save(dir.join(name)).unwrap();
+    save("street4.png", image::RgbImage::from_fn(64, 64, |x, y| {
+        if (x / 16 + y / 16) % 2 == 0 { image::Rgb([40, 40, 40]) } else { image::Rgb([200, 200, 60]) }
+    }));
+    save("grass_tile_003_col.png", image::RgbImage::from_pixel(4, 4, image::Rgb([90, 160, 70])));
+    for (n, colour) in [[200, 80, 80], [80, 200, 80], [80, 80, 200]].into_iter().enumerate() {
+        // Upright: a dark band at the top of each image.
+        save(&format!("facade{}.jpg", n + 1), image::RgbImage::from_fn(64, 48, |_, y| {
+            if y < 12 { image::Rgb([20, 20, 20]) } else { image::Rgb(colour) }
+        }));
+    }
+    dir
+}
+
+/// Goldens of textured frames: ours in the full look from the top and the driver's seat, the
+/// book's chapter-4 race in the chapter-7 look, and book-named images of our own.
+#[test]
+fn textured_goldens() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let tolerance = Tolerance { mean: 0.01, visible_share: 0.005 };
+    let small = |look: Look| RenderSettings { width: 480, height: 270, ..look.settings() };
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    for camera in [CameraKind::Top, CameraKind::Driver] {
+        let shot = Shot::new(&renderer, &race, camera, 6.0, &small(Look::Full));
+        let image = shot.render(&gpu, &mut renderer).expect("render");
+        assert_golden(&format!("textured-{}", format!("{camera:?}").to_lowercase()), &image, tolerance);
+    }
+    let dir = book_named_folder();
+    let (set, note) = TextureSet::from_book_folder(&dir, nvmc_scene::texture::DEFAULT_TEXTURE_BUDGET).unwrap();
+    assert!(note.is_some_and(|n| n.contains("concreteplane2k.jpg")), "the roofs fall back to ours");
+    renderer.set_textures(set.clone());
+    let shot = Shot::new(&renderer, &race, CameraKind::Chase, 6.0, &small(Look::Book7_0));
+    assert_golden("textured-book-named-chase", &shot.render(&gpu, &mut renderer).expect("render"), tolerance);
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    let Some(book) = nvmc_tests::book_races_dir() else { return };
+    let race = nvmc_scene::format::load_race(&book.join("race-chapter4.js")).expect("the chapter-4 race");
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    for camera in [CameraKind::Chase, CameraKind::Photographer] {
+        let shot = Shot::new(&renderer, &race, camera, 6.0, &small(Look::Book7_0));
+        let image = shot.render(&gpu, &mut renderer).expect("render");
+        assert_golden(&format!("book-chapter4-textured-{}", format!("{camera:?}").to_lowercase()), &image, tolerance);
+    }
+    renderer.set_textures(set);
+    let shot = Shot::new(&renderer, &race, CameraKind::Photographer, 6.0, &small(Look::Book7_0));
+    assert_golden("book-chapter4-book-named-photographer", &shot.render(&gpu, &mut renderer).expect("render"), tolerance);
+}
+
+/// Reads mip level `level` of `texture` (RGBA8) back to the CPU.
+fn read_level(gpu: &Gpu, texture: &wgpu::Texture, level: u32) -> Vec<[u8; 4]> {
+    let (w, h) = ((texture.width() >> level).max(1), (texture.height() >> level).max(1));
+    let row = (4 * w).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("level read-back"),
+        size: (row * h) as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo { mip_level: level, ..texture.as_image_copy() },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
+        },
+        wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+    );
+    gpu.queue.submit([encoder.finish()]);
+    buffer.slice(..).map_async(wgpu::MapMode::Read, |r| r.expect("maps"));
+    gpu.device.poll(wgpu::PollType::wait_indefinitely()).expect("polls");
+    let bytes = buffer.slice(..).get_mapped_range().expect("mapped").to_vec();
+    (0..h as usize)
+        .flat_map(|y| (0..w as usize).map(move |x| (y, x)))
+        .map(|(y, x)| {
+            let i = y * row as usize + 4 * x;
+            [bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]
+        })
+        .collect()
+}
+
+fn upload(gpu: &Gpu, image: &TexelImage, format: wgpu::TextureFormat, normals: bool) -> wgpu::Texture {
+    let mut mipmaps = nvmc_core::passes::mipmap::MipmapPass::new(&gpu.device);
+    nvmc_core::surface_textures::upload(&gpu.device, &gpu.queue, &mut mipmaps, "test", image, format, normals)
+}
+
+/// book §7.3.2's pyramid, made on the GPU: each level averages, in linear light, exactly the area
+/// of the level above it that it covers, so odd sizes lose no texel; normal maps stay unit.
+#[test]
+fn mip_levels_average_in_linear_light_and_lose_no_texel() {
+    let gpu = Gpu::headless().expect("a GPU");
+    // 1-texel black and white checks: a level average of 0.5 in linear light is 188 in sRGB,
+    // where averaging the stored values would give 128.
+    let checks = TexelImage {
+        width: 4,
+        height: 4,
+        rgba: (0..16).flat_map(|i| if (i % 4 + i / 4) % 2 == 0 { [0, 0, 0, 255] } else { [255, 255, 255, 255] }).collect(),
+    };
+    let texture = upload(&gpu, &checks, wgpu::TextureFormat::Rgba8UnormSrgb, false);
+    assert_eq!(texture.mip_level_count(), 3);
+    for level in [1, 2] {
+        for texel in read_level(&gpu, &texture, level) {
+            assert!(texel[0].abs_diff(188) <= 1, "level {level}: {texel:?}");
+        }
+    }
+    // 5 × 3 texels of different greys: level 1 is 2 × 1, each texel 2.5 columns wide.
+    let values: Vec<u8> = (0..15).map(|i| (i * 17) as u8).collect();
+    let odd = TexelImage { width: 5, height: 3, rgba: values.iter().flat_map(|&v| [v, v, v, 255]).collect() };
+    let texture = upload(&gpu, &odd, wgpu::TextureFormat::Rgba8UnormSrgb, false);
+    let linear = |v: u8| srgb_to_linear(v as f32 / 255.0) as f64;
+    let column_weight = |x: usize, half: usize| {
+        let (start, end) = (2.5 * half as f64, 2.5 * (half + 1) as f64);
+        ((x + 1) as f64).min(end) - (x as f64).max(start)
+    };
+    let level1 = read_level(&gpu, &texture, 1);
+    for (half, texel) in level1.iter().enumerate() {
+        let mut sum = 0.0;
+        for (i, &v) in values.iter().enumerate() {
+            sum += column_weight(i % 5, half).max(0.0) * linear(v);
+        }
+        let expected = 255.0 * linear_to_srgb((sum / 7.5) as f32);
+        assert!((texel[0] as f32 - expected).abs() <= 1.0, "level 1 texel {half}: {texel:?} against {expected}");
+    }
+    let whole = 255.0 * linear_to_srgb((values.iter().map(|&v| linear(v)).sum::<f64>() / 15.0) as f32);
+    let last = read_level(&gpu, &texture, 2)[0];
+    assert!((last[0] as f32 - whole).abs() <= 1.0, "1 × 1: {last:?} against {whole}");
+
+    // Normals tilted ±x cancel to (0, 0, 1); a map tilted one way keeps its unit length.
+    let tilted = |x: f32| {
+        let n = Vec3::new(x, 0.0, 1.0).normalize();
+        [n.x, n.y, n.z].map(|c| (c * 127.0 + 128.0).round() as u8)
+    };
+    let (left, right) = (tilted(-0.6), tilted(0.6));
+    let pair = TexelImage { width: 2, height: 1, rgba: [left, right].iter().flat_map(|t| [t[0], t[1], t[2], 255]).collect() };
+    let texture = upload(&gpu, &pair, wgpu::TextureFormat::Rgba8Unorm, true);
+    let mean = read_level(&gpu, &texture, 1)[0];
+    assert!(mean[0].abs_diff(128) <= 1 && mean[1].abs_diff(128) <= 1 && mean[2] >= 254, "{mean:?}");
+    let same = TexelImage { width: 2, height: 2, rgba: std::iter::repeat_n([right[0], right[1], right[2], 255], 4).flatten().collect() };
+    let texture = upload(&gpu, &same, wgpu::TextureFormat::Rgba8Unorm, true);
+    let kept = read_level(&gpu, &texture, 1)[0];
+    assert!(kept.iter().zip(&right).all(|(a, b)| a.abs_diff(*b) <= 1), "{kept:?} against {right:?}");
+}
