@@ -15,7 +15,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nvmc_core::offscreen::OffscreenTarget;
 use nvmc_core::plan::FramePlan;
 use nvmc_core::race_view::{self, Shot};
-use nvmc_core::settings::Look;
+use nvmc_core::settings::{Look, Texturing};
 use nvmc_core::timing::FrameTimer;
 use nvmc_core::{AreaMode, Gpu, Lighting, RenderSettings, Renderer};
 use nvmc_scene::Race;
@@ -46,6 +46,8 @@ struct Case {
     edges: bool,
     /// None: the chapters 2–5 look.
     lighting: Option<Lighting>,
+    /// None: material colours (book chapter 7's textures otherwise).
+    texturing: Option<Texturing>,
     /// Seconds of scripted driving before the benchmarked frame.
     time: f32,
 }
@@ -125,6 +127,26 @@ const GOALS: &[Goal] = &[
         limit: Limit::Milliseconds(25.0),
     },
     Goal {
+        description: "book chapter-4 race, the chapter-7 client's textured frame, at most 6 ms (book client: 36 ms)",
+        case: "book-chapter4/chase/book-7.0",
+        limit: Limit::Milliseconds(6.0),
+    },
+    Goal {
+        description: "textured and unlit within 1.3x the flat frame without edges",
+        case: "book-chapter4/chase/unlit/textured",
+        limit: Limit::TimesCase(1.3, "book-chapter4/chase/book-4.1/no-edges"),
+    },
+    Goal {
+        description: "textured Phong within 1.25x untextured Phong",
+        case: "book-chapter4/chase/book-6.3/textured",
+        limit: Limit::TimesCase(1.25, "book-chapter4/chase/book-6.3"),
+    },
+    Goal {
+        description: "trilinear with anisotropy 8 within 1.15x trilinear",
+        case: "book-chapter4/chase/book-7.0/aniso8",
+        limit: Limit::TimesCase(1.15, "book-chapter4/chase/book-7.0"),
+    },
+    Goal {
         description: "book chapter-4 race, Phong, every light, exact area lights, at most 65 ms",
         case: "book-chapter4/chase/phong/exact-area",
         limit: Limit::Milliseconds(65.0),
@@ -179,7 +201,8 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
     for camera in CameraKind::ALL {
         for msaa in [1, 4] {
             let name = format!("default/{}/msaa{msaa}", format!("{camera:?}").to_lowercase());
-            cases.push(Case { name, race: "default", camera, msaa, edges: true, lighting: None, time: TIME });
+            let texturing = None;
+            cases.push(Case { name, race: "default", camera, msaa, edges: true, lighting: None, texturing, time: TIME });
         }
     }
     let chase = |name: &str, race: &'static str, edges, lighting| Case {
@@ -189,8 +212,10 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         msaa: 1,
         edges,
         lighting,
+        texturing: None,
         time: TIME,
     };
+    let textured = |case: Case, texturing: Option<Texturing>| Case { texturing, ..case };
     cases.push(chase("default/chase/msaa1/no-edges", "default", false, None));
     cases.push(chase(
         "default/chase/phong/all-lights",
@@ -222,13 +247,27 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         let exact = lit(ShadingModel::Phong, ALL_LIGHTS, AreaMode::Exact);
         cases.push(chase("book-chapter4/chase/phong/exact-area", "book-chapter4", false, exact));
         // Everything nvmc draws, as `nvmc play` starts: the frame-time lap's look.
-        cases.push(chase("book-chapter4/chase/full", "book-chapter4", false, at_dusk(Look::Full)));
+        let full = chase("book-chapter4/chase/full", "book-chapter4", false, at_dusk(Look::Full));
+        cases.push(textured(full, Look::Full.texturing()));
+        // Textures (book chapter 7): the book's chapter-7 client, and each texture knob's cost.
+        let book_7 = chase("book-chapter4/chase/book-7.0", "book-chapter4", false, Look::Book7_0.lighting());
+        cases.push(textured(book_7, Look::Book7_0.texturing()));
+        let anisotropic = Look::Book7_0.texturing().map(|t| Texturing { anisotropy: 8, ..t });
+        let book_7_aniso = chase("book-chapter4/chase/book-7.0/aniso8", "book-chapter4", false, Look::Book7_0.lighting());
+        cases.push(textured(book_7_aniso, anisotropic));
+        cases.push(chase("book-chapter4/chase/book-4.1/no-edges", "book-chapter4", false, Look::Book4_1.lighting()));
+        let unlit_model = lit(ShadingModel::Unlit, TimeOfDay::NOON, AreaMode::Book);
+        let every_surface = Some(Texturing::default());
+        cases.push(textured(chase("book-chapter4/chase/unlit/textured", "book-chapter4", false, unlit_model), every_surface));
+        let phong_textured = chase("book-chapter4/chase/book-6.3/textured", "book-chapter4", false, at_dusk(Look::Book6_3));
+        cases.push(textured(phong_textured, every_surface));
         cases.push(chase("book-chapter4/chase/phong/unlit", "book-chapter4", false, unlit()));
         // The lap's slowest stretch (see the README's frame-time lap): inside the second tunnel,
         // its area lights exact under GGX.
         let full = at_dusk(Look::Full);
         cases.push(Case {
             time: LAP_SLOWEST_SECONDS,
+            texturing: Look::Full.texturing(),
             ..chase("book-chapter4/tunnel/full", "book-chapter4", false, full)
         });
     }
@@ -257,6 +296,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             msaa: case.msaa,
             edges: case.edges,
             lighting: case.lighting,
+            texturing: case.texturing,
             ..RenderSettings::default()
         };
         let shot = Shot::new(renderer, race, case.camera, case.time, &settings);

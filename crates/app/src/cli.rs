@@ -203,7 +203,7 @@ struct TexturingFlags {
     /// Between texels and mip levels: nearest, bilinear (nearest level) or trilinear [default: trilinear]
     #[arg(long, value_enum)]
     filter: Option<FilterArg>,
-    /// Anisotropic filtering, with trilinear only: 1, 2, 4, 8 or 16 [default: 8 in the full look, else 1]
+    /// Anisotropic filtering, with trilinear only: 1, 2, 4, 8 or 16 [default: 1]
     #[arg(long, value_name = "N", value_parser = parse_anisotropy)]
     anisotropy: Option<u16>,
     /// Added to the mip level the texel footprint selects, -16 to 16 [default: 0]

@@ -270,8 +270,10 @@ impl Look {
                 Some(lighting)
             }
             Look::Book7_0 => {
-                // Its only light is the sun (the chapter-7 client has no lamps or headlights).
-                let mut lighting = Lighting { model: ShadingModel::Unlit, ..Lighting::default() };
+                // Its only light is the sun (the chapter-7 client has no lamps or headlights), and
+                // its texture colours reach the 8-bit canvas with no tone curve.
+                let mut lighting =
+                    Lighting { model: ShadingModel::Unlit, tone_mapper: ToneMapper::Clamp, ..Lighting::default() };
                 lighting.lights.lamps_on_below_sun_degrees = -90.0;
                 lighting.lights.headlights = false;
                 Some(lighting)
@@ -290,7 +292,9 @@ impl Look {
                 untextured_model: Some(ShadingModel::Lambert),
                 ..Texturing::default()
             }),
-            Look::Full => Some(Texturing { anisotropy: 8, ..Texturing::default() }),
+            // Trilinear without anisotropy: on lavapipe 8× anisotropy made the full frame about 3
+            // times as slow (`cargo xtask bench book-chapter4/chase`: 162 against 50 ms).
+            Look::Full => Some(Texturing::default()),
         }
     }
 

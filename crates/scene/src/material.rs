@@ -289,7 +289,7 @@ mod tests {
 
     #[test]
     fn unknown_model_names_are_rejected() {
-        for text in ["", "lambert", "blinn phong", "phong2", "cook_torrance", "-"] {
+        for text in ["", "toon", "blinn phong", "phong2", "cook_torrance", "unlit2", "-"] {
             assert_eq!(ShadingModel::parse(text), None, "{text:?}");
         }
     }
