@@ -54,8 +54,16 @@ impl Walls {
         reversed_z: bool,
         gap: f32,
     ) -> bool {
-        let settings =
-            RenderSettings { width: 4, height: 4, msaa: 1, depth, reversed_z, edges: false, lighting: None, texturing: None };
+        let settings = RenderSettings {
+            width: 4,
+            height: 4,
+            msaa: 1,
+            depth,
+            reversed_z,
+            edges: false,
+            lighting: None,
+            texturing: None,
+        };
         let projection = Projection::Perspective { fov_y: 45f32.to_radians(), near: NEAR, far: FAR };
         let far_wall = -(self.near_wall as f64 + gap as f64) as f32;
         let view = View {

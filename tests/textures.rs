@@ -25,7 +25,12 @@ const FOV_Y: f32 = std::f32::consts::FRAC_PI_4;
 /// metres (one repeat of the 256-texel grass per metre).
 fn grass_wall(distance: f32) -> Drawable {
     let s = 2.0 * distance;
-    let corners = [Vec3::new(-s, -s, -distance), Vec3::new(s, -s, -distance), Vec3::new(s, s, -distance), Vec3::new(-s, s, -distance)];
+    let corners = [
+        Vec3::new(-s, -s, -distance),
+        Vec3::new(s, -s, -distance),
+        Vec3::new(s, s, -distance),
+        Vec3::new(-s, s, -distance),
+    ];
     let mut mesh = Mesh::default();
     mesh.push_quad_with_uvs(corners, Vec3::Z, corners.map(|c| Vec2::new(c.x, c.y)));
     Drawable::new(Part::Ground, mesh)
@@ -65,7 +70,9 @@ fn pixel(image: &Image, x: u32, y: u32) -> [u8; 3] {
 
 /// The level whose false colour `rgb` is.
 fn level_of(rgb: [u8; 3]) -> u32 {
-    (0..9).find(|&level| level_color(level).iter().zip(rgb).all(|(a, b)| a.abs_diff(b) <= 2)).unwrap_or_else(|| panic!("{rgb:?} is no level's colour"))
+    (0..9)
+        .find(|&level| level_color(level).iter().zip(rgb).all(|(a, b)| a.abs_diff(b) <= 2))
+        .unwrap_or_else(|| panic!("{rgb:?} is no level's colour"))
 }
 
 /// book §7.3.2: the level is L = log2 ρ, ρ the texel footprint of a pixel; sampling the nearest
@@ -151,15 +158,19 @@ fn book_named_folder() -> std::path::PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let save = |name: &str, image: image::RgbImage| image.save(dir.join(name)).unwrap();
-    save("street4.png", image::RgbImage::from_fn(64, 64, |x, y| {
-        if (x / 16 + y / 16) % 2 == 0 { image::Rgb([40, 40, 40]) } else { image::Rgb([200, 200, 60]) }
-    }));
+    save(
+        "street4.png",
+        image::RgbImage::from_fn(64, 64, |x, y| {
+            if (x / 16 + y / 16) % 2 == 0 { image::Rgb([40, 40, 40]) } else { image::Rgb([200, 200, 60]) }
+        }),
+    );
     save("grass_tile_003_col.png", image::RgbImage::from_pixel(4, 4, image::Rgb([90, 160, 70])));
     for (n, colour) in [[200, 80, 80], [80, 200, 80], [80, 80, 200]].into_iter().enumerate() {
         // Upright: a dark band at the top of each image.
-        save(&format!("facade{}.jpg", n + 1), image::RgbImage::from_fn(64, 48, |_, y| {
-            if y < 12 { image::Rgb([20, 20, 20]) } else { image::Rgb(colour) }
-        }));
+        save(
+            &format!("facade{}.jpg", n + 1),
+            image::RgbImage::from_fn(64, 48, |_, y| if y < 12 { image::Rgb([20, 20, 20]) } else { image::Rgb(colour) }),
+        );
     }
     dir
 }
@@ -196,7 +207,11 @@ fn textured_goldens() {
     }
     renderer.set_textures(set);
     let shot = Shot::new(&renderer, &race, CameraKind::Photographer, 6.0, &small(Look::Book7_0));
-    assert_golden("book-chapter4-book-named-photographer", &shot.render(&gpu, &mut renderer).expect("render"), tolerance);
+    assert_golden(
+        "book-chapter4-book-named-photographer",
+        &shot.render(&gpu, &mut renderer).expect("render"),
+        tolerance,
+    );
 }
 
 /// Reads mip level `level` of `texture` (RGBA8) back to the CPU.
@@ -246,7 +261,9 @@ fn mip_levels_average_in_linear_light_and_lose_no_texel() {
     let checks = TexelImage {
         width: 4,
         height: 4,
-        rgba: (0..16).flat_map(|i| if (i % 4 + i / 4) % 2 == 0 { [0, 0, 0, 255] } else { [255, 255, 255, 255] }).collect(),
+        rgba: (0..16)
+            .flat_map(|i| if (i % 4 + i / 4) % 2 == 0 { [0, 0, 0, 255] } else { [255, 255, 255, 255] })
+            .collect(),
     };
     let texture = upload(&gpu, &checks, wgpu::TextureFormat::Rgba8UnormSrgb, false);
     assert_eq!(texture.mip_level_count(), 3);
@@ -283,12 +300,196 @@ fn mip_levels_average_in_linear_light_and_lose_no_texel() {
         [n.x, n.y, n.z].map(|c| (c * 127.0 + 128.0).round() as u8)
     };
     let (left, right) = (tilted(-0.6), tilted(0.6));
-    let pair = TexelImage { width: 2, height: 1, rgba: [left, right].iter().flat_map(|t| [t[0], t[1], t[2], 255]).collect() };
+    let pair =
+        TexelImage { width: 2, height: 1, rgba: [left, right].iter().flat_map(|t| [t[0], t[1], t[2], 255]).collect() };
     let texture = upload(&gpu, &pair, wgpu::TextureFormat::Rgba8Unorm, true);
     let mean = read_level(&gpu, &texture, 1)[0];
     assert!(mean[0].abs_diff(128) <= 1 && mean[1].abs_diff(128) <= 1 && mean[2] >= 254, "{mean:?}");
-    let same = TexelImage { width: 2, height: 2, rgba: std::iter::repeat_n([right[0], right[1], right[2], 255], 4).flatten().collect() };
+    let same = TexelImage {
+        width: 2,
+        height: 2,
+        rgba: std::iter::repeat_n([right[0], right[1], right[2], 255], 4).flatten().collect(),
+    };
     let texture = upload(&gpu, &same, wgpu::TextureFormat::Rgba8Unorm, true);
     let kept = read_level(&gpu, &texture, 1)[0];
     assert!(kept.iter().zip(&right).all(|(a, b)| a.abs_diff(*b) <= 1), "{kept:?} against {right:?}");
+}
+
+/// A 256² texture whose texel (x, y) holds (x, y, 0): a rendered pixel says which texel it sampled.
+fn coordinate_texture() -> TexelImage {
+    let rgba = (0..256u32).flat_map(|y| (0..256u32).flat_map(move |x| [x as u8, y as u8, 0, 255])).collect();
+    TexelImage { width: 256, height: 256, rgba }
+}
+
+/// The texel of `uv` (metres: 256 texels a metre, repeating), as integer coordinates.
+fn texel_of(uv: Vec2) -> [i32; 2] {
+    let t = (uv * 256.0).floor();
+    [(t.x as i32).rem_euclid(256), (t.y as i32).rem_euclid(256)]
+}
+
+/// How many texels apart two texels are, across the repeat.
+fn texel_distance(a: [i32; 2], b: [i32; 2]) -> i32 {
+    let wrap = |d: i32| d.rem_euclid(256).min((-d).rem_euclid(256));
+    wrap(a[0] - b[0]).max(wrap(a[1] - b[1]))
+}
+
+/// book §7.3.3: interpolating uv linearly in screen space is wrong under perspective; the GPU
+/// interpolates u/w and 1/w. A ground plane seen at a grazing angle through a texture of texel
+/// coordinates shows, at every pixel, the texel the pixel's own ray meets (within the texel
+/// boundary's rounding), while screen-space (affine) interpolation over the same two triangles
+/// is off by many texels.
+#[test]
+fn textures_are_perspective_correct_at_a_grazing_angle() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let (width, height) = (320u32, 180u32);
+    let corners = [
+        Vec3::new(-40.0, 0.0, -2.0),
+        Vec3::new(40.0, 0.0, -2.0),
+        Vec3::new(40.0, 0.0, -60.0),
+        Vec3::new(-40.0, 0.0, -60.0),
+    ];
+    let uv = |p: Vec3| Vec2::new(p.x, -p.z);
+    let mut mesh = Mesh::default();
+    mesh.push_quad_with_uvs(corners, Vec3::Y, corners.map(uv));
+    let mut renderer = Renderer::new(&gpu, &[Drawable::new(Part::Ground, mesh)], &[]);
+    let image = SurfaceImages { albedo: coordinate_texture(), normal: None, source: "coordinates".into() };
+    renderer.set_textures(TextureSet::ours().with(Surface::Grass, image));
+    let lighting = Lighting { model: ShadingModel::Unlit, tone_mapper: ToneMapper::Clamp, ..Lighting::default() };
+    // Level 0 only, nearest texel: what a pixel shows is the texel at its centre's uv.
+    let texturing = Texturing { filter: Filter::Nearest, mip_bias: -16.0, ..Texturing::default() };
+    let settings = RenderSettings {
+        width,
+        height,
+        edges: false,
+        lighting: Some(lighting),
+        texturing: Some(texturing),
+        ..RenderSettings::default()
+    };
+    let eye = Vec3::new(0.0, 1.5, 0.0);
+    let pitch = 10f32.to_radians();
+    let look = glam::camera::rh::view::look_to_mat4(eye, Vec3::new(0.0, -pitch.sin(), -pitch.cos()), Vec3::Y);
+    let projection = Projection::Perspective { fov_y: FOV_Y, near: 0.1, far: 100.0 };
+    let view_proj = projection.matrix(width as f32 / height as f32, true) * look;
+    let view = View { view_proj, car_frame: Mat4::IDENTITY, eye };
+    let plan =
+        renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, SceneLights::default());
+    let frame = OffscreenTarget::new(&gpu, width, height).render(&gpu, &mut renderer, &plan).expect("render");
+
+    let inverse = view_proj.inverse();
+    let screen = |p: Vec3| {
+        let clip = view_proj * p.extend(1.0);
+        Vec2::new((clip.x / clip.w * 0.5 + 0.5) * width as f32, (0.5 - clip.y / clip.w * 0.5) * height as f32)
+    };
+    let triangles = [[0, 1, 2], [0, 2, 3]];
+    let (mut compared, mut off, mut affine_error, mut affine_off) = (0, 0, 0i64, 0);
+    for y in 0..height {
+        for x in 0..width {
+            let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let ndc = Vec2::new(centre.x / width as f32 * 2.0 - 1.0, 1.0 - centre.y / height as f32 * 2.0);
+            let near = inverse.project_point3(ndc.extend(1.0));
+            let far = inverse.project_point3(ndc.extend(0.5));
+            let direction = (far - near).normalize();
+            if direction.y >= -1e-3 {
+                continue;
+            }
+            let hit = near + direction * (-near.y / direction.y);
+            if !(hit.x.abs() < 39.0 && hit.z < -2.5 && hit.z > -59.0) {
+                continue;
+            }
+            let expected = texel_of(uv(hit));
+            let shown = pixel(&frame, x, y);
+            compared += 1;
+            if texel_distance([shown[0] as i32, shown[1] as i32], expected) > 1 {
+                off += 1;
+            }
+            // Screen-space barycentrics of the triangle holding the pixel.
+            for triangle in triangles {
+                let [a, b, c] = triangle.map(|i| screen(corners[i]));
+                let area = (b - a).perp_dot(c - a);
+                let (wb, wc) = ((centre - a).perp_dot(c - a) / area, (b - a).perp_dot(centre - a) / area);
+                let wa = 1.0 - wb - wc;
+                if wa >= 0.0 && wb >= 0.0 && wc >= 0.0 {
+                    let [ua, ub, uc] = triangle.map(|i| uv(corners[i]));
+                    let affine = ua * wa + ub * wb + uc * wc;
+                    let error = ((affine - uv(hit)) * 256.0).abs().max_element();
+                    affine_error += error as i64;
+                    affine_off += (error > 1.0) as usize;
+                    break;
+                }
+            }
+        }
+    }
+    assert!(compared > (width * height / 3) as usize, "{compared} pixels on the plane");
+    assert!(off * 1000 <= compared, "{off} of {compared} pixels show a texel more than one away");
+    let affine_mean = affine_error as f64 / compared as f64;
+    println!(
+        "perspective-correct: {off} of {compared} pixels off by more than a texel; affine: {affine_off} off, {affine_mean:.0} texels on average"
+    );
+    assert!(affine_off * 2 > compared && affine_mean > 100.0, "affine interpolation would be visibly wrong here");
+}
+
+/// A wall of side 2 facing +z at `centre`, its uvs `uvs` at the corners (bottom-left first,
+/// counter-clockwise).
+fn wall_with_uvs(centre: Vec3, uvs: [Vec2; 4]) -> Mesh {
+    let corners =
+        [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(-1.0, 1.0, 0.0)]
+            .map(|c| c + centre);
+    let mut mesh = Mesh::default();
+    mesh.push_quad_with_uvs(corners, Vec3::Z, uvs);
+    mesh
+}
+
+/// book §7.8.3: a tangent-space normal map tilted towards +u tilts the surface towards wherever
+/// +u runs on it: on a wall whose uvs are mirrored (u running to the left, the tangent's w −1) the
+/// bump turns the other way, and a wall whose uvs have no area (no tangent at all) still shades
+/// finitely, as if flat. Lambert under a sun from the right: a bump towards the right is brighter.
+#[test]
+fn normal_maps_follow_mirrored_uvs_and_survive_degenerate_ones() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let square = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
+    let mirrored = square.map(|uv| Vec2::new(1.0 - uv.x, uv.y));
+    let degenerate = [Vec2::splat(0.5); 4];
+    let walls = [
+        (Vec3::new(-2.5, 0.0, -8.0), square),
+        (Vec3::new(0.0, 0.0, -8.0), mirrored),
+        (Vec3::new(2.5, 0.0, -8.0), degenerate),
+    ];
+    let drawables: Vec<Drawable> =
+        walls.iter().map(|&(c, uvs)| Drawable::new(Part::Buildings, wall_with_uvs(c, uvs))).collect();
+    let tilted = Vec3::new(0.5, 0.0, 0.75f32.sqrt());
+    let encode = |n: Vec3| [n.x, n.y, n.z].map(|c| (c * 127.0 + 128.0).round() as u8);
+    let image = |rgb: [u8; 3]| TexelImage {
+        width: 4,
+        height: 4,
+        rgba: std::iter::repeat_n([rgb[0], rgb[1], rgb[2], 255], 16).flatten().collect(),
+    };
+    let render = |normal: Option<TexelImage>| {
+        let mut renderer = Renderer::new(&gpu, &drawables, &[]);
+        let images = SurfaceImages { albedo: image([200, 200, 200]), normal, source: "test".into() };
+        renderer.set_textures(TextureSet::ours().with(Surface::Facade(0), images));
+        let lighting = Lighting { model: ShadingModel::Lambert, tone_mapper: ToneMapper::Clamp, ..Lighting::default() };
+        let settings = RenderSettings {
+            width: 96,
+            height: 32,
+            edges: false,
+            lighting: Some(lighting),
+            texturing: Some(Texturing::default()),
+            ..RenderSettings::default()
+        };
+        let projection = Projection::Perspective { fov_y: 0.4, near: 0.1, far: 100.0 };
+        let view = View { view_proj: projection.matrix(3.0, true), car_frame: Mat4::IDENTITY, eye: Vec3::ZERO };
+        let sun = nvmc_scene::lights::Sun { direction: Vec3::new(1.0, 0.0, 1.0).normalize(), color: Vec3::ONE };
+        let lights = SceneLights { sun: Some(sun), ..SceneLights::default() };
+        let plan = renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights);
+        OffscreenTarget::new(&gpu, 96, 32).render(&gpu, &mut renderer, &plan).expect("render")
+    };
+    let bumped = render(Some(image(encode(tilted))));
+    let flat = render(None);
+    let at = |image: &Image, wall: usize| pixel(image, 16 + 32 * wall as u32, 16)[0] as i32;
+    let (plain, mirror, none) = (at(&bumped, 0), at(&bumped, 1), at(&bumped, 2));
+    let flat_value = at(&flat, 0);
+    assert!(plain > flat_value + 10, "tilted towards the sun: {plain} against flat {flat_value}");
+    assert!(mirror < flat_value - 10, "mirrored uvs tilt it away: {mirror} against flat {flat_value}");
+    assert!(none > 0 && (none - flat_value).abs() <= 40, "no uv area: finite and lit ({none}, flat {flat_value})");
+    assert_eq!(at(&flat, 1), flat_value, "without a normal map the walls agree");
 }

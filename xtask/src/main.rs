@@ -202,7 +202,16 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         for msaa in [1, 4] {
             let name = format!("default/{}/msaa{msaa}", format!("{camera:?}").to_lowercase());
             let texturing = None;
-            cases.push(Case { name, race: "default", camera, msaa, edges: true, lighting: None, texturing, time: TIME });
+            cases.push(Case {
+                name,
+                race: "default",
+                camera,
+                msaa,
+                edges: true,
+                lighting: None,
+                texturing,
+                time: TIME,
+            });
         }
     }
     let chase = |name: &str, race: &'static str, edges, lighting| Case {
@@ -253,13 +262,18 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         let book_7 = chase("book-chapter4/chase/book-7.0", "book-chapter4", false, Look::Book7_0.lighting());
         cases.push(textured(book_7, Look::Book7_0.texturing()));
         let anisotropic = Look::Book7_0.texturing().map(|t| Texturing { anisotropy: 8, ..t });
-        let book_7_aniso = chase("book-chapter4/chase/book-7.0/aniso8", "book-chapter4", false, Look::Book7_0.lighting());
+        let book_7_aniso =
+            chase("book-chapter4/chase/book-7.0/aniso8", "book-chapter4", false, Look::Book7_0.lighting());
         cases.push(textured(book_7_aniso, anisotropic));
         cases.push(chase("book-chapter4/chase/book-4.1/no-edges", "book-chapter4", false, Look::Book4_1.lighting()));
         let unlit_model = lit(ShadingModel::Unlit, TimeOfDay::NOON, AreaMode::Book);
         let every_surface = Some(Texturing::default());
-        cases.push(textured(chase("book-chapter4/chase/unlit/textured", "book-chapter4", false, unlit_model), every_surface));
-        let phong_textured = chase("book-chapter4/chase/book-6.3/textured", "book-chapter4", false, at_dusk(Look::Book6_3));
+        cases.push(textured(
+            chase("book-chapter4/chase/unlit/textured", "book-chapter4", false, unlit_model),
+            every_surface,
+        ));
+        let phong_textured =
+            chase("book-chapter4/chase/book-6.3/textured", "book-chapter4", false, at_dusk(Look::Book6_3));
         cases.push(textured(phong_textured, every_surface));
         cases.push(chase("book-chapter4/chase/phong/unlit", "book-chapter4", false, unlit()));
         // The lap's slowest stretch (see the README's frame-time lap): inside the second tunnel,

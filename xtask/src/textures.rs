@@ -57,7 +57,8 @@ impl Field {
 
 /// A hash of a lattice point to [0, 1).
 fn hash(x: i32, y: i32, seed: u32) -> f32 {
-    let mut h = (x as u32).wrapping_mul(0x8da6_b343) ^ (y as u32).wrapping_mul(0xd816_3841) ^ seed.wrapping_mul(0xcb1a_b31f);
+    let mut h =
+        (x as u32).wrapping_mul(0x8da6_b343) ^ (y as u32).wrapping_mul(0xd816_3841) ^ seed.wrapping_mul(0xcb1a_b31f);
     h ^= h >> 13;
     h = h.wrapping_mul(0x5bd1_e995);
     h ^= h >> 15;
@@ -71,9 +72,8 @@ fn noise(u: f32, v: f32, period: (i32, i32), seed: u32) -> f32 {
     let (fx, fy) = (x - x0, y - y0);
     let smooth = |t: f32| t * t * (3.0 - 2.0 * t);
     let (sx, sy) = (smooth(fx), smooth(fy));
-    let corner = |dx: i32, dy: i32| {
-        hash((x0 as i32 + dx).rem_euclid(period.0), (y0 as i32 + dy).rem_euclid(period.1), seed)
-    };
+    let corner =
+        |dx: i32, dy: i32| hash((x0 as i32 + dx).rem_euclid(period.0), (y0 as i32 + dy).rem_euclid(period.1), seed);
     let top = corner(0, 0) + (corner(1, 0) - corner(0, 0)) * sx;
     let bottom = corner(0, 1) + (corner(1, 1) - corner(0, 1)) * sx;
     top + (bottom - top) * sy
@@ -338,13 +338,23 @@ mod tests {
                 let i = 4 * (y % h * w + x % w);
                 Vec3::new(image.rgba[i] as f32, image.rgba[i + 1] as f32, image.rgba[i + 2] as f32)
             };
-            let column_step = |x: usize| (0..h).map(|y| (at(x, y) - at(x + 1, y)).abs().element_sum()).sum::<f32>() / h as f32;
-            let row_step = |y: usize| (0..w).map(|x| (at(x, y) - at(x, y + 1)).abs().element_sum()).sum::<f32>() / w as f32;
+            let column_step =
+                |x: usize| (0..h).map(|y| (at(x, y) - at(x + 1, y)).abs().element_sum()).sum::<f32>() / h as f32;
+            let row_step =
+                |y: usize| (0..w).map(|x| (at(x, y) - at(x, y + 1)).abs().element_sum()).sum::<f32>() / w as f32;
             let worst_inside_u = (0..w - 1).map(column_step).fold(0.0, f32::max);
             let worst_inside_v = (0..h - 1).map(row_step).fold(0.0, f32::max);
             let (seam_u, seam_v) = (column_step(w - 1), row_step(h - 1));
-            assert!(seam_u <= worst_inside_u + 1.0, "{}: a seam across u ({seam_u} against {worst_inside_u})", generated.name);
-            assert!(seam_v <= worst_inside_v + 1.0, "{}: a seam across v ({seam_v} against {worst_inside_v})", generated.name);
+            assert!(
+                seam_u <= worst_inside_u + 1.0,
+                "{}: a seam across u ({seam_u} against {worst_inside_u})",
+                generated.name
+            );
+            assert!(
+                seam_v <= worst_inside_v + 1.0,
+                "{}: a seam across v ({seam_v} against {worst_inside_v})",
+                generated.name
+            );
         }
     }
 

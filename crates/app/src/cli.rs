@@ -752,7 +752,10 @@ mod tests {
         assert_eq!(render("render --look book-6.3").settings.texturing, None, "the chapter-6 look is untextured");
         let book_7 = render("render --look book-7.0").settings;
         let texturing = book_7.texturing.expect("textured");
-        assert_eq!((texturing.filter, texturing.anisotropy, texturing.book_surfaces_only), (Filter::Trilinear, 1, true));
+        assert_eq!(
+            (texturing.filter, texturing.anisotropy, texturing.book_surfaces_only),
+            (Filter::Trilinear, 1, true)
+        );
         assert_eq!(book_7.lighting.map(|l| l.model), Some(ShadingModel::Unlit));
         let r = render("render --look book-4.1 --filter nearest --mip-bias -1.5 --normal-maps off --textures book");
         let texturing = r.settings.texturing.expect("texture flags texture the frame");

@@ -10,12 +10,12 @@ use nvmc_scene::lights::{LightList, SceneLights};
 use nvmc_scene::world::Part;
 
 use crate::lit_variant::{self, LitOutput, LitTexture, LitVariant};
-use nvmc_scene::material::ShadingModel;
 use crate::plan::{
     ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, LightingPlan, MeshSummary, OutputPlan, PassPlan,
     PipelineId, Placement, Target, TextureDesc, TextureId, TexturePlan, View, ViewId, ViewPlan,
 };
 use crate::settings::{DepthPrecision, Lighting, RenderSettings};
+use nvmc_scene::material::ShadingModel;
 
 /// What the device can do that changes a plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -186,9 +186,8 @@ impl FramePlan {
         }
         let texturing = settings.texturing;
         for mesh in visible_front_to_back(scene, cockpit, view) {
-            let surface = texturing.and_then(|t| {
-                mesh.surface.filter(|s| !t.book_surfaces_only || s.surface.book_file_name().is_some())
-            });
+            let surface = texturing
+                .and_then(|t| mesh.surface.filter(|s| !t.book_surfaces_only || s.surface.book_file_name().is_some()));
             let untextured_model = texturing.and_then(|t| t.untextured_model).filter(|_| surface.is_none());
             let model = mesh.model.or(untextured_model).unwrap_or(lighting.model);
             // An unlit draw evaluates no light.
@@ -198,7 +197,9 @@ impl FramePlan {
                 lights_reaching(mesh, &lights, view, &mut left_out)
             };
             let texture = match (surface, texturing) {
-                (Some(s), Some(t)) if t.normal_maps && s.normal_map => LitTexture::NormalMapped(s.surface.normal_space()),
+                (Some(s), Some(t)) if t.normal_maps && s.normal_map => {
+                    LitTexture::NormalMapped(s.surface.normal_space())
+                }
                 (Some(_), _) => LitTexture::Albedo,
                 (None, _) => LitTexture::None,
             };

@@ -519,7 +519,8 @@ impl Renderer {
                     self.store.prepare(device, *mesh, input, crease);
                 }
                 if let Some(surface) = textured_surface(&self.store, draw) {
-                    let textures = self.surface_textures.get_or_insert_with(|| SurfaceTextures::new(TextureSet::ours()));
+                    let textures =
+                        self.surface_textures.get_or_insert_with(|| SurfaceTextures::new(TextureSet::ours()));
                     textures.prepare(device, &gpu.queue, surface);
                 }
             }
@@ -630,11 +631,9 @@ impl Renderer {
         };
         // Each sampled surface's textures and the frame's sampler.
         let mut surface_groups: HashMap<Surface, wgpu::BindGroup> = HashMap::new();
-        if let (Some(lit), Some(textures), Some(texturing)) = (
-            &self.lit,
-            &mut self.surface_textures,
-            plan.lighting.as_ref().and_then(|l| l.texturing),
-        ) {
+        if let (Some(lit), Some(textures), Some(texturing)) =
+            (&self.lit, &mut self.surface_textures, plan.lighting.as_ref().and_then(|l| l.texturing))
+        {
             let key = SamplerKey::of(&texturing);
             for surface in bindings.iter().flatten().filter_map(|b| match b {
                 Binding::Lit(_, surface) => *surface,

@@ -54,7 +54,8 @@ pub const NORMAL_MAPS: ShaderFile = shader_file!("normal_maps.wgsl", []);
 pub const MIPMAP: ShaderFile = shader_file!("mipmap.wgsl", ["vs_fullscreen", "fs_downsample"]);
 
 /// Every file of `shaders/`; a test checks that the folder holds no other.
-pub const ALL: &[ShaderFile] = &[FLAT, COCKPIT, LIGHTING, TONE_CURVES, TONEMAP, LIT_LIGHTS, DRAW_LIGHTS, LIT, NORMAL_MAPS, MIPMAP];
+pub const ALL: &[ShaderFile] =
+    &[FLAT, COCKPIT, LIGHTING, TONE_CURVES, TONEMAP, LIT_LIGHTS, DRAW_LIGHTS, LIT, NORMAL_MAPS, MIPMAP];
 
 /// The file `#import name` names.
 pub fn file(name: &str) -> Option<&'static ShaderFile> {

@@ -232,7 +232,8 @@ impl SurfaceTextures {
             .map(|level| ((albedo.width() >> level).max(1), (albedo.height() >> level).max(1)))
             .collect();
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
-        let uploaded = Uploaded { albedo: view(&albedo), level_colors: None, normal: normal.as_ref().map(view), levels };
+        let uploaded =
+            Uploaded { albedo: view(&albedo), level_colors: None, normal: normal.as_ref().map(view), levels };
         self.uploaded.insert(surface, uploaded);
         if self.flat_normal.is_none() {
             let flat = TexelImage { width: 1, height: 1, rgba: vec![128, 128, 255, 255] };
@@ -269,8 +270,8 @@ impl SurfaceTextures {
         }
         let albedo = if level_view { uploaded.level_colors.as_ref().expect("made above") } else { &uploaded.albedo };
         let flat = self.flat_normal.as_ref().expect("made with the first upload");
-        self.groups.entry((surface, key, level_view)).or_insert_with(|| {
-            bind_group(device, layout, albedo, uploaded.normal.as_ref().unwrap_or(flat), sampler)
-        })
+        self.groups
+            .entry((surface, key, level_view))
+            .or_insert_with(|| bind_group(device, layout, albedo, uploaded.normal.as_ref().unwrap_or(flat), sampler))
     }
 }

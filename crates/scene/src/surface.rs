@@ -233,9 +233,8 @@ impl TextureSet {
             };
             surfaces.insert(surface, images);
         }
-        let note = (!missing.is_empty()).then(|| {
-            format!("{}: no {}; using ours for those", dir.display(), missing.join(", "))
-        });
+        let note = (!missing.is_empty())
+            .then(|| format!("{}: no {}; using ours for those", dir.display(), missing.join(", ")));
         Ok((TextureSet { surfaces }, note))
     }
 

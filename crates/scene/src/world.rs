@@ -58,7 +58,13 @@ pub struct Drawable {
 impl Drawable {
     /// A drawable in its part's colour, material and surface.
     pub fn new(part: Part, mesh: Mesh) -> Drawable {
-        Drawable { part, mesh, color: part.color(), material: Material::for_part(part), surface: Surface::for_part(part) }
+        Drawable {
+            part,
+            mesh,
+            color: part.color(),
+            material: Material::for_part(part),
+            surface: Surface::for_part(part),
+        }
     }
 
     fn wearing(self, surface: Surface) -> Drawable {
@@ -249,10 +255,7 @@ fn cell_chunks(drawable: &Drawable, grid: &CellGrid) -> Vec<Drawable> {
     if cells.len() <= 1 {
         return vec![Drawable { mesh: mesh.clone(), ..drawable.clone() }];
     }
-    cells
-        .into_values()
-        .map(|triangles| Drawable { mesh: sub_mesh(mesh, &triangles), ..drawable.clone() })
-        .collect()
+    cells.into_values().map(|triangles| Drawable { mesh: sub_mesh(mesh, &triangles), ..drawable.clone() }).collect()
 }
 
 /// Most halvings of one input triangle: 2¹² pieces, enough to cut a 2 km triangle into 40 m ones.

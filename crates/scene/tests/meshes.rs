@@ -720,7 +720,8 @@ fn buildings_take_the_facades_in_turn() {
     assert_eq!(tops(wearing(Surface::Facade(1)).unwrap()), [6, 9], "buildings 1 and 4");
     assert_eq!(tops(wearing(Surface::Facade(2)).unwrap()), [7], "building 2");
     assert_eq!(tops(wearing(Surface::Roof).unwrap()), [5, 6, 7, 8, 9]);
-    let walls_and_roofs: usize = drawables.iter().filter(|d| d.part == Part::Buildings).map(|d| d.mesh.triangle_count()).sum();
+    let walls_and_roofs: usize =
+        drawables.iter().filter(|d| d.part == Part::Buildings).map(|d| d.mesh.triangle_count()).sum();
     let whole: usize = race.buildings.iter().map(|b| building_mesh(b).triangle_count()).sum();
     assert_eq!(walls_and_roofs, whole);
     let roof = wearing(Surface::Roof).unwrap();

@@ -171,7 +171,9 @@ fn the_book_folder_is_read_by_name_and_falls_back_to_ours() {
     }
     let note = note.expect("a note for what is missing");
     assert!(!note.contains('\n'), "{note}");
-    for name in ["grass_tile_003_col.png", "facade1.jpg", "facade3.jpg", "concreteplane2k.jpg", "asphalt_normal_map.jpg"] {
+    for name in
+        ["grass_tile_003_col.png", "facade1.jpg", "facade3.jpg", "concreteplane2k.jpg", "asphalt_normal_map.jpg"]
+    {
         assert!(note.contains(name), "{note} names {name}");
     }
     assert!(!note.contains("street4.png"), "{note}");

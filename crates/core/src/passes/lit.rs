@@ -13,9 +13,9 @@ use nvmc_scene::material::{Material, ShadingModel};
 
 use crate::gpu::Gpu;
 use crate::lit_variant::{LIGHT_WORDS, LitTexture, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
-use crate::surface_textures;
 use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec, UniformArena};
 use crate::plan::{LightingPlan, PassFormat, View};
+use crate::surface_textures;
 
 /// lit_lights.wgsl's `Frame`.
 #[repr(C)]

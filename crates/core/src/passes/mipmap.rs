@@ -42,7 +42,13 @@ impl MipmapPass {
         MipmapPass { bind_group_layout, layout, module, pipelines: HashMap::new() }
     }
 
-    fn pipeline(&mut self, device: &wgpu::Device, format: wgpu::TextureFormat, normals: bool, step: Step) -> wgpu::RenderPipeline {
+    fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        format: wgpu::TextureFormat,
+        normals: bool,
+        step: Step,
+    ) -> wgpu::RenderPipeline {
         let (layout, module) = (&self.layout, &self.module);
         let target = if step == Step::Store { format } else { SCRATCH_FORMAT };
         self.pipelines
@@ -84,7 +90,13 @@ impl MipmapPass {
     /// Fills levels 1.. of `texture` from its level 0; `normals` for a normal map (averaged as
     /// vectors and renormalised). Each level is made in a 16-bit float scratch chain and stored
     /// once: two passes per level.
-    pub fn generate(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, texture: &wgpu::Texture, normals: bool) {
+    pub fn generate(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        texture: &wgpu::Texture,
+        normals: bool,
+    ) {
         let levels = texture.mip_level_count();
         if levels < 2 {
             return;
@@ -109,7 +121,11 @@ impl MipmapPass {
         };
         let format = texture.format();
         for level in 1..levels {
-            let (source, step) = if level == 1 { (level_view(texture, 0), Step::First) } else { (level_view(&scratch, level - 1), Step::Chain) };
+            let (source, step) = if level == 1 {
+                (level_view(texture, 0), Step::First)
+            } else {
+                (level_view(&scratch, level - 1), Step::Chain)
+            };
             let make = self.pipeline(device, format, normals, step);
             self.draw(device, encoder, make, &source, &level_view(&scratch, level));
             let store = self.pipeline(device, format, normals, Step::Store);
