@@ -95,6 +95,9 @@ pub fn measure(
 }
 
 pub fn print(rows: &[Row]) {
+    if rows.is_empty() {
+        return;
+    }
     println!("\nspeed against accuracy: chase camera in the default race's tunnel at 23:00, {WIDTH}x{HEIGHT}");
     println!("{:<14} {:<16} {:>9} {:>10} {:>9}  reference", "shading", "area lights", "ms", "FLIP mean", "FLIP max");
     for r in rows {

@@ -26,6 +26,7 @@ use nvmc_scene::world::{self, CarChoice};
 
 mod accuracy;
 mod car_model;
+mod filtering;
 mod textures;
 
 const WIDTH: u32 = 1280;
@@ -158,7 +159,8 @@ const GOALS: &[Goal] = &[
 enum Task {
     /// Milliseconds per frame of every case, then speed against accuracy; writes target/bench.json
     Bench {
-        /// Only the cases whose name contains it; "accuracy" runs only the accuracy table
+        /// Only the cases whose name contains it; "accuracy" runs only the lighting accuracy table,
+        /// "filtering" only the texture filtering table (and its plot, docs/bench/texture-filtering.svg)
         filter: Option<String>,
     },
     /// Regenerates assets/car.glb, our own car model
@@ -186,8 +188,8 @@ fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask/ is inside the workspace").to_path_buf()
 }
 
-/// `filter`: only the cases whose name contains it, and the accuracy table only if it is
-/// "accuracy"; everything without it.
+/// `filter`: only the cases whose name contains it, and the accuracy tables only if it is
+/// "accuracy" (lighting) or "filtering" (textures); everything without it.
 fn bench(filter: Option<&str>) -> Result<(), String> {
     let book_race = workspace_root().join("../shared/nvmc-book/race-chapter4.js");
     let book = if book_race.is_file() {
@@ -353,6 +355,11 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         None | Some("accuracy") => accuracy::measure(&gpu, &timer, renderer, race, &target)?,
         Some(_) => Vec::new(),
     };
+    let filtering = match filter {
+        None | Some("filtering") => filtering::measure(&gpu, &timer, renderer, race, &target)?,
+        Some(_) => Vec::new(),
+    };
+    filtering::write_plot(&filtering, &workspace_root().join("docs/bench/texture-filtering.svg"))?;
     // The slowest pipeline to create, per race: what a frame would wait for without background
     // compiles, and what the unroll limit of the light calls bounds.
     let slowest: Vec<(String, String, f64)> = renderers
@@ -362,7 +369,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             Some((name.to_string(), pipeline.to_string(), took.as_secs_f64() * 1000.0))
         })
         .collect();
-    report(&gpu, &timer, &results, &accuracy, &slowest)
+    report(&gpu, &timer, &results, &accuracy, &filtering, &slowest)
 }
 
 fn percentile(values: &[f64], p: f64) -> f64 {
@@ -376,6 +383,7 @@ fn report(
     timer: &FrameTimer,
     results: &[Measured],
     accuracy: &[accuracy::Row],
+    filtering: &[filtering::Row],
     slowest: &[(String, String, f64)],
 ) -> Result<(), String> {
     println!(
@@ -431,11 +439,13 @@ fn report(
         })).collect::<Vec<_>>(),
         "goals": goals,
         "speed_against_accuracy": accuracy::to_json(accuracy),
+        "texture_filtering": filtering::to_json(filtering),
         "slowest_pipelines": slowest.iter().map(|(race, pipeline, ms)| serde_json::json!({
             "race": race, "pipeline": pipeline, "ms": ms,
         })).collect::<Vec<_>>(),
     });
     accuracy::print(accuracy);
+    filtering::print(filtering);
     let path = workspace_root().join("target/bench.json");
     std::fs::create_dir_all(path.parent().expect("target/ has a parent")).map_err(|e| e.to_string())?;
     std::fs::write(&path, serde_json::to_string_pretty(&json).expect("JSON of plain values"))

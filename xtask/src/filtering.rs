@@ -1,0 +1,225 @@
+//! Speed against accuracy of texture filtering (book §7.3), from one run: the chase camera looking
+//! down the road and the top camera over the default race, every surface textured and unlit, for
+//! each filter and anisotropy: milliseconds per frame and FLIP error against a supersampled
+//! reference of the same frame (`SUPERSAMPLING`² samples a pixel, all from the base level,
+//! box-filtered in linear light). Also an SVG plot of the table.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use nvmc_core::offscreen::{Image, OffscreenTarget};
+use nvmc_core::race_view::Shot;
+use nvmc_core::settings::{Filter, Texturing};
+use nvmc_core::timing::FrameTimer;
+use nvmc_core::{Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
+use nvmc_scene::Race;
+use nvmc_scene::camera::CameraKind;
+use nvmc_scene::material::{ShadingModel, linear_to_srgb, srgb_to_linear};
+
+use crate::{HEIGHT, TIME, WIDTH, percentile};
+
+/// Samples per side of a reference pixel.
+const SUPERSAMPLING: u32 = 8;
+const FRAMES: usize = 20;
+const CAMERAS: [CameraKind; 2] = [CameraKind::Chase, CameraKind::Top];
+const KNOBS: [(Filter, u16); 7] = [
+    (Filter::Nearest, 1),
+    (Filter::Bilinear, 1),
+    (Filter::Trilinear, 1),
+    (Filter::Trilinear, 2),
+    (Filter::Trilinear, 4),
+    (Filter::Trilinear, 8),
+    (Filter::Trilinear, 16),
+];
+
+pub struct Row {
+    pub camera: CameraKind,
+    pub filter: Filter,
+    pub anisotropy: u16,
+    pub ms: f64,
+    pub flip_mean: f32,
+}
+
+impl Row {
+    fn knob(&self) -> String {
+        match self.anisotropy {
+            1 => self.filter.name().to_owned(),
+            n => format!("{} ×{n}", self.filter.name()),
+        }
+    }
+}
+
+/// Unlit, so a pixel is the filtered texel and nothing else.
+fn settings(width: u32, height: u32, texturing: Texturing) -> RenderSettings {
+    let lighting = Lighting { model: ShadingModel::Unlit, tone_mapper: ToneMapper::Clamp, ..Lighting::default() };
+    RenderSettings {
+        width,
+        height,
+        edges: false,
+        lighting: Some(lighting),
+        texturing: Some(texturing),
+        ..RenderSettings::default()
+    }
+}
+
+/// `image` box-filtered by `factor` in each direction, in linear light.
+fn downsampled(image: &Image, factor: u32) -> Image {
+    let (width, height) = (image.width / factor, image.height / factor);
+    let decode: Vec<f32> = (0..=255).map(|v| srgb_to_linear(v as f32 / 255.0)).collect();
+    let mut rgba = Vec::with_capacity((4 * width * height) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let mut sum = [0.0f32; 3];
+            for dy in 0..factor {
+                let row = ((y * factor + dy) * image.width + x * factor) as usize * 4;
+                for texel in image.rgba[row..row + 4 * factor as usize].chunks_exact(4) {
+                    for c in 0..3 {
+                        sum[c] += decode[texel[c] as usize];
+                    }
+                }
+            }
+            let samples = (factor * factor) as f32;
+            rgba.extend(sum.map(|s| (255.0 * linear_to_srgb(s / samples)).round() as u8));
+            rgba.push(255);
+        }
+    }
+    Image { width, height, rgba }
+}
+
+pub fn measure(
+    gpu: &Gpu,
+    timer: &FrameTimer,
+    renderer: &mut Renderer,
+    race: &Race,
+    target: &OffscreenTarget,
+) -> Result<Vec<Row>, String> {
+    let progress = indicatif::ProgressBar::new((CAMERAS.len() * (KNOBS.len() + 1)) as u64);
+    let mut rows = Vec::new();
+    for camera in CAMERAS {
+        progress.set_message(format!("{camera:?} reference"));
+        // Every sample from the base level: the bias takes the level below 0, where it clamps.
+        let base_level =
+            Texturing { filter: Filter::Trilinear, mip_bias: -16.0, normal_maps: false, ..Texturing::default() };
+        let big = settings(WIDTH * SUPERSAMPLING, HEIGHT * SUPERSAMPLING, base_level);
+        let supersampled =
+            Shot::new(renderer, race, camera, TIME, &big).render(gpu, renderer).map_err(|e| e.to_string())?;
+        let reference = downsampled(&supersampled, SUPERSAMPLING);
+        drop(supersampled);
+        progress.inc(1);
+        for (filter, anisotropy) in KNOBS {
+            progress.set_message(format!("{camera:?} {} x{anisotropy}", filter.name()));
+            let texturing = Texturing { filter, anisotropy, normal_maps: false, ..Texturing::default() };
+            let shot = Shot::new(renderer, race, camera, TIME, &settings(WIDTH, HEIGHT, texturing));
+            let picture = shot.render(gpu, renderer).map_err(|e| e.to_string())?;
+            let (stats, _) = nvmc_tests::flip(&reference, &picture);
+            let mut times = Vec::with_capacity(FRAMES);
+            for _ in 0..FRAMES {
+                let time =
+                    timer.time_frame(gpu, renderer, &shot.plan, Some(target.view())).map_err(|e| e.to_string())?;
+                times.push(time.gpu_ms);
+            }
+            rows.push(Row { camera, filter, anisotropy, ms: percentile(&times, 0.5), flip_mean: stats.mean });
+            progress.inc(1);
+        }
+    }
+    progress.finish_and_clear();
+    Ok(rows)
+}
+
+pub fn print(rows: &[Row]) {
+    if rows.is_empty() {
+        return;
+    }
+    println!(
+        "\ntexture filtering, speed against accuracy: default race, unlit, {WIDTH}x{HEIGHT}, against {SUPERSAMPLING}x{SUPERSAMPLING} base-level samples a pixel"
+    );
+    println!("{:<8} {:<16} {:>9} {:>10}", "camera", "filter", "ms", "FLIP mean");
+    for r in rows {
+        println!(
+            "{:<8} {:<16} {:>9.2} {:>10.4}",
+            format!("{:?}", r.camera).to_lowercase(),
+            r.knob(),
+            r.ms,
+            r.flip_mean
+        );
+    }
+}
+
+pub fn to_json(rows: &[Row]) -> serde_json::Value {
+    serde_json::Value::Array(
+        rows.iter()
+            .map(|r| {
+                serde_json::json!({
+                    "camera": format!("{:?}", r.camera).to_lowercase(),
+                    "filter": r.filter.name(),
+                    "anisotropy": r.anisotropy,
+                    "ms_median": r.ms,
+                    "flip_mean": r.flip_mean,
+                })
+            })
+            .collect(),
+    )
+}
+
+/// The table as a scatter plot, milliseconds across and FLIP up, one colour per camera.
+pub fn write_plot(rows: &[Row], path: &Path) -> Result<(), String> {
+    if rows.is_empty() {
+        return Ok(());
+    }
+    let (w, h, margin) = (720.0, 420.0, 60.0);
+    let max_ms = rows.iter().map(|r| r.ms).fold(0.0, f64::max) * 1.1;
+    let max_flip = rows.iter().map(|r| r.flip_mean as f64).fold(0.0, f64::max) * 1.15;
+    let x = |ms: f64| margin + ms / max_ms * (w - 2.0 * margin);
+    let y = |flip: f64| h - margin - flip / max_flip * (h - 2.0 * margin);
+    let mut svg = String::new();
+    let _ = writeln!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="11">"#
+    );
+    let _ = writeln!(svg, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+    let _ = writeln!(
+        svg,
+        r#"<line x1="{margin}" y1="{0}" x2="{1}" y2="{0}" stroke="black"/><line x1="{margin}" y1="{margin}" x2="{margin}" y2="{0}" stroke="black"/>"#,
+        h - margin,
+        w - margin
+    );
+    for i in 0..=4 {
+        let (ms, flip) = (max_ms * i as f64 / 4.0, max_flip * i as f64 / 4.0);
+        let _ =
+            writeln!(svg, r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{ms:.0}</text>"#, x(ms), h - margin + 16.0);
+        let _ = writeln!(
+            svg,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{flip:.3}</text>"#,
+            margin - 6.0,
+            y(flip) + 4.0
+        );
+    }
+    let _ = writeln!(
+        svg,
+        r#"<text x="{}" y="{}" text-anchor="middle">ms per frame ({WIDTH}×{HEIGHT}, lavapipe)</text>"#,
+        w / 2.0,
+        h - 16.0
+    );
+    let _ = writeln!(
+        svg,
+        r#"<text x="16" y="{}" transform="rotate(-90 16 {})" text-anchor="middle">FLIP mean against {SUPERSAMPLING}×{SUPERSAMPLING} supersampling</text>"#,
+        h / 2.0,
+        h / 2.0
+    );
+    for (camera, colour) in CAMERAS.iter().zip(["#d62728", "#1f77b4"]) {
+        let points: Vec<&Row> = rows.iter().filter(|r| r.camera == *camera).collect();
+        for r in &points {
+            let (px, py) = (x(r.ms), y(r.flip_mean as f64));
+            let _ = writeln!(svg, r#"<circle cx="{px:.1}" cy="{py:.1}" r="4" fill="{colour}"/>"#);
+            let _ =
+                writeln!(svg, r#"<text x="{:.1}" y="{:.1}" fill="{colour}">{}</text>"#, px + 6.0, py - 4.0, r.knob());
+        }
+        let name = format!("{camera:?}").to_lowercase();
+        let legend_y = margin + 16.0 * CAMERAS.iter().position(|c| c == camera).unwrap_or(0) as f64;
+        let _ =
+            writeln!(svg, r#"<text x="{}" y="{legend_y}" fill="{colour}">● {name} camera</text>"#, w - margin - 110.0);
+    }
+    svg.push_str("</svg>\n");
+    std::fs::create_dir_all(path.parent().expect("a folder")).map_err(|e| e.to_string())?;
+    std::fs::write(path, svg).map_err(|e| format!("{}: {e}", path.display()))
+}
