@@ -18,7 +18,7 @@ use nvmc_scene::camera::{CameraKind, Cameras, Key, ObserverMode};
 use nvmc_scene::lights::TimeOfDay;
 use nvmc_scene::material::{MAX_MINNAERT_K, MAX_SHININESS, MIN_ROUGHNESS, Material, ShadingModel};
 use nvmc_scene::sim::{self, Car, ScriptedDriver, StepClock};
-use nvmc_scene::surface::TextureSet;
+use nvmc_scene::surface::{Surface, TextureSet};
 use nvmc_scene::world::Drawable;
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, WindowEvent};
@@ -115,7 +115,11 @@ struct Windowed {
     egui_state: egui_winit::State,
     egui_renderer: egui_wgpu::Renderer,
     timer: Option<LaggedTimer>,
+    /// Each uploaded surface's mip levels as egui images (size in texels), for the Textures panel.
+    level_images: LevelImages,
 }
+
+type LevelImages = std::collections::BTreeMap<Surface, Vec<(egui::TextureId, [u32; 2])>>;
 
 struct App {
     args: PlayArgs,
@@ -269,7 +273,17 @@ impl App {
             egui_wgpu::RendererOptions { dithering: false, ..Default::default() },
         );
         self.log(format!("adapter: {}, surface {format:?}", gpu.adapter_name()));
-        Ok(Windowed { window, surface, config, gpu, renderer, egui_state, egui_renderer, timer })
+        Ok(Windowed {
+            window,
+            surface,
+            config,
+            gpu,
+            renderer,
+            egui_state,
+            egui_renderer,
+            timer,
+            level_images: LevelImages::new(),
+        })
     }
 
     /// Compiles, before the first frame, the lit pipelines a lap along the road draws with from
@@ -442,9 +456,30 @@ impl App {
             &frame_view,
         );
 
+        // Textures uploaded by an earlier frame become images the Textures panel can show.
+        if let Some(textures) = w.renderer.surface_textures() {
+            for surface in plan.surfaces() {
+                if w.level_images.contains_key(&surface) {
+                    continue;
+                }
+                let Some(views) = textures.level_views(surface) else { continue };
+                let levels = textures.levels(surface).unwrap_or(&[]);
+                let images = views
+                    .iter()
+                    .zip(levels)
+                    .map(|(view, &(width, height))| {
+                        let id =
+                            w.egui_renderer.register_native_texture(&w.gpu.device, view, wgpu::FilterMode::Nearest);
+                        (id, [width, height])
+                    })
+                    .collect();
+                w.level_images.insert(surface, images);
+            }
+        }
         let raw_input = w.egui_state.take_egui_input(&w.window);
         let ctx = w.egui_state.egui_ctx().clone();
-        let full_output = ctx.run_ui(raw_input, |ui| self.panels(ui.ctx(), &plan, &mut w.renderer));
+        let level_images = &w.level_images;
+        let full_output = ctx.run_ui(raw_input, |ui| self.panels(ui.ctx(), &plan, &mut w.renderer, level_images));
         w.egui_state.handle_platform_output(&w.window, full_output.platform_output);
         let jobs = ctx.tessellate(full_output.shapes, full_output.pixels_per_point);
         let screen = egui_wgpu::ScreenDescriptor {
@@ -524,7 +559,13 @@ impl App {
         if last { self.args.screenshot.clone() } else { None }
     }
 
-    fn panels(&mut self, ctx: &egui::Context, plan: &nvmc_core::FramePlan, renderer: &mut Renderer) {
+    fn panels(
+        &mut self,
+        ctx: &egui::Context,
+        plan: &nvmc_core::FramePlan,
+        renderer: &mut Renderer,
+        level_images: &LevelImages,
+    ) {
         egui::Window::new("Camera").default_pos(panel_slot(0)).default_open(false).show(ctx, |ui| {
             let mut active = self.cameras.active;
             for kind in CameraKind::ALL {
@@ -583,7 +624,11 @@ impl App {
         egui::Window::new("Textures")
             .default_pos(panel_slot(5))
             .default_open(false)
-            .show(ctx, |ui| textures_panel(ui, self.lit, &mut self.textured, &mut self.texturing, plan, renderer));
+            .vscroll(true)
+            .max_height(420.0)
+            .show(ctx, |ui| {
+                textures_panel(ui, self.lit, &mut self.textured, &mut self.texturing, plan, renderer, level_images)
+            });
         egui::Window::new("Log").default_pos(panel_slot(6)).default_open(false).show(ctx, |ui| {
             egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
                 for line in &self.log {
@@ -677,6 +722,7 @@ fn textures_panel(
     texturing: &mut Texturing,
     plan: &nvmc_core::FramePlan,
     renderer: &Renderer,
+    level_images: &LevelImages,
 ) {
     ui.horizontal(|ui| {
         ui.radio_value(textured, false, "material colours");
@@ -707,8 +753,18 @@ fn textures_panel(
             let levels = renderer.surface_textures().and_then(|t| t.levels(surface)).unwrap_or(&[]);
             let sizes: Vec<String> = levels.iter().map(|(w, h)| format!("{w}×{h}")).collect();
             let source = renderer.surface_textures().map_or(String::new(), |t| t.set().get(surface).source.clone());
-            ui.label(format!("{surface:?}: {} levels {}", levels.len(), sizes.join(" ")));
-            ui.small(source);
+            ui.collapsing(format!("{surface:?}: {} levels", levels.len()), |ui| {
+                ui.small(source);
+                ui.small(sizes.join(" "));
+                // Each level at its own size, up to 128 points: the pyramid of book §7.3.2.
+                ui.horizontal_wrapped(|ui| {
+                    for &(id, [width, height]) in level_images.get(&surface).map_or(&[][..], Vec::as_slice) {
+                        let scale = (128.0 / width.max(height) as f32).min(1.0);
+                        let size = egui::vec2((width as f32 * scale).max(2.0), (height as f32 * scale).max(2.0));
+                        ui.image((id, size));
+                    }
+                });
+            });
         }
     });
 }

@@ -67,6 +67,8 @@ pub fn level_color(level: u32) -> [u8; 3] {
 }
 
 struct Uploaded {
+    /// Kept for views of single levels (`level_views`).
+    albedo_texture: wgpu::Texture,
     albedo: wgpu::TextureView,
     /// The same size and levels, each level one false colour: made when the level view asks.
     level_colors: Option<wgpu::TextureView>,
@@ -232,8 +234,13 @@ impl SurfaceTextures {
             .map(|level| ((albedo.width() >> level).max(1), (albedo.height() >> level).max(1)))
             .collect();
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
-        let uploaded =
-            Uploaded { albedo: view(&albedo), level_colors: None, normal: normal.as_ref().map(view), levels };
+        let uploaded = Uploaded {
+            albedo: view(&albedo),
+            albedo_texture: albedo,
+            level_colors: None,
+            normal: normal.as_ref().map(view),
+            levels,
+        };
         self.uploaded.insert(surface, uploaded);
         if self.flat_normal.is_none() {
             let flat = TexelImage { width: 1, height: 1, rgba: vec![128, 128, 255, 255] };
@@ -245,6 +252,21 @@ impl SurfaceTextures {
     /// The sizes of `surface`'s mip levels once uploaded: for panels and tests.
     pub fn levels(&self, surface: Surface) -> Option<&[(u32, u32)]> {
         self.uploaded.get(&surface).map(|u| u.levels.as_slice())
+    }
+
+    /// A view of each mip level of `surface`'s colour texture, once uploaded: what a panel
+    /// shows the levels with.
+    pub fn level_views(&self, surface: Surface) -> Option<Vec<wgpu::TextureView>> {
+        let texture = &self.uploaded.get(&surface)?.albedo_texture;
+        let level = |level| {
+            texture.create_view(&wgpu::TextureViewDescriptor {
+                label: Some("one mip level"),
+                base_mip_level: level,
+                mip_level_count: Some(1),
+                ..Default::default()
+            })
+        };
+        Some((0..texture.mip_level_count()).map(level).collect())
     }
 
     /// How many surfaces are on the GPU.
