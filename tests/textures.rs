@@ -493,3 +493,30 @@ fn normal_maps_follow_mirrored_uvs_and_survive_degenerate_ones() {
     assert!(none > 0 && (none - flat_value).abs() <= 40, "no uv area: finite and lit ({none}, flat {flat_value})");
     assert_eq!(at(&flat, 1), flat_value, "without a normal map the walls agree");
 }
+
+/// Only what the scene requires: an untextured frame makes no texture, and a textured one
+/// uploads the surfaces its plan samples and no other (the chapter-7 look leaves the trees and
+/// the tunnels in material colours).
+#[test]
+fn only_the_sampled_surfaces_are_uploaded() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let small = |look: Look| RenderSettings { width: 160, height: 90, ..look.settings() };
+    let untextured = Shot::new(&renderer, &race, CameraKind::Chase, 2.0, &small(Look::Book6_3));
+    assert!(untextured.plan.surfaces().is_empty());
+    untextured.render(&gpu, &mut renderer).expect("render");
+    assert!(renderer.surface_textures().is_none(), "no texture for an untextured frame");
+    assert_eq!(renderer.uploaded(nvmc_core::plan::VertexInput::Textured), 0);
+
+    let book_7 = Shot::new(&renderer, &race, CameraKind::Top, 2.0, &small(Look::Book7_0));
+    let sampled = book_7.plan.surfaces();
+    assert!(sampled.contains(&Surface::Grass) && sampled.contains(&Surface::Road), "{sampled:?}");
+    assert!(sampled.iter().all(|s| s.book_file_name().is_some()), "only what the book textures: {sampled:?}");
+    book_7.render(&gpu, &mut renderer).expect("render");
+    let textures = renderer.surface_textures().expect("made for the textured frame");
+    assert_eq!(textures.uploaded(), sampled.len());
+    for surface in Surface::all() {
+        assert_eq!(textures.levels(surface).is_some(), sampled.contains(&surface), "{surface:?}");
+    }
+}
