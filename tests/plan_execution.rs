@@ -245,7 +245,7 @@ fn the_loaded_lap_compiles_nothing_while_it_runs() {
     assert!(unforeseen.is_empty(), "the lap met pipelines it did not foresee: {unforeseen:?}");
 
     let mut progress = Vec::new();
-    renderer.precompile(&gpu, &keys, |done, total| progress.push((done, total)));
+    renderer.precompile(&gpu, &keys, settings.texturing.as_ref(), |done, total| progress.push((done, total)));
     let made = renderer.pipelines_made();
     let stand_ins = keys.iter().filter_map(|&(id, f)| match id {
         PipelineId::Lit(v) => Some((PipelineId::Lit(v.general()), f)),

@@ -520,3 +520,37 @@ fn only_the_sampled_surfaces_are_uploaded() {
         assert_eq!(textures.levels(surface).is_some(), sampled.contains(&surface), "{surface:?}");
     }
 }
+
+/// The warm-up draws of textured variants (`Renderer::precompile` on a software rasteriser) use
+/// the texture shapes each way of reading textures meets: with normal maps, the albedo-only
+/// variants the power-of-two surfaces without one, the tangent-space ones the 256 × 192 facades,
+/// the object-space one the road; without normal maps every shape goes to the albedo variants.
+#[test]
+fn warm_up_groups_follow_the_texture_shapes_each_variant_meets() {
+    use nvmc_core::lit_variant::LitTexture;
+    use nvmc_core::surface_textures::{SamplerKey, SurfaceTextures, bind_group_layout};
+    use nvmc_scene::surface::NormalSpace;
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut textures = SurfaceTextures::new(TextureSet::ours());
+    textures.prepare_all(&gpu.device, &gpu.queue);
+    let layout = bind_group_layout(&gpu.device);
+    let key = SamplerKey::of(&Texturing::default());
+    let counts = |groups: Vec<(LitTexture, Vec<wgpu::BindGroup>)>| {
+        let mut counts: Vec<(LitTexture, usize)> = groups.into_iter().map(|(t, g)| (t, g.len())).collect();
+        counts.sort();
+        counts
+    };
+    let mapped = counts(textures.warm_up_groups(&gpu.device, &gpu.queue, &layout, key, true));
+    assert_eq!(
+        mapped,
+        [
+            (LitTexture::Albedo, 1),
+            (LitTexture::NormalMapped(NormalSpace::Tangent), 1),
+            (LitTexture::NormalMapped(NormalSpace::Object), 1)
+        ]
+    );
+    // Grass alone; the road and the facades with their (unread) normal maps; the facades are
+    // not a power of two high.
+    let unmapped = counts(textures.warm_up_groups(&gpu.device, &gpu.queue, &layout, key, false));
+    assert_eq!(unmapped, [(LitTexture::Albedo, 3)]);
+}

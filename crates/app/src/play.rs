@@ -314,7 +314,7 @@ impl App {
         // left without its title cannot be found by name (`.ci/resize-smoke`).
         let title = self.title();
         let made_before = renderer.pipelines_made();
-        renderer.precompile(gpu, &keys, |done, total| {
+        renderer.precompile(gpu, &keys, settings.texturing.as_ref(), |done, total| {
             bar.set_position(done as u64);
             window.set_title(&format!("{title} — compiling pipelines {done}/{total}"));
         });

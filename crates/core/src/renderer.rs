@@ -29,7 +29,7 @@ use crate::plan::{
     Draw, FramePlan, MeshHandle, MeshSummary, PassFormat, PipelineId, Placement, Target, VertexInput, View,
 };
 use crate::planner::Capabilities;
-use crate::settings::{Lighting, RenderSettings};
+use crate::settings::{Lighting, RenderSettings, Texturing};
 use crate::surface_textures::{SamplerKey, SurfaceTextures};
 use crate::texture_pool::{PoolKey, TexturePool};
 use nvmc_scene::surface::{Surface, TextureSet};
@@ -299,7 +299,7 @@ impl Renderer {
                 // each variant once first (see `passes::lit::warm_up`).
                 if let Some(((device, queue), pass)) = warming.as_ref().map(|(shared, pass)| (&**shared, pass)) {
                     let pipeline = pass.pipeline(device, variant, &format);
-                    crate::passes::lit::warm_up(device, queue, &pipeline, &variant, &format);
+                    crate::passes::lit::warm_up(device, queue, &pipeline, &variant, &format, &[]);
                 }
                 let started = Instant::now();
                 let pipeline = crate::passes::lit::build_pipeline(&device, &layouts, variant, &format);
@@ -333,8 +333,15 @@ impl Renderer {
     /// before a frame draws with it: what the client does while a race loads, so no frame of the
     /// race waits for, or shares the cores with, a compile it could foresee. Lit pipelines
     /// compile on one thread per core and, on a CPU adapter, are drawn once each (see
-    /// `passes::lit::warm_up`); `progress(done, total)` follows each one.
-    pub fn precompile(&mut self, gpu: &Gpu, keys: &[PipelineKey], mut progress: impl FnMut(usize, usize)) {
+    /// `passes::lit::warm_up`); `progress(done, total)` follows each one. With `texturing`, the
+    /// frames' textures are uploaded first and textured variants drawn with them and its sampler.
+    pub fn precompile(
+        &mut self,
+        gpu: &Gpu,
+        keys: &[PipelineKey],
+        texturing: Option<&Texturing>,
+        mut progress: impl FnMut(usize, usize),
+    ) {
         let device = &gpu.device;
         // With each lit variant its general stand-in, so a light list no one foresaw costs a
         // frame no compile on the render thread.
@@ -365,12 +372,22 @@ impl Renderer {
         self.make_pass_of(device, first);
         let layouts = self.lit.as_ref().expect("just made").layouts();
         let warm = gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        let textured = lit.iter().any(|(id, _)| matches!(id, PipelineId::Lit(v) if v.texture != LitTexture::None));
+        let surfaces = match texturing.filter(|_| textured && warm) {
+            Some(texturing) => {
+                let layout = self.lit.as_ref().expect("just made").surface_layout().clone();
+                let textures = self.surface_textures.get_or_insert_with(|| SurfaceTextures::new(TextureSet::ours()));
+                textures.prepare_all(device, &gpu.queue);
+                textures.warm_up_groups(device, &gpu.queue, &layout, SamplerKey::of(texturing), texturing.normal_maps)
+            }
+            None => Vec::new(),
+        };
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(lit.len());
         let next = std::sync::atomic::AtomicUsize::new(0);
         let (sender, finished) = mpsc::channel();
         std::thread::scope(|scope| {
             for _ in 0..threads {
-                let (sender, next, layouts, lit) = (sender.clone(), &next, &layouts, &lit);
+                let (sender, next, layouts, lit, surfaces) = (sender.clone(), &next, &layouts, &lit, &surfaces);
                 scope.spawn(move || {
                     while let Some(&(id, format)) = lit.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed)) {
                         let PipelineId::Lit(variant) = id else { unreachable!("partitioned") };
@@ -378,7 +395,9 @@ impl Renderer {
                         let pipeline = crate::passes::lit::build_pipeline(device, layouts, variant, &format);
                         let took = started.elapsed();
                         if warm {
-                            crate::passes::lit::warm_up(device, &gpu.queue, &pipeline, &variant, &format);
+                            let groups =
+                                surfaces.iter().find(|(t, _)| *t == variant.texture).map_or(&[][..], |(_, g)| g);
+                            crate::passes::lit::warm_up(device, &gpu.queue, &pipeline, &variant, &format, groups);
                         }
                         if sender.send(((id, format), pipeline, took)).is_err() {
                             break;

@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use nvmc_scene::surface::{Surface, TextureSet};
 use nvmc_scene::texture::TexelImage;
 
+use crate::lit_variant::LitTexture;
 use crate::passes::mipmap::{self, MipmapPass};
 use crate::settings::{Filter, Texturing};
 
@@ -252,6 +253,55 @@ impl SurfaceTextures {
     /// The sizes of `surface`'s mip levels once uploaded: for panels and tests.
     pub fn levels(&self, surface: Surface) -> Option<&[(u32, u32)]> {
         self.uploaded.get(&surface).map(|u| u.levels.as_slice())
+    }
+
+    /// Uploads every surface of the set: what a client does while a race loads, so that no frame
+    /// of the race uploads or makes mip levels.
+    pub fn prepare_all(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) {
+        for surface in Surface::all() {
+            self.prepare(device, queue, surface);
+        }
+    }
+
+    /// For each way a variant reads textures, one bind group (sampled with `key`) per shape of
+    /// texture the surfaces it is drawn with have: a software rasteriser compiles a fragment
+    /// shader again for each texture shape it meets (power of two or not, one level or many), so
+    /// a variant's warm-up draws use each shape once. `normal_maps`: whether the frames read them.
+    pub fn warm_up_groups(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        layout: &wgpu::BindGroupLayout,
+        key: SamplerKey,
+        normal_maps: bool,
+    ) -> Vec<(LitTexture, Vec<wgpu::BindGroup>)> {
+        let shape = |u: &Uploaded| {
+            let pot = |(w, h): (u32, u32)| (w.is_power_of_two(), h.is_power_of_two());
+            (pot(u.levels[0]), u.normal.is_some())
+        };
+        let mut surfaces: Vec<Surface> = self.uploaded.keys().copied().collect();
+        surfaces.sort();
+        let mut kinds: Vec<(LitTexture, Vec<_>, Vec<wgpu::BindGroup>)> = Vec::new();
+        for surface in surfaces {
+            let texture = match (normal_maps, self.uploaded[&surface].normal.is_some()) {
+                (true, true) => LitTexture::NormalMapped(surface.normal_space()),
+                _ => LitTexture::Albedo,
+            };
+            let kind = shape(&self.uploaded[&surface]);
+            let index = match kinds.iter().position(|(t, _, _)| *t == texture) {
+                Some(index) => index,
+                None => {
+                    kinds.push((texture, Vec::new(), Vec::new()));
+                    kinds.len() - 1
+                }
+            };
+            if !kinds[index].1.contains(&kind) {
+                let group = self.bind_group(device, queue, layout, surface, key, false).clone();
+                kinds[index].1.push(kind);
+                kinds[index].2.push(group);
+            }
+        }
+        kinds.into_iter().map(|(texture, _, groups)| (texture, groups)).collect()
     }
 
     /// A view of each mip level of `surface`'s colour texture, once uploaded: what a panel

@@ -292,13 +292,16 @@ fn bind_group(
 /// Draws `pipeline` (a lit pipeline made on `device` for a pass of `format`) once into one
 /// pixel. A driver that compiles a shader again at its first draw (lavapipe: 100–400 ms for a
 /// long variant, on the thread that executes draws) does it here rather than in a frame, and
-/// lavapipe keeps what it compiled in its disk cache, where another device finds it.
+/// lavapipe keeps what it compiled in its disk cache, where another device finds it. Lavapipe
+/// also compiles again for each texture shape and sampler a textured variant meets: it is drawn
+/// once with each of `surfaces` (group 1), or with a one-texel stand-in where none are given.
 pub fn warm_up(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     pipeline: &wgpu::RenderPipeline,
     variant: &LitVariant,
     format: &PassFormat,
+    surfaces: &[wgpu::BindGroup],
 ) {
     let textured = variant.texture != LitTexture::None;
     let identity = Mat4::IDENTITY.to_cols_array_2d();
@@ -309,7 +312,7 @@ pub fn warm_up(
     let draw_lights = light_windows(device, 0);
     let group = &bind_group(device, &pipeline.get_bind_group_layout(0), &arena, &draw_lights);
     // A textured variant's group 1: one texel for each map.
-    let surface = textured.then(|| {
+    let stand_in = (textured && surfaces.is_empty()).then(|| {
         let texel = |format| {
             device
                 .create_texture(&wgpu::TextureDescriptor {
@@ -383,13 +386,21 @@ pub fn warm_up(
         });
         render.set_pipeline(pipeline);
         render.set_bind_group(0, group, &[frame, object, 0]);
-        if let Some(surface) = &surface {
-            render.set_bind_group(1, surface, &[]);
-        }
         for slot in 0..4 {
             render.set_vertex_buffer(slot, stream.slice(..));
         }
-        render.draw(0..3, 0..1);
+        let groups: Vec<&wgpu::BindGroup> = match (&stand_in, textured) {
+            (Some(group), _) => vec![group],
+            (None, true) => surfaces.iter().collect(),
+            (None, false) => Vec::new(),
+        };
+        if groups.is_empty() {
+            render.draw(0..3, 0..1);
+        }
+        for group in groups {
+            render.set_bind_group(1, group, &[]);
+            render.draw(0..3, 0..1);
+        }
     }
     queue.submit([encoder.finish()]);
     let _ = device.poll(wgpu::PollType::wait_indefinitely());
