@@ -54,7 +54,8 @@ pub fn measure(
         (ShadingModel::Gouraud, AreaMode::Book, ShadingModel::Phong),
         (ShadingModel::Gouraud, AreaMode::Exact, ShadingModel::Phong),
     ];
-    for model in ShadingModel::ALL.into_iter().filter(|&m| m != ShadingModel::Gouraud) {
+    // Unlit draws evaluate no light: no area-light knob to trade.
+    for model in ShadingModel::ALL.into_iter().filter(|&m| !matches!(m, ShadingModel::Gouraud | ShadingModel::Unlit)) {
         cases.extend([
             (model, AreaMode::Book, model),
             (model, AreaMode::Reference(4), model),
