@@ -5,6 +5,7 @@
 // renormalised. The chain runs in a 16-bit float scratch texture and each level is stored in 8
 // bits once, so rounding does not build up down the chain.
 
+#import fullscreen.wgsl
 #import normal_maps.wgsl
 
 // Set per pipeline: whether the texture is a normal map; whether the source holds stored texels
@@ -16,13 +17,6 @@ override TO_TEXELS: bool = false;
 override HALVE: bool = true;
 
 @group(0) @binding(0) var source: texture_2d<f32>;
-
-@vertex
-fn vs_fullscreen(@builtin(vertex_index) index: u32) -> @builtin(position) vec4<f32> {
-    // One triangle over the whole target.
-    let corner = vec2<f32>(f32((index << 1u) & 2u), f32(index & 2u));
-    return vec4<f32>(corner * 2.0 - 1.0, 0.0, 1.0);
-}
 
 // The weight of source texel i (covering [i, i + 1)) inside the span [start, end).
 fn overlap(i: f32, start: f32, end: f32) -> f32 {

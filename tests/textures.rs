@@ -46,15 +46,8 @@ fn footprint(distance: f32) -> f32 {
 /// The grass wall at `distance`, unlit and clamped, so each pixel shows the sampled texel.
 fn render_wall(gpu: &Gpu, distance: f32, texturing: Texturing) -> Image {
     let mut renderer = Renderer::new(gpu, &[grass_wall(distance)], &[]);
-    let lighting = Lighting { model: ShadingModel::Unlit, tone_mapper: ToneMapper::Clamp, ..Lighting::default() };
-    let settings = RenderSettings {
-        width: SIDE,
-        height: SIDE,
-        edges: false,
-        lighting: Some(lighting),
-        texturing: Some(texturing),
-        ..RenderSettings::default()
-    };
+    let settings = RenderSettings::textures_only(SIDE, SIDE, texturing);
+    let lighting = settings.lighting.expect("lit");
     let projection = Projection::Perspective { fov_y: FOV_Y, near: 0.1, far: 4.0 * distance + 10.0 };
     let view = View { view_proj: projection.matrix(1.0, true), car_frame: Mat4::IDENTITY, eye: Vec3::ZERO };
     let plan =
@@ -354,17 +347,10 @@ fn textures_are_perspective_correct_at_a_grazing_angle() {
     let mut renderer = Renderer::new(&gpu, &[Drawable::new(Part::Ground, mesh)], &[]);
     let image = SurfaceImages { albedo: coordinate_texture(), normal: None, source: "coordinates".into() };
     renderer.set_textures(TextureSet::ours().with(Surface::Grass, image));
-    let lighting = Lighting { model: ShadingModel::Unlit, tone_mapper: ToneMapper::Clamp, ..Lighting::default() };
     // Level 0 only, nearest texel: what a pixel shows is the texel at its centre's uv.
     let texturing = Texturing { filter: Filter::Nearest, mip_bias: -16.0, ..Texturing::default() };
-    let settings = RenderSettings {
-        width,
-        height,
-        edges: false,
-        lighting: Some(lighting),
-        texturing: Some(texturing),
-        ..RenderSettings::default()
-    };
+    let settings = RenderSettings::textures_only(width, height, texturing);
+    let lighting = settings.lighting.expect("lit");
     let eye = Vec3::new(0.0, 1.5, 0.0);
     let pitch = 10f32.to_radians();
     let look = glam::camera::rh::view::look_to_mat4(eye, Vec3::new(0.0, -pitch.sin(), -pitch.cos()), Vec3::Y);

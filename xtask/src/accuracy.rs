@@ -12,7 +12,7 @@ use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::TimeOfDay;
 use nvmc_scene::material::ShadingModel;
 
-use crate::{HEIGHT, WIDTH, percentile};
+use crate::{HEIGHT, WIDTH, median_gpu_ms};
 
 /// Samples per side of the reference's area-light grid. 16² per light per fragment already
 /// agrees with the exact integral within a few tenths of a percent for Lambert (tests/brdf.rs).
@@ -75,17 +75,12 @@ pub fn measure(
         let case = shot(renderer, model, area);
         let picture = image(renderer, &case)?;
         let (stats, _) = nvmc_tests::flip(reference, &picture);
-        let mut times = Vec::with_capacity(FRAMES);
-        for _ in 0..FRAMES {
-            times.push(
-                timer.time_frame(gpu, renderer, &case.plan, Some(target.view())).map_err(|e| e.to_string())?.gpu_ms,
-            );
-        }
+        let ms = median_gpu_ms(gpu, timer, renderer, &case.plan, target, FRAMES)?;
         rows.push(Row {
             model,
             area,
             reference: format!("{reference_model} with {}", AreaMode::Reference(REFERENCE_SAMPLES).name()),
-            ms: percentile(&times, 0.5),
+            ms,
             flip_mean: stats.mean,
             flip_max: stats.max,
         });

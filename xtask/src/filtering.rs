@@ -11,12 +11,12 @@ use nvmc_core::offscreen::{Image, OffscreenTarget};
 use nvmc_core::race_view::Shot;
 use nvmc_core::settings::{Filter, Texturing};
 use nvmc_core::timing::FrameTimer;
-use nvmc_core::{Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
+use nvmc_core::{Gpu, RenderSettings, Renderer};
 use nvmc_scene::Race;
 use nvmc_scene::camera::CameraKind;
-use nvmc_scene::material::{ShadingModel, linear_to_srgb, srgb_to_linear};
+use nvmc_scene::material::{linear_to_srgb, srgb_to_linear};
 
-use crate::{HEIGHT, TIME, WIDTH, percentile};
+use crate::{HEIGHT, TIME, WIDTH, median_gpu_ms};
 
 /// Samples per side of a reference pixel.
 const SUPERSAMPLING: u32 = 8;
@@ -46,19 +46,6 @@ impl Row {
             1 => self.filter.name().to_owned(),
             n => format!("{} ×{n}", self.filter.name()),
         }
-    }
-}
-
-/// Unlit, so a pixel is the filtered texel and nothing else.
-fn settings(width: u32, height: u32, texturing: Texturing) -> RenderSettings {
-    let lighting = Lighting { model: ShadingModel::Unlit, tone_mapper: ToneMapper::Clamp, ..Lighting::default() };
-    RenderSettings {
-        width,
-        height,
-        edges: false,
-        lighting: Some(lighting),
-        texturing: Some(texturing),
-        ..RenderSettings::default()
     }
 }
 
@@ -100,7 +87,7 @@ pub fn measure(
         // Every sample from the base level: the bias takes the level below 0, where it clamps.
         let base_level =
             Texturing { filter: Filter::Trilinear, mip_bias: -16.0, normal_maps: false, ..Texturing::default() };
-        let big = settings(WIDTH * SUPERSAMPLING, HEIGHT * SUPERSAMPLING, base_level);
+        let big = RenderSettings::textures_only(WIDTH * SUPERSAMPLING, HEIGHT * SUPERSAMPLING, base_level);
         let supersampled =
             Shot::new(renderer, race, camera, TIME, &big).render(gpu, renderer).map_err(|e| e.to_string())?;
         let reference = downsampled(&supersampled, SUPERSAMPLING);
@@ -109,16 +96,12 @@ pub fn measure(
         for (filter, anisotropy) in KNOBS {
             progress.set_message(format!("{camera:?} {} x{anisotropy}", filter.name()));
             let texturing = Texturing { filter, anisotropy, normal_maps: false, ..Texturing::default() };
-            let shot = Shot::new(renderer, race, camera, TIME, &settings(WIDTH, HEIGHT, texturing));
+            let shot =
+                Shot::new(renderer, race, camera, TIME, &RenderSettings::textures_only(WIDTH, HEIGHT, texturing));
             let picture = shot.render(gpu, renderer).map_err(|e| e.to_string())?;
             let (stats, _) = nvmc_tests::flip(&reference, &picture);
-            let mut times = Vec::with_capacity(FRAMES);
-            for _ in 0..FRAMES {
-                let time =
-                    timer.time_frame(gpu, renderer, &shot.plan, Some(target.view())).map_err(|e| e.to_string())?;
-                times.push(time.gpu_ms);
-            }
-            rows.push(Row { camera, filter, anisotropy, ms: percentile(&times, 0.5), flip_mean: stats.mean });
+            let ms = median_gpu_ms(gpu, timer, renderer, &shot.plan, target, FRAMES)?;
+            rows.push(Row { camera, filter, anisotropy, ms, flip_mean: stats.mean });
             progress.inc(1);
         }
     }

@@ -372,6 +372,22 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
     report(&gpu, &timer, &results, &accuracy, &filtering, &slowest)
 }
 
+/// The median GPU time of `frames` frames of `plan` drawn into `target`.
+fn median_gpu_ms(
+    gpu: &Gpu,
+    timer: &FrameTimer,
+    renderer: &mut Renderer,
+    plan: &FramePlan,
+    target: &OffscreenTarget,
+    frames: usize,
+) -> Result<f64, String> {
+    let mut times = Vec::with_capacity(frames);
+    for _ in 0..frames {
+        times.push(timer.time_frame(gpu, renderer, plan, Some(target.view())).map_err(|e| e.to_string())?.gpu_ms);
+    }
+    Ok(percentile(&times, 0.5))
+}
+
 fn percentile(values: &[f64], p: f64) -> f64 {
     let mut sorted = values.to_vec();
     sorted.sort_by(f64::total_cmp);

@@ -227,6 +227,20 @@ impl Default for RenderSettings {
 }
 
 impl RenderSettings {
+    /// The textures alone: unlit and clamped, so a pixel is the filtered texel (what the texture
+    /// tests and the filtering measurements look at).
+    pub fn textures_only(width: u32, height: u32, texturing: Texturing) -> RenderSettings {
+        let lighting = Lighting { model: ShadingModel::Unlit, tone_mapper: ToneMapper::Clamp, ..Lighting::default() };
+        RenderSettings {
+            width,
+            height,
+            edges: false,
+            lighting: Some(lighting),
+            texturing: Some(texturing),
+            ..RenderSettings::default()
+        }
+    }
+
     pub fn aspect(&self) -> f32 {
         self.width as f32 / self.height.max(1) as f32
     }

@@ -48,6 +48,8 @@ pub const LIT: ShaderFile = shader_file!(
     ]
 );
 
+/// The vertex stage of full-screen passes.
+pub const FULLSCREEN: ShaderFile = shader_file!("fullscreen.wgsl", []);
 /// The 8-bit encoding of normal maps, shared by the lit pass and the mip levels.
 pub const NORMAL_MAPS: ShaderFile = shader_file!("normal_maps.wgsl", []);
 /// Mip levels on the GPU (book §7.3.2).
@@ -55,7 +57,7 @@ pub const MIPMAP: ShaderFile = shader_file!("mipmap.wgsl", ["vs_fullscreen", "fs
 
 /// Every file of `shaders/`; a test checks that the folder holds no other.
 pub const ALL: &[ShaderFile] =
-    &[FLAT, COCKPIT, LIGHTING, TONE_CURVES, TONEMAP, LIT_LIGHTS, DRAW_LIGHTS, LIT, NORMAL_MAPS, MIPMAP];
+    &[FLAT, COCKPIT, LIGHTING, TONE_CURVES, TONEMAP, LIT_LIGHTS, DRAW_LIGHTS, LIT, FULLSCREEN, NORMAL_MAPS, MIPMAP];
 
 /// The file `#import name` names.
 pub fn file(name: &str) -> Option<&'static ShaderFile> {

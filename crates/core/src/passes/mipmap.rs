@@ -61,28 +61,8 @@ impl MipmapPass {
                     ("TO_TEXELS", flag(step == Step::Store)),
                     ("HALVE", flag(step != Step::Store)),
                 ];
-                shared::render_pipeline(
-                    device,
-                    &shared::PipelineSpec {
-                        label: "mipmap",
-                        layout,
-                        module,
-                        constants: &constants,
-                        vertex_entry: "vs_fullscreen",
-                        fragment_entry: Some("fs_downsample"),
-                        buffers: &[],
-                        primitive: wgpu::PrimitiveState::default(),
-                        depth: shared::DepthUse {
-                            write: false,
-                            compare: wgpu::CompareFunction::Always,
-                            stencil: wgpu::StencilState::default(),
-                            bias: wgpu::DepthBiasState::default(),
-                        },
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    },
-                    &PassFormat { color: Some(target), depth: None, samples: 1, reversed_z: false },
-                )
+                let format = PassFormat { color: Some(target), depth: None, samples: 1, reversed_z: false };
+                shared::fullscreen_pipeline(device, "mipmap", layout, module, &constants, "fs_downsample", &format)
             })
             .clone()
     }

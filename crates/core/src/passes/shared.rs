@@ -127,6 +127,41 @@ pub fn render_pipeline(device: &wgpu::Device, spec: &PipelineSpec<'_>, format: &
     })
 }
 
+/// A full-screen triangle's pipeline (`fullscreen.wgsl`'s `vs_fullscreen`, no vertex buffers, no
+/// depth test, no blending) with `fragment_entry` of `module`.
+pub fn fullscreen_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    constants: &[(&str, f64)],
+    fragment_entry: &str,
+    format: &PassFormat,
+) -> wgpu::RenderPipeline {
+    render_pipeline(
+        device,
+        &PipelineSpec {
+            label,
+            layout,
+            module,
+            constants,
+            vertex_entry: "vs_fullscreen",
+            fragment_entry: Some(fragment_entry),
+            buffers: &[],
+            primitive: wgpu::PrimitiveState::default(),
+            depth: DepthUse {
+                write: false,
+                compare: wgpu::CompareFunction::Always,
+                stencil: wgpu::StencilState::default(),
+                bias: wgpu::DepthBiasState::default(),
+            },
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        },
+        format,
+    )
+}
+
 /// A bind group kept while what it binds stays the same: the arena's buffer and the pooled
 /// textures change only when they grow or a resize remakes them, not every frame.
 pub struct CachedBindGroup<K> {

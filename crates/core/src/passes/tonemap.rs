@@ -2,7 +2,7 @@
 //! (sRGB-encoded values in an 8-bit `…Unorm` target, see `renderer`). Plans use it only where
 //! the HDR image is kept; otherwise the lit pass tone-maps in its own fragment shader.
 
-use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec, UniformArena};
+use crate::passes::shared::{self, CachedBindGroup, UniformArena};
 use crate::plan::PassFormat;
 use crate::settings::ToneMapper;
 use crate::{shaders, wgsl};
@@ -61,28 +61,8 @@ impl TonemapPass {
         let source = wgsl::compose(shaders::TONEMAP.name).expect("tonemap.wgsl imports only files of shaders/");
         let module = shared::shader_module(device, shaders::TONEMAP.name, &source);
         let label = format!("tonemap {}", operator.name());
-        shared::render_pipeline(
-            device,
-            &PipelineSpec {
-                label: &label,
-                layout: &self.layout,
-                module: &module,
-                constants: &[("OPERATOR", operator.index() as f64)],
-                vertex_entry: "vs_fullscreen",
-                fragment_entry: Some("fs_tonemap"),
-                buffers: &[],
-                primitive: wgpu::PrimitiveState::default(),
-                depth: DepthUse {
-                    write: false,
-                    compare: wgpu::CompareFunction::Always,
-                    stencil: wgpu::StencilState::default(),
-                    bias: wgpu::DepthBiasState::default(),
-                },
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            },
-            format,
-        )
+        let constants = [("OPERATOR", operator.index() as f64)];
+        shared::fullscreen_pipeline(device, &label, &self.layout, &module, &constants, "fs_tonemap", format)
     }
 
     pub fn draw(pass: &mut wgpu::RenderPass<'_>) {

@@ -1,0 +1,8 @@
+// One triangle that covers the whole target, from the vertex index alone: the vertex stage of
+// every full-screen pass (tone mapping, mip levels).
+
+@vertex
+fn vs_fullscreen(@builtin(vertex_index) index: u32) -> @builtin(position) vec4<f32> {
+    let corner = vec2<f32>(f32((index << 1u) & 2u), f32(index & 2u));
+    return vec4<f32>(corner * 2.0 - 1.0, 0.0, 1.0);
+}
