@@ -198,6 +198,12 @@ fn textured_goldens() {
         let image = shot.render(&gpu, &mut renderer).expect("render");
         assert_golden(&format!("book-chapter4-textured-{}", format!("{camera:?}").to_lowercase()), &image, tolerance);
     }
+    // Everything textured, with normal maps, from above and from the driver's seat.
+    for camera in [CameraKind::Top, CameraKind::Driver] {
+        let shot = Shot::new(&renderer, &race, camera, 6.0, &small(Look::Full));
+        let image = shot.render(&gpu, &mut renderer).expect("render");
+        assert_golden(&format!("book-chapter4-full-{}", format!("{camera:?}").to_lowercase()), &image, tolerance);
+    }
     renderer.set_textures(set);
     let shot = Shot::new(&renderer, &race, CameraKind::Photographer, 6.0, &small(Look::Book7_0));
     assert_golden(
