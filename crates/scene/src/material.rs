@@ -360,12 +360,8 @@ mod tests {
 
     #[test]
     fn gltf_metallic_and_roughness_map_across() {
-        let gltf = |base_color: [f32; 4], metallic: f32, roughness: f32| crate::model::Material {
-            name: "test".into(),
-            base_color,
-            metallic,
-            roughness,
-            base_color_texture: None,
+        let gltf = |base_color: [f32; 4], metallic: f32, roughness: f32| {
+            crate::model::Material::plain("test", base_color, metallic, roughness)
         };
         let chrome = Material::from_gltf(&gltf([0.9, 0.8, 0.7, 0.5], 1.0, 0.2));
         assert_valid(&chrome);

@@ -4,8 +4,9 @@
 //! folder, and every problem is a [`ModelError`] naming the glTF element at fault, never a panic.
 //!
 //! The `gltf` crate only parses and validates the JSON; we read files, resolve URIs, split the
-//! GLB container and read accessors ourselves, so that each of those steps is bounded. Images are
-//! located and checked but not decoded.
+//! GLB container and read accessors ourselves, so that each of those steps is bounded. Images
+//! (PNG or JPEG, in a buffer view, a `data:` URI or a file inside the model's folder) are decoded
+//! within `texture`'s limits and a budget for the whole model.
 
 use std::fs::File;
 use std::io::Read;
@@ -40,6 +41,45 @@ impl ModelError {
     }
 }
 
+/// How a texture repeats beyond 0..1 along one axis (a glTF sampler's `wrapS`, `wrapT`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Wrap {
+    Repeat,
+    ClampToEdge,
+    MirroredRepeat,
+}
+
+/// Nearest or linear, between texels or between mip levels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TexelFilter {
+    Nearest,
+    Linear,
+}
+
+/// A glTF sampler: wrap modes (u, v) and the filters the file asks for, if it does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SamplerInfo {
+    pub wrap: [Wrap; 2],
+    pub magnify: Option<TexelFilter>,
+    pub minify: Option<TexelFilter>,
+    /// None: the file names no mipmap filter (or asks for none).
+    pub between_levels: Option<TexelFilter>,
+}
+
+/// glTF's default sampler: repeat, filters up to the renderer.
+pub const DEFAULT_SAMPLER: SamplerInfo =
+    SamplerInfo { wrap: [Wrap::Repeat; 2], magnify: None, minify: None, between_levels: None };
+
+/// Which image a material map reads, with which texture coordinates and sampler.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureRef {
+    /// Index into [`CarModel::images`].
+    pub image: usize,
+    /// The `TEXCOORD_n` set.
+    pub tex_coord: u32,
+    pub sampler: SamplerInfo,
+}
+
 /// A metallic-roughness material (glTF §3.9.2); texture-less parts use the factors alone.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
@@ -48,16 +88,51 @@ pub struct Material {
     pub base_color: [f32; 4],
     pub metallic: f32,
     pub roughness: f32,
-    /// The base colour image: its path relative to the model's folder (percent-decoded, checked
-    /// to exist inside the folder), or `"embedded"` for an image stored in a buffer view or a
-    /// `data:` URI. Not decoded here.
-    pub base_color_texture: Option<String>,
+    /// sRGB colour, times `base_color`.
+    pub base_color_map: Option<TextureRef>,
+    /// Roughness in green and metalness in blue, linear, times the factors.
+    pub metallic_roughness_map: Option<TextureRef>,
+    /// Tangent-space normals, x and y scaled by `normal_scale`.
+    pub normal_map: Option<TextureRef>,
+    pub normal_scale: f32,
+    /// sRGB light given off, times `emissive`.
+    pub emissive_map: Option<TextureRef>,
+    /// Linear RGB.
+    pub emissive: [f32; 3],
+}
+
+impl Material {
+    /// A material of these factors and no maps.
+    pub fn plain(name: &str, base_color: [f32; 4], metallic: f32, roughness: f32) -> Material {
+        Material {
+            name: name.to_owned(),
+            base_color,
+            metallic,
+            roughness,
+            base_color_map: None,
+            metallic_roughness_map: None,
+            normal_map: None,
+            normal_scale: 1.0,
+            emissive_map: None,
+            emissive: [0.0; 3],
+        }
+    }
+}
+
+/// A decoded image of the model: 8-bit RGBA, rows from the top as stored.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelImage {
+    /// Its path relative to the model's folder (percent-decoded), or [`EMBEDDED_IMAGE`].
+    pub source: String,
+    pub texels: crate::texture::TexelImage,
 }
 
 /// The name of [`CarModel::materials`]' last entry when some primitive names no material.
 pub const DEFAULT_MATERIAL_NAME: &str = "default";
-/// What [`Material::base_color_texture`] holds for images that are not separate files.
+/// What [`ModelImage::source`] holds for images that are not separate files.
 pub const EMBEDDED_IMAGE: &str = "embedded";
+/// The most memory a model's decoded images may take together.
+pub const MAX_IMAGE_BYTES: u64 = crate::texture::DEFAULT_TEXTURE_BUDGET;
 
 /// One glTF primitive placed by its node: a mesh in model space with one material.
 #[derive(Clone, Debug, PartialEq)]
@@ -73,6 +148,7 @@ pub struct ModelPart {
 pub struct CarModel {
     pub parts: Vec<ModelPart>,
     pub materials: Vec<Material>,
+    pub images: Vec<ModelImage>,
 }
 
 /// Largest model file, and largest sum of the buffers it declares: far above any car, far below
@@ -330,8 +406,8 @@ impl Loader<'_> {
     fn load(mut self, document: &Document, bin: Option<&[u8]>) -> Result<CarModel, ModelError> {
         self.load_buffers(document, bin)?;
         self.check_views(document)?;
-        let image_refs = self.image_refs(document)?;
-        let mut materials = self.materials(document, &image_refs)?;
+        let images = self.images(document)?;
+        let mut materials = self.materials(document)?;
         let default_material = materials.len();
 
         let scene = match document.default_scene().or_else(|| document.scenes().next()) {
@@ -374,15 +450,9 @@ impl Loader<'_> {
             return self.fail(format!("scenes[{}]", scene.index()), "the scene has no triangles");
         }
         if parts.iter().any(|part| part.material == default_material) {
-            materials.push(Material {
-                name: DEFAULT_MATERIAL_NAME.to_owned(),
-                base_color: [1.0; 4],
-                metallic: 1.0,
-                roughness: 1.0,
-                base_color_texture: None,
-            });
+            materials.push(Material::plain(DEFAULT_MATERIAL_NAME, [1.0; 4], 1.0, 1.0));
         }
-        Ok(CarModel { parts, materials })
+        Ok(CarModel { parts, materials, images })
     }
 
     /// Loads every buffer, bounding the declared sizes before reading anything.
@@ -481,23 +551,72 @@ impl Loader<'_> {
         Ok(())
     }
 
-    /// What each image becomes in [`Material::base_color_texture`], checking file images exist
-    /// inside the folder. Read from the JSON: the `gltf` crate's `Image::source` panics on an
-    /// image with neither a URI nor a buffer view.
-    fn image_refs(&self, document: &Document) -> Result<Vec<String>, ModelError> {
-        let images = document.as_json().images.iter().enumerate();
-        images
-            .map(|(i, image)| match (image.uri.as_deref(), image.buffer_view) {
-                (Some(uri), None) if uri.starts_with("data:") => Ok(EMBEDDED_IMAGE.to_owned()),
-                (Some(uri), None) => Ok(self.resolve_inside(uri, &format!("images[{i}].uri"))?.0),
-                (None, Some(_)) => Ok(EMBEDDED_IMAGE.to_owned()),
-                (Some(_), Some(_)) => self.fail(format!("images[{i}]"), "has both a uri and a bufferView"),
-                (None, None) => self.fail(format!("images[{i}]"), "has neither a uri nor a bufferView"),
-            })
-            .collect()
+    /// Every image, decoded: from a buffer view, a `data:` URI or a file inside the folder,
+    /// within `texture`'s limits and, all together, [`MAX_IMAGE_BYTES`].
+    fn images(&self, document: &Document) -> Result<Vec<ModelImage>, ModelError> {
+        let mut left = MAX_IMAGE_BYTES;
+        let mut images = Vec::new();
+        for (i, image) in document.as_json().images.iter().enumerate() {
+            let field = format!("images[{i}]");
+            let (source, bytes) = match (image.uri.as_deref(), image.buffer_view) {
+                (Some(uri), None) if uri.starts_with("data:") => {
+                    let payload = data_uri_payload(uri).unwrap_or_else(|| Err("not a data: URI".into()));
+                    (EMBEDDED_IMAGE.to_owned(), payload.or_else(|m| self.fail(format!("{field}.uri"), m))?)
+                }
+                (Some(uri), None) => {
+                    let (relative, path) = self.resolve_inside(uri, &format!("{field}.uri"))?;
+                    let bytes =
+                        read_at_most(&path, MAX_FILE_BYTES).or_else(|m| self.fail(format!("{field}.uri"), m))?;
+                    (relative, bytes)
+                }
+                (None, Some(view)) => {
+                    let Some(view) = document.views().nth(view.value()) else {
+                        return self.fail(format!("{field}.bufferView"), "no such buffer view");
+                    };
+                    let buffer = &self.buffers[view.buffer().index()];
+                    // `check_views` checked every view against its buffer.
+                    (EMBEDDED_IMAGE.to_owned(), buffer[view.offset()..view.offset() + view.length()].to_vec())
+                }
+                (Some(_), Some(_)) => return self.fail(field, "has both a uri and a bufferView"),
+                (None, None) => return self.fail(field, "has neither a uri nor a bufferView"),
+            };
+            let texels = crate::texture::decode(&field, &bytes, left)
+                .or_else(|e| self.fail(field.clone(), format!("{}: {}", e.field, e.message)))?;
+            left = left.saturating_sub(texels.rgba.len() as u64);
+            images.push(ModelImage { source, texels });
+        }
+        Ok(images)
     }
 
-    fn materials(&self, document: &Document, image_refs: &[String]) -> Result<Vec<Material>, ModelError> {
+    fn materials(&self, document: &Document) -> Result<Vec<Material>, ModelError> {
+        let sampler_of = |texture: &gltf::Texture| {
+            use gltf::texture::{MagFilter, MinFilter, WrappingMode};
+            let sampler = texture.sampler();
+            let wrap = |mode| match mode {
+                WrappingMode::Repeat => Wrap::Repeat,
+                WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+                WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+            };
+            let magnify = sampler.mag_filter().map(|f| match f {
+                MagFilter::Nearest => TexelFilter::Nearest,
+                MagFilter::Linear => TexelFilter::Linear,
+            });
+            let (minify, between_levels) = match sampler.min_filter() {
+                None => (None, None),
+                Some(MinFilter::Nearest) => (Some(TexelFilter::Nearest), None),
+                Some(MinFilter::Linear) => (Some(TexelFilter::Linear), None),
+                Some(MinFilter::NearestMipmapNearest) => (Some(TexelFilter::Nearest), Some(TexelFilter::Nearest)),
+                Some(MinFilter::LinearMipmapNearest) => (Some(TexelFilter::Linear), Some(TexelFilter::Nearest)),
+                Some(MinFilter::NearestMipmapLinear) => (Some(TexelFilter::Nearest), Some(TexelFilter::Linear)),
+                Some(MinFilter::LinearMipmapLinear) => (Some(TexelFilter::Linear), Some(TexelFilter::Linear)),
+            };
+            SamplerInfo { wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())], magnify, minify, between_levels }
+        };
+        let reference = |texture: gltf::Texture, tex_coord: u32| TextureRef {
+            image: texture.source().index(),
+            tex_coord,
+            sampler: sampler_of(&texture),
+        };
         document
             .materials()
             .enumerate()
@@ -505,18 +624,25 @@ impl Loader<'_> {
                 let pbr = material.pbr_metallic_roughness();
                 let base_color = pbr.base_color_factor();
                 let (metallic, roughness) = (pbr.metallic_factor(), pbr.roughness_factor());
+                let emissive = material.emissive_factor();
+                let normal = material.normal_texture();
+                let normal_scale = normal.as_ref().map_or(1.0, |n| n.scale());
                 // JSON has no NaN, but 1e39 parses to an infinite f32.
-                if !base_color.iter().chain([&metallic, &roughness]).all(|f| f.is_finite()) {
-                    return self.fail(format!("materials[{i}].pbrMetallicRoughness"), "factors must be finite");
+                let factors = base_color.iter().chain(&emissive).chain([&metallic, &roughness, &normal_scale]);
+                if !factors.into_iter().all(|f| f.is_finite()) {
+                    return self.fail(format!("materials[{i}]"), "factors must be finite");
                 }
-                let base_color_texture =
-                    pbr.base_color_texture().map(|info| image_refs[info.texture().source().index()].clone());
+                let name = material.name().map_or_else(|| format!("materials[{i}]"), str::to_owned);
                 Ok(Material {
-                    name: material.name().map_or_else(|| format!("materials[{i}]"), str::to_owned),
-                    base_color,
-                    metallic,
-                    roughness,
-                    base_color_texture,
+                    base_color_map: pbr.base_color_texture().map(|t| reference(t.texture(), t.tex_coord())),
+                    metallic_roughness_map: pbr
+                        .metallic_roughness_texture()
+                        .map(|t| reference(t.texture(), t.tex_coord())),
+                    normal_map: normal.map(|t| reference(t.texture(), t.tex_coord())),
+                    normal_scale,
+                    emissive_map: material.emissive_texture().map(|t| reference(t.texture(), t.tex_coord())),
+                    emissive,
+                    ..Material::plain(&name, base_color, metallic, roughness)
                 })
             })
             .collect()

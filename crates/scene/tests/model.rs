@@ -5,7 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use glam::{Vec2, Vec3};
-use nvmc_scene::model::{CarModel, EMBEDDED_IMAGE, ModelError, load_model};
+use nvmc_scene::model::{
+    CarModel, DEFAULT_SAMPLER, EMBEDDED_IMAGE, ModelError, SamplerInfo, TexelFilter, TextureRef, Wrap, load_model,
+};
 use serde_json::{Value, json};
 
 /// One triangle on the plane x + y + z = 1, counter-clockwise seen from the (1, 1, 1) side.
@@ -228,17 +230,41 @@ fn glb_loads_the_same_model() {
     check_sample(&load_model(&path).expect("loads"));
 }
 
+/// A PNG of 3 × 2 texels, the top-left one red and the rest blue.
+fn sample_png() -> Vec<u8> {
+    let image = image::RgbaImage::from_fn(3, 2, |x, y| {
+        if (x, y) == (0, 0) { image::Rgba([255, 0, 0, 255]) } else { image::Rgba([0, 0, 255, 128]) }
+    });
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image.write_to(&mut bytes, image::ImageFormat::Png).expect("encodes");
+    bytes.into_inner()
+}
+
+fn check_sample_image(model: &CarModel, index: usize, source: &str) {
+    let image = &model.images[index];
+    assert_eq!(image.source, source);
+    assert_eq!((image.texels.width, image.texels.height), (3, 2));
+    assert_eq!(&image.texels.rgba[..4], &[255, 0, 0, 255], "rows from the top, as stored");
+}
+
 #[test]
 fn data_uri_buffer_and_embedded_image() {
     let dir = test_dir("data-uri");
     let mut json = sample_json(Some(&format!("data:application/octet-stream;base64,{}", base64(&sample_bin()))));
-    // Any view will do: images are not decoded.
-    json["images"] = json!([{ "bufferView": 3, "mimeType": "image/png" }]);
-    json["textures"] = json!([{ "source": 0 }]);
-    json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = json!({ "index": 0 });
+    // The image in a buffer view of a second buffer.
+    let png = sample_png();
+    let uri = format!("data:application/octet-stream;base64,{}", base64(&png));
+    json["buffers"].as_array_mut().expect("buffers").push(json!({ "byteLength": png.len(), "uri": uri }));
+    json["bufferViews"].as_array_mut().expect("views").push(json!({ "buffer": 1, "byteLength": png.len() }));
+    json["images"] = json!([{ "bufferView": 4, "mimeType": "image/png" }, { "uri": format!("data:image/png;base64,{}", base64(&png)) }]);
+    json["textures"] = json!([{ "source": 0 }, { "source": 1 }]);
+    json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = json!({ "index": 1 });
     let model = load_model(&write_gltf(&dir, &json, None)).expect("loads");
     check_sample(&model);
-    assert_eq!(model.materials[0].base_color_texture.as_deref(), Some(EMBEDDED_IMAGE));
+    check_sample_image(&model, 0, EMBEDDED_IMAGE);
+    check_sample_image(&model, 1, EMBEDDED_IMAGE);
+    let map = model.materials[0].base_color_map.expect("a base colour map");
+    assert_eq!((map.image, map.tex_coord, map.sampler), (1, 0, DEFAULT_SAMPLER));
 }
 
 #[test]
@@ -246,14 +272,63 @@ fn external_buffer_and_texture_in_subfolders() {
     let dir = test_dir("external");
     let mut json = sample_json(Some("data/car%20part.bin"));
     write(&dir.join("data/car part.bin"), &sample_bin());
-    write(&dir.join("textures/paint.png"), b"not decoded");
+    write(&dir.join("textures/paint.png"), &sample_png());
     json["images"] = json!([{ "uri": "textures/paint.png" }]);
     json["textures"] = json!([{ "source": 0 }]);
     json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = json!({ "index": 0 });
     let model = load_model(&write_gltf(&dir, &json, None)).expect("loads");
     check_sample(&model);
-    assert_eq!(model.materials[0].base_color_texture.as_deref(), Some("textures/paint.png"));
-    assert_eq!(model.materials[1].base_color_texture, None);
+    check_sample_image(&model, 0, "textures/paint.png");
+    assert_eq!(model.materials[0].base_color_map.map(|m| m.image), Some(0));
+    assert_eq!(model.materials[1].base_color_map, None);
+}
+
+/// Every map of a metallic-roughness material, with its texture coordinate set and sampler.
+#[test]
+fn every_material_map_with_its_sampler_and_uv_set() {
+    let dir = test_dir("maps");
+    let mut json = sample_json(Some("model.bin"));
+    write(&dir.join("paint.png"), &sample_png());
+    json["images"] = json!([{ "uri": "paint.png" }]);
+    // wrapS clamp, wrapT mirrored; magnify nearest, minify linear between the nearest two levels.
+    json["samplers"] = json!([{ "wrapS": 33071, "wrapT": 33648, "magFilter": 9728, "minFilter": 9986 }]);
+    json["textures"] = json!([{ "source": 0, "sampler": 0 }, { "source": 0 }]);
+    let material = &mut json["materials"][0];
+    material["pbrMetallicRoughness"]["baseColorTexture"] = json!({ "index": 0, "texCoord": 1 });
+    material["pbrMetallicRoughness"]["metallicRoughnessTexture"] = json!({ "index": 1 });
+    material["normalTexture"] = json!({ "index": 1, "scale": 0.5 });
+    material["emissiveTexture"] = json!({ "index": 0 });
+    material["emissiveFactor"] = json!([1.0, 0.5, 0.0]);
+    let model = load_model(&write_gltf(&dir, &json, Some(&sample_bin()))).expect("loads");
+    let m = &model.materials[0];
+    let sampler = SamplerInfo {
+        wrap: [Wrap::ClampToEdge, Wrap::MirroredRepeat],
+        magnify: Some(TexelFilter::Nearest),
+        minify: Some(TexelFilter::Nearest),
+        between_levels: Some(TexelFilter::Linear),
+    };
+    assert_eq!(m.base_color_map, Some(TextureRef { image: 0, tex_coord: 1, sampler }));
+    assert_eq!(m.metallic_roughness_map, Some(TextureRef { image: 0, tex_coord: 0, sampler: DEFAULT_SAMPLER }));
+    assert_eq!((m.normal_map.map(|n| n.image), m.normal_scale), (Some(0), 0.5));
+    assert_eq!((m.emissive_map.map(|e| e.sampler), m.emissive), (Some(sampler), [1.0, 0.5, 0.0]));
+    assert_eq!(model.images.len(), 1, "one image, read once");
+}
+
+/// An image that is not a PNG or JPEG, or is cut short, is an error naming the image (the limits
+/// of `texture::decode` on sizes and memory are tested in textures.rs).
+#[test]
+fn hostile_images_are_rejected_naming_them() {
+    let dir = test_dir("hostile-image");
+    let mut json = sample_json(Some("model.bin"));
+    write(&dir.join("paint.png"), b"<svg>not a png</svg>");
+    json["images"] = json!([{ "uri": "paint.png" }]);
+    let path = write_gltf(&dir, &json, Some(&sample_bin()));
+    let error = expect_error(&path, "images[0]");
+    assert!(error.message.contains("format"), "{error}");
+    let png = sample_png();
+    write(&dir.join("paint.png"), &png[..png.len() / 2]);
+    let error = expect_error(&path, "images[0]");
+    assert!(!error.message.contains('\n'), "{error}");
 }
 
 #[test]
