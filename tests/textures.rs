@@ -511,6 +511,16 @@ fn only_the_sampled_surfaces_are_uploaded() {
     for surface in Surface::all() {
         assert_eq!(textures.levels(surface).is_some(), sampled.contains(&surface), "{surface:?}");
     }
+
+    // Loading for the chapter-7 look uploads what the scene wears in it: the book's surfaces
+    // (the default race has every one), not the bark, leaves or tunnel concrete.
+    let mut loading = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let settings = small(Look::Book7_0);
+    loading.precompile(&gpu, &book_7.plan.pipeline_keys(), settings.texturing.as_ref(), |_, _| {});
+    let textures = loading.surface_textures().expect("uploaded while loading");
+    let uploaded: Vec<Surface> = Surface::all().into_iter().filter(|&s| textures.levels(s).is_some()).collect();
+    let book: Vec<Surface> = Surface::all().into_iter().filter(|s| s.book_file_name().is_some()).collect();
+    assert_eq!(uploaded, book);
 }
 
 /// The warm-up draws of textured variants (`Renderer::precompile` on a software rasteriser) use
@@ -524,7 +534,9 @@ fn warm_up_groups_follow_the_texture_shapes_each_variant_meets() {
     use nvmc_scene::surface::NormalSpace;
     let gpu = Gpu::headless().expect("a GPU");
     let mut textures = SurfaceTextures::new(TextureSet::ours());
-    textures.prepare_all(&gpu.device, &gpu.queue);
+    for surface in Surface::all() {
+        textures.prepare(&gpu.device, &gpu.queue, surface);
+    }
     let layout = bind_group_layout(&gpu.device);
     let key = SamplerKey::of(&Texturing::default());
     let counts = |groups: Vec<(LitTexture, Vec<wgpu::BindGroup>)>| {

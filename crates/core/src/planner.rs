@@ -186,8 +186,7 @@ impl FramePlan {
         }
         let texturing = settings.texturing;
         for mesh in visible_front_to_back(scene, cockpit, view) {
-            let surface = texturing
-                .and_then(|t| mesh.surface.filter(|s| !t.book_surfaces_only || s.surface.book_file_name().is_some()));
+            let surface = texturing.and_then(|t| mesh.surface.filter(|s| t.textures(s.surface)));
             let untextured_model = texturing.and_then(|t| t.untextured_model).filter(|_| surface.is_none());
             let model = mesh.model.or(untextured_model).unwrap_or(lighting.model);
             // An unlit draw evaluates no light.

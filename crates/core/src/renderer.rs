@@ -174,6 +174,11 @@ impl Renderer {
         self.surface_textures = Some(SurfaceTextures::new(set));
     }
 
+    /// The surfaces' textures, ours unless `set_textures` gave others.
+    fn textures_mut(&mut self) -> &mut SurfaceTextures {
+        self.surface_textures.get_or_insert_with(|| SurfaceTextures::new(TextureSet::ours()))
+    }
+
     /// The surfaces' textures, once a textured plan or `set_textures` made them.
     pub fn surface_textures(&self) -> Option<&SurfaceTextures> {
         self.surface_textures.as_ref()
@@ -373,12 +378,30 @@ impl Renderer {
         let layouts = self.lit.as_ref().expect("just made").layouts();
         let warm = gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
         let textured = lit.iter().any(|(id, _)| matches!(id, PipelineId::Lit(v) if v.texture != LitTexture::None));
-        let surfaces = match texturing.filter(|_| textured && warm) {
+        // Textures upload at load, not in a race's first frames; a software rasteriser also draws
+        // each textured variant with them once.
+        let surfaces = match texturing.filter(|_| textured) {
             Some(texturing) => {
+                // The surfaces the scene wears under these settings, and no other.
+                let mut worn: Vec<Surface> = self
+                    .lit_scene
+                    .iter()
+                    .filter_map(|&handle| self.store.summary(handle).surface.map(|s| s.surface))
+                    .filter(|&surface| texturing.textures(surface))
+                    .collect();
+                worn.sort();
+                worn.dedup();
                 let layout = self.lit.as_ref().expect("just made").surface_layout().clone();
-                let textures = self.surface_textures.get_or_insert_with(|| SurfaceTextures::new(TextureSet::ours()));
-                textures.prepare_all(device, &gpu.queue);
-                textures.warm_up_groups(device, &gpu.queue, &layout, SamplerKey::of(texturing), texturing.normal_maps)
+                let textures = self.textures_mut();
+                for surface in worn {
+                    textures.prepare(device, &gpu.queue, surface);
+                }
+                let key = SamplerKey::of(texturing);
+                if warm {
+                    textures.warm_up_groups(device, &gpu.queue, &layout, key, texturing.normal_maps)
+                } else {
+                    Vec::new()
+                }
             }
             None => Vec::new(),
         };
@@ -538,9 +561,7 @@ impl Renderer {
                     self.store.prepare(device, *mesh, input, crease);
                 }
                 if let Some(surface) = textured_surface(&self.store, draw) {
-                    let textures =
-                        self.surface_textures.get_or_insert_with(|| SurfaceTextures::new(TextureSet::ours()));
-                    textures.prepare(device, &gpu.queue, surface);
+                    self.textures_mut().prepare(device, &gpu.queue, surface);
                 }
             }
             chosen_by_pass.push(chosen);

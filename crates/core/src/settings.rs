@@ -3,6 +3,7 @@
 use glam::Vec3;
 use nvmc_scene::lights::LightSettings;
 use nvmc_scene::material::ShadingModel;
+use nvmc_scene::surface::Surface;
 
 /// How depth is stored (book §5.2: fixed point loses precision away from the near plane).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -149,10 +150,6 @@ impl Filter {
             Filter::Trilinear => "trilinear",
         }
     }
-
-    pub fn parse(text: &str) -> Option<Filter> {
-        Filter::ALL.into_iter().find(|f| f.name() == text)
-    }
 }
 
 /// The anisotropy levels a sampler may take: 1 is isotropic.
@@ -178,6 +175,13 @@ pub struct Texturing {
     pub untextured_model: Option<ShadingModel>,
     /// Show which mip level each pixel samples, in false colours (book Fig. 7.9).
     pub level_view: bool,
+}
+
+impl Texturing {
+    /// Whether frames textured so put a texture on `surface`.
+    pub fn textures(&self, surface: Surface) -> bool {
+        !self.book_surfaces_only || surface.book_file_name().is_some()
+    }
 }
 
 impl Default for Texturing {

@@ -255,14 +255,6 @@ impl SurfaceTextures {
         self.uploaded.get(&surface).map(|u| u.levels.as_slice())
     }
 
-    /// Uploads every surface of the set: what a client does while a race loads, so that no frame
-    /// of the race uploads or makes mip levels.
-    pub fn prepare_all(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) {
-        for surface in Surface::all() {
-            self.prepare(device, queue, surface);
-        }
-    }
-
     /// For each way a variant reads textures, one bind group (sampled with `key`) per shape of
     /// texture the surfaces it is drawn with have: a software rasteriser compiles a fragment
     /// shader again for each texture shape it meets (power of two or not, one level or many), so

@@ -389,11 +389,7 @@ pub fn warm_up(
         for slot in 0..4 {
             render.set_vertex_buffer(slot, stream.slice(..));
         }
-        let groups: Vec<&wgpu::BindGroup> = match (&stand_in, textured) {
-            (Some(group), _) => vec![group],
-            (None, true) => surfaces.iter().collect(),
-            (None, false) => Vec::new(),
-        };
+        let groups: Vec<&wgpu::BindGroup> = stand_in.iter().chain(surfaces).collect();
         if groups.is_empty() {
             render.draw(0..3, 0..1);
         }
