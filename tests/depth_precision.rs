@@ -24,6 +24,7 @@ fn wall(part: Part, z: f32) -> Drawable {
             normals: vec![Vec3::Z; 4],
             uvs: vec![Vec2::ZERO; 4],
             indices: vec![0, 1, 2, 0, 2, 3],
+            ..Mesh::default()
         },
     )
 }

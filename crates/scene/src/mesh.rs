@@ -1,7 +1,7 @@
 //! Indexed triangle meshes (book §3.2) and the primitives of book §3.9, with consistent
 //! counter-clockwise winding seen from outside.
 
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 
 /// An indexed triangle mesh. Triangles are counter-clockwise seen from their front (outer) side.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -10,6 +10,12 @@ pub struct Mesh {
     pub normals: Vec<Vec3>,
     pub uvs: Vec<Vec2>,
     pub indices: Vec<u32>,
+    /// A model's second texture coordinates (glTF `TEXCOORD_1`); empty when it has none, as every
+    /// mesh the world builds.
+    pub uvs1: Vec<Vec2>,
+    /// A model's tangents, xyz along +u of the normal map's uvs and w the bitangent's handedness
+    /// (glTF `TANGENT`, or MikkTSpace's); empty when absent.
+    pub tangents: Vec<Vec4>,
 }
 
 impl Mesh {
@@ -31,6 +37,10 @@ impl Mesh {
         self.positions.extend_from_slice(&other.positions);
         self.normals.extend_from_slice(&other.normals);
         self.uvs.extend_from_slice(&other.uvs);
+        // An attribute one side lacks is zero there, so that the streams stay per vertex.
+        let (count, other_count) = (base as usize, other.positions.len());
+        append_or_zero(&mut self.uvs1, &other.uvs1, count, other_count);
+        append_or_zero(&mut self.tangents, &other.tangents, count, other_count);
         self.indices.extend(other.indices.iter().map(|i| i + base));
     }
 
@@ -49,6 +59,17 @@ impl Mesh {
             normals: self.normals.iter().map(|&n| (normal_matrix * n).normalize_or_zero()).collect(),
             uvs: self.uvs.clone(),
             indices,
+            uvs1: self.uvs1.clone(),
+            // Tangents are directions along the surface: the matrix itself moves them, and a
+            // mirror turns the bitangent's handedness around.
+            tangents: self
+                .tangents
+                .iter()
+                .map(|t| {
+                    let along = m.transform_vector3(t.truncate()).normalize_or_zero();
+                    along.extend(if flips { -t.w } else { t.w })
+                })
+                .collect(),
         }
     }
 
@@ -111,6 +132,17 @@ impl Mesh {
         }
         self.push_triangle(first, first + 1, first + 2);
     }
+}
+
+/// `theirs` after `mine` (`count` and `other_count` vertices), with zeros for the side that lacks
+/// the attribute; both empty stay empty.
+fn append_or_zero<T: Copy + Default>(mine: &mut Vec<T>, theirs: &[T], count: usize, other_count: usize) {
+    if mine.is_empty() && theirs.is_empty() {
+        return;
+    }
+    mine.resize(count, T::default());
+    mine.extend_from_slice(theirs);
+    mine.resize(count + other_count, T::default());
 }
 
 /// The point at `step` of `resolution` around the unit circle in the XZ plane. The last step

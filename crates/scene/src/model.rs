@@ -11,6 +11,7 @@
 use std::fs::File;
 use std::io::Read;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use base64::Engine;
 use base64::alphabet;
@@ -102,6 +103,11 @@ pub struct Material {
 }
 
 impl Material {
+    /// The maps the material reads, in the order base colour, metallic-roughness, normal, emissive.
+    pub fn maps(&self) -> impl Iterator<Item = &TextureRef> {
+        [&self.base_color_map, &self.metallic_roughness_map, &self.normal_map, &self.emissive_map].into_iter().flatten()
+    }
+
     /// A material of these factors and no maps.
     pub fn plain(name: &str, base_color: [f32; 4], metallic: f32, roughness: f32) -> Material {
         Material {
@@ -124,7 +130,56 @@ impl Material {
 pub struct ModelImage {
     /// Its path relative to the model's folder (percent-decoded), or [`EMBEDDED_IMAGE`].
     pub source: String,
-    pub texels: crate::texture::TexelImage,
+    /// Shared with the drawables whose maps read it ([`MaterialMaps`]).
+    pub texels: Arc<crate::texture::TexelImage>,
+}
+
+/// One map of a material as a drawable carries it: the image itself (shared, not copied), the
+/// uv set and the sampler. glTF's uv origin is the image's top-left corner and its rows come top
+/// first, so, unlike the world's surfaces, model images are used as stored.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapImage {
+    pub image: Arc<crate::texture::TexelImage>,
+    pub tex_coord: u32,
+    pub sampler: SamplerInfo,
+}
+
+/// What a model material adds per fragment to its factors (glTF 2.0 §3.9): the maps it has,
+/// the normal map's scale and the emissive factor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialMaps {
+    pub base_color: Option<MapImage>,
+    /// Roughness in green, metalness in blue.
+    pub metallic_roughness: Option<MapImage>,
+    pub normal: Option<MapImage>,
+    pub normal_scale: f32,
+    pub emissive: Option<MapImage>,
+    /// Linear RGB, the light given off (times the emissive map where there is one).
+    pub emissive_factor: [f32; 3],
+}
+
+impl MaterialMaps {
+    /// The maps of `material` with the images of `model`, or None when it has neither a map
+    /// nor light of its own: its factors alone then shade it.
+    pub fn of(model: &CarModel, material: &Material) -> Option<MaterialMaps> {
+        let map = |reference: &Option<TextureRef>| {
+            reference.as_ref().map(|r| MapImage {
+                image: model.images[r.image].texels.clone(),
+                tex_coord: r.tex_coord,
+                sampler: r.sampler,
+            })
+        };
+        let maps = MaterialMaps {
+            base_color: map(&material.base_color_map),
+            metallic_roughness: map(&material.metallic_roughness_map),
+            normal: map(&material.normal_map),
+            normal_scale: material.normal_scale,
+            emissive: map(&material.emissive_map),
+            emissive_factor: material.emissive,
+        };
+        let glows = material.emissive.iter().any(|&c| c > 0.0);
+        (material.maps().next().is_some() || glows).then_some(maps)
+    }
 }
 
 /// The name of [`CarModel::materials`]' last entry when some primitive names no material.
@@ -392,6 +447,8 @@ struct AttributeKind {
 const POSITION_KIND: AttributeKind =
     AttributeKind { dimensions: Dimensions::Vec3, allows_normalized: false, description: "VEC3 float" };
 const NORMAL_KIND: AttributeKind = POSITION_KIND;
+const TANGENT_KIND: AttributeKind =
+    AttributeKind { dimensions: Dimensions::Vec4, allows_normalized: false, description: "VEC4 float" };
 const TEXCOORD_KIND: AttributeKind = AttributeKind {
     dimensions: Dimensions::Vec2,
     allows_normalized: true,
@@ -437,6 +494,12 @@ impl Loader<'_> {
                     vertex_total += model_mesh.positions.len();
                     index_total += model_mesh.indices.len();
                     let material = primitive.material().index().unwrap_or(default_material);
+                    let reads_second_set = materials.get(material).is_some_and(|m| m.maps().any(|t| t.tex_coord == 1));
+                    if reads_second_set && model_mesh.uvs1.is_empty() {
+                        let field =
+                            format!("meshes[{}].primitives[{}].attributes.TEXCOORD_1", mesh.index(), primitive.index());
+                        return self.fail(field, format!("missing, and material {material} reads it"));
+                    }
                     parts.push(ModelPart { name, mesh: model_mesh, material });
                 }
             }
@@ -583,7 +646,7 @@ impl Loader<'_> {
             let texels = crate::texture::decode(&field, &bytes, left)
                 .or_else(|e| self.fail(field.clone(), format!("{}: {}", e.field, e.message)))?;
             left = left.saturating_sub(texels.rgba.len() as u64);
-            images.push(ModelImage { source, texels });
+            images.push(ModelImage { source, texels: Arc::new(texels) });
         }
         Ok(images)
     }
@@ -612,15 +675,18 @@ impl Loader<'_> {
             };
             SamplerInfo { wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())], magnify, minify, between_levels }
         };
-        let reference = |texture: gltf::Texture, tex_coord: u32| TextureRef {
-            image: texture.source().index(),
-            tex_coord,
-            sampler: sampler_of(&texture),
+        // Only the first two uv sets are read: one vertex stream each.
+        let reference = |texture: gltf::Texture, tex_coord: u32, field: String| {
+            if tex_coord > 1 {
+                return self.fail(format!("{field}.texCoord"), format!("set {tex_coord} is not read, only 0 and 1"));
+            }
+            Ok(TextureRef { image: texture.source().index(), tex_coord, sampler: sampler_of(&texture) })
         };
         document
             .materials()
             .enumerate()
             .map(|(i, material)| {
+                let field = |map: &str| format!("materials[{i}].{map}");
                 let pbr = material.pbr_metallic_roughness();
                 let base_color = pbr.base_color_factor();
                 let (metallic, roughness) = (pbr.metallic_factor(), pbr.roughness_factor());
@@ -634,13 +700,28 @@ impl Loader<'_> {
                 }
                 let name = material.name().map_or_else(|| format!("materials[{i}]"), str::to_owned);
                 Ok(Material {
-                    base_color_map: pbr.base_color_texture().map(|t| reference(t.texture(), t.tex_coord())),
+                    base_color_map: pbr
+                        .base_color_texture()
+                        .map(|t| reference(t.texture(), t.tex_coord(), field("pbrMetallicRoughness.baseColorTexture")))
+                        .transpose()?,
                     metallic_roughness_map: pbr
                         .metallic_roughness_texture()
-                        .map(|t| reference(t.texture(), t.tex_coord())),
-                    normal_map: normal.map(|t| reference(t.texture(), t.tex_coord())),
+                        .map(|t| {
+                            reference(
+                                t.texture(),
+                                t.tex_coord(),
+                                field("pbrMetallicRoughness.metallicRoughnessTexture"),
+                            )
+                        })
+                        .transpose()?,
+                    normal_map: normal
+                        .map(|t| reference(t.texture(), t.tex_coord(), field("normalTexture")))
+                        .transpose()?,
                     normal_scale,
-                    emissive_map: material.emissive_texture().map(|t| reference(t.texture(), t.tex_coord())),
+                    emissive_map: material
+                        .emissive_texture()
+                        .map(|t| reference(t.texture(), t.tex_coord(), field("emissiveTexture")))
+                        .transpose()?,
                     emissive,
                     ..Material::plain(&name, base_color, metallic, roughness)
                 })
@@ -798,6 +879,34 @@ impl Loader<'_> {
             }
             None => vec![Vec2::ZERO; vertex_count],
         };
+        model_mesh.uvs1 = match primitive.get(&Semantic::TexCoords(1)) {
+            Some(accessor) => {
+                same_count(&accessor, "TEXCOORD_1")?;
+                let data = self.attribute_data(&accessor, &TEXCOORD_KIND, &attribute_field("TEXCOORD_1"))?;
+                let uvs: Vec<Vec2> =
+                    (0..data.count).map(|i| Vec2::new(data.component(i, 0), data.component(i, 1))).collect();
+                if let Some(i) = uvs.iter().position(|uv| !uv.is_finite()) {
+                    return self.fail(attribute_field("TEXCOORD_1"), format!("coordinate {i} is not finite"));
+                }
+                uvs
+            }
+            None => Vec::new(),
+        };
+        let tangents = match primitive.get(&Semantic::Tangents) {
+            Some(accessor) => {
+                same_count(&accessor, "TANGENT")?;
+                let data = self.attribute_data(&accessor, &TANGENT_KIND, &attribute_field("TANGENT"))?;
+                let tangents: Vec<Vec4> =
+                    (0..data.count).map(|i| Vec4::from_array(std::array::from_fn(|c| data.component(i, c)))).collect();
+                // glTF §3.7.2.1: w is ±1, the handedness.
+                if let Some(i) = tangents.iter().position(|t| !t.is_finite() || t.w.abs() != 1.0) {
+                    let message = format!("tangent {i} is not finite xyz with w ±1");
+                    return self.fail(attribute_field("TANGENT"), message);
+                }
+                tangents
+            }
+            None => Vec::new(),
+        };
 
         // Normals go through the inverse transpose; a mirroring transform turns the triangles'
         // winding around, so their corners are swapped to keep front faces counter-clockwise.
@@ -817,6 +926,13 @@ impl Loader<'_> {
                 triangle.swap(1, 2);
             }
         }
+        // Tangents are directions along the surface, moved by the transform itself; a mirror
+        // turns the bitangent's handedness around.
+        let flips = if transform.determinant() < 0.0 { -1.0 } else { 1.0 };
+        model_mesh.tangents = tangents
+            .into_iter()
+            .map(|t| transform.transform_vector3(t.truncate()).normalize_or(Vec3::X).extend(t.w * flips))
+            .collect();
         model_mesh.normals = match normals {
             Some(normals) => normals.into_iter().map(|n| (normal_matrix * n).normalize_or(Vec3::Y)).collect(),
             None => area_weighted_normals(&model_mesh.positions, &model_mesh.indices),

@@ -160,6 +160,76 @@ pub fn tangents(mesh: &Mesh) -> Vec<Vec4> {
         .collect()
 }
 
+/// The mesh with MikkTSpace tangents for the uvs of `uv_set` (0: `uvs`, 1: `uvs1`), what glTF
+/// asks of a model that has a normal map and no tangents (glTF 2.0 §3.7.2.1), so that the map
+/// reads as it was baked. MikkTSpace gives each triangle corner its own tangent; a vertex whose
+/// corners got different ones is split, so the result may have more vertices (same triangles,
+/// order and winding). Corners it leaves without a tangent (degenerate triangles with no
+/// neighbours) take any direction across the normal.
+pub fn mikktspace_tangents(mesh: &Mesh, uv_set: u32) -> Mesh {
+    struct Corners<'m> {
+        mesh: &'m Mesh,
+        uvs: &'m [glam::Vec2],
+        triangles: Vec<[usize; 3]>,
+        tangents: Vec<Option<[f32; 4]>>,
+    }
+    impl bevy_mikktspace::Geometry for Corners<'_> {
+        fn num_faces(&self) -> usize {
+            self.triangles.len()
+        }
+        fn num_vertices_of_face(&self, _face: usize) -> usize {
+            3
+        }
+        fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+            self.mesh.positions[self.triangles[face][vert]].to_array()
+        }
+        fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+            self.mesh.normals.get(self.triangles[face][vert]).copied().unwrap_or(Vec3::Y).to_array()
+        }
+        fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+            self.uvs.get(self.triangles[face][vert]).copied().unwrap_or_default().to_array()
+        }
+        fn set_tangent(&mut self, space: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
+            self.tangents[face * 3 + vert] = space.map(|s| s.tangent_encoded());
+        }
+    }
+    let count = mesh.positions.len();
+    let triangles: Vec<[usize; 3]> = mesh
+        .indices
+        .chunks_exact(3)
+        .map(|t| [t[0], t[1], t[2]].map(|i| i as usize))
+        .filter(|t| t.iter().all(|&i| i < count))
+        .collect();
+    let uvs = if uv_set == 1 { &mesh.uvs1 } else { &mesh.uvs };
+    let mut corners = Corners { mesh, uvs, tangents: vec![None; triangles.len() * 3], triangles };
+    // It fails only on more faces than its indices hold, far past a model's limits; every
+    // corner then takes the fallback below.
+    let _ = bevy_mikktspace::generate_tangents(&mut corners);
+
+    let mut output = Mesh::default();
+    let mut split: HashMap<(usize, [u32; 4]), u32> = HashMap::new();
+    for (corner, &vertex) in corners.triangles.iter().flatten().enumerate() {
+        let normal = mesh.normals.get(vertex).copied().unwrap_or(Vec3::Y).normalize_or(Vec3::Y);
+        let tangent = corners.tangents[corner]
+            .map(Vec4::from_array)
+            .filter(|t| t.is_finite() && t.truncate().length_squared() > 0.0)
+            .unwrap_or_else(|| normal.any_orthonormal_vector().extend(1.0));
+        let index = *split.entry((vertex, tangent.to_array().map(f32::to_bits))).or_insert_with(|| {
+            let uv = |uvs: &[glam::Vec2]| uvs.get(vertex).copied().unwrap_or_default();
+            output.positions.push(mesh.positions[vertex]);
+            output.normals.push(mesh.normals.get(vertex).copied().unwrap_or_default());
+            output.uvs.push(uv(&mesh.uvs));
+            if !mesh.uvs1.is_empty() {
+                output.uvs1.push(uv(&mesh.uvs1));
+            }
+            output.tangents.push(tangent);
+            output.positions.len() as u32 - 1
+        });
+        output.indices.push(index);
+    }
+    output
+}
+
 /// The matrix that takes normals from model to world space: the inverse transpose of the upper
 /// 3×3 (book eq. 6.29–6.30). The inverse transpose is the cofactor matrix over the determinant;
 /// we keep only the determinant's sign, which keeps outward normals outward under a mirror and
@@ -234,6 +304,51 @@ mod tests {
         for t in tangents(&mirrored) {
             assert!(t.truncate().abs_diff_eq(-Vec3::X, 1e-6), "{t}");
             assert_eq!(t.w, -1.0);
+        }
+    }
+
+    #[test]
+    fn mikktspace_tangents_follow_u_of_the_chosen_set_and_flip_where_mirrored() {
+        use glam::Vec2;
+        let straight = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
+        let mirrored = straight.map(|uv| Vec2::new(1.0 - uv.x, uv.y));
+        for (uvs, uvs1, set) in [(straight, mirrored, 0), (mirrored, straight, 1)] {
+            let mut quad = ground_quad(uvs);
+            quad.uvs1 = uvs1.to_vec();
+            let out = mikktspace_tangents(&quad, set);
+            assert_eq!(out.triangle_count(), 2);
+            assert_eq!(out.positions.len(), 4, "one tangent per corner here: nothing is split");
+            // As `tangents`: normal × tangent = +y × +x = −z, the way v grows.
+            for t in &out.tangents {
+                assert!(t.abs_diff_eq(Vec4::new(1.0, 0.0, 0.0, 1.0), 1e-5), "set {set}: {t}");
+            }
+            // The other set runs the other way: −x, and the bitangent's handedness turns round.
+            for t in &mikktspace_tangents(&quad, 1 - set).tangents {
+                assert!(t.abs_diff_eq(Vec4::new(-1.0, 0.0, 0.0, -1.0), 1e-5), "{t}");
+            }
+            assert_eq!(out.uvs1, quad.uvs1, "the second set travels with its vertices");
+        }
+    }
+
+    #[test]
+    fn mikktspace_tangents_are_unit_and_across_the_normal_even_at_seams_and_degenerate_input() {
+        // A smoothed cylinder: its uv seam and caps meet at shared positions.
+        let cube = smooth_normals(&crate::mesh::cylinder(16), DEFAULT_CREASE_DEGREES);
+        let out = mikktspace_tangents(&cube, 0);
+        assert_eq!(out.triangle_count(), cube.triangle_count());
+        assert!(out.positions.len() >= cube.positions.len());
+        for (t, n) in out.tangents.iter().zip(&out.normals) {
+            assert!(t.is_finite() && t.w.abs() == 1.0, "{t}");
+            assert!((t.truncate().length() - 1.0).abs() < 1e-4, "{t}");
+            assert!(t.truncate().dot(n.normalize_or_zero()).abs() < 1e-3, "{t} against {n}");
+        }
+        // Triangles keep their corners' positions, in order.
+        for (a, b) in cube.indices.iter().zip(&out.indices) {
+            assert_eq!(cube.positions[*a as usize], out.positions[*b as usize]);
+        }
+        let degenerate = ground_quad([glam::Vec2::ZERO; 4]);
+        for t in mikktspace_tangents(&degenerate, 0).tangents {
+            assert!(t.is_finite() && t.w.abs() == 1.0 && (t.truncate().length() - 1.0).abs() < 1e-5, "{t}");
         }
     }
 

@@ -53,6 +53,9 @@ pub struct Drawable {
     pub color: [f32; 4],
     pub material: Material,
     pub surface: Option<Surface>,
+    /// A model material's own maps and light (glTF), which textured views draw in place of a
+    /// surface's.
+    pub maps: Option<crate::model::MaterialMaps>,
 }
 
 impl Drawable {
@@ -64,6 +67,7 @@ impl Drawable {
             color: part.color(),
             material: Material::for_part(part),
             surface: Surface::for_part(part),
+            maps: None,
         }
     }
 
@@ -124,20 +128,28 @@ pub fn car_choice_drawables(choice: &CarChoice) -> Result<Vec<Drawable>, crate::
 }
 
 /// A loaded car model in car space, one drawable per material (parts sharing a material merge
-/// into one draw), coloured by the material's base colour. The chapters 2–5 look is opaque, so
-/// alpha is dropped until a pass blends.
+/// into one draw), coloured by the material's base colour and carrying its maps. A part whose
+/// material has a normal map and that has no tangents of its own gets MikkTSpace's for the
+/// map's uvs (glTF 2.0 §3.7.2.1). The chapters 2–5 look is opaque, so alpha is dropped until a
+/// pass blends.
 pub fn model_drawables(model: &crate::model::CarModel) -> Vec<Drawable> {
     (0..model.materials.len())
         .filter_map(|index| {
-            let mesh = merged(model.parts.iter().filter(|p| p.material == index).map(|p| p.mesh.clone()));
-            let [r, g, b, _] = model.materials[index].base_color;
-            let material = Material::from_gltf(&model.materials[index]);
-            (mesh.triangle_count() > 0).then_some(Drawable {
+            let gltf_material = &model.materials[index];
+            let tangent_uvs = gltf_material.normal_map.map(|map| map.tex_coord);
+            let meshes = model.parts.iter().filter(|p| p.material == index).map(|p| match tangent_uvs {
+                Some(set) if p.mesh.tangents.is_empty() => crate::normals::mikktspace_tangents(&p.mesh, set),
+                _ => p.mesh.clone(),
+            });
+            let mesh = merged(meshes);
+            let [r, g, b, _] = gltf_material.base_color;
+            (mesh.triangle_count() > 0).then(|| Drawable {
                 part: Part::CarBody,
                 mesh,
                 color: [r, g, b, 1.0],
-                material,
+                material: Material::from_gltf(gltf_material),
                 surface: None,
+                maps: crate::model::MaterialMaps::of(model, gltf_material),
             })
         })
         .collect()
@@ -280,6 +292,7 @@ fn subdivided(mesh: &Mesh, cell_size: &dyn Fn(Vec3) -> f32) -> Option<Mesh> {
         normals: mesh.normals.clone(),
         uvs: mesh.uvs.clone(),
         indices: vec![],
+        ..Mesh::default()
     };
     let mut midpoints: HashMap<(u32, u32), u32> = HashMap::new();
     let mut stack: Vec<([u32; 3], u32)> = triangles.into_iter().rev().map(|t| (t, 0)).collect();

@@ -299,7 +299,10 @@ fn every_material_map_with_its_sampler_and_uv_set() {
     material["normalTexture"] = json!({ "index": 1, "scale": 0.5 });
     material["emissiveTexture"] = json!({ "index": 0 });
     material["emissiveFactor"] = json!([1.0, 0.5, 0.0]);
+    json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_1"] = json!(2);
     let model = load_model(&write_gltf(&dir, &json, Some(&sample_bin()))).expect("loads");
+    assert_eq!(model.parts[0].mesh.uvs1, TRIANGLE_UVS, "the second set, read");
+    assert!(model.parts[1].mesh.uvs1.is_empty(), "absent where the file has none");
     let m = &model.materials[0];
     let sampler = SamplerInfo {
         wrap: [Wrap::ClampToEdge, Wrap::MirroredRepeat],
@@ -312,6 +315,71 @@ fn every_material_map_with_its_sampler_and_uv_set() {
     assert_eq!((m.normal_map.map(|n| n.image), m.normal_scale), (Some(0), 0.5));
     assert_eq!((m.emissive_map.map(|e| e.sampler), m.emissive), (Some(sampler), [1.0, 0.5, 0.0]));
     assert_eq!(model.images.len(), 1, "one image, read once");
+}
+
+/// Maps read the first two uv sets only, and a set a material reads must be there.
+#[test]
+fn uv_sets_a_material_reads_must_exist_and_be_the_first_two() {
+    let read_by_paint = |set: u32| {
+        move |json: &mut Value, _: &mut Vec<u8>| {
+            json["images"] = json!([{ "uri": format!("data:image/png;base64,{}", base64(&sample_png())) }]);
+            json["textures"] = json!([{ "source": 0 }]);
+            json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = json!({ "index": 0, "texCoord": set });
+        }
+    };
+    let error = expect_gltf_error(
+        "third-uv-set",
+        read_by_paint(2),
+        "materials[0].pbrMetallicRoughness.baseColorTexture.texCoord",
+    );
+    assert!(error.message.contains("set 2"), "{error}");
+    let dir = test_dir("missing-uv-set");
+    let mut json = sample_json(Some("model.bin"));
+    read_by_paint(1)(&mut json, &mut Vec::new());
+    let error =
+        expect_error(&write_gltf(&dir, &json, Some(&sample_bin())), "meshes[0].primitives[0].attributes.TEXCOORD_1");
+    assert!(error.message.contains("material 0"), "{error}");
+}
+
+/// The file's tangents, moved by the node's transform with their handedness kept, and checked:
+/// w must be ±1 (glTF 2.0 §3.7.2.1).
+#[test]
+fn tangents_are_read_moved_by_their_node_and_checked() {
+    let with_tangents = |w: f32| {
+        move |json: &mut Value, bin: &mut Vec<u8>| {
+            // Along +u of the triangle's uvs: from X (u 0) to Y (u 1).
+            let tangent = Vec3::new(-1.0, 1.0, 0.0).normalize().extend(w);
+            let offset = bin.len();
+            for value in [tangent; 3].iter().flat_map(|t| t.to_array()) {
+                bin.extend_from_slice(&value.to_le_bytes());
+            }
+            json["buffers"][0]["byteLength"] = json!(bin.len());
+            json["bufferViews"]
+                .as_array_mut()
+                .expect("views")
+                .push(json!({ "buffer": 0, "byteOffset": offset, "byteLength": 48 }));
+            json["accessors"]
+                .as_array_mut()
+                .expect("accessors")
+                .push(json!({ "bufferView": 4, "componentType": 5126, "count": 3, "type": "VEC4" }));
+            json["meshes"][1]["primitives"][0]["attributes"]["TANGENT"] = json!(4);
+        }
+    };
+    let dir = test_dir("tangents");
+    let (mut json, mut bin) = (sample_json(Some("model.bin")), sample_bin());
+    with_tangents(-1.0)(&mut json, &mut bin);
+    let model = load_model(&write_gltf(&dir, &json, Some(&bin))).expect("loads");
+    let wheel = &model.parts[1].mesh;
+    // The wheel is scaled by (2, 1, 1): the tangent's x doubles before it is made unit again.
+    let moved = Vec3::new(-2.0, 1.0, 0.0).normalize();
+    for t in &wheel.tangents {
+        assert_close(t.truncate(), moved);
+        assert_eq!(t.w, -1.0, "the handedness is kept");
+    }
+    assert_eq!(wheel.tangents.len(), 3);
+    assert!(model.parts[0].mesh.tangents.is_empty());
+    let error = expect_gltf_error("bad-tangent", with_tangents(0.5), "meshes[1].primitives[0].attributes.TANGENT");
+    assert!(error.message.contains("tangent 0"), "{error}");
 }
 
 /// An image that is not a PNG or JPEG, or is cut short, is an error naming the image (the limits
