@@ -225,11 +225,10 @@ fn vs_textured(vertex: TexturedVertex) -> TexturedVaryings {
     return out;
 }
 
-// The normal a normal-map texel stands for, in the surface's tangent frame or, for the road, in
+// The normal a decoded normal-map texel stands for, in the surface's tangent frame or, for the road, in
 // its object space with blue up (book §7.8.2 swizzles z into y). The road is placed in world
 // space, so its object space is the world's.
-fn mapped_normal(texel: vec3<f32>, n: vec3<f32>, tangent: vec4<f32>) -> vec3<f32> {
-    let d = decode_normal(texel);
+fn mapped_normal(d: vec3<f32>, n: vec3<f32>, tangent: vec4<f32>) -> vec3<f32> {
     if NORMAL_MAP == 2u {
         return safe_normalize(vec3<f32>(d.x, d.z, d.y), n);
     }
@@ -259,7 +258,7 @@ fn textured_color(in: TexturedVaryings) -> vec3<f32> {
     let v = safe_normalize(in.eye_bias.xyz - in.world_position, vec3<f32>(0.0, 1.0, 0.0));
     var n = safe_normalize(in.normal, v);
     if NORMAL_MAP != 0u {
-        n = mapped_normal(texel, n, in.tangent);
+        n = mapped_normal(decode_normal(texel), n, in.tangent);
     }
     return shade_over(albedo * in.ambient_exposure.rgb, in.world_position, n, v, m, 0u);
 }
@@ -272,4 +271,140 @@ fn fs_textured(in: TexturedVaryings) -> @location(0) vec4<f32> {
 @fragment
 fn fs_textured_display(in: TexturedVaryings) -> @location(0) vec4<f32> {
     return display_color(textured_color(in), in.ambient_exposure.w);
+}
+
+// glTF models' materials (glTF 2.0 §3.9): each map scales its factor per fragment, from one of
+// two uv sets through the file's own sampler. Images are used as stored: glTF's uv origin is the
+// top-left corner. A map the material lacks is a white (or flat) texel.
+
+@group(1) @binding(3) var base_color_map: texture_2d<f32>;
+@group(1) @binding(4) var metallic_roughness_map: texture_2d<f32>;
+@group(1) @binding(5) var model_normal_map: texture_2d<f32>;
+@group(1) @binding(6) var emissive_map: texture_2d<f32>;
+@group(1) @binding(7) var base_color_sampler: sampler;
+@group(1) @binding(8) var metallic_roughness_sampler: sampler;
+@group(1) @binding(9) var model_normal_sampler: sampler;
+@group(1) @binding(10) var emissive_sampler: sampler;
+
+// Bits of `Object.surface.z`: a map reads the second uv set where its bit is set.
+const MAP_BASE_COLOR_SET: u32 = 1u;
+const MAP_METALLIC_ROUGHNESS_SET: u32 = 2u;
+const MAP_NORMAL_SET: u32 = 4u;
+const MAP_EMISSIVE_SET: u32 = 8u;
+// The material has a metallic-roughness map: its derived terms are made per fragment.
+const MAP_METALLIC_ROUGHNESS_FROM_MAP: u32 = 16u;
+
+// `Material::from_pbr`'s derivation, per fragment, keeping the material's kA and F0.
+const MAX_SHININESS: f32 = 4096.0;
+const DIELECTRIC_F0: f32 = 0.04;
+
+fn with_pbr(m: Material, metalness_in: f32, roughness_in: f32) -> Material {
+    let metalness = clamp(metalness_in, 0.0, 1.0);
+    let roughness = clamp(roughness_in, MIN_ROUGHNESS, 1.0);
+    let alpha = roughness * roughness;
+    let shininess = clamp(2.0 / (alpha * alpha) - 2.0, 1.0, MAX_SHININESS);
+    let reflectance = DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * metalness;
+    var out = m;
+    out.diffuse = 1.0 - metalness;
+    out.specular = min(reflectance * (shininess + 8.0) / 8.0, 1.0);
+    out.shininess = shininess;
+    out.roughness = roughness;
+    out.metalness = metalness;
+    out.sigma = atan(alpha);
+    out.minnaert_k = 1.0 - 0.5 * roughness;
+    return out;
+}
+
+struct ModelVertex {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    // The file's or MikkTSpace's: xyz along +u of the normal map's uvs, w the handedness.
+    @location(3) tangent: vec4<f32>,
+    @location(4) uv1: vec2<f32>,
+};
+
+struct ModelVaryings {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world_position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) @interpolate(flat) material0: vec4<f32>,
+    @location(3) @interpolate(flat) material1: vec4<f32>,
+    @location(4) @interpolate(flat) material2: vec4<f32>,
+    @location(5) @interpolate(flat) ambient_exposure: vec4<f32>,
+    @location(6) @interpolate(flat) light_counts: vec4<u32>,
+    @location(7) @interpolate(flat) eye_bias: vec4<f32>,
+    @location(8) uv: vec2<f32>,
+    @location(9) tangent: vec4<f32>,
+    @location(10) uv1: vec2<f32>,
+    // The emissive light and the normal scale.
+    @location(11) @interpolate(flat) emissive: vec4<f32>,
+    @location(12) @interpolate(flat) map_bits: u32,
+};
+
+@vertex
+fn vs_model(vertex: ModelVertex) -> ModelVaryings {
+    let world = object.model * vec4<f32>(vertex.position, 1.0);
+    var out: ModelVaryings;
+    out.clip = frame.view_proj * world;
+    out.world_position = world.xyz;
+    out.normal = object.normal_matrix * vertex.normal;
+    out.material0 = object.material0;
+    out.material1 = object.material1;
+    out.material2 = object.material2;
+    out.ambient_exposure = vec4<f32>(object.material0.a * frame.ambient.rgb, frame.display.x);
+    out.light_counts = object.light_counts;
+    out.eye_bias = vec4<f32>(frame.camera_position.xyz, frame.display.y);
+    out.uv = vertex.uv;
+    out.tangent = vec4<f32>((object.model * vec4<f32>(vertex.tangent.xyz, 0.0)).xyz, vertex.tangent.w);
+    out.uv1 = vertex.uv1;
+    out.emissive = object.emissive;
+    out.map_bits = u32(object.surface.z);
+    return out;
+}
+
+fn model_uv(in: ModelVaryings, set_bit: u32) -> vec2<f32> {
+    return select(in.uv, in.uv1, (in.map_bits & set_bit) != 0u);
+}
+
+fn model_color(in: ModelVaryings) -> vec3<f32> {
+    let bias = in.eye_bias.w;
+    // Every map is sampled before any branch on the result: derivatives need the whole quad.
+    let base = textureSampleBias(base_color_map, base_color_sampler, model_uv(in, MAP_BASE_COLOR_SET), bias);
+    let metal_rough = textureSampleBias(
+        metallic_roughness_map, metallic_roughness_sampler, model_uv(in, MAP_METALLIC_ROUGHNESS_SET), bias);
+    let glow = textureSampleBias(emissive_map, emissive_sampler, model_uv(in, MAP_EMISSIVE_SET), bias).rgb;
+    var texel = vec3<f32>(0.5, 0.5, 1.0);
+    if NORMAL_MAP != 0u {
+        texel = textureSampleBias(model_normal_map, model_normal_sampler, model_uv(in, MAP_NORMAL_SET), bias).rgb;
+    }
+    var m = unpack_material(in.material0, in.material1, in.material2);
+    m.base_color = m.base_color * base.rgb;
+    if (in.map_bits & MAP_METALLIC_ROUGHNESS_FROM_MAP) != 0u {
+        m = with_pbr(m, m.metalness * metal_rough.b, m.roughness * metal_rough.g);
+    }
+    let emitted = in.emissive.rgb * glow;
+    if SHADING_MODEL == MODEL_UNLIT {
+        return m.base_color + emitted;
+    }
+    draw_light_counts = in.light_counts;
+    let v = safe_normalize(in.eye_bias.xyz - in.world_position, vec3<f32>(0.0, 1.0, 0.0));
+    var n = safe_normalize(in.normal, v);
+    if NORMAL_MAP != 0u {
+        // glTF's normalTexture.scale scales the map's x and y.
+        let d = decode_normal(texel) * vec3<f32>(in.emissive.w, in.emissive.w, 1.0);
+        n = mapped_normal(d, n, in.tangent);
+    }
+    let lit = shade_over(m.base_color * in.ambient_exposure.rgb, in.world_position, n, v, m, 0u);
+    return min(lit + emitted, vec3<f32>(MAX_HALF));
+}
+
+@fragment
+fn fs_model(in: ModelVaryings) -> @location(0) vec4<f32> {
+    return vec4<f32>(model_color(in), 1.0);
+}
+
+@fragment
+fn fs_model_display(in: ModelVaryings) -> @location(0) vec4<f32> {
+    return display_color(model_color(in), in.ambient_exposure.w);
 }

@@ -58,8 +58,11 @@ struct Object {
     material2: vec4<f32>,
     // How many points, spots and rectangles the draw's window holds, for looped light kinds.
     light_counts: vec4<u32>,
-    // Textured draws: texture repeats per unit of the mesh's uvs, unused ×2.
+    // Textured draws: texture repeats per unit of the mesh's uvs; model draws: in z the uv set
+    // of each map (`MAP_*` bits) and whether the roughness and metalness come from a map.
     surface: vec4<f32>,
+    // Model draws: the light the material gives off (linear rgb) and the normal map's scale.
+    emissive: vec4<f32>,
 };
 
 // A lamp (its direction is unused) or a headlight: 3 words of `draw_lights`.

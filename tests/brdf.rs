@@ -522,8 +522,9 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
         material2,
         // Read only by looped light kinds, which no test list is long enough for.
         light_counts: [0; 4],
-        // Read only by textured draws.
+        // Read only by textured and model draws.
         surface: [1.0, 1.0, 0.0, 0.0],
+        emissive: [0.0, 0.0, 0.0, 1.0],
     };
 
     let mut window = Vec::new();

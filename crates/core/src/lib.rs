@@ -5,6 +5,7 @@
 pub mod gpu;
 pub mod lit_variant;
 pub mod mesh_store;
+pub mod model_textures;
 pub mod offscreen;
 pub mod passes;
 pub mod plan;

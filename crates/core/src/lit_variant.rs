@@ -82,14 +82,17 @@ pub enum LitTexture {
     Albedo,
     /// The albedo, and the normal from the surface's normal map (book §7.8).
     NormalMapped(NormalSpace),
+    /// A glTF model material's maps (base colour, metallic-roughness, emissive and, when
+    /// `normal_map`, its tangent-space normal map), each with its own uv set and sampler.
+    Model { normal_map: bool },
 }
 
 impl LitTexture {
     /// lit.wgsl's `NORMAL_MAP`.
     fn normal_map_index(self) -> u32 {
         match self {
-            LitTexture::None | LitTexture::Albedo => 0,
-            LitTexture::NormalMapped(NormalSpace::Tangent) => 1,
+            LitTexture::None | LitTexture::Albedo | LitTexture::Model { normal_map: false } => 0,
+            LitTexture::NormalMapped(NormalSpace::Tangent) | LitTexture::Model { normal_map: true } => 1,
             LitTexture::NormalMapped(NormalSpace::Object) => 2,
         }
     }
@@ -224,6 +227,12 @@ impl LitVariant {
     /// Vertex and fragment entry points: flat shading lights faces, Gouraud vertices, every other
     /// model fragments.
     pub fn entry_points(&self) -> (&'static str, &'static str) {
+        if let LitTexture::Model { .. } = self.texture {
+            return match self.output {
+                LitOutput::Hdr => ("vs_model", "fs_model"),
+                LitOutput::Display(_) => ("vs_model", "fs_model_display"),
+            };
+        }
         if self.texture != LitTexture::None {
             return match self.output {
                 LitOutput::Hdr => ("vs_textured", "fs_textured"),
@@ -278,6 +287,8 @@ impl LitVariant {
                     LitTexture::Albedo,
                     LitTexture::NormalMapped(NormalSpace::Tangent),
                     LitTexture::NormalMapped(NormalSpace::Object),
+                    LitTexture::Model { normal_map: false },
+                    LitTexture::Model { normal_map: true },
                 ] {
                     for output in [LitOutput::Hdr, LitOutput::Display(ToneMapper::Aces)] {
                         variants.push(LitVariant::new(model, sun, AreaMode::Book, false, output).with_texture(texture));
@@ -319,8 +330,9 @@ mod tests {
     fn every_lit_variant_validates() {
         let variants = LitVariant::all();
         // Per model: 16 light mixes (3 area modes where a rectangle is), the longest, the crowd,
-        // the fused tone maps; per-fragment models also 3 textures × 2 outputs.
-        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3) + 8 * 6);
+        // the fused tone maps; per-fragment models also 3 surface textures and 2 model maps,
+        // × 2 outputs.
+        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3) + 8 * 10);
         for variant in variants {
             let (vertex, fragment) = variant.entry_points();
             shaders::tests::validate_with(&variant.source(), &variant.constants(), &[vertex, fragment]);

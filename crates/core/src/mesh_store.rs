@@ -7,10 +7,11 @@
 
 use nvmc_scene::material::Material;
 use nvmc_scene::mesh::Mesh;
+use nvmc_scene::model::MaterialMaps;
 use nvmc_scene::world::Drawable;
 use wgpu::util::DeviceExt;
 
-use crate::plan::{MeshHandle, MeshSummary, Placement, SurfaceSummary, VertexInput};
+use crate::plan::{MapsSummary, MeshHandle, MeshSummary, Placement, SurfaceSummary, VertexInput};
 
 /// A vertex buffer per attribute and the index buffer of one kind of draw.
 #[derive(Clone)]
@@ -23,6 +24,7 @@ struct Geometry {
 struct StoredMesh {
     summary: MeshSummary,
     material: Material,
+    maps: Option<MaterialMaps>,
     /// The chapters 2–5 look's colour (display values).
     fill_color: [f32; 4],
     mesh: Mesh,
@@ -35,6 +37,8 @@ struct StoredMesh {
     /// The shaded streams (shared when both are there) with uvs and tangents.
     textured: Option<(f32, Geometry)>,
     faceted: Option<Geometry>,
+    /// The model's own vertices for its maps.
+    model: Option<Geometry>,
 }
 
 #[derive(Default)]
@@ -84,10 +88,12 @@ impl MeshStore {
             model: drawable.material.model,
             // Whether a normal map is there is the renderer's to say, from its texture set.
             surface: drawable.surface.map(|surface| SurfaceSummary { surface, normal_map: false }),
+            maps: drawable.maps.as_ref().map(|maps| MapsSummary { normal_map: maps.normal.is_some() }),
         };
         self.meshes.push(StoredMesh {
             summary,
             material: drawable.material,
+            maps: drawable.maps.clone(),
             fill_color: drawable.color,
             mesh: drawable.mesh.clone(),
             positions: None,
@@ -96,6 +102,7 @@ impl MeshStore {
             shaded: None,
             textured: None,
             faceted: None,
+            model: None,
         });
         summary
     }
@@ -110,6 +117,11 @@ impl MeshStore {
 
     pub fn material(&self, handle: MeshHandle) -> &Material {
         &self.get(handle).material
+    }
+
+    /// A model material's maps, which draws with `VertexInput::Model` read.
+    pub fn maps(&self, handle: MeshHandle) -> Option<&MaterialMaps> {
+        self.get(handle).maps.as_ref()
     }
 
     pub fn fill_color(&self, handle: MeshHandle) -> [f32; 4] {
@@ -166,6 +178,23 @@ impl MeshStore {
                 textured.streams.push(vertex_stream(device, "tangents", &nvmc_scene::normals::tangents(&smooth)));
                 stored.textured = Some((crease_degrees, textured));
             }
+            VertexInput::Model if stored.model.is_none() => {
+                // A mesh without a normal map has no tangents, and one with a single uv set
+                // reads the first set for both: the streams are there either way.
+                let tangents = match mesh.tangents.len() == mesh.positions.len() {
+                    true => mesh.tangents.clone(),
+                    false => nvmc_scene::normals::tangents(mesh),
+                };
+                let second = if mesh.uvs1.len() == mesh.positions.len() { &mesh.uvs1 } else { &mesh.uvs };
+                let streams = vec![
+                    positions(),
+                    vertex_stream(device, "model normals", &mesh.normals),
+                    vertex_stream(device, "model uvs", &mesh.uvs),
+                    vertex_stream(device, "model tangents", &tangents),
+                    vertex_stream(device, "model second uvs", second),
+                ];
+                stored.model = Some(geometry(device, "model triangles", streams, &mesh.indices));
+            }
             _ => {}
         }
     }
@@ -178,6 +207,7 @@ impl MeshStore {
             VertexInput::Shaded => stored.shaded.as_ref().map(|(_, g)| g),
             VertexInput::Textured => stored.textured.as_ref().map(|(_, g)| g),
             VertexInput::Faceted => stored.faceted.as_ref(),
+            VertexInput::Model => stored.model.as_ref(),
         }
     }
 
@@ -202,7 +232,7 @@ impl MeshStore {
     pub fn buffers(&self) -> usize {
         let mut buffers: Vec<&wgpu::Buffer> = Vec::new();
         for stored in &self.meshes {
-            let geometries = [&stored.triangles, &stored.edges, &stored.faceted].into_iter().flatten();
+            let geometries = [&stored.triangles, &stored.edges, &stored.faceted, &stored.model].into_iter().flatten();
             let smoothed = [&stored.shaded, &stored.textured].into_iter().flatten().map(|(_, g)| g);
             let positions = stored.positions.iter();
             let all = geometries.chain(smoothed).flat_map(|g| g.streams.iter().chain([&g.indices]));

@@ -65,6 +65,9 @@ pub enum VertexInput {
     /// `Shaded`'s streams, then texture coordinates and tangents (xyz, and w the handedness) for
     /// textures and tangent-space normal maps (book §7.4, §7.8.3).
     Textured,
+    /// A model's own vertices (its normals as the file gives them), first uvs, tangents and
+    /// second uvs: what its material's maps read.
+    Model,
     /// Every face on its own corners with its normal and centroid: flat shading (book §6.8).
     Faceted,
 }
@@ -75,6 +78,7 @@ impl PipelineId {
         match self {
             PipelineId::Fill { .. } | PipelineId::DepthOnly => Some(VertexInput::Positions),
             PipelineId::Edges { .. } => Some(VertexInput::Edges),
+            PipelineId::Lit(v) if matches!(v.texture, LitTexture::Model { .. }) => Some(VertexInput::Model),
             PipelineId::Lit(v) if v.texture != LitTexture::None => Some(VertexInput::Textured),
             PipelineId::Lit(v) if v.model == ShadingModel::Flat => Some(VertexInput::Faceted),
             PipelineId::Lit(_) => Some(VertexInput::Shaded),
@@ -111,6 +115,8 @@ impl fmt::Display for PipelineId {
                     LitTexture::Albedo => ", textured",
                     LitTexture::NormalMapped(NormalSpace::Tangent) => ", textured, tangent-space normal map",
                     LitTexture::NormalMapped(NormalSpace::Object) => ", textured, object-space normal map",
+                    LitTexture::Model { normal_map: false } => ", model maps",
+                    LitTexture::Model { normal_map: true } => ", model maps, tangent-space normal map",
                 };
                 let output = match v.output {
                     LitOutput::Hdr => String::new(),
@@ -146,6 +152,14 @@ pub struct MeshSummary {
     pub model: Option<ShadingModel>,
     /// What it wears when the frame is textured.
     pub surface: Option<SurfaceSummary>,
+    /// A model material's own maps, which textured frames draw.
+    pub maps: Option<MapsSummary>,
+}
+
+/// A model material's maps as the planner sees them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MapsSummary {
+    pub normal_map: bool,
 }
 
 /// A mesh's surface, and whether the renderer's texture set has a normal map for it.
@@ -554,7 +568,9 @@ impl FramePlan {
             .iter()
             .flat_map(|p| &p.draws)
             .filter_map(|d| match *d {
-                Draw::Mesh { pipeline: PipelineId::Lit(v), mesh } if v.texture != LitTexture::None => {
+                Draw::Mesh { pipeline: PipelineId::Lit(v), mesh }
+                    if matches!(v.texture, LitTexture::Albedo | LitTexture::NormalMapped(_)) =>
+                {
                     self.mesh(mesh).surface.map(|s| s.surface)
                 }
                 _ => None,

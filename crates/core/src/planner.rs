@@ -187,7 +187,10 @@ impl FramePlan {
         let texturing = settings.texturing;
         for mesh in visible_front_to_back(scene, cockpit, view) {
             let surface = texturing.and_then(|t| mesh.surface.filter(|s| t.textures(s.surface)));
-            let untextured_model = texturing.and_then(|t| t.untextured_model).filter(|_| surface.is_none());
+            // A model's maps are drawn where every surface is (the book's chapter-7 car has none).
+            let maps = texturing.and_then(|t| mesh.maps.filter(|_| !t.book_surfaces_only));
+            let untextured_model =
+                texturing.and_then(|t| t.untextured_model).filter(|_| surface.is_none() && maps.is_none());
             let model = mesh.model.or(untextured_model).unwrap_or(lighting.model);
             // An unlit draw evaluates no light.
             let list = if model == ShadingModel::Unlit {
@@ -195,12 +198,12 @@ impl FramePlan {
             } else {
                 lights_reaching(mesh, &lights, view, &mut left_out)
             };
-            let texture = match (surface, texturing) {
-                (Some(s), Some(t)) if t.normal_maps && s.normal_map => {
-                    LitTexture::NormalMapped(s.surface.normal_space())
-                }
+            let normal_maps = texturing.is_some_and(|t| t.normal_maps);
+            let texture = match (surface, maps) {
+                (Some(s), _) if normal_maps && s.normal_map => LitTexture::NormalMapped(s.surface.normal_space()),
                 (Some(_), _) => LitTexture::Albedo,
-                (None, _) => LitTexture::None,
+                (None, Some(m)) => LitTexture::Model { normal_map: normal_maps && m.normal_map },
+                (None, None) => LitTexture::None,
             };
             // Each draw's pipeline has the code of the light kinds that reach it and no other:
             // llvmpipe runs both sides of a divergent branch, so unused light code still costs.
@@ -347,7 +350,16 @@ mod tests {
 
     fn summary(handle: u32, part: Part, placement: Placement, triangles: u32) -> MeshSummary {
         let bounds = Some(Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) });
-        MeshSummary { handle: MeshHandle(handle), part, placement, triangles, bounds, model: None, surface: None }
+        MeshSummary {
+            handle: MeshHandle(handle),
+            part,
+            placement,
+            triangles,
+            bounds,
+            model: None,
+            surface: None,
+            maps: None,
+        }
     }
 
     /// A view that takes in every test mesh: the whole scene shrunk into the middle of clip space.
@@ -641,6 +653,7 @@ mod tests {
             bounds: Some(Aabb { min: centre - half, max: centre + half }),
             model: None,
             surface: None,
+            maps: None,
         };
         let cube = Vec3::ONE;
         assert!(view.may_see(&at(0, Vec3::new(0.0, 0.0, -10.0), cube, Placement::World)), "ahead");

@@ -20,8 +20,10 @@ use nvmc_scene::world::{self, Drawable, Part};
 use crate::gpu::Gpu;
 use crate::lit_variant::{LitTexture, LitVariant};
 use crate::mesh_store::MeshStore;
+use crate::model_textures::ModelTextures;
 use crate::passes::cockpit::CockpitPass;
 use crate::passes::flat::FlatPass;
+use crate::passes::lit::DrawMaps;
 use crate::passes::lit::{LitLayouts, LitPass};
 use crate::passes::shared::UniformArena;
 use crate::passes::tonemap::TonemapPass;
@@ -62,12 +64,25 @@ struct CompileJob {
     layouts: LitLayouts,
 }
 
-/// The surface a textured lit draw samples.
-fn textured_surface(store: &MeshStore, draw: &Draw) -> Option<Surface> {
+/// What a textured lit draw samples: group 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Maps {
+    /// A world surface's textures.
+    Surface(Surface),
+    /// The maps of the model material drawn as this mesh.
+    Model(MeshHandle),
+}
+
+/// What a lit draw samples, if it is textured.
+fn draw_maps(store: &MeshStore, draw: &Draw) -> Option<Maps> {
     match *draw {
-        Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh } if variant.texture != LitTexture::None => {
-            store.summary(mesh).surface.map(|s| s.surface)
-        }
+        Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh } => match variant.texture {
+            LitTexture::None => None,
+            LitTexture::Albedo | LitTexture::NormalMapped(_) => {
+                store.summary(mesh).surface.map(|s| Maps::Surface(s.surface))
+            }
+            LitTexture::Model { .. } => store.maps(mesh).map(|_| Maps::Model(mesh)),
+        },
         _ => None,
     }
 }
@@ -77,8 +92,8 @@ fn textured_surface(store: &MeshStore, draw: &Draw) -> Option<Surface> {
 enum Binding {
     None,
     Flat([u32; 2]),
-    /// With the surface whose textures a textured draw samples.
-    Lit([u32; 3], Option<Surface>),
+    /// With what a textured draw samples.
+    Lit([u32; 3], Option<Maps>),
     Tonemap(u32),
 }
 
@@ -105,6 +120,8 @@ pub struct Renderer {
     /// The surfaces' textures, ours unless `set_textures` gives others; uploaded as plans sample
     /// them.
     surface_textures: Option<SurfaceTextures>,
+    /// The car's material maps, uploaded as plans draw them.
+    model_textures: ModelTextures,
     caps: Capabilities,
 }
 
@@ -142,6 +159,7 @@ impl Renderer {
             tonemap: None,
             cockpit: None,
             surface_textures: None,
+            model_textures: ModelTextures::default(),
             caps: Capabilities { depth32_stencil8: gpu.has(wgpu::Features::DEPTH32FLOAT_STENCIL8) },
         }
     }
@@ -397,11 +415,28 @@ impl Renderer {
                     textures.prepare(device, &gpu.queue, surface);
                 }
                 let key = SamplerKey::of(texturing);
-                if warm {
+                let mut groups = if warm {
                     textures.warm_up_groups(device, &gpu.queue, &layout, key, texturing.normal_maps)
                 } else {
                     Vec::new()
+                };
+                // The car's maps too, each material's under the variant it is drawn with.
+                let layout = self.lit.as_ref().expect("just made").model_layout().clone();
+                for &handle in self.lit_scene.iter().filter(|_| !texturing.book_surfaces_only) {
+                    let (Some(maps), Some(summary)) = (self.store.maps(handle), self.store.summary(handle).maps) else {
+                        continue;
+                    };
+                    let group = self.model_textures.bind_group(device, &gpu.queue, &layout, handle, maps, texturing);
+                    let texture = LitTexture::Model { normal_map: texturing.normal_maps && summary.normal_map };
+                    match groups.iter_mut().find(|(t, _)| *t == texture) {
+                        Some((_, list)) => list.push(group.clone()),
+                        None => groups.push((texture, vec![group.clone()])),
+                    }
                 }
+                if !warm {
+                    groups.clear();
+                }
+                groups
             }
             None => Vec::new(),
         };
@@ -560,7 +595,7 @@ impl Renderer {
                 if let (Draw::Mesh { mesh, .. }, Some(input)) = (draw, id.vertex_input()) {
                     self.store.prepare(device, *mesh, input, crease);
                 }
-                if let Some(surface) = textured_surface(&self.store, draw) {
+                if let Some(Maps::Surface(surface)) = draw_maps(&self.store, draw) {
                     self.textures_mut().prepare(device, &gpu.queue, surface);
                 }
             }
@@ -614,12 +649,16 @@ impl Renderer {
                         let frame = *lit_view.get_or_insert_with(|| LitPass::push_view(arena, &view, lighting));
                         let model = view.model(self.store.summary(mesh).placement);
                         let list = &lighting.reaching[&mesh];
-                        let surface = textured_surface(&self.store, draw);
-                        let uv_scale = surface.map_or(glam::Vec2::ONE, Surface::uv_scale);
+                        let maps = draw_maps(&self.store, draw);
+                        let draw_maps = match maps {
+                            None => DrawMaps::NONE,
+                            Some(Maps::Surface(surface)) => DrawMaps::surface(surface.uv_scale()),
+                            Some(Maps::Model(mesh)) => DrawMaps::model(self.store.maps(mesh).expect("a model draw")),
+                        };
                         let lit = self.lit.as_mut().expect("prepared");
                         let (object, window) =
-                            lit.push_draw(arena, model, self.store.material(mesh), list, &lighting.lights, uv_scale);
-                        Binding::Lit([frame, object, window], surface)
+                            lit.push_draw(arena, model, self.store.material(mesh), list, &lighting.lights, &draw_maps);
+                        Binding::Lit([frame, object, window], maps)
                     }
                     Draw::Mesh { mesh, .. } => {
                         let view = view.expect("mesh draws have a view");
@@ -669,20 +708,31 @@ impl Renderer {
             Some(lit) if uses(|b| matches!(b, Binding::Lit(..))) => Some(lit.bind_group(device, arena).clone()),
             _ => None,
         };
-        // Each sampled surface's textures and the frame's sampler.
-        let mut surface_groups: HashMap<Surface, wgpu::BindGroup> = HashMap::new();
-        if let (Some(lit), Some(textures), Some(texturing)) =
-            (&self.lit, &mut self.surface_textures, plan.lighting.as_ref().and_then(|l| l.texturing))
-        {
+        // Each sampled surface's textures and the frame's sampler; each drawn model material's
+        // maps and their samplers.
+        let mut map_groups: HashMap<Maps, wgpu::BindGroup> = HashMap::new();
+        if let (Some(lit), Some(texturing)) = (&self.lit, plan.lighting.as_ref().and_then(|l| l.texturing)) {
             let key = SamplerKey::of(&texturing);
-            for surface in bindings.iter().flatten().filter_map(|b| match b {
-                Binding::Lit(_, surface) => *surface,
+            for maps in bindings.iter().flatten().filter_map(|b| match b {
+                Binding::Lit(_, maps) => *maps,
                 _ => None,
             }) {
-                surface_groups.entry(surface).or_insert_with(|| {
-                    let layout = lit.surface_layout();
-                    textures.bind_group(device, &gpu.queue, layout, surface, key, texturing.level_view).clone()
-                });
+                if map_groups.contains_key(&maps) {
+                    continue;
+                }
+                let group = match maps {
+                    Maps::Surface(surface) => {
+                        let textures = self.surface_textures.as_mut().expect("prepared");
+                        let layout = lit.surface_layout();
+                        textures.bind_group(device, &gpu.queue, layout, surface, key, texturing.level_view)
+                    }
+                    Maps::Model(mesh) => {
+                        let material_maps = self.store.maps(mesh).expect("a model draw");
+                        let layout = lit.model_layout();
+                        self.model_textures.bind_group(device, &gpu.queue, layout, mesh, material_maps, &texturing)
+                    }
+                };
+                map_groups.insert(maps, group.clone());
             }
         }
         let view_of = |target: Target| match target {
@@ -743,10 +793,10 @@ impl Renderer {
                         pass.set_bind_group(0, flat_group, &offsets);
                         self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
                     }
-                    (Draw::Mesh { mesh, .. }, Binding::Lit(offsets, surface)) => {
+                    (Draw::Mesh { mesh, .. }, Binding::Lit(offsets, maps)) => {
                         pass.set_bind_group(0, lit_group.as_ref(), &offsets);
-                        if let Some(surface) = surface {
-                            pass.set_bind_group(1, &surface_groups[&surface], &[]);
+                        if let Some(maps) = maps {
+                            pass.set_bind_group(1, &map_groups[&maps], &[]);
                         }
                         self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
                     }

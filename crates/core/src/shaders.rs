@@ -171,6 +171,12 @@ pub mod tests {
             ToneMapper::ALL.iter().map(|t| (screaming_snake(&format!("{t:?}")), t.index())).collect();
         assert_eq!(operators, expected, "tone_curves.wgsl's OPERATOR_* against ToneMapper::index");
 
+        let mut map_bits = u32_constants(&lit, "MAP_");
+        map_bits.sort_by_key(|(_, value)| *value);
+        let expected: Vec<(String, u32)> =
+            crate::model_textures::MAP_BITS.iter().map(|&(name, bit)| (name.to_owned(), bit)).collect();
+        assert_eq!(map_bits, expected, "lit.wgsl's MAP_* against model_textures::MAP_BITS");
+
         let light_words = u32_constants(&lit, "LIGHT_WORDS");
         assert_eq!(light_words, [(String::new(), crate::lit_variant::LIGHT_WORDS as u32)]);
     }
@@ -228,7 +234,8 @@ pub mod tests {
                     material1,
                     material2,
                     light_counts,
-                    surface
+                    surface,
+                    emissive
                 }),
             ),
             (&lit_module, "PointSpot", rust_layout!(lit::PointSpotRecord { position, direction, color })),

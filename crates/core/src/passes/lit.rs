@@ -41,6 +41,34 @@ pub struct ObjectUniforms {
     pub material2: [f32; 4],
     pub light_counts: [u32; 4],
     pub surface: [f32; 4],
+    pub emissive: [f32; 4],
+}
+
+/// What a textured draw adds to its `Object` block.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DrawMaps {
+    /// `Object.surface`: a surface's repeats per unit of its uvs, or a model's map bits in z.
+    pub surface: [f32; 4],
+    /// `Object.emissive`: a model's emitted light and its normal map's scale.
+    pub emissive: [f32; 4],
+}
+
+impl DrawMaps {
+    /// An untextured draw's.
+    pub const NONE: DrawMaps = DrawMaps { surface: [1.0, 1.0, 0.0, 0.0], emissive: [0.0, 0.0, 0.0, 1.0] };
+
+    /// A world surface's: texture repeats per unit of the mesh's uvs (`Surface::uv_scale`).
+    pub fn surface(uv_scale: Vec2) -> DrawMaps {
+        DrawMaps { surface: [uv_scale.x, uv_scale.y, 0.0, 0.0], ..DrawMaps::NONE }
+    }
+
+    /// A model material's (`model_textures::map_bits`).
+    pub fn model(maps: &nvmc_scene::model::MaterialMaps) -> DrawMaps {
+        let bits = crate::model_textures::map_bits(maps) as f32;
+        let [r, g, b] = maps.emissive_factor.map(|c| if c.is_finite() { c.max(0.0) } else { 0.0 });
+        let scale = if maps.normal_scale.is_finite() { maps.normal_scale } else { 1.0 };
+        DrawMaps { surface: [1.0, 1.0, bits, 0.0], emissive: [r, g, b, scale] }
+    }
 }
 
 /// lit_lights.wgsl's `PointSpot`: position and 1 / range²; unit axis and cosine of the cutoff;
@@ -74,9 +102,10 @@ const POSITION: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float
 const NORMAL: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![1 => Float32x3];
 /// Flat shading's third stream: the face's centroid at each of its corners.
 const CENTROID: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![2 => Float32x3];
-/// Textured draws' third and fourth streams.
+/// Textured draws' third and fourth streams, and model draws' fifth, the second uv set.
 const UV: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![2 => Float32x2];
 const TANGENT: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![3 => Float32x4];
+const SECOND_UV: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![4 => Float32x2];
 
 /// What lit.wgsl's range window takes: 1 / range², finite (a light without range is culled).
 pub fn inverse_range_squared(range: f32) -> f32 {
@@ -122,16 +151,22 @@ fn packed_material(m: &Material) -> [[f32; 4]; 3] {
 
 const LIGHT_WINDOW_BYTES: u64 = (LIGHT_WORDS * 16) as u64;
 
-/// The pipeline layouts of lit variants: textured ones add group 1, the surface's textures.
+/// The pipeline layouts of lit variants: textured ones add group 1, the surface's textures or
+/// a model material's maps.
 #[derive(Clone)]
 pub struct LitLayouts {
     plain: wgpu::PipelineLayout,
     textured: wgpu::PipelineLayout,
+    model: wgpu::PipelineLayout,
 }
 
 impl LitLayouts {
     fn of(&self, variant: &LitVariant) -> &wgpu::PipelineLayout {
-        if variant.texture == LitTexture::None { &self.plain } else { &self.textured }
+        match variant.texture {
+            LitTexture::None => &self.plain,
+            LitTexture::Albedo | LitTexture::NormalMapped(_) => &self.textured,
+            LitTexture::Model { .. } => &self.model,
+        }
     }
 }
 
@@ -139,6 +174,7 @@ impl LitLayouts {
 pub struct LitPass {
     bind_group_layout: wgpu::BindGroupLayout,
     surface_layout: wgpu::BindGroupLayout,
+    model_layout: wgpu::BindGroupLayout,
     layouts: LitLayouts,
     /// Every draw's light window, one after the other; grows to fit.
     draw_lights: wgpu::Buffer,
@@ -159,15 +195,21 @@ impl LitPass {
             ],
         );
         let surface_layout = surface_textures::bind_group_layout(device);
-        let textured = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("lit textured"),
-            bind_group_layouts: &[Some(&bind_group_layout), Some(&surface_layout)],
-            immediate_size: 0,
-        });
+        let model_layout = crate::model_textures::bind_group_layout(device);
+        let with_group_1 = |label, group: &wgpu::BindGroupLayout| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: &[Some(&bind_group_layout), Some(group)],
+                immediate_size: 0,
+            })
+        };
+        let textured = with_group_1("lit textured", &surface_layout);
+        let model = with_group_1("lit model", &model_layout);
         LitPass {
             bind_group_layout,
             surface_layout,
-            layouts: LitLayouts { plain, textured },
+            model_layout,
+            layouts: LitLayouts { plain, textured, model },
             draw_lights: light_windows(device, 0),
             staged_lights: Vec::new(),
             group: CachedBindGroup::default(),
@@ -186,6 +228,11 @@ impl LitPass {
     /// Group 1 of textured variants.
     pub fn surface_layout(&self) -> &wgpu::BindGroupLayout {
         &self.surface_layout
+    }
+
+    /// Group 1 of model variants.
+    pub fn model_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.model_layout
     }
 
     /// Starts a frame's light windows.
@@ -209,8 +256,7 @@ impl LitPass {
         })
     }
 
-    /// Stages one draw's block and its light window; returns their offsets. `uv_scale`: texture
-    /// repeats per unit of the mesh's uvs (`Surface::uv_scale`).
+    /// Stages one draw's block and its light window; returns their offsets.
     pub fn push_draw(
         &mut self,
         arena: &mut UniformArena,
@@ -218,7 +264,7 @@ impl LitPass {
         material: &Material,
         list: &LightList,
         lights: &SceneLights,
-        uv_scale: Vec2,
+        maps: &DrawMaps,
     ) -> (u32, u32) {
         let normal = nvmc_scene::normals::normal_matrix(model);
         let counts = [list.points.len() as u32, list.spots.len() as u32, list.rects.len() as u32, 0];
@@ -231,7 +277,8 @@ impl LitPass {
             material1,
             material2,
             light_counts: counts,
-            surface: [uv_scale.x, uv_scale.y, 0.0, 0.0],
+            surface: maps.surface,
+            emissive: maps.emissive,
         });
         // Windows start at the dynamic-offset alignment: 16 words.
         let windows = &mut self.staged_lights;
@@ -312,6 +359,7 @@ pub fn warm_up(
     let draw_lights = light_windows(device, 0);
     let group = &bind_group(device, &pipeline.get_bind_group_layout(0), &arena, &draw_lights);
     // A textured variant's group 1: one texel for each map.
+    let model = matches!(variant.texture, LitTexture::Model { .. });
     let stand_in = (textured && surfaces.is_empty()).then(|| {
         let texel = |format| {
             device
@@ -329,10 +377,17 @@ pub fn warm_up(
         };
         let sampler = device.create_sampler(&Default::default());
         let (albedo, normal) = (texel(wgpu::TextureFormat::Rgba8UnormSrgb), texel(wgpu::TextureFormat::Rgba8Unorm));
-        surface_textures::bind_group(device, &pipeline.get_bind_group_layout(1), &albedo, &normal, &sampler)
+        let layout = &pipeline.get_bind_group_layout(1);
+        if model {
+            let views = [&albedo, &normal, &normal, &albedo];
+            crate::model_textures::bind_group(device, layout, views, [&sampler; 4])
+        } else {
+            surface_textures::bind_group(device, layout, &albedo, &normal, &sampler)
+        }
     });
     // One triangle over the pixel, in front of a cleared depth buffer either way round; padded
-    // to the 48 bytes the tangent stream (16 a vertex) reads from the same buffer.
+    // to the 48 bytes the tangent stream (16 a vertex) reads from the same buffer, which every
+    // stream reads.
     let corners: [f32; 12] = [-1.0, -1.0, 0.5, 3.0, -1.0, 0.5, -1.0, 3.0, 0.5, 0.0, 0.0, 0.0];
     let stream = wgpu::util::DeviceExt::create_buffer_init(
         device,
@@ -386,7 +441,7 @@ pub fn warm_up(
         });
         render.set_pipeline(pipeline);
         render.set_bind_group(0, group, &[frame, object, 0]);
-        for slot in 0..4 {
+        for slot in 0..5 {
             render.set_vertex_buffer(slot, stream.slice(..));
         }
         let groups: Vec<&wgpu::BindGroup> = stand_in.iter().chain(surfaces).collect();
@@ -419,8 +474,11 @@ pub fn build_pipeline(
         Some(wgpu::VertexBufferLayout { array_stride, step_mode: wgpu::VertexStepMode::Vertex, attributes: location })
     };
     let position_normal = [stream(&POSITION, 12), stream(&NORMAL, 12)];
-    let streams: Vec<_> = if variant.texture != LitTexture::None {
-        position_normal.into_iter().chain([stream(&UV, 8), stream(&TANGENT, 16)]).collect()
+    let textured = [stream(&UV, 8), stream(&TANGENT, 16)];
+    let streams: Vec<_> = if let LitTexture::Model { .. } = variant.texture {
+        position_normal.into_iter().chain(textured).chain([stream(&SECOND_UV, 8)]).collect()
+    } else if variant.texture != LitTexture::None {
+        position_normal.into_iter().chain(textured).collect()
     } else if variant.model == ShadingModel::Flat {
         position_normal.into_iter().chain([stream(&CENTROID, 12)]).collect()
     } else {
