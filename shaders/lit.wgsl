@@ -340,6 +340,7 @@ struct ModelVaryings {
     // The emissive light and the normal scale.
     @location(11) @interpolate(flat) emissive: vec4<f32>,
     @location(12) @interpolate(flat) map_bits: u32,
+    @location(13) @interpolate(flat) base_color_scale: vec3<f32>,
 };
 
 @vertex
@@ -360,6 +361,7 @@ fn vs_model(vertex: ModelVertex) -> ModelVaryings {
     out.uv1 = vertex.uv1;
     out.emissive = object.emissive;
     out.map_bits = u32(object.surface.z);
+    out.base_color_scale = object.base_color_scale.rgb;
     return out;
 }
 
@@ -379,7 +381,8 @@ fn model_color(in: ModelVaryings) -> vec3<f32> {
         texel = textureSampleBias(model_normal_map, model_normal_sampler, model_uv(in, MAP_NORMAL_SET), bias).rgb;
     }
     var m = unpack_material(in.material0, in.material1, in.material2);
-    m.base_color = m.base_color * base.rgb;
+    // The material's colour is the factor times the map's mean, so this is the factor times the texel.
+    m.base_color = m.base_color * base.rgb * in.base_color_scale;
     if (in.map_bits & MAP_METALLIC_ROUGHNESS_FROM_MAP) != 0u {
         m = with_pbr(m, m.metalness * metal_rough.b, m.roughness * metal_rough.g);
     }

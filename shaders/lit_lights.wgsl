@@ -63,6 +63,9 @@ struct Object {
     surface: vec4<f32>,
     // Model draws: the light the material gives off (linear rgb) and the normal map's scale.
     emissive: vec4<f32>,
+    // Model draws: what the base colour map's texels are multiplied by, the inverse of its
+    // mean (`MaterialMaps::base_color_mean`), unused w.
+    base_color_scale: vec4<f32>,
 };
 
 // A lamp (its direction is unused) or a headlight: 3 words of `draw_lights`.

@@ -525,6 +525,7 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
         // Read only by textured and model draws.
         surface: [1.0, 1.0, 0.0, 0.0],
         emissive: [0.0, 0.0, 0.0, 1.0],
+        base_color_scale: [1.0; 4],
     };
 
     let mut window = Vec::new();

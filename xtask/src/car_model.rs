@@ -86,7 +86,8 @@ impl Material {
             })
         };
         let mut material = match self {
-            Material::Paint => pbr("body_paint", [0.70, 0.05, 0.04, 1.0], 0.6, 0.35),
+            // The paint's colour is in the livery (`livery`), which the factor leaves as it is.
+            Material::Paint => pbr("body_paint", [1.0, 1.0, 1.0, 1.0], 0.6, 0.35),
             Material::Trim => pbr("trim", [0.05, 0.05, 0.05, 1.0], 0.0, 0.6),
             Material::Glass => pbr("glass", [0.10, 0.14, 0.20, 0.5], 0.0, 0.05),
             Material::Rubber => pbr("tyre_rubber", [0.02, 0.02, 0.02, 1.0], 0.0, 0.9),
@@ -95,13 +96,174 @@ impl Material {
             Material::TailLight => pbr("tail_light", [0.60, 0.02, 0.02, 1.0], 0.0, 0.3),
         };
         match self {
+            Material::Paint => material["pbrMetallicRoughness"]["baseColorTexture"] = json!({ "index": LIVERY }),
             Material::Glass => material["alphaMode"] = json!("BLEND"),
-            Material::Headlight => material["emissiveFactor"] = json!([1.0, 1.0, 0.9]),
-            Material::TailLight => material["emissiveFactor"] = json!([0.9, 0.0, 0.0]),
+            Material::Rubber => material["normalTexture"] = json!({ "index": TREAD }),
+            Material::Headlight | Material::TailLight => {
+                let factor = if self == Material::Headlight { [1.0, 1.0, 0.9] } else { [0.9, 0.0, 0.0] };
+                material["emissiveFactor"] = json!(factor);
+                material["emissiveTexture"] = json!({ "index": LENS });
+            }
             _ => {}
         }
         material
     }
+
+    /// How the material's primitives get their uvs.
+    fn mapping(self) -> Mapping {
+        match self {
+            Material::Paint => Mapping::Livery,
+            Material::Rubber => Mapping::Tread,
+            Material::Headlight | Material::TailLight => Mapping::Lens,
+            Material::Trim | Material::Glass | Material::Chrome => Mapping::Metres,
+        }
+    }
+}
+
+/// The model's textures, in the file's `textures` (and `images`) order.
+const LIVERY: usize = 0;
+const TREAD: usize = 1;
+const LENS: usize = 2;
+
+/// The livery: 512 × 256 sRGB. Its top half is the body's sides, seen from outside (front to
+/// the left on the left side, to the right on the right one), from `LIVERY_TOP` down to
+/// `LIVERY_BOTTOM`; its bottom half the hood, roof, trunk and ends, across the car, with two
+/// white stripes along it.
+const LIVERY_SIZE: (usize, usize) = (512, 256);
+const LIVERY_TOP: f32 = 1.45;
+const LIVERY_BOTTOM: f32 = 0.35;
+/// The race number's white disc on each door, in metres along the car and up.
+const ROUNDEL_CENTRE: Vec2 = Vec2::new(0.0, 0.57);
+const ROUNDEL_RADIUS: f32 = 0.15;
+/// Tread blocks repeat this many times round a tyre; the image's first `TREAD_WIDTH` of u is
+/// the tread, the rest is flat (where the sidewalls' uvs lie).
+const TREAD_REPEATS: f32 = 6.0;
+const TREAD_WIDTH: f32 = 0.75;
+
+/// How a primitive's uvs are made.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Mapping {
+    /// Metres on the axis plane the surface faces most (`box_mapped_uv`): untextured parts.
+    Metres,
+    /// The livery: sides on its top half, every other face on its bottom half.
+    Livery,
+    /// Across the tread and round the wheel; the sidewalls on the image's flat strip.
+    Tread,
+    /// A lamp's outer face (±z) over the whole lens image; its other faces, sunk in the body,
+    /// on the image's dim middle row.
+    Lens,
+}
+
+impl Mapping {
+    /// The uv of a corner at `position` of a face facing `outward` whose centre is `centre`, in
+    /// glTF's convention (v down the image). A face's corners take angles near its centre's,
+    /// so the face across a wheel's seam does not span the whole image.
+    fn uv(self, position: Vec3, outward: Vec3, centre: Vec3, size: Vec3) -> Vec2 {
+        let n = outward.abs();
+        let sideways = n.x >= n.y && n.x >= n.z;
+        match self {
+            Mapping::Metres => box_mapped_uv(position, outward),
+            Mapping::Livery if sideways => {
+                let along = (position.z + BODY_HALF_LENGTH) / (2.0 * BODY_HALF_LENGTH);
+                let u = if outward.x < 0.0 { along } else { 1.0 - along };
+                Vec2::new(u, 0.5 * (LIVERY_TOP - position.y) / (LIVERY_TOP - LIVERY_BOTTOM))
+            }
+            Mapping::Livery => Vec2::new(
+                (position.x + BODY_HALF_WIDTH) / (2.0 * BODY_HALF_WIDTH),
+                0.5 + 0.5 * (position.z + BODY_HALF_LENGTH) / (2.0 * BODY_HALF_LENGTH),
+            ),
+            Mapping::Tread if sideways => Vec2::new(0.5 * (1.0 + TREAD_WIDTH), 0.5),
+            Mapping::Tread => {
+                let angle = |p: Vec3| f64::from(p.z).atan2(f64::from(p.y));
+                let (reference, mut turn) = (angle(centre), angle(position));
+                let tau = std::f64::consts::TAU;
+                if turn - reference > tau / 2.0 {
+                    turn -= tau;
+                } else if reference - turn > tau / 2.0 {
+                    turn += tau;
+                }
+                let around = (turn / tau) as f32 * TREAD_REPEATS;
+                Vec2::new(TREAD_WIDTH * (position.x / WHEEL_WIDTH + 0.5), around)
+            }
+            Mapping::Lens if n.z >= n.x && n.z >= n.y => {
+                Vec2::new(position.x / size.x + 0.5, 0.5 - position.y / size.y)
+            }
+            Mapping::Lens => Vec2::new(0.5, 0.5),
+        }
+    }
+}
+
+/// The livery's texels (see `LIVERY_SIZE`).
+fn livery() -> crate::textures::Generated {
+    use crate::textures::{image, mix, png, rgb};
+    let (width, height) = LIVERY_SIZE;
+    // The old factor (0.70, 0.05, 0.04) in sRGB, so lit views keep the red they had.
+    let paint = rgb(218, 63, 56);
+    let white = rgb(240, 240, 236);
+    let ink = rgb(16, 16, 18);
+    let texels = image(width, height, |u, v, _, _| {
+        if v < 0.5 {
+            // The side: metres along the car from its middle, and up.
+            let along = u * 2.0 * BODY_HALF_LENGTH - BODY_HALF_LENGTH;
+            let up = LIVERY_TOP - 2.0 * v * (LIVERY_TOP - LIVERY_BOTTOM);
+            let p = Vec2::new(along, up) - ROUNDEL_CENTRE;
+            let belt_stripe = (0.78..0.83).contains(&up);
+            if p.length() < ROUNDEL_RADIUS {
+                // A 7 in the disc: a bar on top and a stroke down to the left.
+                let glyph = p / ROUNDEL_RADIUS;
+                let bar = (0.34..0.52).contains(&glyph.y) && (-0.4..0.4).contains(&glyph.x);
+                let stroke = distance_to_segment(glyph, Vec2::new(0.4, 0.43), Vec2::new(-0.12, -0.6)) < 0.09;
+                if bar || stroke { ink } else { white }
+            } else if belt_stripe {
+                white
+            } else {
+                paint
+            }
+        } else {
+            // Across the car: two stripes either side of the middle.
+            let across = (u - 0.5).abs() * 2.0 * BODY_HALF_WIDTH;
+            mix(paint, white, if (0.06..0.16).contains(&across) { 1.0 } else { 0.0 })
+        }
+    });
+    png("livery.png", width, &texels)
+}
+
+/// The tread's normal map, 128 × 128: two grooves round the tyre and slanted ones across it,
+/// within the first `TREAD_WIDTH` of u; flat beyond. Green points up the image, as glTF's do.
+fn tread_normals() -> crate::textures::Generated {
+    use crate::textures::{Field, png};
+    const SIDE: usize = 128;
+    let smooth_step =
+        |edge: f32, x: f32| ((x / edge).clamp(0.0, 1.0)).powi(2) * (3.0 - 2.0 * (x / edge).clamp(0.0, 1.0));
+    let height = Field::new(SIDE, SIDE, |u, v| {
+        if u >= TREAD_WIDTH {
+            return 1.0;
+        }
+        let across = u / TREAD_WIDTH;
+        // Distance to the nearest groove, in tread widths; grooves are 0.05 wide.
+        let round = [0.33f32, 0.67].iter().map(|g| (across - g).abs()).fold(f32::MAX, f32::min);
+        let slant = ((v + 0.35 * (across - 0.5).abs()) * 4.0).fract();
+        let lateral = slant.min(1.0 - slant) / 4.0;
+        let groove = round.min(lateral);
+        smooth_step(0.05, groove - 0.02)
+    });
+    png("tread_normal.png", SIDE, &height.normals(6.0))
+}
+
+/// The lamps' emissive map, 64 × 32: two round projector lenses at full strength on a dimmer
+/// housing.
+fn lens() -> crate::textures::Generated {
+    use crate::textures::{image, png};
+    let texels = image(64, 32, |u, v, _, _| {
+        let lens = |centre: f32| Vec2::new((u - centre) * 2.0, v - 0.5).length() < 0.32;
+        Vec3::splat(if lens(0.27) || lens(0.73) { 1.0 } else { 0.35 })
+    });
+    png("lens.png", 64, &texels)
+}
+
+fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+    p.distance(a + (b - a) * t)
 }
 
 /// Whether a loft's side faces show their facets or shade as one smooth surface (tyres, rims).
@@ -113,6 +275,8 @@ enum Sides {
 
 struct Primitive {
     material: Material,
+    /// The lamp's size, for its lens mapping.
+    size: Vec3,
     positions: Vec<Vec3>,
     normals: Vec<Vec3>,
     uvs: Vec<Vec2>,
@@ -121,7 +285,14 @@ struct Primitive {
 
 impl Primitive {
     fn new(material: Material) -> Self {
-        Primitive { material, positions: Vec::new(), normals: Vec::new(), uvs: Vec::new(), indices: Vec::new() }
+        Primitive {
+            material,
+            size: Vec3::ONE,
+            positions: Vec::new(),
+            normals: Vec::new(),
+            uvs: Vec::new(),
+            indices: Vec::new(),
+        }
     }
 
     /// A convex planar face, wound counter-clockwise seen from outside: away from `interior`.
@@ -133,10 +304,11 @@ impl Primitive {
     /// A convex face with a normal per corner, fanned into triangles facing `outward`.
     fn face(&mut self, corners: &[Vec3], normals: &[Vec3], outward: Vec3) {
         let first = u16::try_from(self.positions.len()).expect("a primitive fits u16 indices");
+        let (mapping, centre) = (self.material.mapping(), centroid(corners));
         for (&position, &normal) in corners.iter().zip(normals) {
             self.positions.push(position);
             self.normals.push(normal);
-            self.uvs.push(box_mapped_uv(position, normal));
+            self.uvs.push(mapping.uv(position, outward, centre, self.size));
         }
         let flip = newell_normal(corners).dot(outward) < 0.0;
         for i in 1..corners.len() as u16 - 1 {
@@ -256,7 +428,7 @@ impl Car {
 
         // Small boxes half sunk into the nose and the tail.
         let lamp = |material: Material, size: Vec3| {
-            let mut lamp = Primitive::new(material);
+            let mut lamp = Primitive { size, ..Primitive::new(material) };
             lamp.cuboid(-size / 2.0, size / 2.0);
             lamp
         };
@@ -288,13 +460,17 @@ impl Car {
         let mut bin = Vec::new();
         let mut buffer_views = Vec::new();
         let mut accessors = Vec::new();
-        let mut view = |bytes: Vec<u8>, target: u32| {
+        // `target` for vertex and index data; an image's view has none.
+        let mut view = |bytes: Vec<u8>, target: Option<u32>| {
             let offset = bin.len();
             bin.extend(&bytes);
             // Every view starts 4-byte aligned, as float accessors require.
             bin.resize(bin.len().next_multiple_of(4), 0);
-            buffer_views
-                .push(json!({ "buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target }));
+            let mut json = json!({ "buffer": 0, "byteOffset": offset, "byteLength": bytes.len() });
+            if let Some(target) = target {
+                json["target"] = json!(target);
+            }
+            buffer_views.push(json);
             buffer_views.len() - 1
         };
         let mut accessor = |json: Value| {
@@ -312,11 +488,14 @@ impl Car {
                     .iter()
                     .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(min, max), &p| (min.min(p), max.max(p)));
                 let positions =
-                    view(f32_bytes(primitive.positions.iter().flat_map(|p| p.to_array())), TARGET_ARRAY_BUFFER);
-                let normals = view(f32_bytes(primitive.normals.iter().flat_map(|n| n.to_array())), TARGET_ARRAY_BUFFER);
-                let uvs = view(f32_bytes(primitive.uvs.iter().flat_map(|t| t.to_array())), TARGET_ARRAY_BUFFER);
-                let indices =
-                    view(primitive.indices.iter().flat_map(|i| i.to_le_bytes()).collect(), TARGET_ELEMENT_ARRAY_BUFFER);
+                    view(f32_bytes(primitive.positions.iter().flat_map(|p| p.to_array())), Some(TARGET_ARRAY_BUFFER));
+                let normals =
+                    view(f32_bytes(primitive.normals.iter().flat_map(|n| n.to_array())), Some(TARGET_ARRAY_BUFFER));
+                let uvs = view(f32_bytes(primitive.uvs.iter().flat_map(|t| t.to_array())), Some(TARGET_ARRAY_BUFFER));
+                let indices = view(
+                    primitive.indices.iter().flat_map(|i| i.to_le_bytes()).collect(),
+                    Some(TARGET_ELEMENT_ARRAY_BUFFER),
+                );
                 let attributes = json!({
                     "POSITION": accessor(json!({
                         "bufferView": positions, "componentType": COMPONENT_FLOAT, "count": count, "type": "VEC3",
@@ -343,6 +522,26 @@ impl Car {
             meshes.push(json!({ "name": mesh.name, "primitives": primitives }));
         }
 
+        // The images in the binary chunk, in `LIVERY`, `TREAD`, `LENS` order.
+        let images: Vec<Value> = [livery(), tread_normals(), lens()]
+            .into_iter()
+            .map(|image| {
+                let view = view(image.png, None);
+                json!({ "name": image.name, "bufferView": view, "mimeType": "image/png" })
+            })
+            .collect();
+        // Every map repeats and filters trilinearly (glTF's LINEAR_MIPMAP_LINEAR); the livery
+        // and lenses are clamped, so their edges do not bleed across.
+        let samplers = json!([
+            { "magFilter": 9729, "minFilter": 9987, "wrapS": 33071, "wrapT": 33071 },
+            { "magFilter": 9729, "minFilter": 9987 },
+        ]);
+        let textures = json!([
+            { "source": LIVERY, "sampler": 0 },
+            { "source": TREAD, "sampler": 1 },
+            { "source": LENS, "sampler": 0 },
+        ]);
+
         let mut nodes = vec![json!({ "name": "car", "children": (1..=self.nodes.len()).collect::<Vec<_>>() })];
         for node in &self.nodes {
             let mut json = json!({ "name": node.name, "mesh": node.mesh });
@@ -358,6 +557,9 @@ impl Car {
             "nodes": nodes,
             "meshes": meshes,
             "materials": Material::ALL.map(Material::to_json),
+            "textures": textures,
+            "samplers": samplers,
+            "images": images,
             "accessors": accessors,
             "bufferViews": buffer_views,
             "buffers": [{ "byteLength": bin.len() }],

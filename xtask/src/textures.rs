@@ -14,14 +14,14 @@ pub fn folder() -> PathBuf {
 }
 
 /// A square grid of values that wraps at its edges.
-struct Field {
+pub(crate) struct Field {
     width: usize,
     height: usize,
     values: Vec<f32>,
 }
 
 impl Field {
-    fn new(width: usize, height: usize, f: impl Fn(f32, f32) -> f32) -> Field {
+    pub(crate) fn new(width: usize, height: usize, f: impl Fn(f32, f32) -> f32) -> Field {
         let mut values = Vec::with_capacity(width * height);
         for y in 0..height {
             for x in 0..width {
@@ -38,7 +38,7 @@ impl Field {
     }
 
     /// The normal map of this height field (heights in texels of relief per unit `strength`).
-    fn normals(&self, strength: f32) -> Vec<[u8; 4]> {
+    pub(crate) fn normals(&self, strength: f32) -> Vec<[u8; 4]> {
         let mut texels = Vec::with_capacity(self.values.len());
         for y in 0..self.height as isize {
             for x in 0..self.width as isize {
@@ -91,12 +91,12 @@ fn fbm(u: f32, v: f32, period: (i32, i32), octaves: u32, seed: u32) -> f32 {
     sum / total
 }
 
-fn mix(a: Vec3, b: Vec3, t: f32) -> Vec3 {
+pub(crate) fn mix(a: Vec3, b: Vec3, t: f32) -> Vec3 {
     a + (b - a) * t.clamp(0.0, 1.0)
 }
 
 /// A display-sRGB colour, 0–255 a channel.
-fn rgb(r: u8, g: u8, b: u8) -> Vec3 {
+pub(crate) fn rgb(r: u8, g: u8, b: u8) -> Vec3 {
     Vec3::new(r as f32, g as f32, b as f32) / 255.0
 }
 
@@ -105,7 +105,7 @@ fn texel(c: Vec3) -> [u8; 4] {
     [c.x.round() as u8, c.y.round() as u8, c.z.round() as u8, 255]
 }
 
-fn image(width: usize, height: usize, f: impl Fn(f32, f32, usize, usize) -> Vec3) -> Vec<[u8; 4]> {
+pub(crate) fn image(width: usize, height: usize, f: impl Fn(f32, f32, usize, usize) -> Vec3) -> Vec<[u8; 4]> {
     let mut texels = Vec::with_capacity(width * height);
     for y in 0..height {
         for x in 0..width {
@@ -121,7 +121,7 @@ pub struct Generated {
     pub png: Vec<u8>,
 }
 
-fn png(name: &'static str, width: usize, texels: &[[u8; 4]]) -> Generated {
+pub(crate) fn png(name: &'static str, width: usize, texels: &[[u8; 4]]) -> Generated {
     let mut bytes = Vec::new();
     let height = texels.len() / width;
     PngEncoder::new(&mut bytes)

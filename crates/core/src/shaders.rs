@@ -235,7 +235,8 @@ pub mod tests {
                     material2,
                     light_counts,
                     surface,
-                    emissive
+                    emissive,
+                    base_color_scale
                 }),
             ),
             (&lit_module, "PointSpot", rust_layout!(lit::PointSpotRecord { position, direction, color })),

@@ -149,6 +149,11 @@ pub struct MapImage {
 #[derive(Clone, Debug, PartialEq)]
 pub struct MaterialMaps {
     pub base_color: Option<MapImage>,
+    /// The base colour map's mean in linear light (1 without a map). A drawable's material
+    /// colour is the factor times this mean, what untextured views show; a textured draw
+    /// multiplies that colour by texel / mean, which is the factor times the texel, so edits to
+    /// the material's colour carry over.
+    pub base_color_mean: [f32; 3],
     /// Roughness in green, metalness in blue.
     pub metallic_roughness: Option<MapImage>,
     pub normal: Option<MapImage>,
@@ -169,8 +174,10 @@ impl MaterialMaps {
                 sampler: r.sampler,
             })
         };
+        let base_color = map(&material.base_color_map);
         let maps = MaterialMaps {
-            base_color: map(&material.base_color_map),
+            base_color_mean: base_color.as_ref().map_or([1.0; 3], |m| m.image.mean_linear_rgb()),
+            base_color,
             metallic_roughness: map(&material.metallic_roughness_map),
             normal: map(&material.normal_map),
             normal_scale: material.normal_scale,

@@ -162,7 +162,9 @@ pub fn tangents(mesh: &Mesh) -> Vec<Vec4> {
 
 /// The mesh with MikkTSpace tangents for the uvs of `uv_set` (0: `uvs`, 1: `uvs1`), what glTF
 /// asks of a model that has a normal map and no tangents (glTF 2.0 §3.7.2.1), so that the map
-/// reads as it was baked. MikkTSpace gives each triangle corner its own tangent; a vertex whose
+/// reads as it was baked. The uvs are glTF's, v down the image, and a normal map's green points
+/// up it (glTF 2.0 §3.9.3: +Y up, as the maps are baked in a v-up space): MikkTSpace runs on
+/// (u, 1 − v), so the bitangent, normal × tangent × w, points where green does. MikkTSpace gives each triangle corner its own tangent; a vertex whose
 /// corners got different ones is split, so the result may have more vertices (same triangles,
 /// order and winding). Corners it leaves without a tangent (degenerate triangles with no
 /// neighbours) take any direction across the normal.
@@ -187,7 +189,8 @@ pub fn mikktspace_tangents(mesh: &Mesh, uv_set: u32) -> Mesh {
             self.mesh.normals.get(self.triangles[face][vert]).copied().unwrap_or(Vec3::Y).to_array()
         }
         fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-            self.uvs.get(self.triangles[face][vert]).copied().unwrap_or_default().to_array()
+            let uv = self.uvs.get(self.triangles[face][vert]).copied().unwrap_or_default();
+            [uv.x, 1.0 - uv.y]
         }
         fn set_tangent(&mut self, space: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
             self.tangents[face * 3 + vert] = space.map(|s| s.tangent_encoded());
@@ -318,13 +321,13 @@ mod tests {
             let out = mikktspace_tangents(&quad, set);
             assert_eq!(out.triangle_count(), 2);
             assert_eq!(out.positions.len(), 4, "one tangent per corner here: nothing is split");
-            // As `tangents`: normal × tangent = +y × +x = −z, the way v grows.
+            // v grows towards −z, so up the image is +z: normal × tangent × w = +y × +x × −1.
             for t in &out.tangents {
-                assert!(t.abs_diff_eq(Vec4::new(1.0, 0.0, 0.0, 1.0), 1e-5), "set {set}: {t}");
+                assert!(t.abs_diff_eq(Vec4::new(1.0, 0.0, 0.0, -1.0), 1e-5), "set {set}: {t}");
             }
             // The other set runs the other way: −x, and the bitangent's handedness turns round.
             for t in &mikktspace_tangents(&quad, 1 - set).tangents {
-                assert!(t.abs_diff_eq(Vec4::new(-1.0, 0.0, 0.0, -1.0), 1e-5), "{t}");
+                assert!(t.abs_diff_eq(Vec4::new(-1.0, 0.0, 0.0, 1.0), 1e-5), "{t}");
             }
             assert_eq!(out.uvs1, quad.uvs1, "the second set travels with its vertices");
         }

@@ -31,6 +31,22 @@ impl TexelImage {
         self.rgba = rows;
         self
     }
+
+    /// The mean colour of an sRGB image in linear light: what it looks like from far enough
+    /// away that it is one texel (its last mip level); black for an empty image.
+    pub fn mean_linear_rgb(&self) -> [f32; 3] {
+        let mut sums = [0.0f64; 3];
+        // sRGB decoding per byte value, once.
+        let linear: Vec<f64> =
+            (0..=255u8).map(|b| f64::from(crate::material::srgb_to_linear(f32::from(b) / 255.0))).collect();
+        for texel in self.rgba.chunks_exact(4) {
+            for (sum, &byte) in sums.iter_mut().zip(texel) {
+                *sum += linear[byte as usize];
+            }
+        }
+        let count = (self.rgba.len() / 4).max(1) as f64;
+        sums.map(|sum| (sum / count) as f32)
+    }
 }
 
 /// Why an image was refused: `"{file}: {field}: {message}"`, where field is `file`, `format`,

@@ -142,14 +142,20 @@ pub fn model_drawables(model: &crate::model::CarModel) -> Vec<Drawable> {
                 _ => p.mesh.clone(),
             });
             let mesh = merged(meshes);
+            let maps = crate::model::MaterialMaps::of(model, gltf_material);
+            // Untextured views see the base colour map as its mean (`MaterialMaps::base_color_mean`).
+            let mean = maps.as_ref().map_or([1.0; 3], |m| m.base_color_mean);
             let [r, g, b, _] = gltf_material.base_color;
+            let linear = [r * mean[0], g * mean[1], b * mean[2]];
+            let mut material = Material::from_gltf(gltf_material);
+            material.base_color = linear;
             (mesh.triangle_count() > 0).then(|| Drawable {
                 part: Part::CarBody,
                 mesh,
-                color: [r, g, b, 1.0],
-                material: Material::from_gltf(gltf_material),
+                color: [linear[0], linear[1], linear[2], 1.0],
+                material,
                 surface: None,
-                maps: crate::model::MaterialMaps::of(model, gltf_material),
+                maps,
             })
         })
         .collect()
@@ -880,8 +886,20 @@ mod tests {
         let drawables = model_drawables(&model);
         assert!(!drawables.is_empty());
         for drawable in &drawables {
-            let source = model.materials.iter().map(Material::from_gltf).find(|m| *m == drawable.material);
+            // The colour of a material with a base colour map is the factor times its mean.
+            let mean = drawable.maps.as_ref().map_or([1.0; 3], |m| m.base_color_mean);
+            let source = model.materials.iter().map(Material::from_gltf).find(|m| {
+                let base_color = std::array::from_fn(|i| m.base_color[i] * mean[i]);
+                Material { base_color, ..*m } == drawable.material
+            });
             assert!(source.is_some(), "{:?}", drawable.material);
         }
+        let paint = drawables.iter().find(|d| d.maps.as_ref().is_some_and(|m| m.base_color.is_some()));
+        let paint = paint.expect("our car's paint has a livery");
+        let [r, g, b] = paint.material.base_color;
+        assert!(r > 3.0 * g && r > 3.0 * b, "the livery's mean is its red paint: {:?}", paint.material.base_color);
+        let tyres = drawables.iter().find(|d| d.maps.as_ref().is_some_and(|m| m.normal.is_some()));
+        let tyres = tyres.expect("our car's tyres have a tread normal map");
+        assert_eq!(tyres.mesh.tangents.len(), tyres.mesh.positions.len(), "MikkTSpace tangents, as the file has none");
     }
 }

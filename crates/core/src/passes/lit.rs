@@ -42,6 +42,7 @@ pub struct ObjectUniforms {
     pub light_counts: [u32; 4],
     pub surface: [f32; 4],
     pub emissive: [f32; 4],
+    pub base_color_scale: [f32; 4],
 }
 
 /// What a textured draw adds to its `Object` block.
@@ -51,11 +52,14 @@ pub struct DrawMaps {
     pub surface: [f32; 4],
     /// `Object.emissive`: a model's emitted light and its normal map's scale.
     pub emissive: [f32; 4],
+    /// `Object.base_color_scale`: the inverse of a model's base colour map's mean.
+    pub base_color_scale: [f32; 4],
 }
 
 impl DrawMaps {
     /// An untextured draw's.
-    pub const NONE: DrawMaps = DrawMaps { surface: [1.0, 1.0, 0.0, 0.0], emissive: [0.0, 0.0, 0.0, 1.0] };
+    pub const NONE: DrawMaps =
+        DrawMaps { surface: [1.0, 1.0, 0.0, 0.0], emissive: [0.0, 0.0, 0.0, 1.0], base_color_scale: [1.0; 4] };
 
     /// A world surface's: texture repeats per unit of the mesh's uvs (`Surface::uv_scale`).
     pub fn surface(uv_scale: Vec2) -> DrawMaps {
@@ -67,7 +71,9 @@ impl DrawMaps {
         let bits = crate::model_textures::map_bits(maps) as f32;
         let [r, g, b] = maps.emissive_factor.map(|c| if c.is_finite() { c.max(0.0) } else { 0.0 });
         let scale = if maps.normal_scale.is_finite() { maps.normal_scale } else { 1.0 };
-        DrawMaps { surface: [1.0, 1.0, bits, 0.0], emissive: [r, g, b, scale] }
+        // A black map's mean is 0, and so is the colour it scales: any finite scale keeps it 0.
+        let [sr, sg, sb] = maps.base_color_mean.map(|m| 1.0 / m.max(1e-6));
+        DrawMaps { surface: [1.0, 1.0, bits, 0.0], emissive: [r, g, b, scale], base_color_scale: [sr, sg, sb, 1.0] }
     }
 }
 
@@ -279,6 +285,7 @@ impl LitPass {
             light_counts: counts,
             surface: maps.surface,
             emissive: maps.emissive,
+            base_color_scale: maps.base_color_scale,
         });
         // Windows start at the dynamic-offset alignment: 16 words.
         let windows = &mut self.staged_lights;
