@@ -281,6 +281,9 @@ struct Primitive {
     normals: Vec<Vec3>,
     uvs: Vec<Vec2>,
     indices: Vec<u16>,
+    /// For a primitive with a normal map: MikkTSpace's, written into the file so that every
+    /// renderer reads the map alike (the glTF validator warns where a file leaves them out).
+    tangents: Vec<glam::Vec4>,
 }
 
 impl Primitive {
@@ -292,6 +295,29 @@ impl Primitive {
             normals: Vec::new(),
             uvs: Vec::new(),
             indices: Vec::new(),
+            tangents: Vec::new(),
+        }
+    }
+
+    /// MikkTSpace tangents for the first uv set, as the renderer would make them
+    /// (`normals::mikktspace_tangents`); vertices whose corners disagree are split.
+    fn with_tangents(self) -> Primitive {
+        let mesh = nvmc_scene::mesh::Mesh {
+            positions: self.positions,
+            normals: self.normals,
+            uvs: self.uvs,
+            indices: self.indices.iter().map(|&i| u32::from(i)).collect(),
+            ..Default::default()
+        };
+        let out = nvmc_scene::normals::mikktspace_tangents(&mesh, 0);
+        Primitive {
+            material: self.material,
+            size: self.size,
+            positions: out.positions,
+            normals: out.normals,
+            uvs: out.uvs,
+            indices: out.indices.iter().map(|&i| u16::try_from(i).expect("a primitive fits u16 indices")).collect(),
+            tangents: out.tangents,
         }
     }
 
@@ -413,6 +439,7 @@ impl Car {
 
         let mut tyre = Primitive::new(Material::Rubber);
         tyre.cylinder(WHEEL_RADIUS, WHEEL_WIDTH);
+        let tyre = tyre.with_tangents();
         let mut rim = Primitive::new(Material::Chrome);
         rim.cylinder(0.2, WHEEL_WIDTH + 2.0 * STAND_OFF);
         // One mesh for all four: the wheel is symmetric, so left and right need no mirroring.
@@ -496,7 +523,7 @@ impl Car {
                     primitive.indices.iter().flat_map(|i| i.to_le_bytes()).collect(),
                     Some(TARGET_ELEMENT_ARRAY_BUFFER),
                 );
-                let attributes = json!({
+                let mut attributes = json!({
                     "POSITION": accessor(json!({
                         "bufferView": positions, "componentType": COMPONENT_FLOAT, "count": count, "type": "VEC3",
                         "min": min.to_array().map(f64::from), "max": max.to_array().map(f64::from),
@@ -508,6 +535,15 @@ impl Car {
                         "bufferView": uvs, "componentType": COMPONENT_FLOAT, "count": count, "type": "VEC2",
                     })),
                 });
+                if !primitive.tangents.is_empty() {
+                    let tangents = view(
+                        f32_bytes(primitive.tangents.iter().flat_map(|t| t.to_array())),
+                        Some(TARGET_ARRAY_BUFFER),
+                    );
+                    attributes["TANGENT"] = json!(accessor(json!({
+                        "bufferView": tangents, "componentType": COMPONENT_FLOAT, "count": count, "type": "VEC4",
+                    })));
+                }
                 let indices = accessor(json!({
                     "bufferView": indices, "componentType": COMPONENT_UNSIGNED_SHORT,
                     "count": primitive.indices.len(), "type": "SCALAR",

@@ -900,6 +900,6 @@ mod tests {
         assert!(r > 3.0 * g && r > 3.0 * b, "the livery's mean is its red paint: {:?}", paint.material.base_color);
         let tyres = drawables.iter().find(|d| d.maps.as_ref().is_some_and(|m| m.normal.is_some()));
         let tyres = tyres.expect("our car's tyres have a tread normal map");
-        assert_eq!(tyres.mesh.tangents.len(), tyres.mesh.positions.len(), "MikkTSpace tangents, as the file has none");
+        assert_eq!(tyres.mesh.tangents.len(), tyres.mesh.positions.len(), "the file's tangents");
     }
 }

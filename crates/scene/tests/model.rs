@@ -719,11 +719,20 @@ fn random_corruptions_never_panic() {
 #[test]
 fn our_car_model_loads() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/car.glb");
-    if !path.exists() {
-        println!("note: {} does not exist yet (the xtask generates it); skipping", path.display());
-        return;
-    }
     let model = load_model(&path).unwrap_or_else(|e| panic!("{e}"));
+    // Its textures: a livery on the paint, a tread normal map with the file's tangents on the
+    // tyres, lens patterns on the lamps; all three images embedded.
+    let material = |name: &str| model.materials.iter().position(|m| m.name == name).expect(name);
+    let (paint, tyres) = (material("body_paint"), material("tyre_rubber"));
+    assert!(model.materials[paint].base_color_map.is_some());
+    assert!(model.materials[tyres].normal_map.is_some());
+    for lamp in ["headlight", "tail_light"] {
+        assert!(model.materials[material(lamp)].emissive_map.is_some(), "{lamp}");
+    }
+    assert!(model.images.iter().all(|image| image.source == EMBEDDED_IMAGE) && model.images.len() == 3);
+    for part in model.parts.iter().filter(|p| p.material == tyres) {
+        assert_eq!(part.mesh.tangents.len(), part.mesh.positions.len(), "{}", part.name);
+    }
     assert!(model.materials.len() >= 4, "{} materials", model.materials.len());
     assert!(model.parts.len() >= 5, "{} parts", model.parts.len());
     let positions = model.parts.iter().flat_map(|part| &part.mesh.positions);
