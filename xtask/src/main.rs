@@ -269,6 +269,8 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         cases.push(textured(book_7_aniso, anisotropic));
         cases.push(chase("book-chapter4/chase/book-4.1/no-edges", "book-chapter4", false, Look::Book4_1.lighting()));
         let unlit_model = lit(ShadingModel::Unlit, TimeOfDay::NOON, AreaMode::Book);
+        // The same lit draws without textures: what sampling costs, apart from the draws.
+        cases.push(chase("book-chapter4/chase/unlit/untextured", "book-chapter4", false, unlit_model));
         let every_surface = Some(Texturing::default());
         cases.push(textured(
             chase("book-chapter4/chase/unlit/textured", "book-chapter4", false, unlit_model),
