@@ -49,6 +49,7 @@ fn map(image: Arc<TexelImage>) -> Option<MapImage> {
 fn neutral_maps() -> MaterialMaps {
     let white = image(1, 1, &[[255; 4]]);
     MaterialMaps {
+        material: "test".into(),
         base_color: map(white.clone()),
         base_color_mean: [1.0; 3],
         metallic_roughness: map(white),

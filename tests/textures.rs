@@ -511,6 +511,12 @@ fn only_the_sampled_surfaces_are_uploaded() {
     for surface in Surface::all() {
         assert_eq!(textures.levels(surface).is_some(), sampled.contains(&surface), "{surface:?}");
     }
+    assert_eq!(renderer.model_textures().uploaded(), 0, "the book's chapter-7 car wears no maps");
+    // The full look draws the car's maps: its livery, tread and lens images, each once.
+    Shot::new(&renderer, &race, CameraKind::Chase, 2.0, &small(Look::Full))
+        .render(&gpu, &mut renderer)
+        .expect("render");
+    assert_eq!(renderer.model_textures().uploaded(), 3);
 
     // Loading for the chapter-7 look uploads what the scene wears in it: the book's surfaces
     // (the default race has every one), not the bark, leaves or tunnel concrete.
@@ -521,6 +527,7 @@ fn only_the_sampled_surfaces_are_uploaded() {
     let uploaded: Vec<Surface> = Surface::all().into_iter().filter(|&s| textures.levels(s).is_some()).collect();
     let book: Vec<Surface> = Surface::all().into_iter().filter(|s| s.book_file_name().is_some()).collect();
     assert_eq!(uploaded, book);
+    assert_eq!(loading.model_textures().uploaded(), 0, "no car maps in the chapter-7 look");
 }
 
 /// The warm-up draws of textured variants (`Renderer::precompile` on a software rasteriser) use

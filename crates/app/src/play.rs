@@ -18,7 +18,7 @@ use nvmc_scene::camera::{CameraKind, Cameras, Key, ObserverMode};
 use nvmc_scene::lights::TimeOfDay;
 use nvmc_scene::material::{MAX_MINNAERT_K, MAX_SHININESS, MIN_ROUGHNESS, Material, ShadingModel};
 use nvmc_scene::sim::{self, Car, ScriptedDriver, StepClock};
-use nvmc_scene::surface::{Surface, TextureSet};
+use nvmc_scene::surface::TextureSet;
 use nvmc_scene::world::Drawable;
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, WindowEvent};
@@ -115,11 +115,12 @@ struct Windowed {
     egui_state: egui_winit::State,
     egui_renderer: egui_wgpu::Renderer,
     timer: Option<LaggedTimer>,
-    /// Each uploaded surface's mip levels as egui images (size in texels), for the Textures panel.
+    /// Each uploaded texture's mip levels as egui images (size in texels), for the Textures panel:
+    /// the surfaces' by `Surface` name, the car's maps by their labels.
     level_images: LevelImages,
 }
 
-type LevelImages = std::collections::BTreeMap<Surface, Vec<(egui::TextureId, [u32; 2])>>;
+type LevelImages = std::collections::BTreeMap<String, Vec<(egui::TextureId, [u32; 2])>>;
 
 struct App {
     args: PlayArgs,
@@ -457,24 +458,31 @@ impl App {
         );
 
         // Textures uploaded by an earlier frame become images the Textures panel can show.
+        let mut fresh: Vec<(String, nvmc_core::model_textures::LevelViews)> = Vec::new();
         if let Some(textures) = w.renderer.surface_textures() {
             for surface in plan.surfaces() {
-                if w.level_images.contains_key(&surface) {
+                let (Some(views), Some(levels)) = (textures.level_views(surface), textures.levels(surface)) else {
                     continue;
-                }
-                let Some(views) = textures.level_views(surface) else { continue };
-                let levels = textures.levels(surface).unwrap_or(&[]);
-                let images = views
-                    .iter()
-                    .zip(levels)
-                    .map(|(view, &(width, height))| {
-                        let id =
-                            w.egui_renderer.register_native_texture(&w.gpu.device, view, wgpu::FilterMode::Nearest);
-                        (id, [width, height])
-                    })
-                    .collect();
-                w.level_images.insert(surface, images);
+                };
+                fresh.push((format!("{surface:?}"), views.into_iter().zip(levels.iter().copied()).collect()));
             }
+        }
+        let maps = w.renderer.model_textures();
+        if maps.labels().iter().any(|label| !w.level_images.contains_key(label)) {
+            fresh.extend(maps.level_views());
+        }
+        for (name, levels) in fresh {
+            if w.level_images.contains_key(&name) {
+                continue;
+            }
+            let images = levels
+                .iter()
+                .map(|(view, (width, height))| {
+                    let id = w.egui_renderer.register_native_texture(&w.gpu.device, view, wgpu::FilterMode::Nearest);
+                    (id, [*width, *height])
+                })
+                .collect();
+            w.level_images.insert(name, images);
         }
         let raw_input = w.egui_state.take_egui_input(&w.window);
         let ctx = w.egui_state.egui_ctx().clone();
@@ -750,22 +758,30 @@ fn textures_panel(
         ui.checkbox(&mut texturing.level_view, "mip levels in false colours (Fig. 7.9)");
         ui.separator();
         for surface in plan.surfaces() {
-            let levels = renderer.surface_textures().and_then(|t| t.levels(surface)).unwrap_or(&[]);
-            let sizes: Vec<String> = levels.iter().map(|(w, h)| format!("{w}×{h}")).collect();
             let source = renderer.surface_textures().map_or(String::new(), |t| t.set().get(surface).source.clone());
-            ui.collapsing(format!("{surface:?}: {} levels", levels.len()), |ui| {
-                ui.small(source);
-                ui.small(sizes.join(" "));
-                // Each level at its own size, up to 128 points: the pyramid of book §7.3.2.
-                ui.horizontal_wrapped(|ui| {
-                    for &(id, [width, height]) in level_images.get(&surface).map_or(&[][..], Vec::as_slice) {
-                        let scale = (128.0 / width.max(height) as f32).min(1.0);
-                        let size = egui::vec2((width as f32 * scale).max(2.0), (height as f32 * scale).max(2.0));
-                        ui.image((id, size));
-                    }
-                });
-            });
+            level_pyramid(ui, &format!("{surface:?}"), &source, level_images);
         }
+        // The car's maps, once a frame has drawn them.
+        for label in renderer.model_textures().labels() {
+            level_pyramid(ui, &label, "the car model", level_images);
+        }
+    });
+}
+
+/// One texture's mip levels, each at its own size up to 128 points: the pyramid of book §7.3.2.
+fn level_pyramid(ui: &mut egui::Ui, name: &str, source: &str, level_images: &LevelImages) {
+    let levels = level_images.get(name).map_or(&[][..], Vec::as_slice);
+    let sizes: Vec<String> = levels.iter().map(|(_, [w, h])| format!("{w}×{h}")).collect();
+    ui.collapsing(format!("{name}: {} levels", levels.len()), |ui| {
+        ui.small(source);
+        ui.small(sizes.join(" "));
+        ui.horizontal_wrapped(|ui| {
+            for &(id, [width, height]) in levels {
+                let scale = (128.0 / width.max(height) as f32).min(1.0);
+                let size = egui::vec2((width as f32 * scale).max(2.0), (height as f32 * scale).max(2.0));
+                ui.image((id, size));
+            }
+        });
     });
 }
 

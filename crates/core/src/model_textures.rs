@@ -27,6 +27,14 @@ enum Reading {
 }
 
 impl Reading {
+    fn name(self) -> &'static str {
+        match self {
+            Reading::Color => "colour",
+            Reading::Data => "data",
+            Reading::Normals => "normals",
+        }
+    }
+
     fn format(self) -> wgpu::TextureFormat {
         match self {
             Reading::Color => wgpu::TextureFormat::Rgba8UnormSrgb,
@@ -160,12 +168,24 @@ pub fn bind_group(
     device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("model maps"), layout, entries: &entries })
 }
 
+struct Uploaded {
+    /// Kept so that the allocation, and so the key, stays this image's.
+    _image: Arc<TexelImage>,
+    /// The first material and map that read it, for panels.
+    label: String,
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+}
+
+/// A view of each mip level of a texture, with the level's size.
+pub type LevelViews = Vec<(wgpu::TextureView, (u32, u32))>;
+
 /// The maps of the model materials that plans have drawn.
 #[derive(Default)]
 pub struct ModelTextures {
     /// By image (its shared allocation, kept alive here so the address stays its own) and how
     /// it is read.
-    uploaded: HashMap<(usize, Reading), (Arc<TexelImage>, wgpu::TextureView)>,
+    uploaded: HashMap<(usize, Reading), Uploaded>,
     /// What a map the material lacks reads: a white texel, sRGB and linear, and the flat normal.
     defaults: Option<[wgpu::TextureView; 3]>,
     samplers: HashMap<MapSamplerKey, wgpu::Sampler>,
@@ -179,6 +199,38 @@ impl ModelTextures {
         self.uploaded.len()
     }
 
+    /// The uploaded maps' labels, sorted.
+    pub fn labels(&self) -> Vec<String> {
+        let mut labels: Vec<String> = self.uploaded.values().map(|u| u.label.clone()).collect();
+        labels.sort();
+        labels
+    }
+
+    /// Each uploaded map by label, with a view of each of its mip levels and their sizes: what a
+    /// panel shows the levels with.
+    pub fn level_views(&self) -> Vec<(String, LevelViews)> {
+        let mut maps: Vec<_> = self
+            .uploaded
+            .values()
+            .map(|u| {
+                let levels = (0..u.texture.mip_level_count())
+                    .map(|level| {
+                        let view = u.texture.create_view(&wgpu::TextureViewDescriptor {
+                            label: Some("one mip level"),
+                            base_mip_level: level,
+                            mip_level_count: Some(1),
+                            ..Default::default()
+                        });
+                        (view, ((u.texture.width() >> level).max(1), (u.texture.height() >> level).max(1)))
+                    })
+                    .collect();
+                (u.label.clone(), levels)
+            })
+            .collect();
+        maps.sort_by(|a, b| a.0.cmp(&b.0));
+        maps
+    }
+
     /// The bind group of `handle`'s `maps` under `texturing`'s filtering, uploading what it reads.
     pub fn bind_group(
         &mut self,
@@ -190,13 +242,13 @@ impl ModelTextures {
         texturing: &Texturing,
     ) -> &wgpu::BindGroup {
         let slots = [
-            (&maps.base_color, Reading::Color),
-            (&maps.metallic_roughness, Reading::Data),
-            (&maps.normal, Reading::Normals),
-            (&maps.emissive, Reading::Color),
+            (&maps.base_color, Reading::Color, "base colour"),
+            (&maps.metallic_roughness, Reading::Data, "metallic-roughness"),
+            (&maps.normal, Reading::Normals, "normal"),
+            (&maps.emissive, Reading::Color, "emissive"),
         ];
-        let keys =
-            slots.map(|(map, _)| MapSamplerKey::of(map.as_ref().map_or(&DEFAULT_SAMPLER, |m| &m.sampler), texturing));
+        let keys = slots
+            .map(|(map, _, _)| MapSamplerKey::of(map.as_ref().map_or(&DEFAULT_SAMPLER, |m| &m.sampler), texturing));
         if !self.groups.contains_key(&(handle, keys)) {
             let mipmaps = self.mipmaps.get_or_insert_with(|| MipmapPass::new(device));
             let defaults = self.defaults.get_or_insert_with(|| {
@@ -213,23 +265,18 @@ impl ModelTextures {
                 ]
             });
             let mut views = Vec::with_capacity(4);
-            for (map, reading) in slots {
+            for (map, reading, kind) in slots {
                 let view = match map {
                     Some(map) => {
                         let key = (Arc::as_ptr(&map.image) as usize, reading);
                         let entry = self.uploaded.entry(key).or_insert_with(|| {
-                            let texture = upload(
-                                device,
-                                queue,
-                                mipmaps,
-                                "model map",
-                                &map.image,
-                                reading.format(),
-                                reading == Reading::Normals,
-                            );
-                            (map.image.clone(), texture.create_view(&Default::default()))
+                            let label = format!("{}: {kind} map ({})", maps.material, reading.name());
+                            let normals = reading == Reading::Normals;
+                            let texture = upload(device, queue, mipmaps, &label, &map.image, reading.format(), normals);
+                            let view = texture.create_view(&Default::default());
+                            Uploaded { _image: map.image.clone(), label, texture, view }
                         });
-                        entry.1.clone()
+                        entry.view.clone()
                     }
                     None => match reading {
                         Reading::Color => defaults[0].clone(),

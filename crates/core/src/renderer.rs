@@ -202,6 +202,11 @@ impl Renderer {
         self.surface_textures.as_ref()
     }
 
+    /// The car's material maps as far as plans have drawn them.
+    pub fn model_textures(&self) -> &ModelTextures {
+        &self.model_textures
+    }
+
     pub fn capabilities(&self) -> Capabilities {
         self.caps
     }

@@ -148,6 +148,8 @@ pub struct MapImage {
 /// the normal map's scale and the emissive factor.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MaterialMaps {
+    /// The material's name, which names its maps in panels.
+    pub material: String,
     pub base_color: Option<MapImage>,
     /// The base colour map's mean in linear light (1 without a map). A drawable's material
     /// colour is the factor times this mean, what untextured views show; a textured draw
@@ -176,6 +178,7 @@ impl MaterialMaps {
         };
         let base_color = map(&material.base_color_map);
         let maps = MaterialMaps {
+            material: material.name.clone(),
             base_color_mean: base_color.as_ref().map_or([1.0; 3], |m| m.image.mean_linear_rgb()),
             base_color,
             metallic_roughness: map(&material.metallic_roughness_map),

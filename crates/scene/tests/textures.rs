@@ -56,9 +56,8 @@ fn what_is_not_a_png_or_jpeg_is_named_in_one_line() {
     let error = decode("a.gif", gif, DEFAULT_TEXTURE_BUDGET).expect_err("gif");
     assert_eq!(error.field, "format");
     assert!(error.message.contains("Gif"), "{error}");
-    for error in [decode("x", &[], DEFAULT_TEXTURE_BUDGET).expect_err("empty")] {
-        assert!(!error.to_string().contains('\n'), "{error}");
-    }
+    let error = decode("x", &[], DEFAULT_TEXTURE_BUDGET).expect_err("empty");
+    assert!(!error.to_string().contains('\n'), "{error}");
 }
 
 #[test]
