@@ -129,23 +129,8 @@ impl MapSamplerKey {
 /// emissive), then their four samplers. Its bindings follow the surfaces' (0–2), so that one
 /// module holds both.
 pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let texture = |binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: true },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    };
-    let sampler = |binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-        count: None,
-    };
-    let entries: Vec<_> = (3..7).map(texture).chain((7..11).map(sampler)).collect();
+    use crate::passes::shared::{sampled_texture_entry, sampler_entry};
+    let entries: Vec<_> = (3..7).map(sampled_texture_entry).chain((7..11).map(sampler_entry)).collect();
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("model maps"), entries: &entries })
 }
 
@@ -213,16 +198,9 @@ impl ModelTextures {
             .uploaded
             .values()
             .map(|u| {
+                let size = |level: u32| ((u.texture.width() >> level).max(1), (u.texture.height() >> level).max(1));
                 let levels = (0..u.texture.mip_level_count())
-                    .map(|level| {
-                        let view = u.texture.create_view(&wgpu::TextureViewDescriptor {
-                            label: Some("one mip level"),
-                            base_mip_level: level,
-                            mip_level_count: Some(1),
-                            ..Default::default()
-                        });
-                        (view, ((u.texture.width() >> level).max(1), (u.texture.height() >> level).max(1)))
-                    })
+                    .map(|level| (crate::surface_textures::level_view(&u.texture, level), size(level)))
                     .collect();
                 (u.label.clone(), levels)
             })

@@ -91,28 +91,10 @@ pub struct SurfaceTextures {
 
 /// The lit pass's group 1: the colour texture, the normal map and the sampler.
 pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let texture = |binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: true },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    };
+    use crate::passes::shared::{sampled_texture_entry, sampler_entry};
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("surface textures"),
-        entries: &[
-            texture(0),
-            texture(1),
-            wgpu::BindGroupLayoutEntry {
-                binding: 2,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
-        ],
+        entries: &[sampled_texture_entry(0), sampled_texture_entry(1), sampler_entry(2)],
     })
 }
 
@@ -170,6 +152,16 @@ pub fn upload(
     mipmaps.generate(device, &mut encoder, &texture, normals);
     queue.submit([encoder.finish()]);
     texture
+}
+
+/// A view of one mip level of `texture`: what panels show it with.
+pub fn level_view(texture: &wgpu::Texture, level: u32) -> wgpu::TextureView {
+    texture.create_view(&wgpu::TextureViewDescriptor {
+        label: Some("one mip level"),
+        base_mip_level: level,
+        mip_level_count: Some(1),
+        ..Default::default()
+    })
 }
 
 /// A texture with these level sizes, each level filled with its false colour.
@@ -300,15 +292,7 @@ impl SurfaceTextures {
     /// shows the levels with.
     pub fn level_views(&self, surface: Surface) -> Option<Vec<wgpu::TextureView>> {
         let texture = &self.uploaded.get(&surface)?.albedo_texture;
-        let level = |level| {
-            texture.create_view(&wgpu::TextureViewDescriptor {
-                label: Some("one mip level"),
-                base_mip_level: level,
-                mip_level_count: Some(1),
-                ..Default::default()
-            })
-        };
-        Some((0..texture.mip_level_count()).map(level).collect())
+        Some((0..texture.mip_level_count()).map(|level| level_view(texture, level)).collect())
     }
 
     /// How many surfaces are on the GPU.

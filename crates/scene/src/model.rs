@@ -876,32 +876,21 @@ impl Loader<'_> {
             }
             None => None,
         };
-        model_mesh.uvs = match primitive.get(&Semantic::TexCoords(0)) {
-            Some(accessor) => {
-                same_count(&accessor, "TEXCOORD_0")?;
-                let data = self.attribute_data(&accessor, &TEXCOORD_KIND, &attribute_field("TEXCOORD_0"))?;
-                let uvs: Vec<Vec2> =
-                    (0..data.count).map(|i| Vec2::new(data.component(i, 0), data.component(i, 1))).collect();
-                if let Some(i) = uvs.iter().position(|uv| !uv.is_finite()) {
-                    return self.fail(attribute_field("TEXCOORD_0"), format!("coordinate {i} is not finite"));
-                }
-                uvs
+        // A uv set, if the primitive has it.
+        let uv_set = |set: u32| -> Result<Option<Vec<Vec2>>, ModelError> {
+            let Some(accessor) = primitive.get(&Semantic::TexCoords(set)) else { return Ok(None) };
+            let name = format!("TEXCOORD_{set}");
+            same_count(&accessor, &name)?;
+            let data = self.attribute_data(&accessor, &TEXCOORD_KIND, &attribute_field(&name))?;
+            let uvs: Vec<Vec2> =
+                (0..data.count).map(|i| Vec2::new(data.component(i, 0), data.component(i, 1))).collect();
+            match uvs.iter().position(|uv| !uv.is_finite()) {
+                Some(i) => self.fail(attribute_field(&name), format!("coordinate {i} is not finite")),
+                None => Ok(Some(uvs)),
             }
-            None => vec![Vec2::ZERO; vertex_count],
         };
-        model_mesh.uvs1 = match primitive.get(&Semantic::TexCoords(1)) {
-            Some(accessor) => {
-                same_count(&accessor, "TEXCOORD_1")?;
-                let data = self.attribute_data(&accessor, &TEXCOORD_KIND, &attribute_field("TEXCOORD_1"))?;
-                let uvs: Vec<Vec2> =
-                    (0..data.count).map(|i| Vec2::new(data.component(i, 0), data.component(i, 1))).collect();
-                if let Some(i) = uvs.iter().position(|uv| !uv.is_finite()) {
-                    return self.fail(attribute_field("TEXCOORD_1"), format!("coordinate {i} is not finite"));
-                }
-                uvs
-            }
-            None => Vec::new(),
-        };
+        model_mesh.uvs = uv_set(0)?.unwrap_or_else(|| vec![Vec2::ZERO; vertex_count]);
+        model_mesh.uvs1 = uv_set(1)?.unwrap_or_default();
         let tangents = match primitive.get(&Semantic::Tangents) {
             Some(accessor) => {
                 same_count(&accessor, "TANGENT")?;

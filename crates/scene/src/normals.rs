@@ -33,13 +33,7 @@ pub const DEFAULT_CREASE_DEGREES: f32 = 40.0;
 /// Returns a new mesh with the same triangles (same order and winding) and positions/uvs
 /// preserved; `normals.len() == positions.len()`.
 pub fn smooth_normals(mesh: &Mesh, crease_degrees: f32) -> Mesh {
-    let vertex_count = mesh.positions.len();
-    let triangles: Vec<[usize; 3]> = mesh
-        .indices
-        .chunks_exact(3)
-        .map(|t| [t[0], t[1], t[2]].map(|i| i as usize))
-        .filter(|t| t.iter().all(|&i| i < vertex_count))
-        .collect();
+    let triangles = indexed_triangles(mesh);
     let uv = |i: usize| mesh.uvs.get(i).copied().unwrap_or_default();
 
     // The cross product's length is twice the area, so summing it weights by area (eq. 6.27).
@@ -196,13 +190,7 @@ pub fn mikktspace_tangents(mesh: &Mesh, uv_set: u32) -> Mesh {
             self.tangents[face * 3 + vert] = space.map(|s| s.tangent_encoded());
         }
     }
-    let count = mesh.positions.len();
-    let triangles: Vec<[usize; 3]> = mesh
-        .indices
-        .chunks_exact(3)
-        .map(|t| [t[0], t[1], t[2]].map(|i| i as usize))
-        .filter(|t| t.iter().all(|&i| i < count))
-        .collect();
+    let triangles = indexed_triangles(mesh);
     let uvs = if uv_set == 1 { &mesh.uvs1 } else { &mesh.uvs };
     let mut corners = Corners { mesh, uvs, tangents: vec![None; triangles.len() * 3], triangles };
     // It fails only on more faces than its indices hold, far past a model's limits; every
@@ -231,6 +219,16 @@ pub fn mikktspace_tangents(mesh: &Mesh, uv_set: u32) -> Mesh {
         output.indices.push(index);
     }
     output
+}
+
+/// The mesh's triangles as vertex indices, those with an index past the vertices dropped.
+fn indexed_triangles(mesh: &Mesh) -> Vec<[usize; 3]> {
+    let count = mesh.positions.len();
+    mesh.indices
+        .chunks_exact(3)
+        .map(|t| [t[0], t[1], t[2]].map(|i| i as usize))
+        .filter(|t| t.iter().all(|&i| i < count))
+        .collect()
 }
 
 /// The matrix that takes normals from model to world space: the inverse transpose of the upper

@@ -23,14 +23,33 @@ pub fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages, dynamic: bool
 
 /// A 2D float texture read with `textureLoad`.
 pub fn texture_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    float_texture_entry(binding, visibility, false)
+}
+
+/// A filterable 2D float texture, sampled in the fragment shader.
+pub fn sampled_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    float_texture_entry(binding, wgpu::ShaderStages::FRAGMENT, true)
+}
+
+fn float_texture_entry(binding: u32, visibility: wgpu::ShaderStages, filterable: bool) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility,
         ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            sample_type: wgpu::TextureSampleType::Float { filterable },
             view_dimension: wgpu::TextureViewDimension::D2,
             multisampled: false,
         },
+        count: None,
+    }
+}
+
+/// A filtering sampler of the fragment shader.
+pub fn sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
         count: None,
     }
 }
