@@ -486,6 +486,45 @@ fn normal_maps_follow_mirrored_uvs_and_survive_degenerate_ones() {
     assert_eq!(at(&flat, 1), flat_value, "without a normal map the walls agree");
 }
 
+/// An unlit frame reads no normal map, even with normal maps on: its pipelines sample colours
+/// alone (and the lit frame of the same settings does read them).
+#[test]
+fn unlit_frames_read_no_normal_maps() {
+    use nvmc_core::lit_variant::LitTexture;
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let textures = |model: ShadingModel| {
+        let mut settings =
+            RenderSettings::textures_only(160, 90, Texturing { normal_maps: true, ..Texturing::default() });
+        settings.lighting = settings.lighting.map(|l| Lighting { model, ..l });
+        let shot = Shot::new(&renderer, &race, CameraKind::Chase, 2.0, &settings);
+        let mut kinds: Vec<LitTexture> = shot
+            .plan
+            .pipeline_keys()
+            .iter()
+            .filter_map(|(id, _)| match id {
+                nvmc_core::plan::PipelineId::Lit(v) => Some(v.texture),
+                _ => None,
+            })
+            .collect();
+        kinds.sort();
+        kinds.dedup();
+        kinds
+    };
+    let unlit = textures(ShadingModel::Unlit);
+    assert!(unlit.contains(&LitTexture::Albedo), "{unlit:?}");
+    assert!(
+        unlit
+            .iter()
+            .all(|t| matches!(t, LitTexture::None | LitTexture::Albedo | LitTexture::Model { normal_map: false })),
+        "{unlit:?}"
+    );
+    let lit = textures(ShadingModel::Lambert);
+    assert!(lit.iter().any(|t| matches!(t, LitTexture::NormalMapped(_))), "{lit:?}");
+    assert!(lit.contains(&LitTexture::Model { normal_map: true }), "the tyres' tread: {lit:?}");
+}
+
 /// Only what the scene requires: an untextured frame makes no texture, and a textured one
 /// uploads the surfaces its plan samples and no other (the chapter-7 look leaves the trees and
 /// the tunnels in material colours).

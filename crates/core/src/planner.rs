@@ -198,7 +198,8 @@ impl FramePlan {
             } else {
                 lights_reaching(mesh, &lights, view, &mut left_out)
             };
-            let normal_maps = texturing.is_some_and(|t| t.normal_maps);
+            // An unlit draw has no use for a normal.
+            let normal_maps = texturing.is_some_and(|t| t.normal_maps) && model != ShadingModel::Unlit;
             let texture = match (surface, maps) {
                 (Some(s), _) if normal_maps && s.normal_map => LitTexture::NormalMapped(s.surface.normal_space()),
                 (Some(_), _) => LitTexture::Albedo,
