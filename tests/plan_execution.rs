@@ -212,14 +212,16 @@ fn stand_ins_draw_while_exact_pipelines_compile() {
 }
 
 /// The pipelines `nvmc play` compiles while a race loads cover every frame of the scripted lap,
-/// from the chase and the driver's seat; compiled beforehand, with their stand-ins, a lap's
-/// frames compile nothing and no draw stands in.
+/// from the chase and the driver's seat, textured as `nvmc play` starts (the surfaces' textures
+/// and the car's maps); compiled beforehand, with their stand-ins, a lap's frames compile nothing
+/// and no draw stands in.
 #[test]
 fn the_loaded_lap_compiles_nothing_while_it_runs() {
     let gpu = Gpu::headless().expect("a GPU");
     let race = nvmc_scene::format::default_race();
     let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
-    let settings = ggx_at_dusk();
+    let settings = RenderSettings { texturing: nvmc_core::settings::Look::Full.texturing(), ..ggx_at_dusk() };
+    assert!(settings.texturing.is_some());
     let format = nvmc_core::offscreen::FORMAT;
     let keys = race_view::lap_pipelines(&renderer, &race, &CameraKind::ALL, &settings, format);
     let lit = keys.iter().filter(|(id, _)| matches!(id, PipelineId::Lit(_))).count();
