@@ -302,6 +302,27 @@ fn bad_car_models_are_rejected_naming_the_file() {
         vec!["--car".into(), path_arg(&scratch.write("escape.gltf", gltf))]
     };
     assert_render_rejected("car-escape", escaping, &["escape.gltf", "buffers[0]"]);
+
+    // A map on a third uv set, which nothing draws, and a map image that is not an image.
+    let material_map = |texture: &'static str, image: &'static [u8]| {
+        move |scratch: &Scratch| {
+            std::fs::write(scratch.join("paint.png"), image).unwrap();
+            let gltf = format!(
+                r#"{{"asset":{{"version":"2.0"}},"images":[{{"uri":"paint.png"}}],"textures":[{{"source":0}}],
+                    "materials":[{{"pbrMetallicRoughness":{{"baseColorTexture":{texture}}}}}]}}"#
+            );
+            vec!["--car".into(), path_arg(&scratch.write("maps.gltf", &gltf))]
+        }
+    };
+    let png: &'static [u8] = include_bytes!("../../../assets/textures/grass.png");
+    let third_set = material_map(r#"{"index":0,"texCoord":2}"#, png);
+    assert_render_rejected(
+        "car-uv-set",
+        third_set,
+        &["maps.gltf", "materials[0].pbrMetallicRoughness.baseColorTexture.texCoord"],
+    );
+    let not_an_image = material_map(r#"{"index":0}"#, b"<svg/>");
+    assert_render_rejected("car-map-image", not_an_image, &["maps.gltf", "images[0]"]);
 }
 
 /// Renders `flags` at 64×48 and returns the picture's mean channel value, 0..=255.

@@ -23,8 +23,7 @@ use crate::mesh_store::MeshStore;
 use crate::model_textures::ModelTextures;
 use crate::passes::cockpit::CockpitPass;
 use crate::passes::flat::FlatPass;
-use crate::passes::lit::DrawMaps;
-use crate::passes::lit::{LitLayouts, LitPass};
+use crate::passes::lit::{DrawMaps, LitLayouts, LitPass};
 use crate::passes::shared::UniformArena;
 use crate::passes::tonemap::TonemapPass;
 use crate::plan::{
