@@ -182,6 +182,9 @@ fn textured_goldens() {
         let image = shot.render(&gpu, &mut renderer).expect("render");
         assert_golden(&format!("textured-{}", format!("{camera:?}").to_lowercase()), &image, tolerance);
     }
+    // The car side on, its livery's number and stripe and its tyres' tread.
+    let shot = Shot::new(&renderer, &race, CameraKind::Photographer, 0.0, &small(Look::Full));
+    assert_golden("textured-car-photographer", &shot.render(&gpu, &mut renderer).expect("render"), tolerance);
     let dir = book_named_folder();
     let (set, note) = TextureSet::from_book_folder(&dir, nvmc_scene::texture::DEFAULT_TEXTURE_BUDGET).unwrap();
     assert!(note.is_some_and(|n| n.contains("concreteplane2k.jpg")), "the roofs fall back to ours");
