@@ -274,3 +274,46 @@ impl ModelTextures {
         &self.groups[&(handle, keys)]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A map's sampler: the file's wrap and filters where it names them, the frame's filtering
+    /// and anisotropy where it does not; a file naming a minifying filter without mipmaps reads
+    /// the base level alone; anisotropy only where every filter is linear.
+    #[test]
+    fn map_samplers_take_the_files_choices_and_the_frames_elsewhere() {
+        let frame = Texturing { filter: Filter::Trilinear, anisotropy: 8, ..Texturing::default() };
+        let unnamed = MapSamplerKey::of(&DEFAULT_SAMPLER, &frame);
+        let linear = TexelFilter::Linear;
+        assert_eq!((unnamed.magnify, unnamed.minify, unnamed.between_levels), (linear, linear, Some(linear)));
+        assert_eq!((unnamed.wrap, unnamed.anisotropy), ([Wrap::Repeat; 2], 8));
+        assert_eq!(unnamed.descriptor().lod_max_clamp, 32.0);
+
+        let nearest_frame = Texturing { filter: Filter::Nearest, ..frame };
+        let near = MapSamplerKey::of(&DEFAULT_SAMPLER, &nearest_frame);
+        assert_eq!(
+            (near.minify, near.between_levels, near.anisotropy),
+            (TexelFilter::Nearest, Some(TexelFilter::Nearest), 1)
+        );
+
+        let no_mipmaps = SamplerInfo {
+            wrap: [Wrap::ClampToEdge, Wrap::MirroredRepeat],
+            magnify: Some(TexelFilter::Nearest),
+            minify: Some(TexelFilter::Linear),
+            between_levels: None,
+        };
+        let file = MapSamplerKey::of(&no_mipmaps, &frame);
+        assert_eq!(
+            (file.magnify, file.minify, file.between_levels, file.anisotropy),
+            (TexelFilter::Nearest, linear, None, 1)
+        );
+        let descriptor = file.descriptor();
+        assert_eq!(descriptor.lod_max_clamp, 0.0, "the base level alone");
+        assert_eq!(
+            (descriptor.address_mode_u, descriptor.address_mode_v),
+            (wgpu::AddressMode::ClampToEdge, wgpu::AddressMode::MirrorRepeat)
+        );
+    }
+}

@@ -251,6 +251,31 @@ fn push_disc(mesh: &mut Mesh, y: f32, facing_up: bool, n: usize) {
 mod tests {
     use super::*;
 
+    /// A model's tangents move with the mesh and a mirror turns their handedness round; meshes
+    /// appended to one with a second uv set or tangents get zeros for what they lack.
+    #[test]
+    fn tangents_and_second_uvs_follow_transforms_and_appends() {
+        let mut model = Mesh::default();
+        model.push_quad([Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y], Vec3::Z);
+        model.tangents = vec![Vec4::new(1.0, 0.0, 0.0, 1.0); 4];
+        model.uvs1 = vec![Vec2::ONE; 4];
+        let mirrored = model.transformed(Mat4::from_scale(Vec3::new(-2.0, 1.0, 1.0)));
+        for t in &mirrored.tangents {
+            assert_eq!(*t, Vec4::new(-1.0, 0.0, 0.0, -1.0));
+        }
+        assert_eq!(mirrored.uvs1, model.uvs1);
+
+        let mut plain = cube();
+        plain.append(&model);
+        let count = plain.positions.len();
+        assert_eq!((plain.tangents.len(), plain.uvs1.len()), (count, count));
+        assert!(plain.tangents[..count - 4].iter().all(|t| *t == Vec4::ZERO));
+        assert_eq!(&plain.tangents[count - 4..], &model.tangents[..]);
+        let mut world = cube();
+        world.append(&cube());
+        assert!(world.tangents.is_empty() && world.uvs1.is_empty(), "absent on both sides stays absent");
+    }
+
     #[test]
     fn ring_seam_repeats_the_first_point_exactly() {
         for resolution in [3, 7, 16] {

@@ -117,3 +117,20 @@ pub fn decode(file: &str, bytes: &[u8], budget: u64) -> Result<TexelImage, Textu
     let image = image::DynamicImage::from_decoder(decoder).map_err(|e| error("data", e.to_string()))?;
     Ok(TexelImage { width, height, rgba: image.into_rgba8().into_raw() })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Averaged in linear light: black and white make 0.5, not sRGB's mid-grey 0.5 (0.21 linear).
+    #[test]
+    fn the_mean_colour_is_taken_in_linear_light() {
+        let image = TexelImage { width: 2, height: 1, rgba: vec![0, 0, 0, 255, 255, 255, 255, 255] };
+        for c in image.mean_linear_rgb() {
+            assert!((c - 0.5).abs() < 1e-6, "{c}");
+        }
+        let grey = TexelImage { width: 1, height: 1, rgba: vec![128, 128, 128, 255] };
+        assert!((grey.mean_linear_rgb()[0] - 0.2158).abs() < 1e-3);
+        assert_eq!(TexelImage { width: 0, height: 0, rgba: vec![] }.mean_linear_rgb(), [0.0; 3]);
+    }
+}
