@@ -7,7 +7,7 @@ use std::sync::LazyLock;
 use clap::builder::PossibleValue;
 use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Args, CommandFactory, Parser, ValueEnum};
-use nvmc_core::settings::{ANISOTROPY_LEVELS, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE, Texturing};
+use nvmc_core::settings::{ANISOTROPY_LEVELS, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE, SkySource, Texturing};
 use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
 use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::TimeOfDay;
@@ -265,12 +265,17 @@ struct LightingFlags {
     /// Multiplies the linear colour before tone mapping, 1/1024 to 1024 [default: 1]
     #[arg(long, value_name = "X", value_parser = parse_exposure, allow_negative_numbers = true)]
     exposure: Option<f32>,
+    /// Behind the scene: Preetham's sky from the sun at --time-of-day, the skybox photographs of
+    /// --textures DIR (cubemap/posx.jpg ...; ours where they are missing), or the book's clear
+    /// colour [default: analytic in the full look, off in the book's]
+    #[arg(long, value_enum)]
+    sky: Option<SkyArg>,
 }
 
 impl LightingFlags {
     /// The names of the lighting flags on the command line.
     fn given(self) -> Vec<&'static str> {
-        let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure } = self;
+        let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure, sky } = self;
         [
             ("--shading", shading.is_some()),
             ("--time-of-day", time_of_day.is_some()),
@@ -278,6 +283,7 @@ impl LightingFlags {
             ("--area-lights", area_lights.is_some()),
             ("--tonemap", tonemap.is_some()),
             ("--exposure", exposure.is_some()),
+            ("--sky", sky.is_some()),
         ]
         .into_iter()
         .filter_map(|(name, given)| given.then_some(name))
@@ -287,7 +293,7 @@ impl LightingFlags {
     /// The look's lighting with these flags over it; any of them lights an unlit look, from
     /// `Lighting::default()`.
     fn over(self, look: Look) -> Option<Lighting> {
-        let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure } = self;
+        let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure, sky } = self;
         if self.given().is_empty() {
             return look.lighting();
         }
@@ -298,6 +304,7 @@ impl LightingFlags {
                 area: area_lights.map_or(default.area, AreaMode::from),
                 tone_mapper: tonemap.map_or(default.tone_mapper, |t| t.0),
                 exposure: exposure.unwrap_or(default.exposure),
+                sky: sky.map_or(default.sky, |s| s.0),
                 ..default
             };
             let lights = &mut lighting.lights;
@@ -510,6 +517,7 @@ value_enum_by_name!(Shading, ShadingModel);
 value_enum_by_name!(ToneMap, ToneMapper);
 value_enum_by_name!(LookArg, Look);
 value_enum_by_name!(FilterArg, Filter);
+value_enum_by_name!(SkyArg, SkySource);
 
 impl Default for LookArg {
     fn default() -> Self {

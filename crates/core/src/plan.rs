@@ -16,7 +16,11 @@ use nvmc_scene::race::Aabb;
 use nvmc_scene::world::Part;
 
 use crate::lit_variant::{self, LightCode, LitOutput, LitTexture, LitVariant};
-use crate::settings::{Lighting, Texturing, ToneMapper};
+use crate::settings::{Lighting, SkySource, Texturing, ToneMapper};
+use nvmc_scene::sky::Sky;
+
+/// The faces of a cube map in wgpu's layer order.
+pub const CUBE_FACE_NAMES: [&str; 6] = ["+X", "-X", "+Y", "-Y", "+Z", "-Z"];
 use nvmc_scene::surface::{NormalSpace, Surface};
 
 /// The colour format lit passes shade into when the HDR image is kept (linear, beyond 1).
@@ -51,6 +55,11 @@ pub enum PipelineId {
     Lit(LitVariant),
     /// HDR to display colours.
     Tonemap(ToneMapper),
+    /// One face of the analytic sky's cube map (book §7.7.3), from Preetham's model.
+    SkyBake,
+    /// The sky's cube drawn at infinity where nothing opaque was drawn, with the sun's disc.
+    /// `masked` as `Lit`'s; `output` linear or tone-mapped as the lit draws of its pass.
+    Sky { masked: bool, output: LitOutput },
 }
 
 /// The vertex data a pipeline reads from the mesh store.
@@ -125,6 +134,13 @@ impl fmt::Display for PipelineId {
                 write!(f, "Lit({}, {kinds}{area}{texture}{masked}{output})", v.model)
             }
             PipelineId::Tonemap(operator) => write!(f, "Tonemap({})", operator.name()),
+            PipelineId::Sky { masked, output } => {
+                let masked = if *masked { ", masked" } else { "" };
+                match output {
+                    LitOutput::Hdr => write!(f, "Sky(linear{masked})"),
+                    LitOutput::Display(operator) => write!(f, "Sky(tone-mapped {}{masked})", operator.name()),
+                }
+            }
             other => write!(f, "{other:?}"),
         }
     }
@@ -183,14 +199,20 @@ pub enum Draw {
     Windshield,
     /// A full-screen triangle that reads the pass's first texture.
     Tonemap(ToneMapper),
+    /// A full-screen triangle writing one face of the sky's cube (+X, −X, +Y, −Y, +Z, −Z).
+    SkyBake { face: u32 },
+    /// The sky behind everything: the baked `cube`, or with None the photographs of
+    /// `--textures` (`cubemap/*.jpg`), which the renderer holds.
+    Sky { pipeline: PipelineId, cube: Option<TextureId> },
 }
 
 impl Draw {
     pub fn pipeline(&self) -> PipelineId {
         match *self {
-            Draw::Mesh { pipeline, .. } | Draw::Cabin { pipeline } => pipeline,
+            Draw::Mesh { pipeline, .. } | Draw::Cabin { pipeline } | Draw::Sky { pipeline, .. } => pipeline,
             Draw::Windshield => PipelineId::Windshield,
             Draw::Tonemap(operator) => PipelineId::Tonemap(operator),
+            Draw::SkyBake { .. } => PipelineId::SkyBake,
         }
     }
 }
@@ -304,6 +326,9 @@ impl TextureDesc {
 pub struct TexturePlan {
     pub name: &'static str,
     pub desc: TextureDesc,
+    /// Its contents outlive the frame: the renderer keeps it by name, not in the pool, and a
+    /// plan may read it without writing it (the sky's cube between two moves of the sun).
+    pub kept: bool,
 }
 
 /// What a colour attachment renders into.
@@ -312,6 +337,18 @@ pub enum Target {
     /// The caller's target: the offscreen image or the window.
     Output,
     Texture(TextureId),
+    /// One layer of a texture: a cube's face.
+    Layer(TextureId, u32),
+}
+
+impl Target {
+    /// The texture as a whole, which is what passes read: any layer written counts.
+    fn whole(self) -> Target {
+        match self {
+            Target::Layer(id, _) => Target::Texture(id),
+            other => other,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -354,9 +391,9 @@ impl PassPlan {
         let mut writes = Vec::new();
         if let Some(color) = &self.color {
             if color.store {
-                writes.push(color.target);
+                writes.push(color.target.whole());
             }
-            writes.extend(color.resolve);
+            writes.extend(color.resolve.map(Target::whole));
         }
         if let Some(depth) = &self.depth
             && depth.store
@@ -424,6 +461,18 @@ pub struct LightingPlan {
     pub left_out: usize,
     /// How the frame's textures are sampled; None for an untextured frame.
     pub texturing: Option<Texturing>,
+    /// The sky drawn behind the scene; None where the frame clears to a colour.
+    pub sky: Option<SkyPlan>,
+}
+
+/// The sky a lit frame draws.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SkyPlan {
+    pub source: SkySource,
+    /// The sky of the frame's lights; the analytic cube is baked from it.
+    pub sky: Sky,
+    /// Whether this frame bakes the analytic cube (the sun moved, or nothing is baked yet).
+    pub bakes: bool,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -477,7 +526,7 @@ impl FramePlan {
         let pass = &self.passes[index];
         let format_of = |target: Target| match target {
             Target::Output => (self.output.format, 1),
-            Target::Texture(id) => (self.texture(id).desc.format, self.texture(id).desc.samples),
+            Target::Texture(id) | Target::Layer(id, _) => (self.texture(id).desc.format, self.texture(id).desc.samples),
         };
         let color = pass.color.map(|c| format_of(c.target));
         let depth = pass.depth.map(|d| self.texture(d.texture).desc);
@@ -596,17 +645,24 @@ impl PassPlan {
     fn names(&self, id: TextureId) -> bool {
         let target = Target::Texture(id);
         self.reads.contains(&id)
-            || self.color.is_some_and(|c| c.target == target || c.resolve == Some(target))
+            || self.color.is_some_and(|c| c.target.whole() == target || c.resolve == Some(target))
             || self.depth.is_some_and(|d| d.texture == id)
+            || self.draws.iter().any(|d| matches!(d, Draw::Sky { cube: Some(cube), .. } if *cube == id))
     }
 
     fn renumber(&mut self, renumber: &impl Fn(TextureId) -> TextureId) {
         let target = |t: Target| match t {
             Target::Output => Target::Output,
             Target::Texture(id) => Target::Texture(renumber(id)),
+            Target::Layer(id, layer) => Target::Layer(renumber(id), layer),
         };
         for read in &mut self.reads {
             *read = renumber(*read);
+        }
+        for draw in &mut self.draws {
+            if let Draw::Sky { cube: Some(cube), .. } = draw {
+                *cube = renumber(*cube);
+            }
         }
         if let Some(color) = &mut self.color {
             color.target = target(color.target);
@@ -661,6 +717,15 @@ impl fmt::Display for FramePlan {
                     if surfaces.is_empty() { "none".to_owned() } else { surfaces.join(", ") }
                 )?;
             }
+            if let Some(sky) = &lighting.sky {
+                let bake = match (sky.source, sky.bakes) {
+                    (SkySource::Analytic, true) => ", baked into its cube this frame (the sun moved)",
+                    (SkySource::Analytic, false) => ", its cube kept from an earlier frame (the sun stood still)",
+                    _ => "",
+                };
+                let d = sky.sky.sun_direction;
+                writeln!(f, "  sky: {}, sun towards ({:.3}, {:.3}, {:.3}){bake}", sky.source.name(), d.x, d.y, d.z)?;
+            }
             if lighting.left_out > 0 {
                 writeln!(
                     f,
@@ -684,6 +749,7 @@ impl fmt::Display for FramePlan {
                 TextureSize::Fixed { .. } => format!("{w}x{h}"),
             };
             let stencil = if d.format.has_stencil_aspect() { ", stencil for the cockpit" } else { "" };
+            let stencil = if t.kept { format!("{stencil}, kept across frames") } else { stencil.to_owned() };
             writeln!(
                 f,
                 "  texture {i} {:?}: {size} {:?}{stencil}, {} mip(s), {} layer(s), {} sample(s), {}",
@@ -701,6 +767,7 @@ impl fmt::Display for FramePlan {
         let target_name = |t: Target| match t {
             Target::Output => "the output".to_owned(),
             Target::Texture(id) => format!("texture {} {:?}", id.0, self.texture(id).name),
+            Target::Layer(id, layer) => format!("layer {layer} of texture {} {:?}", id.0, self.texture(id).name),
         };
         for pass in &self.passes {
             let view = pass
@@ -742,6 +809,13 @@ impl fmt::Display for FramePlan {
                     Draw::Cabin { pipeline } => writeln!(f, "    {pipeline} cabin (screen space)")?,
                     Draw::Windshield => writeln!(f, "    Windshield (screen space, alpha-blended)")?,
                     Draw::Tonemap(operator) => writeln!(f, "    Tonemap {} (full screen)", operator.name())?,
+                    Draw::SkyBake { face } => writeln!(f, "    SkyBake face {} (full screen)", CUBE_FACE_NAMES[face as usize])?,
+                    Draw::Sky { pipeline, cube: Some(cube) } => {
+                        writeln!(f, "    {pipeline} from {} (full screen, behind the scene)", target_name(Target::Texture(cube)))?
+                    }
+                    Draw::Sky { pipeline, cube: None } => {
+                        writeln!(f, "    {pipeline} from the photographed cube map (full screen, behind the scene)")?
+                    }
                 }
             }
         }

@@ -12,9 +12,10 @@ use nvmc_scene::world::Part;
 use crate::lit_variant::{self, LitOutput, LitTexture, LitVariant};
 use crate::plan::{
     ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, LightingPlan, MeshSummary, OutputPlan, PassPlan,
-    PipelineId, Placement, Target, TextureDesc, TextureId, TexturePlan, View, ViewId, ViewPlan,
+    PipelineId, Placement, SkyPlan, Target, TextureDesc, TextureId, TexturePlan, TextureSize, View, ViewId, ViewPlan,
 };
-use crate::settings::{DepthPrecision, Lighting, RenderSettings};
+use crate::settings::{DepthPrecision, Lighting, RenderSettings, SkySource};
+use nvmc_scene::sky::Sky;
 use nvmc_scene::material::ShadingModel;
 
 /// What the device can do that changes a plan.
@@ -39,6 +40,13 @@ fn opaque(color: Vec3) -> [f64; 4] {
     [color.x as f64, color.y as f64, color.z as f64, 1.0]
 }
 
+/// The analytic sky's cube faces, texels a side: 0.7° a texel, where the sky's brightness
+/// changes over tens of degrees (the sun's disc is drawn apart, exactly).
+pub const SKY_CUBE_SIZE: u32 = 128;
+
+/// The bake passes of the analytic sky, one per cube face in layer order.
+const SKY_BAKE_PASSES: [&str; 6] = ["sky +X", "sky -X", "sky +Y", "sky -Y", "sky +Z", "sky -Z"];
+
 /// The main camera's view: the first of every plan.
 const MAIN_VIEW: ViewId = ViewId(0);
 
@@ -57,7 +65,13 @@ impl Builder {
     }
 
     fn texture(&mut self, name: &'static str, desc: TextureDesc) -> TextureId {
-        self.textures.push(TexturePlan { name, desc });
+        self.textures.push(TexturePlan { name, desc, kept: false });
+        TextureId(self.textures.len() as u8 - 1)
+    }
+
+    /// A texture whose contents outlive the frame (see `TexturePlan::kept`).
+    fn kept_texture(&mut self, name: &'static str, desc: TextureDesc) -> TextureId {
+        self.textures.push(TexturePlan { name, desc, kept: true });
         TextureId(self.textures.len() as u8 - 1)
     }
 
@@ -162,6 +176,11 @@ impl FramePlan {
     /// sample per pixel, no separate pass asked for), the lit pass tone-maps in its own fragment
     /// shader and writes display colours; otherwise it shades into a 16-bit float texture that
     /// a tone-mapping pass reads.
+    ///
+    /// With a sky (`Lighting::sky`), it is drawn after the opaque draws where the depth is still
+    /// the far plane's (book §7.7.3 draws it first with depth writes off; last, the depth test
+    /// spares every covered pixel its lookup). The analytic sky's cube is kept across frames and
+    /// baked, one pass per face, only when it holds no sky or another sky than `baked_sky`.
     #[allow(clippy::too_many_arguments)]
     pub fn lit(
         scene: &[MeshSummary],
@@ -172,6 +191,7 @@ impl FramePlan {
         caps: Capabilities,
         output_format: wgpu::TextureFormat,
         lights: SceneLights,
+        baked_sky: Option<Sky>,
     ) -> FramePlan {
         let cockpit = camera == CameraKind::Driver;
         let fused = settings.msaa == 1 && !lighting.separate_tonemap;
@@ -214,20 +234,52 @@ impl FramePlan {
         }
         let sky = sky_color(&lights);
         let mut builder = Builder::new(camera, settings, output_format, view);
-        let depth = Some(builder.depth(cockpit, caps, false));
         let mut passes = Vec::new();
+        let sky_plan = match lighting.sky {
+            SkySource::Off => None,
+            source => {
+                let bakes = source == SkySource::Analytic && baked_sky != Some(lights.sky);
+                Some(SkyPlan { source, sky: lights.sky, bakes })
+            }
+        };
+        let mut reads = Vec::new();
+        if let Some(plan) = sky_plan {
+            let cube = (plan.source == SkySource::Analytic).then(|| {
+                let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+                let size = TextureSize::Fixed { width: SKY_CUBE_SIZE, height: SKY_CUBE_SIZE };
+                let desc = TextureDesc { size, format: HDR_FORMAT, mip_levels: 1, layers: 6, samples: 1, usage };
+                builder.kept_texture("sky cube", desc)
+            });
+            if let (Some(cube), true) = (cube, plan.bakes) {
+                for (face, name) in SKY_BAKE_PASSES.into_iter().enumerate() {
+                    let face = face as u32;
+                    let target = Target::Layer(cube, face);
+                    passes.push(PassPlan {
+                        name,
+                        view: None,
+                        color: Some(ColorAttachment { target, resolve: None, clear: Some([0.0; 4]), store: true }),
+                        depth: None,
+                        reads: Vec::new(),
+                        draws: vec![Draw::SkyBake { face }],
+                    });
+                }
+            }
+            reads.extend(cube);
+            draws.push(Draw::Sky { pipeline: PipelineId::Sky { masked: cockpit, output }, cube });
+        }
+        let depth = Some(builder.depth(cockpit, caps, false));
         if fused {
             if cockpit {
                 draws.push(Draw::Windshield);
             }
             let clear = opaque(lighting.tone_mapper.display(sky, lighting.exposure));
             let color = Some(builder.color(output_format, Target::Output, clear));
-            passes.push(PassPlan { name: "lit", view: Some(MAIN_VIEW), color, depth, reads: Vec::new(), draws });
+            passes.push(PassPlan { name: "lit", view: Some(MAIN_VIEW), color, depth, reads, draws });
         } else {
             let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
             let hdr = builder.texture("hdr colour", TextureDesc::frame_sized(HDR_FORMAT, 1, usage));
             let color = Some(builder.color(HDR_FORMAT, Target::Texture(hdr), opaque(sky)));
-            passes.push(PassPlan { name: "lit", view: Some(MAIN_VIEW), color, depth, reads: Vec::new(), draws });
+            passes.push(PassPlan { name: "lit", view: Some(MAIN_VIEW), color, depth, reads, draws });
             let mut overlay = vec![Draw::Tonemap(lighting.tone_mapper)];
             if cockpit {
                 overlay.extend([Draw::Cabin { pipeline: PipelineId::CabinOverlay }, Draw::Windshield]);
@@ -246,7 +298,7 @@ impl FramePlan {
                 draws: overlay,
             });
         }
-        let lighting = LightingPlan { settings: *lighting, lights, reaching, left_out, texturing };
+        let lighting = LightingPlan { settings: *lighting, lights, reaching, left_out, texturing, sky: sky_plan };
         builder.finish(passes, Vec::new(), scene, Some(lighting))
     }
 
@@ -336,7 +388,7 @@ mod tests {
     use nvmc_scene::race::Aabb;
 
     use super::*;
-    use crate::plan::{MeshHandle, TextureSize};
+    use crate::plan::MeshHandle;
 
     const CAPS: Capabilities = Capabilities { depth32_stencil8: true };
     const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -502,8 +554,8 @@ mod tests {
             samples: 1,
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
         };
-        textures.push(TexturePlan { name: "unread map", desc: desc(wgpu::TextureFormat::Depth32Float) });
-        textures.push(TexturePlan { name: "read map", desc: desc(wgpu::TextureFormat::Depth32Float) });
+        textures.push(TexturePlan { name: "unread map", desc: desc(wgpu::TextureFormat::Depth32Float), kept: false });
+        textures.push(TexturePlan { name: "read map", desc: desc(wgpu::TextureFormat::Depth32Float), kept: false });
         let map_pass = |name, texture| PassPlan {
             name,
             view: Some(MAIN_VIEW),
@@ -530,7 +582,78 @@ mod tests {
 
     fn lit_plan(camera: CameraKind, lights: SceneLights, car_frame: Mat4, settings: RenderSettings) -> FramePlan {
         let view = View { car_frame, ..everything() };
-        FramePlan::lit(&scene(), camera, &view, &settings, &Lighting::default(), CAPS, FORMAT, lights)
+        FramePlan::lit(&scene(), camera, &view, &settings, &Lighting::default(), CAPS, FORMAT, lights, None)
+    }
+
+    fn sky_plan(camera: CameraKind, source: SkySource, lights: &SceneLights, baked: Option<Sky>) -> FramePlan {
+        let lighting = Lighting { sky: source, ..Lighting::default() };
+        let settings = RenderSettings::default();
+        let view = everything();
+        FramePlan::lit(&scene(), camera, &view, &settings, &lighting, CAPS, FORMAT, lights.clone(), baked)
+    }
+
+    fn pass_names(plan: &FramePlan) -> Vec<&'static str> {
+        plan.passes.iter().map(|p| p.name).collect()
+    }
+
+    /// The analytic sky is baked into its kept cube, a pass per face, when the cube holds no sky
+    /// or another one; while the sun stands still the frame only reads it.
+    #[test]
+    fn the_sky_is_baked_only_when_the_sun_moves() {
+        let lights = SceneLights::default();
+        let first = sky_plan(CameraKind::Chase, SkySource::Analytic, &lights, None);
+        assert_eq!(pass_names(&first), ["sky +X", "sky -X", "sky +Y", "sky -Y", "sky +Z", "sky -Z", "lit"]);
+        let cube = first.textures.iter().position(|t| t.name == "sky cube").map(|i| TextureId(i as u8));
+        let cube = cube.expect("the plan names the cube");
+        assert!(first.texture(cube).kept && first.texture(cube).desc.layers == 6);
+        for (face, pass) in first.passes[..6].iter().enumerate() {
+            assert_eq!(pass.color.map(|c| c.target), Some(Target::Layer(cube, face as u32)));
+            assert_eq!(pass.draws, [Draw::SkyBake { face: face as u32 }]);
+        }
+        assert!(first.lighting.as_ref().unwrap().sky.unwrap().bakes);
+
+        let still = sky_plan(CameraKind::Chase, SkySource::Analytic, &lights, Some(lights.sky));
+        assert_eq!(pass_names(&still), ["lit"], "an unchanged sun bakes nothing");
+        let cube = TextureId(still.textures.iter().position(|t| t.name == "sky cube").expect("still read") as u8);
+        assert_eq!(still.passes[0].reads, [cube], "the kept cube is read without being written");
+        assert!(still.passes[0].draws.contains(&Draw::Sky {
+            pipeline: PipelineId::Sky { masked: false, output: LitOutput::Display(Lighting::default().tone_mapper) },
+            cube: Some(cube)
+        }));
+
+        let moved = SceneLights { sky: Sky { sun_direction: Vec3::new(0.0, 0.5, 0.866), ..lights.sky }, ..lights };
+        let again = sky_plan(CameraKind::Chase, SkySource::Analytic, &moved, Some(lights.sky));
+        assert_eq!(pass_names(&again).len(), 7, "a moved sun bakes again");
+    }
+
+    /// The sky comes after every opaque draw (the depth test spares covered pixels) and before
+    /// the windshield, masked by the cockpit's stencil like the lit draws.
+    #[test]
+    fn the_sky_is_drawn_after_the_opaque_scene() {
+        let lights = SceneLights::default();
+        for camera in [CameraKind::Chase, CameraKind::Driver] {
+            let plan = sky_plan(camera, SkySource::Analytic, &lights, Some(lights.sky));
+            let draws = &plan.passes.last().unwrap().draws;
+            let sky = draws.iter().position(|d| matches!(d, Draw::Sky { .. })).expect("a sky draw");
+            assert!(draws[..sky].iter().any(|d| matches!(d, Draw::Mesh { .. })));
+            assert!(draws[sky + 1..].iter().all(|d| matches!(d, Draw::Windshield)), "{camera:?}");
+            let Draw::Sky { pipeline: PipelineId::Sky { masked, .. }, .. } = draws[sky] else { unreachable!() };
+            assert_eq!(masked, camera == CameraKind::Driver);
+        }
+    }
+
+    #[test]
+    fn no_sky_means_no_cube_and_the_photographs_need_no_bake() {
+        let lights = SceneLights::default();
+        let off = sky_plan(CameraKind::Chase, SkySource::Off, &lights, None);
+        assert!(off.textures.iter().all(|t| t.name != "sky cube"));
+        assert!(off.passes.iter().flat_map(|p| &p.draws).all(|d| !matches!(d, Draw::Sky { .. } | Draw::SkyBake { .. })));
+        assert!(off.lighting.unwrap().sky.is_none());
+
+        let photos = sky_plan(CameraKind::Chase, SkySource::Textures, &lights, None);
+        assert_eq!(pass_names(&photos), ["lit"]);
+        assert!(photos.textures.iter().all(|t| t.name != "sky cube"));
+        assert!(photos.passes[0].draws.iter().any(|d| matches!(d, Draw::Sky { cube: None, .. })));
     }
 
     fn lamp_at(position: Vec3) -> nvmc_scene::lights::PointLight {

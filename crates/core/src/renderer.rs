@@ -25,14 +25,16 @@ use crate::passes::cockpit::CockpitPass;
 use crate::passes::flat::FlatPass;
 use crate::passes::lit::{DrawMaps, LitLayouts, LitPass};
 use crate::passes::shared::UniformArena;
+use crate::passes::sky::{self, CubeImages, SkyPass};
 use crate::passes::tonemap::TonemapPass;
 use crate::plan::{
     Draw, FramePlan, MeshHandle, MeshSummary, PassFormat, PipelineId, Placement, Target, VertexInput, View,
 };
 use crate::planner::Capabilities;
-use crate::settings::{Lighting, RenderSettings, Texturing};
+use crate::settings::{Lighting, RenderSettings, SkySource, Texturing};
 use crate::surface_textures::{SamplerKey, SurfaceTextures};
 use crate::texture_pool::{PoolKey, TexturePool};
+use nvmc_scene::sky::Sky;
 use nvmc_scene::surface::{Surface, TextureSet};
 
 /// Meshes that share a part and a material, edited together.
@@ -94,6 +96,21 @@ enum Binding {
     /// With what a textured draw samples.
     Lit([u32; 3], Option<Maps>),
     Tonemap(u32),
+    /// A sky bake's or a sky draw's block.
+    Sky(u32),
+}
+
+/// A texture of the frame: the view passes sample (a cube for six layers) and, for a layered
+/// texture, a view of each layer to render into.
+struct FrameTexture {
+    view: wgpu::TextureView,
+    layers: Vec<wgpu::TextureView>,
+}
+
+/// A texture whose contents outlive the frame (`TexturePlan::kept`), by name.
+struct KeptTexture {
+    key: PoolKey,
+    texture: FrameTexture,
 }
 
 pub struct Renderer {
@@ -116,6 +133,11 @@ pub struct Renderer {
     lit: Option<LitPass>,
     tonemap: Option<TonemapPass>,
     cockpit: Option<CockpitPass>,
+    sky: Option<SkyPass>,
+    /// Kept textures, by name; never freed while the renderer lives.
+    kept: HashMap<&'static str, KeptTexture>,
+    /// The sky the kept "sky cube" holds, once a plan baked it.
+    baked_sky: Option<Sky>,
     /// The surfaces' textures, ours unless `set_textures` gives others; uploaded as plans sample
     /// them.
     surface_textures: Option<SurfaceTextures>,
@@ -157,6 +179,9 @@ impl Renderer {
             lit: None,
             tonemap: None,
             cockpit: None,
+            sky: None,
+            kept: HashMap::new(),
+            baked_sky: None,
             surface_textures: None,
             model_textures: ModelTextures::default(),
             caps: Capabilities { depth32_stencil8: gpu.has(wgpu::Features::DEPTH32FLOAT_STENCIL8) },
@@ -189,6 +214,9 @@ impl Renderer {
     /// The images textured frames put on the surfaces from now on (ours by default).
     pub fn set_textures(&mut self, set: TextureSet) {
         self.surface_textures = Some(SurfaceTextures::new(set));
+        if let Some(sky) = &mut self.sky {
+            sky.clear_photos();
+        }
     }
 
     /// The surfaces' textures, ours unless `set_textures` gave others.
@@ -231,7 +259,23 @@ impl Renderer {
         color_format: wgpu::TextureFormat,
         lights: SceneLights,
     ) -> FramePlan {
-        FramePlan::lit(&self.lit_scene(), camera, view, settings, lighting, self.caps, color_format, lights)
+        let scene = self.lit_scene();
+        // Without the photographs (`set_textures` of a folder that has them) the sky is ours.
+        let mut lighting = *lighting;
+        if lighting.sky == SkySource::Textures && !self.has_sky_photos() {
+            lighting.sky = SkySource::Analytic;
+        }
+        FramePlan::lit(&scene, camera, view, settings, &lighting, self.caps, color_format, lights, self.baked_sky)
+    }
+
+    /// The sky the analytic sky's cube holds, once a frame baked it.
+    pub fn baked_sky(&self) -> Option<Sky> {
+        self.baked_sky
+    }
+
+    /// Whether the texture set has the book's skybox photographs (`--sky textures`).
+    pub fn has_sky_photos(&self) -> bool {
+        self.surface_textures.as_ref().is_some_and(|t| t.set().sky().is_some())
     }
 
     /// The scene's materials, one entry per distinct (part, material) pair: what a materials
@@ -352,6 +396,9 @@ impl Renderer {
             }
             PipelineId::CockpitMask | PipelineId::CabinStencil | PipelineId::CabinOverlay | PipelineId::Windshield => {
                 self.cockpit.get_or_insert_with(|| CockpitPass::new(device));
+            }
+            PipelineId::SkyBake | PipelineId::Sky { .. } => {
+                self.sky.get_or_insert_with(|| SkyPass::new(device));
             }
         }
     }
@@ -527,6 +574,9 @@ impl Renderer {
             PipelineId::Tonemap(operator) => {
                 self.tonemap.as_ref().expect("made before its pipelines").pipeline(device, operator, &format)
             }
+            PipelineId::SkyBake | PipelineId::Sky { .. } => {
+                self.sky.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
+            }
             _ => self.cockpit.as_ref().expect("made before its pipelines").pipeline(device, id, &format),
         };
         self.note_compile(id, started.elapsed());
@@ -580,8 +630,8 @@ impl Renderer {
         self.store.uploaded(input)
     }
 
-    /// Creates what `plan` needs and is not there yet; returns the view of each plan texture.
-    fn prepare(&mut self, gpu: &Gpu, plan: &FramePlan) -> Vec<wgpu::TextureView> {
+    /// Creates what `plan` needs and is not there yet; returns the views of each plan texture.
+    fn prepare(&mut self, gpu: &Gpu, plan: &FramePlan) -> Vec<FrameTexture> {
         let device = &gpu.device;
         let crease = plan.lighting.as_ref().map_or(0.0, |l| l.settings.crease_degrees);
         while let Some(done) = self.background.as_ref().and_then(|b| b.finished.try_recv().ok()) {
@@ -606,30 +656,57 @@ impl Renderer {
             chosen_by_pass.push(chosen);
         }
         self.chosen = chosen_by_pass;
+        let photographed_sky = plan.passes.iter().flat_map(|p| &p.draws).any(|d| matches!(d, Draw::Sky { cube: None, .. }));
+        if photographed_sky && self.sky.as_ref().is_some_and(|s| s.photos().is_none()) {
+            let faces = self.surface_textures.as_ref().and_then(|t| t.set().sky()).expect("planned with photographs");
+            let faces = std::array::from_fn(|i| &faces[i]);
+            self.sky.as_mut().expect("made for its draw").set_photos(device, &gpu.queue, &CubeImages { faces });
+        }
         self.arena.get_or_insert_with(|| UniformArena::new(device));
         let frame = (plan.output.width, plan.output.height);
-        let keys: Vec<PoolKey> = plan.textures.iter().map(|t| PoolKey::new(&t.desc, frame)).collect();
-        self.pool
-            .assign(&keys, |index, key| {
-                device
-                    .create_texture(&wgpu::TextureDescriptor {
-                        label: Some(plan.textures[index].name),
-                        size: wgpu::Extent3d {
-                            width: key.width,
-                            height: key.height,
-                            depth_or_array_layers: key.layers,
-                        },
-                        mip_level_count: key.mip_levels,
-                        sample_count: key.samples,
-                        dimension: wgpu::TextureDimension::D2,
-                        format: key.format,
-                        usage: key.usage,
-                        view_formats: &[],
-                    })
-                    .create_view(&Default::default())
-            })
+        let make = |name: &'static str, key: &PoolKey| {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(name),
+                size: wgpu::Extent3d { width: key.width, height: key.height, depth_or_array_layers: key.layers },
+                mip_level_count: key.mip_levels,
+                sample_count: key.samples,
+                dimension: wgpu::TextureDimension::D2,
+                format: key.format,
+                usage: key.usage,
+                view_formats: &[],
+            });
+            match key.layers {
+                1 => FrameTexture { view: texture.create_view(&Default::default()), layers: Vec::new() },
+                layers => FrameTexture {
+                    view: texture.create_view(&sky::cube_view()),
+                    layers: (0..layers).map(|layer| texture.create_view(&sky::layer_view(layer))).collect(),
+                },
+            }
+        };
+        for texture in plan.textures.iter().filter(|t| t.kept) {
+            let key = PoolKey::new(&texture.desc, frame);
+            if self.kept.get(texture.name).is_none_or(|kept| kept.key != key) {
+                self.kept.insert(texture.name, KeptTexture { key, texture: make(texture.name, &key) });
+                // A new cube holds no sky yet.
+                self.baked_sky = None;
+            }
+        }
+        let pooled: Vec<usize> = (0..plan.textures.len()).filter(|&i| !plan.textures[i].kept).collect();
+        let keys: Vec<PoolKey> = pooled.iter().map(|&i| PoolKey::new(&plan.textures[i].desc, frame)).collect();
+        let mut pooled_views = self
+            .pool
+            .assign(&keys, |index, key| make(plan.textures[pooled[index]].name, key).view)
             .into_iter()
-            .cloned()
+            .cloned();
+        plan.textures
+            .iter()
+            .map(|t| match t.kept {
+                true => {
+                    let kept = &self.kept[t.name].texture;
+                    FrameTexture { view: kept.view.clone(), layers: kept.layers.clone() }
+                }
+                false => FrameTexture { view: pooled_views.next().expect("one per pooled texture"), layers: Vec::new() },
+            })
             .collect()
     }
 
@@ -673,6 +750,21 @@ impl Renderer {
                     Draw::Tonemap(_) => {
                         let exposure = plan.lighting.as_ref().map_or(1.0, |l| l.settings.exposure);
                         Binding::Tonemap(TonemapPass::push_params(arena, exposure))
+                    }
+                    Draw::SkyBake { face } => {
+                        let sky = plan.lighting.as_ref().and_then(|l| l.sky).expect("a bake comes with a sky");
+                        let Some(crate::plan::Target::Layer(cube, _)) = pass.color.map(|c| c.target) else {
+                            unreachable!("a bake renders into a cube face")
+                        };
+                        let size = plan.texture(cube).desc.extent((plan.output.width, plan.output.height)).0;
+                        Binding::Sky(SkyPass::push_bake(arena, &sky.sky.params(), face, size))
+                    }
+                    Draw::Sky { cube, .. } => {
+                        let view = view.expect("a sky is seen from a view");
+                        let lighting = plan.lighting.as_ref().expect("a sky comes with lighting");
+                        let params = lighting.sky.expect("a sky draw has a sky plan").sky.params();
+                        let sun = cube.map(|_| &params);
+                        Binding::Sky(SkyPass::push_view(arena, &view, sun, lighting.settings.exposure))
                     }
                     Draw::Cabin { .. } | Draw::Windshield => Binding::None,
                 };
@@ -741,7 +833,28 @@ impl Renderer {
         }
         let view_of = |target: Target| match target {
             Target::Output => output.expect("a plan that writes the output is given one"),
-            Target::Texture(id) => &textures[id.0 as usize],
+            Target::Texture(id) => &textures[id.0 as usize].view,
+            Target::Layer(id, layer) => &textures[id.0 as usize].layers[layer as usize],
+        };
+        let uses_sky = uses(|b| matches!(b, Binding::Sky(_)));
+        let bake_group = match &mut self.sky {
+            Some(sky) if uses_sky => Some(sky.bake_group(device, arena).clone()),
+            _ => None,
+        };
+        // The sky's cube: the plan's baked one or the photographs.
+        let sky_group = plan.passes.iter().flat_map(|p| &p.draws).find_map(|d| match d {
+            Draw::Sky { cube, .. } => Some(*cube),
+            _ => None,
+        });
+        let sky_group = match (sky_group, &mut self.sky) {
+            (Some(cube), Some(sky)) => {
+                let view = match cube {
+                    Some(id) => textures[id.0 as usize].view.clone(),
+                    None => sky.photos().expect("a photographed sky is planned only with photographs").clone(),
+                };
+                Some(sky.draw_group(device, arena, &view).clone())
+            }
+            _ => None,
         };
 
         for (index, pass_plan) in plan.passes.iter().enumerate() {
@@ -761,7 +874,7 @@ impl Renderer {
             let depth_stencil_attachment = pass_plan.depth.map(|d| {
                 let store = if d.store { wgpu::StoreOp::Store } else { wgpu::StoreOp::Discard };
                 wgpu::RenderPassDepthStencilAttachment {
-                    view: &textures[d.texture.0 as usize],
+                    view: &textures[d.texture.0 as usize].view,
                     depth_ops: Some(wgpu::Operations {
                         load: d.clear.map_or(wgpu::LoadOp::Load, wgpu::LoadOp::Clear),
                         store,
@@ -773,7 +886,9 @@ impl Renderer {
                 }
             });
             let tonemap_group = match (pass_plan.reads.first(), &mut self.tonemap) {
-                (Some(&hdr), Some(tonemap)) => Some(tonemap.bind_group(device, &textures[hdr.0 as usize], arena)),
+                (Some(&hdr), Some(tonemap)) if pass_plan.draws.iter().any(|d| matches!(d, Draw::Tonemap(_))) => {
+                    Some(tonemap.bind_group(device, &textures[hdr.0 as usize].view, arena))
+                }
                 _ => None,
             };
             let query = profiler.map(|p| p.begin_pass_query(pass_plan.name, encoder));
@@ -808,6 +923,14 @@ impl Renderer {
                         pass.set_bind_group(0, tonemap_group, &[offset]);
                         TonemapPass::draw(&mut pass);
                     }
+                    (Draw::SkyBake { .. }, Binding::Sky(offset)) => {
+                        pass.set_bind_group(0, bake_group.as_ref(), &[offset]);
+                        SkyPass::draw(&mut pass);
+                    }
+                    (Draw::Sky { .. }, Binding::Sky(offset)) => {
+                        pass.set_bind_group(0, sky_group.as_ref(), &[offset]);
+                        SkyPass::draw(&mut pass);
+                    }
                     (Draw::Cabin { .. }, _) => self.cockpit.as_ref().expect("prepared").draw_cabin(&mut pass),
                     (Draw::Windshield, _) => self.cockpit.as_ref().expect("prepared").draw_windshield(&mut pass),
                     (draw, binding) => unreachable!("{draw:?} staged as {binding:?}"),
@@ -817,6 +940,9 @@ impl Renderer {
             if let (Some(profiler), Some(query)) = (profiler, query) {
                 profiler.end_query(encoder, query);
             }
+        }
+        if let Some(sky) = plan.lighting.as_ref().and_then(|l| l.sky).filter(|s| s.bakes) {
+            self.baked_sky = Some(sky.sky);
         }
     }
 }

@@ -98,6 +98,34 @@ const MAX_HALF: f32 = 65504.0;
 /// The exposure range the settings accept: beyond it every pixel is black or white.
 pub const EXPOSURE_RANGE: std::ops::RangeInclusive<f32> = 1.0 / 1024.0..=1024.0;
 
+/// What a lit frame shows behind its geometry (book §7.7.3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SkySource {
+    /// The clear colour: the book's blue by day, dark blue at night, as its clients before §7.7.3.
+    Off,
+    /// Preetham's daylight sky from the sun at the time of day, baked into a cube map whenever
+    /// the sun moves, with the sun's disc.
+    Analytic,
+    /// The six photographs of `--textures DIR` (`cubemap/posx.jpg` …), as the book's skybox.
+    Textures,
+}
+
+impl SkySource {
+    pub const ALL: [SkySource; 3] = [SkySource::Analytic, SkySource::Textures, SkySource::Off];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SkySource::Off => "off",
+            SkySource::Analytic => "analytic",
+            SkySource::Textures => "textures",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<SkySource> {
+        SkySource::ALL.into_iter().find(|s| s.name() == text)
+    }
+}
+
 /// Lighting (book chapter 6): everything a lit frame adds to the chapters 2–5 look.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lighting {
@@ -113,6 +141,8 @@ pub struct Lighting {
     /// Shade into a 16-bit float image and tone-map it in a pass of its own even where nothing
     /// else reads the image (by default the lit pass then tone-maps in its fragment shader).
     pub separate_tonemap: bool,
+    /// What is seen where no geometry is (`Look::Full` draws the analytic sky).
+    pub sky: SkySource,
 }
 
 impl Default for Lighting {
@@ -125,6 +155,7 @@ impl Default for Lighting {
             exposure: 1.0,
             crease_degrees: nvmc_scene::normals::DEFAULT_CREASE_DEGREES,
             separate_tonemap: false,
+            sky: SkySource::Off,
         }
     }
 }
@@ -296,7 +327,12 @@ impl Look {
                 lighting.lights.headlights = false;
                 Some(lighting)
             }
-            Look::Full => Some(Lighting { model: ShadingModel::Ggx, area: AreaMode::Exact, ..Lighting::default() }),
+            Look::Full => Some(Lighting {
+                model: ShadingModel::Ggx,
+                area: AreaMode::Exact,
+                sky: SkySource::Analytic,
+                ..Lighting::default()
+            }),
         }
     }
 

@@ -55,9 +55,24 @@ pub const NORMAL_MAPS: ShaderFile = shader_file!("normal_maps.wgsl", []);
 /// Mip levels on the GPU (book §7.3.2).
 pub const MIPMAP: ShaderFile = shader_file!("mipmap.wgsl", ["vs_fullscreen", "fs_downsample"]);
 
+/// The analytic sky's bake and the sky drawn at infinity (book §7.7.3).
+pub const SKY: ShaderFile = shader_file!("sky.wgsl", ["fs_bake", "vs_fullscreen", "vs_sky", "fs_sky", "fs_sky_display"]);
+
 /// Every file of `shaders/`; a test checks that the folder holds no other.
-pub const ALL: &[ShaderFile] =
-    &[FLAT, COCKPIT, LIGHTING, TONE_CURVES, TONEMAP, LIT_LIGHTS, DRAW_LIGHTS, LIT, FULLSCREEN, NORMAL_MAPS, MIPMAP];
+pub const ALL: &[ShaderFile] = &[
+    FLAT,
+    COCKPIT,
+    LIGHTING,
+    TONE_CURVES,
+    TONEMAP,
+    LIT_LIGHTS,
+    DRAW_LIGHTS,
+    LIT,
+    FULLSCREEN,
+    NORMAL_MAPS,
+    MIPMAP,
+    SKY,
+];
 
 /// The file `#import name` names.
 pub fn file(name: &str) -> Option<&'static ShaderFile> {
@@ -207,8 +222,9 @@ pub mod tests {
     /// blocks are bound in whole 16-byte rows, so a Rust block may end in padding.
     #[test]
     fn uniform_blocks_have_the_layout_of_their_wgsl_structs() {
-        use crate::passes::{flat, lit, tonemap};
+        use crate::passes::{flat, lit, sky, tonemap};
         let module_of = |file: &ShaderFile| wgsl::compose(file.name).unwrap().validate().unwrap().0;
+        let sky_module = module_of(&SKY);
         let (lit_module, flat_module, tonemap_module) = (module_of(&LIT), module_of(&FLAT), module_of(&TONEMAP));
         let cases = [
             (
@@ -244,6 +260,22 @@ pub mod tests {
             (&flat_module, "Frame", rust_layout!(flat::FrameUniforms { view_proj })),
             (&flat_module, "Object", rust_layout!(flat::ObjectUniforms { model, fill_color })),
             (&tonemap_module, "Params", rust_layout!(tonemap::Params { exposure })),
+            (
+                &sky_module,
+                "SkyParams",
+                rust_layout!(sky::ParamsBlock {
+                    perez_a,
+                    perez_b,
+                    perez_c,
+                    perez_d,
+                    perez_e,
+                    zenith,
+                    model_sun,
+                    night
+                }),
+            ),
+            (&sky_module, "Bake", rust_layout!(sky::BakeBlock { sky, face })),
+            (&sky_module, "SkyView", rust_layout!(sky::ViewBlock { clip_to_direction, sun, disc })),
         ];
         for (module, name, (rust_size, rust_offsets)) in cases {
             let (wgsl_size, wgsl_offsets) = wgsl_layout(module, name);

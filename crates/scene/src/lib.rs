@@ -13,6 +13,7 @@ pub mod model;
 pub mod normals;
 pub mod race;
 pub mod sim;
+pub mod sky;
 pub mod surface;
 pub mod texture;
 pub mod validate;

@@ -11,6 +11,7 @@ use glam::{Mat4, Vec3};
 
 use crate::Race;
 use crate::race::{Aabb, AreaLight, Lamp, Weather};
+use crate::sky::Sky;
 use crate::world::LAMP_HEAD_SIDE;
 
 const MINUTES_PER_DAY: u32 = 24 * 60;
@@ -192,6 +193,8 @@ pub struct SceneLights {
     pub points: Vec<PointLight>,
     pub spots: Vec<SpotLight>,
     pub rects: Vec<RectLight>,
+    /// The sky at the same time: the sun's direction even below the horizon, for twilight.
+    pub sky: Sky,
 }
 
 /// Which kinds of light a set contains (decides which shader code paths a frame builds).
@@ -342,7 +345,7 @@ pub fn lamps_on(weather: &Weather, settings: &LightSettings) -> bool {
 /// noon azimuth, e0 the noon elevation; p ⟂ the noon direction) by the hour angle, 15° an hour.
 /// So it crosses the horizon at 06:00 and 18:00 whatever e0 is, rising on the side s × up, and
 /// stands lowest at midnight, at −e0.
-fn sun_direction_at(weather: &Weather, time: TimeOfDay) -> Vec3 {
+pub fn sun_direction_at(weather: &Weather, time: TimeOfDay) -> Vec3 {
     let noon = weather.sun_direction.normalize_or(Vec3::Y);
     let horizontal = Vec3::new(noon.x, 0.0, noon.z);
     // A sun straight overhead has no azimuth: any horizontal one will do.
@@ -435,6 +438,7 @@ pub fn scene_lights(race: &Race, car_frame: Mat4, settings: &LightSettings) -> S
         points: lamps.iter().map(|lamp| lamp_light(lamp, settings)).collect(),
         spots: headlights(car_frame, settings),
         rects: race.area_lights.iter().filter_map(|light| rect_light(light, settings.area_range)).collect(),
+        sky: Sky::at(&race.weather, settings.time_of_day),
     }
 }
 
@@ -538,7 +542,7 @@ fn rect_reaches(rect: &RectLight, bounds: &Aabb) -> bool {
 }
 
 /// Clamps to [0, 1], NaN to 0 (`f32::clamp` keeps a NaN).
-fn unit_interval(x: f32) -> f32 {
+pub(crate) fn unit_interval(x: f32) -> f32 {
     if x >= 1.0 {
         1.0
     } else if x > 0.0 {
@@ -548,7 +552,7 @@ fn unit_interval(x: f32) -> f32 {
     }
 }
 
-fn smoothstep(edge0: f32, edge1: f32, x: f32) -> f32 {
+pub(crate) fn smoothstep(edge0: f32, edge1: f32, x: f32) -> f32 {
     let t = unit_interval((x - edge0) / (edge1 - edge0));
     t * t * (3.0 - 2.0 * t)
 }
@@ -1092,6 +1096,7 @@ mod tests {
                 }],
                 spots: vec![random_spot(&mut random)],
                 rects: random_rect(&mut random).into_iter().collect(),
+                sky: Sky::default(),
             };
             for _ in 0..25 {
                 let bounds = random_box(&mut random);

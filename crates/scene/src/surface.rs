@@ -156,10 +156,19 @@ pub struct SurfaceImages {
     pub source: String,
 }
 
-/// The images of every surface.
+/// The book client's skybox photographs (book §7.7.3) in its texture folder, in wgpu's cube
+/// layer order (+X, −X, +Y, −Y, +Z, −Z).
+pub const BOOK_SKY_FILES: [&str; 6] =
+    ["cubemap/posx.jpg", "cubemap/negx.jpg", "cubemap/posy.jpg", "cubemap/negy.jpg", "cubemap/posz.jpg", "cubemap/negz.jpg"];
+
+/// The images of every surface, and the skybox's if the book's folder has them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TextureSet {
     surfaces: BTreeMap<Surface, SurfaceImages>,
+    /// Six square faces of one size, rows top first as in the files: GAP (the book does not say
+    /// how its client orients the faces) cube maps take a face's first row as its top, the
+    /// convention of the face table that GL, Vulkan and WebGPU share, so no face is flipped.
+    sky: Option<Vec<TexelImage>>,
 }
 
 fn ours(name: &str) -> TexelImage {
@@ -179,7 +188,7 @@ fn our_surface(surface: Surface) -> SurfaceImages {
 impl TextureSet {
     /// Our own images for every surface.
     pub fn ours() -> TextureSet {
-        TextureSet { surfaces: Surface::all().into_iter().map(|s| (s, our_surface(s))).collect() }
+        TextureSet { surfaces: Surface::all().into_iter().map(|s| (s, our_surface(s))).collect(), sky: None }
     }
 
     /// The book client's texture folder, read by its file names (see `Surface::book_file_name`);
@@ -202,8 +211,10 @@ impl TextureSet {
                 let message = "reached through a link that leaves the texture folder".into();
                 return Err(TextureError { file: path.display().to_string(), field: "file", message });
             }
-            texture::load(&path, budget).map(|image| Some(image.flipped_vertically()))
+            texture::load(&path, budget).map(Some)
         };
+        // The book's UV origin is the bottom-left corner (§7.1), and its client flips rows on upload.
+        let read_flipped = |name: &str| read(name).map(|image| image.map(TexelImage::flipped_vertically));
         let mut missing = Vec::new();
         let mut surfaces = BTreeMap::new();
         for surface in Surface::all() {
@@ -211,12 +222,12 @@ impl TextureSet {
                 surfaces.insert(surface, our_surface(surface));
                 continue;
             };
-            let images = match read(&name)? {
+            let images = match read_flipped(&name)? {
                 // The book's image with the book's normal map, or none: ours would not match it.
                 Some(albedo) => {
                     let normal = match surface.book_normal_file_name() {
                         Some(normal_name) => {
-                            let normal = read(normal_name)?;
+                            let normal = read_flipped(normal_name)?;
                             if normal.is_none() {
                                 missing.push(normal_name.to_owned());
                             }
@@ -233,9 +244,29 @@ impl TextureSet {
             };
             surfaces.insert(surface, images);
         }
+        let mut sky = Vec::new();
+        for name in BOOK_SKY_FILES {
+            match read(name)? {
+                Some(face) => sky.push((name, face)),
+                None => missing.push(name.to_owned()),
+            }
+        }
+        // All six or none: a cube cannot be patched with our sky.
+        let sky = if sky.len() == BOOK_SKY_FILES.len() { Some(checked_cube(dir, sky)?) } else { None };
         let note = (!missing.is_empty())
             .then(|| format!("{}: no {}; using ours for those", dir.display(), missing.join(", ")));
-        Ok((TextureSet { surfaces }, note))
+        Ok((TextureSet { surfaces, sky }, note))
+    }
+
+    /// The skybox's six faces (`BOOK_SKY_FILES`), if the folder had them all.
+    pub fn sky(&self) -> Option<&[TexelImage]> {
+        self.sky.as_deref()
+    }
+
+    /// The set with these six skybox faces: for tests that make their own.
+    pub fn with_sky(mut self, faces: [TexelImage; 6]) -> TextureSet {
+        self.sky = Some(faces.to_vec());
+        self
     }
 
     /// The set with `surface`'s images replaced: for tools and tests that make their own.
@@ -251,4 +282,19 @@ impl TextureSet {
     pub fn surfaces(&self) -> impl Iterator<Item = (&Surface, &SurfaceImages)> {
         self.surfaces.iter()
     }
+}
+
+/// The six faces of a skybox, each square and of the first one's size.
+fn checked_cube(dir: &Path, faces: Vec<(&str, TexelImage)>) -> Result<Vec<TexelImage>, TextureError> {
+    let size = faces[0].1.width;
+    for (name, face) in &faces {
+        if face.width != face.height || face.width != size {
+            let message = format!(
+                "{}x{}, but a cube face must be square and the size of {} ({size}x{size})",
+                face.width, face.height, BOOK_SKY_FILES[0]
+            );
+            return Err(TextureError { file: dir.join(name).display().to_string(), field: "size", message });
+        }
+    }
+    Ok(faces.into_iter().map(|(_, face)| face).collect())
 }

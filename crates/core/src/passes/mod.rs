@@ -7,4 +7,5 @@ pub mod flat;
 pub mod lit;
 pub mod mipmap;
 pub mod shared;
+pub mod sky;
 pub mod tonemap;
