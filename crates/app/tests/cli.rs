@@ -160,12 +160,17 @@ fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
     let kept = text(&render_ok("explain-msaa", &["--msaa", "4", "--explain"]).stdout);
     for needle in [
         "view 0 \"main\"",
-        "texture 1 \"hdr colour\": 64x48 (frame-sized) Rgba16Float",
+        "texture 0 \"sky cube\": 128x128 Rgba16Float, kept across frames, 1 mip(s), 6 layer(s)",
+        "texture 2 \"hdr colour\": 64x48 (frame-sized) Rgba16Float",
         "MiB",
+        "pass \"sky +X\" (screen space)",
+        "writes colour layer 0 of texture 0 \"sky cube\"",
         "pass \"lit\" (view 0 \"main\")",
-        "resolved into texture 1 \"hdr colour\"",
+        "reads texture 0 \"sky cube\"",
+        "Sky(linear) from texture 0 \"sky cube\"",
+        "resolved into texture 2 \"hdr colour\"",
         "pass \"tonemap\" (screen space)",
-        "reads texture 1 \"hdr colour\"",
+        "reads texture 2 \"hdr colour\"",
         "writes colour the output",
     ] {
         assert!(kept.contains(needle), "missing {needle:?} in: {kept}");

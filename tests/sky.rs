@@ -1,0 +1,256 @@
+//! The sky (book §7.7.3) on the GPU: the baked cube drawn at infinity against the CPU's
+//! Preetham sky along every pixel's direction, the book's photographs in the cube-map face
+//! convention, the bake kept while the sun stands still, and goldens through the day.
+//!
+//! Regenerate the goldens with `NVMC_UPDATE_GOLDEN=1 cargo test --release -p nvmc-tests --test sky`.
+
+use glam::{Mat4, Vec2, Vec3};
+use nvmc_core::offscreen::{self, Image, OffscreenTarget};
+use nvmc_core::plan::{Draw, FramePlan, View};
+use nvmc_core::race_view::{self, Shot};
+use nvmc_core::settings::{Look, SkySource, ToneMapper};
+use nvmc_core::{Gpu, Lighting, RenderSettings, Renderer};
+use nvmc_scene::camera::{CameraKind, Projection};
+use nvmc_scene::lights::{SceneLights, TimeOfDay};
+use nvmc_scene::sky::{SUN_ANGULAR_RADIUS, Sky};
+use nvmc_scene::surface::TextureSet;
+use nvmc_scene::texture::TexelImage;
+use nvmc_tests::{Tolerance, assert_golden};
+
+const SIZE: u32 = 64;
+
+/// A far eye: the sky's directions must not lose precision to the eye's position.
+const EYE: Vec3 = Vec3::new(1500.0, 7.0, -2500.0);
+
+/// A square 90° view from `EYE` along `forward`.
+fn view_along(forward: Vec3, up: Vec3, reversed_z: bool) -> View {
+    let projection = Projection::Perspective { fov_y: std::f32::consts::FRAC_PI_2, near: 0.1, far: 300.0 };
+    let view = glam::camera::rh::view::look_to_mat4(EYE, forward, up);
+    View { view_proj: projection.matrix(1.0, reversed_z) * view, car_frame: Mat4::IDENTITY, eye: EYE }
+}
+
+/// The six axis views, each with an up vector that is not along it.
+fn axis_views(reversed_z: bool) -> Vec<(Vec3, View)> {
+    [(Vec3::X, Vec3::Y), (-Vec3::X, Vec3::Y), (Vec3::Y, Vec3::Z), (-Vec3::Y, -Vec3::Z), (Vec3::Z, Vec3::Y), (-Vec3::Z, Vec3::Y)]
+        .map(|(forward, up)| (forward, view_along(forward, up, reversed_z)))
+        .to_vec()
+}
+
+/// The world direction through the centre of pixel (x, y).
+fn pixel_direction(view: &View, x: u32, y: u32) -> Vec3 {
+    let ndc = Vec2::new((x as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0, 1.0 - (y as f32 + 0.5) / SIZE as f32 * 2.0);
+    let to_world = (view.view_proj * Mat4::from_translation(view.eye)).inverse();
+    to_world.project_point3(ndc.extend(0.5)).normalize()
+}
+
+fn settings(sky: SkySource, reversed_z: bool) -> (RenderSettings, Lighting) {
+    // Clamp: a pixel is the sky's radiance, display-encoded, with no tone curve in the way.
+    let lighting = Lighting { sky, tone_mapper: ToneMapper::Clamp, ..Lighting::default() };
+    let settings = RenderSettings {
+        width: SIZE,
+        height: SIZE,
+        edges: false,
+        reversed_z,
+        lighting: Some(lighting),
+        ..RenderSettings::default()
+    };
+    (settings, lighting)
+}
+
+fn lights_with(sky: Sky) -> SceneLights {
+    SceneLights { sky, ..SceneLights::default() }
+}
+
+fn render(gpu: &Gpu, renderer: &mut Renderer, plan: &FramePlan) -> Image {
+    let target = OffscreenTarget::new(gpu, plan.output.width, plan.output.height);
+    target.render(gpu, renderer, plan).expect("render")
+}
+
+fn sky_with_sun(elevation_degrees: f32, azimuth_degrees: f32) -> Sky {
+    let (e, a) = (elevation_degrees.to_radians(), azimuth_degrees.to_radians());
+    let sun_direction = Vec3::new(e.cos() * a.cos(), e.sin(), e.cos() * a.sin());
+    let sun_color = if e > 0.0 { Vec3::splat(0.9) } else { Vec3::ZERO };
+    Sky { sun_direction, sun_color, cloud_density: 0.0 }
+}
+
+/// Every pixel of the six axis views against the CPU's sky along its direction, display-encoded:
+/// a face baked upside down or mirrored, or a direction rebuilt wrongly, would put the bright
+/// side of the sky where the reference has the dark one. The sun's disc lands where the CPU's
+/// is: its centre pixel is white.
+#[test]
+fn the_drawn_sky_is_the_cpu_sky_along_every_pixel() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut renderer = Renderer::new(&gpu, &[], &[]);
+    for (sky, reversed_z) in [
+        (sky_with_sun(35.0, 30.0), true),
+        (sky_with_sun(35.0, 30.0), false),
+        // Exactly overhead and exactly on the horizon: the model's edges.
+        (Sky { sun_direction: Vec3::Y, ..sky_with_sun(90.0, 0.0) }, true),
+        (sky_with_sun(0.0, 200.0), true),
+        (sky_with_sun(-4.0, 100.0), true),
+    ] {
+        let (settings, lighting) = settings(SkySource::Analytic, reversed_z);
+        let params = sky.params();
+        let (mut worst, mut sum, mut count) = (0.0f32, 0.0f32, 0);
+        for (forward, view) in axis_views(reversed_z) {
+            let plan = renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights_with(sky));
+            let image = render(&gpu, &mut renderer, &plan);
+            for y in 0..SIZE {
+                for x in 0..SIZE {
+                    let d = pixel_direction(&view, x, y);
+                    // The disc's rim is a pixel's rounding away from either side.
+                    if d.angle_between(params.sun_direction) < 3.0 * SUN_ANGULAR_RADIUS + 0.03 {
+                        continue;
+                    }
+                    let expected = ToneMapper::Clamp.display(params.radiance(d), 1.0) * 255.0;
+                    let i = 4 * (y * SIZE + x) as usize;
+                    let actual = Vec3::new(image.rgba[i] as f32, image.rgba[i + 1] as f32, image.rgba[i + 2] as f32);
+                    let error = (actual - expected).abs().max_element();
+                    worst = worst.max(error);
+                    sum += error;
+                    count += 1;
+                    assert!(
+                        error <= 5.0,
+                        "sun {:?}, looking {forward}: pixel ({x}, {y}) is {actual}, the CPU's sky {expected}",
+                        sky.sun_direction
+                    );
+                }
+            }
+        }
+        let mean = sum / count as f32;
+        assert!(mean < 0.6, "sun {:?}: mean error {mean} of 255", sky.sun_direction);
+        println!("sun {:?}, reversed Z {reversed_z}: worst {worst}, mean {mean:.3} of 255", sky.sun_direction);
+    }
+    gpu.check_errors().expect("no validation error");
+}
+
+#[test]
+fn the_suns_disc_is_drawn_where_the_sun_is() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut renderer = Renderer::new(&gpu, &[], &[]);
+    let sky = sky_with_sun(20.0, 60.0);
+    let (settings, lighting) = settings(SkySource::Analytic, true);
+    let sun = sky.sun_direction;
+    let up = sun.cross(Vec3::Y).cross(sun).normalize();
+    let toward_sun = view_along(sun, up, true);
+    let plan = renderer.plan_lit(CameraKind::Chase, &toward_sun, &settings, &lighting, offscreen::FORMAT, lights_with(sky));
+    let image = render(&gpu, &mut renderer, &plan);
+    let centre = 4 * ((SIZE / 2) * SIZE + SIZE / 2) as usize;
+    assert_eq!(image.rgba[centre..centre + 3], [255, 255, 255], "the disc is white at the centre");
+    let corner = &image.rgba[..3];
+    assert!(corner.iter().all(|&c| c < 250), "the sky around it is not: {corner:?}");
+}
+
+/// A face painted in one colour with its top-left quadrant white.
+fn marked_face(color: [u8; 3]) -> TexelImage {
+    let size = 16;
+    let rgba = (0..size * size)
+        .flat_map(|i| {
+            let (x, y) = (i % size, i / size);
+            let c = if x < size / 2 && y < size / 2 { [255, 255, 255] } else { color };
+            [c[0], c[1], c[2], 255]
+        })
+        .collect();
+    TexelImage { width: size, height: size, rgba }
+}
+
+/// The book's photographs are cube faces as GL (and Vulkan and WebGPU) define them: looking down
+/// +X with +Y up, the screen's centre shows posx.jpg, and posx's top-left corner (its +Y, +Z
+/// corner) is at the screen's top right, since +Z is to the right of a right-handed +X view.
+/// Each face's first row is its top.
+#[test]
+fn the_photographed_faces_follow_the_cube_map_convention() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut renderer = Renderer::new(&gpu, &[], &[]);
+    let colors = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 0], [255, 0, 255], [0, 255, 255]];
+    renderer.set_textures(TextureSet::ours().with_sky(colors.map(marked_face)));
+    let (settings, lighting) = settings(SkySource::Textures, true);
+    // Each face's view; in every one the face's first texel (s = t = 0, its +Y corner for the
+    // side faces) lands in the screen's top right (the face table's sc and tc at s = t = 0).
+    let views = [
+        (Vec3::X, Vec3::Y),
+        (-Vec3::X, Vec3::Y),
+        (Vec3::Y, -Vec3::Z),
+        (-Vec3::Y, Vec3::Z),
+        (Vec3::Z, Vec3::Y),
+        (-Vec3::Z, Vec3::Y),
+    ];
+    for (face, ((forward, up), color)) in views.into_iter().zip(colors).enumerate() {
+        let view = view_along(forward, up, true);
+        let plan = renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, SceneLights::default());
+        assert!(plan.passes[0].draws.iter().any(|d| matches!(d, Draw::Sky { cube: None, .. })), "the photographs");
+        let image = render(&gpu, &mut renderer, &plan);
+        let at = |x: u32, y: u32| {
+            let i = 4 * (y * SIZE + x) as usize;
+            [image.rgba[i], image.rgba[i + 1], image.rgba[i + 2]]
+        };
+        let (near, far) = (SIZE / 4, 3 * SIZE / 4);
+        assert_eq!(at(far, far), color, "face {face} looking {forward}: its colour");
+        assert_eq!(at(far, near), [255, 255, 255], "face {face} looking {forward}: the marked corner, top right");
+        assert_eq!(at(near, near), color, "face {face} looking {forward}: top left");
+    }
+    gpu.check_errors().expect("no validation error");
+}
+
+/// The bake runs once for a sun and is kept: the next frame bakes nothing and shows the same
+/// pixels, even after a frame without a sky; a moved sun bakes again.
+#[test]
+fn the_baked_sky_is_kept_until_the_sun_moves() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut renderer = Renderer::new(&gpu, &[], &[]);
+    let (settings, lighting) = settings(SkySource::Analytic, true);
+    let (_, view) = axis_views(true).remove(0);
+    let sky = sky_with_sun(40.0, 10.0);
+    let plan = |renderer: &Renderer, lighting: &Lighting, sky: Sky| {
+        renderer.plan_lit(CameraKind::Chase, &view, &settings, lighting, offscreen::FORMAT, lights_with(sky))
+    };
+    let first_plan = plan(&renderer, &lighting, sky);
+    assert_eq!(first_plan.passes.len(), 7, "six faces baked, then the frame");
+    let first = render(&gpu, &mut renderer, &first_plan);
+    assert_eq!(renderer.baked_sky(), Some(sky));
+    let off = Lighting { sky: SkySource::Off, ..lighting };
+    let without_sky = plan(&renderer, &off, sky);
+    render(&gpu, &mut renderer, &without_sky);
+    let second_plan = plan(&renderer, &lighting, sky);
+    assert_eq!(second_plan.passes.len(), 1, "nothing baked");
+    let second = render(&gpu, &mut renderer, &second_plan);
+    assert_eq!(second.rgba, first.rgba, "the kept cube shows the same sky");
+    let moved = sky_with_sun(10.0, 10.0);
+    assert_eq!(plan(&renderer, &lighting, moved).passes.len(), 7);
+}
+
+/// A frame of one pixel draws the sky along its centre.
+#[test]
+fn a_one_pixel_sky_draws() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut renderer = Renderer::new(&gpu, &[], &[]);
+    let (settings, lighting) = settings(SkySource::Analytic, true);
+    let settings = RenderSettings { width: 1, height: 1, ..settings };
+    let (forward, view) = axis_views(true).remove(0);
+    let sky = sky_with_sun(35.0, 30.0);
+    let plan = renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights_with(sky));
+    let image = render(&gpu, &mut renderer, &plan);
+    let expected = ToneMapper::Clamp.display(sky.params().radiance(forward), 1.0) * 255.0;
+    let actual = Vec3::new(image.rgba[0] as f32, image.rgba[1] as f32, image.rgba[2] as f32);
+    assert!((actual - expected).abs().max_element() <= 5.0, "{actual} against {expected}");
+    gpu.check_errors().expect("no validation error");
+}
+
+const SKY_VIEW: Tolerance = Tolerance { mean: 0.02, visible_share: 0.003 };
+
+/// The default race in the full look through the day, from the photographer beside the road.
+#[test]
+fn goldens_through_the_day() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    for time in ["07:00", "12:00", "18:30", "23:00"] {
+        let mut settings = Look::Full.settings();
+        (settings.width, settings.height) = (320, 180);
+        let lighting = settings.lighting.as_mut().expect("lit");
+        lighting.lights.time_of_day = TimeOfDay::parse(time).unwrap();
+        let shot = Shot::new(&renderer, &race, CameraKind::Photographer, 3.0, &settings);
+        let image = shot.render(&gpu, &mut renderer).expect("render");
+        assert_golden(&format!("sky-{}", time.replace(':', "")), &image, SKY_VIEW);
+    }
+}
