@@ -9,8 +9,10 @@
 #import tone_curves.wgsl
 #import draw_lights.wgsl
 
-// Set per pipeline (`LitVariant::constants`): whether the sun's term is evaluated.
+// Set per pipeline (`LitVariant::constants`): whether the sun's term is evaluated, and whether
+// the ambient light is the sky's along the normal rather than the frame's constant.
 override HAS_SUN: bool = true;
+override SKY_AMBIENT: bool = false;
 
 fn unpack_material(m0: vec4<f32>, m1: vec4<f32>, m2: vec4<f32>) -> Material {
     return Material(m0.rgb, m0.a, m1.x, m1.y, m1.z, m1.w, m2.x, m2.y, m2.z, m2.w);
@@ -19,12 +21,33 @@ fn unpack_material(m0: vec4<f32>, m1: vec4<f32>, m2: vec4<f32>) -> Material {
 // Everything that reaches point p with normal n, seen along v, clamped to the f16 range. The
 // draw's points, spots and rectangles follow one another in `draw_lights` from `first_word` on.
 fn shade(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, first_word: u32) -> vec3<f32> {
-    return shade_over(ambient_term(m), p, n, v, m, first_word);
+    return shade_over(ambient_along(ambient_term(m), m, n), p, n, v, m, first_word);
 }
 
 // book eq. 6.58: the ambient term once, not once per light.
 fn ambient_term(m: Material) -> vec3<f32> {
     return m.base_color * (m.ambient * frame.ambient.rgb);
+}
+
+// The sky's light on a surface facing unit n: its nine harmonics (Ramamoorthi and Hanrahan).
+fn sky_light(n: vec3<f32>) -> vec3<f32> {
+    let c = frame.sky_ambient;
+    let sum = c[0].rgb * 0.282095
+        + (c[1].rgb * n.y + c[2].rgb * n.z + c[3].rgb * n.x) * 0.488603
+        + (c[4].rgb * (n.x * n.y) + c[5].rgb * (n.y * n.z) + c[7].rgb * (n.x * n.z)) * 1.092548
+        + c[6].rgb * (0.315392 * (3.0 * n.z * n.z - 1.0))
+        + c[8].rgb * (0.546274 * (n.x * n.x - n.y * n.y));
+    return max(sum, vec3<f32>(0.0));
+}
+
+// The ambient term of a surface facing n: `constant` (eq. 6.58's, which a fragment shader gets
+// from its vertices: llvmpipe does not hoist a uniform read per fragment), or with SKY_AMBIENT
+// the sky's light along n, the environment as light (book §7.7).
+fn ambient_along(constant: vec3<f32>, m: Material, n: vec3<f32>) -> vec3<f32> {
+    if SKY_AMBIENT {
+        return m.base_color * (m.ambient * sky_light(n));
+    }
+    return constant;
 }
 
 // `shade` with the ambient term given: a fragment shader gets it as a flat varying.
@@ -84,7 +107,7 @@ fn lit_color(in: Varyings) -> vec3<f32> {
     // An interpolated normal with no length (degenerate input) faces the viewer.
     let n = safe_normalize(in.normal, v);
     // A draw's own window starts at word 0.
-    return shade_over(in.ambient_exposure.rgb, in.world_position, n, v, m, 0u);
+    return shade_over(ambient_along(in.ambient_exposure.rgb, m, n), in.world_position, n, v, m, 0u);
 }
 
 @fragment
@@ -260,7 +283,7 @@ fn textured_color(in: TexturedVaryings) -> vec3<f32> {
     if NORMAL_MAP != 0u {
         n = mapped_normal(decode_normal(texel), n, in.tangent);
     }
-    return shade_over(albedo * in.ambient_exposure.rgb, in.world_position, n, v, m, 0u);
+    return shade_over(ambient_along(albedo * in.ambient_exposure.rgb, m, n), in.world_position, n, v, m, 0u);
 }
 
 @fragment
@@ -398,7 +421,8 @@ fn model_color(in: ModelVaryings) -> vec3<f32> {
         let d = decode_normal(texel) * vec3<f32>(in.emissive.w, in.emissive.w, 1.0);
         n = mapped_normal(d, n, in.tangent);
     }
-    let lit = shade_over(m.base_color * in.ambient_exposure.rgb, in.world_position, n, v, m, 0u);
+    let ambient = ambient_along(m.base_color * in.ambient_exposure.rgb, m, n);
+    let lit = shade_over(ambient, in.world_position, n, v, m, 0u);
     return min(lit + emitted, vec3<f32>(MAX_HALF));
 }
 

@@ -47,6 +47,9 @@ struct Frame {
     attenuation: vec4<f32>,
     // The exposure of the `_display` entry points, the mip bias of textured draws, unused ×2.
     display: vec4<f32>,
+    // The sky's light as nine spherical-harmonic coefficients (rgb), convolved for irradiance
+    // and divided by π: `sky::SkyIrradiance`.
+    sky_ambient: array<vec4<f32>, 9>,
 };
 
 struct Object {

@@ -512,6 +512,8 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
         attenuation: [c, l, q, 0.0],
         // The exposure of the tone-mapped entry points.
         display: [1.0, 0.0, 0.0, 0.0],
+        // The constant ambient: no sky.
+        sky_ambient: [[0.0; 4]; 9],
     };
     let [material0, material1, material2] = Material::LAMBERT.packed();
     let object = ObjectUniforms {

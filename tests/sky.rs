@@ -31,9 +31,16 @@ fn view_along(forward: Vec3, up: Vec3, reversed_z: bool) -> View {
 
 /// The six axis views, each with an up vector that is not along it.
 fn axis_views(reversed_z: bool) -> Vec<(Vec3, View)> {
-    [(Vec3::X, Vec3::Y), (-Vec3::X, Vec3::Y), (Vec3::Y, Vec3::Z), (-Vec3::Y, -Vec3::Z), (Vec3::Z, Vec3::Y), (-Vec3::Z, Vec3::Y)]
-        .map(|(forward, up)| (forward, view_along(forward, up, reversed_z)))
-        .to_vec()
+    [
+        (Vec3::X, Vec3::Y),
+        (-Vec3::X, Vec3::Y),
+        (Vec3::Y, Vec3::Z),
+        (-Vec3::Y, -Vec3::Z),
+        (Vec3::Z, Vec3::Y),
+        (-Vec3::Z, Vec3::Y),
+    ]
+    .map(|(forward, up)| (forward, view_along(forward, up, reversed_z)))
+    .to_vec()
 }
 
 /// The world direction through the centre of pixel (x, y).
@@ -93,7 +100,8 @@ fn the_drawn_sky_is_the_cpu_sky_along_every_pixel() {
         let params = sky.params();
         let (mut worst, mut sum, mut count) = (0.0f32, 0.0f32, 0);
         for (forward, view) in axis_views(reversed_z) {
-            let plan = renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights_with(sky));
+            let plan =
+                renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights_with(sky));
             let image = render(&gpu, &mut renderer, &plan);
             for y in 0..SIZE {
                 for x in 0..SIZE {
@@ -133,7 +141,8 @@ fn the_suns_disc_is_drawn_where_the_sun_is() {
     let sun = sky.sun_direction;
     let up = sun.cross(Vec3::Y).cross(sun).normalize();
     let toward_sun = view_along(sun, up, true);
-    let plan = renderer.plan_lit(CameraKind::Chase, &toward_sun, &settings, &lighting, offscreen::FORMAT, lights_with(sky));
+    let plan =
+        renderer.plan_lit(CameraKind::Chase, &toward_sun, &settings, &lighting, offscreen::FORMAT, lights_with(sky));
     let image = render(&gpu, &mut renderer, &plan);
     let centre = 4 * ((SIZE / 2) * SIZE + SIZE / 2) as usize;
     assert_eq!(image.rgba[centre..centre + 3], [255, 255, 255], "the disc is white at the centre");
@@ -177,7 +186,14 @@ fn the_photographed_faces_follow_the_cube_map_convention() {
     ];
     for (face, ((forward, up), color)) in views.into_iter().zip(colors).enumerate() {
         let view = view_along(forward, up, true);
-        let plan = renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, SceneLights::default());
+        let plan = renderer.plan_lit(
+            CameraKind::Chase,
+            &view,
+            &settings,
+            &lighting,
+            offscreen::FORMAT,
+            SceneLights::default(),
+        );
         assert!(plan.passes[0].draws.iter().any(|d| matches!(d, Draw::Sky { cube: None, .. })), "the photographs");
         let image = render(&gpu, &mut renderer, &plan);
         let at = |x: u32, y: u32| {
@@ -253,4 +269,57 @@ fn goldens_through_the_day() {
         let image = shot.render(&gpu, &mut renderer).expect("render");
         assert_golden(&format!("sky-{}", time.replace(':', "")), &image, SKY_VIEW);
     }
+}
+
+/// A 20 m square facing `normal` with its centre at `centre`, counter-clockwise seen from its front.
+fn square(centre: Vec3, normal: Vec3) -> nvmc_scene::mesh::Mesh {
+    let across = if normal.y.abs() > 0.9 { Vec3::X } else { Vec3::Y };
+    let t = across.cross(normal).normalize() * 10.0;
+    let b = normal.cross(t);
+    nvmc_scene::mesh::Mesh {
+        positions: vec![centre - t - b, centre + t - b, centre + t + b, centre - t + b],
+        normals: vec![normal; 4],
+        uvs: vec![Vec2::ZERO; 4],
+        indices: vec![0, 1, 2, 0, 2, 3],
+        uvs1: Vec::new(),
+        tangents: Vec::new(),
+    }
+}
+
+/// `--ambient sky`: a white Lambert square lit by nothing but the sky shows the CPU's harmonics
+/// along its normal, for a normal along each axis (the WGSL's basis in the CPU's order), and
+/// more from above than from below.
+#[test]
+fn the_sky_ambient_is_the_cpu_irradiance_along_the_normal() {
+    use nvmc_core::settings::AmbientSource;
+    use nvmc_scene::material::{Material, ShadingModel};
+    use nvmc_scene::world::{Drawable, Part};
+    let gpu = Gpu::headless().expect("a GPU");
+    let sky = sky_with_sun(35.0, 30.0);
+    let irradiance = sky.params().irradiance();
+    let lights = SceneLights { sun: None, ambient: Vec3::ZERO, sky, ..SceneLights::default() };
+    let lighting = Lighting {
+        model: ShadingModel::Lambert,
+        ambient: AmbientSource::Sky,
+        tone_mapper: ToneMapper::Clamp,
+        ..Lighting::default()
+    };
+    let (settings, _) = settings(SkySource::Off, true);
+    let white = Material { ambient: 0.5, diffuse: 0.0, ..Material::from_pbr([1.0; 3], 0.0, 0.5) };
+    let mut seen = Vec::new();
+    for normal in [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z] {
+        let mut drawable = Drawable::new(Part::Buildings, square(EYE - 2.0 * normal, normal));
+        (drawable.material, drawable.surface) = (white, None);
+        let mut renderer = Renderer::new(&gpu, &[drawable], &[]);
+        let up = if normal.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y };
+        let view = view_along(-normal, up, true);
+        let plan = renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights.clone());
+        let image = render(&gpu, &mut renderer, &plan);
+        let centre = 4 * ((SIZE / 2) * SIZE + SIZE / 2) as usize;
+        let actual = Vec3::new(image.rgba[centre] as f32, image.rgba[centre + 1] as f32, image.rgba[centre + 2] as f32);
+        let expected = ToneMapper::Clamp.display(0.5 * irradiance.ambient(normal), 1.0) * 255.0;
+        assert!((actual - expected).abs().max_element() <= 2.0, "facing {normal}: {actual} against {expected}");
+        seen.push(actual);
+    }
+    assert!(seen[2].element_sum() > seen[3].element_sum() + 30.0, "above {} below {}", seen[2], seen[3]);
 }

@@ -15,7 +15,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nvmc_core::offscreen::OffscreenTarget;
 use nvmc_core::plan::FramePlan;
 use nvmc_core::race_view::{self, Shot};
-use nvmc_core::settings::{Look, Texturing};
+use nvmc_core::settings::{AmbientSource, Look, SkySource, Texturing};
 use nvmc_core::timing::FrameTimer;
 use nvmc_core::{AreaMode, Gpu, Lighting, RenderSettings, Renderer};
 use nvmc_scene::Race;
@@ -51,6 +51,9 @@ struct Case {
     texturing: Option<Texturing>,
     /// Seconds of scripted driving before the benchmarked frame.
     time: f32,
+    /// Bake the analytic sky's cube in every frame, as if the sun moved each time (otherwise
+    /// the first frame bakes it and the timed ones only read it).
+    bake_every_frame: bool,
 }
 
 /// Dusk: the sun is still up and the lamps and headlights are on, so a frame has every kind of
@@ -213,6 +216,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
                 lighting: None,
                 texturing,
                 time: TIME,
+                bake_every_frame: false,
             });
         }
     }
@@ -225,6 +229,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         lighting,
         texturing: None,
         time: TIME,
+        bake_every_frame: false,
     };
     let textured = |case: Case, texturing: Option<Texturing>| Case { texturing, ..case };
     cases.push(chase("default/chase/msaa1/no-edges", "default", false, None));
@@ -260,6 +265,25 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         // Everything nvmc draws, as `nvmc play` starts: the frame-time lap's look.
         let full = chase("book-chapter4/chase/full", "book-chapter4", false, at_dusk(Look::Full));
         cases.push(textured(full, Look::Full.texturing()));
+        // The sky (book §7.7.3): the full frame without it, with the sky's ambient light, and
+        // baking its cube every frame.
+        let with = |sky, ambient| at_dusk(Look::Full).map(|l| Lighting { sky, ambient, ..l });
+        let sky_off = chase(
+            "book-chapter4/chase/full/sky-off",
+            "book-chapter4",
+            false,
+            with(SkySource::Off, AmbientSource::Constant),
+        );
+        cases.push(textured(sky_off, Look::Full.texturing()));
+        let sky_ambient = chase(
+            "book-chapter4/chase/full/sky-ambient",
+            "book-chapter4",
+            false,
+            with(SkySource::Analytic, AmbientSource::Sky),
+        );
+        cases.push(textured(sky_ambient, Look::Full.texturing()));
+        let baking = chase("book-chapter4/chase/full/sky-bake", "book-chapter4", false, at_dusk(Look::Full));
+        cases.push(Case { bake_every_frame: true, ..textured(baking, Look::Full.texturing()) });
         // Textures (book chapter 7): the book's chapter-7 client, and each texture knob's cost.
         let book_7 = chase("book-chapter4/chase/book-7.0", "book-chapter4", false, Look::Book7_0.lighting());
         cases.push(textured(book_7, Look::Book7_0.texturing()));
@@ -317,7 +341,15 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             texturing: case.texturing,
             ..RenderSettings::default()
         };
-        let shot = Shot::new(renderer, race, case.camera, case.time, &settings);
+        if case.bake_every_frame {
+            renderer.forget_baked_sky();
+        }
+        let mut shot = Shot::new(renderer, race, case.camera, case.time, &settings);
+        if !case.bake_every_frame && shot.plan.lighting.as_ref().and_then(|l| l.sky).is_some_and(|s| s.bakes) {
+            // The sky is baked once, as the sun stands still; the timed frames only read it.
+            timer.time_frame(&gpu, renderer, &shot.plan, Some(target.view())).map_err(|e| e.to_string())?;
+            shot = Shot::new(renderer, race, case.camera, case.time, &settings);
+        }
         let floor_plan =
             FramePlan::depth_only(&renderer.scene(), case.camera, &shot.view, &settings, renderer.capabilities());
         // Floor and frame alternate frame by frame, so drifting machine load (large on a shared

@@ -7,7 +7,9 @@ use std::sync::LazyLock;
 use clap::builder::PossibleValue;
 use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Args, CommandFactory, Parser, ValueEnum};
-use nvmc_core::settings::{ANISOTROPY_LEVELS, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE, SkySource, Texturing};
+use nvmc_core::settings::{
+    ANISOTROPY_LEVELS, AmbientSource, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE, SkySource, Texturing,
+};
 use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
 use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::TimeOfDay;
@@ -270,12 +272,16 @@ struct LightingFlags {
     /// colour [default: analytic in the full look, off in the book's]
     #[arg(long, value_enum)]
     sky: Option<SkyArg>,
+    /// The ambient light: one colour from everywhere, or the analytic sky's along each normal
+    /// (nine spherical harmonics) [default: constant]
+    #[arg(long, value_enum)]
+    ambient: Option<AmbientArg>,
 }
 
 impl LightingFlags {
     /// The names of the lighting flags on the command line.
     fn given(self) -> Vec<&'static str> {
-        let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure, sky } = self;
+        let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure, sky, ambient } = self;
         [
             ("--shading", shading.is_some()),
             ("--time-of-day", time_of_day.is_some()),
@@ -284,6 +290,7 @@ impl LightingFlags {
             ("--tonemap", tonemap.is_some()),
             ("--exposure", exposure.is_some()),
             ("--sky", sky.is_some()),
+            ("--ambient", ambient.is_some()),
         ]
         .into_iter()
         .filter_map(|(name, given)| given.then_some(name))
@@ -293,7 +300,7 @@ impl LightingFlags {
     /// The look's lighting with these flags over it; any of them lights an unlit look, from
     /// `Lighting::default()`.
     fn over(self, look: Look) -> Option<Lighting> {
-        let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure, sky } = self;
+        let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure, sky, ambient } = self;
         if self.given().is_empty() {
             return look.lighting();
         }
@@ -305,6 +312,7 @@ impl LightingFlags {
                 tone_mapper: tonemap.map_or(default.tone_mapper, |t| t.0),
                 exposure: exposure.unwrap_or(default.exposure),
                 sky: sky.map_or(default.sky, |s| s.0),
+                ambient: ambient.map_or(default.ambient, |a| a.0),
                 ..default
             };
             let lights = &mut lighting.lights;
@@ -518,6 +526,7 @@ value_enum_by_name!(ToneMap, ToneMapper);
 value_enum_by_name!(LookArg, Look);
 value_enum_by_name!(FilterArg, Filter);
 value_enum_by_name!(SkyArg, SkySource);
+value_enum_by_name!(AmbientArg, AmbientSource);
 
 impl Default for LookArg {
     fn default() -> Self {

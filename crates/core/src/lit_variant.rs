@@ -110,6 +110,9 @@ pub struct LitVariant {
     pub output: LitOutput,
     /// Only with a model shaded per fragment (flat and Gouraud shading are not textured).
     pub texture: LitTexture,
+    /// The ambient light from the sky's spherical harmonics along each normal, in place of the
+    /// frame's constant (`AmbientSource::Sky`).
+    pub sky_ambient: bool,
 }
 
 /// The words (vec4s) of one draw's light window in lit.wgsl, WebGPU's default 64 KiB uniform binding.
@@ -137,7 +140,12 @@ impl LitVariant {
             rects: LightCode::of(counts.rects),
         };
         let area = if counts.rects > 0 { area } else { AreaMode::Book };
-        LitVariant { model, lights, area, masked, output, texture: LitTexture::None }
+        LitVariant { model, lights, area, masked, output, texture: LitTexture::None, sky_ambient: false }
+    }
+
+    /// The same variant with the sky's ambient light, or the constant one.
+    pub fn with_sky_ambient(self, sky_ambient: bool) -> LitVariant {
+        LitVariant { sky_ambient, ..self }
     }
 
     /// Whether the model shades per fragment, where a texture can be read.
@@ -170,7 +178,7 @@ impl LitVariant {
     }
 
     /// The values of lit.wgsl's pipeline-overridable constants for this variant.
-    pub fn constants(&self) -> [(&'static str, f64); 6] {
+    pub fn constants(&self) -> [(&'static str, f64); 7] {
         let area_samples = match self.area {
             AreaMode::Reference(n) => n.max(1),
             AreaMode::Book | AreaMode::Exact => 1,
@@ -186,6 +194,7 @@ impl LitVariant {
             ("AREA_SAMPLES", area_samples as f64),
             ("OPERATOR", operator.index() as f64),
             ("NORMAL_MAP", self.texture.normal_map_index() as f64),
+            ("SKY_AMBIENT", if self.sky_ambient { 1.0 } else { 0.0 }),
         ]
     }
 
@@ -281,6 +290,11 @@ impl LitVariant {
             for operator in ToneMapper::ALL {
                 variants.push(LitVariant::new(model, crowd, AreaMode::Book, false, LitOutput::Display(operator)));
             }
+            // The sky's ambient light, linear and fused.
+            let sun = LightCounts { sun: true, ..Default::default() };
+            for output in [LitOutput::Hdr, LitOutput::Display(ToneMapper::Aces)] {
+                variants.push(LitVariant::new(model, sun, AreaMode::Book, false, output).with_sky_ambient(true));
+            }
             if LitVariant::can_texture(model) {
                 let sun = LightCounts { sun: true, spots: 2, ..Default::default() };
                 for texture in [
@@ -291,7 +305,8 @@ impl LitVariant {
                     LitTexture::Model { normal_map: true },
                 ] {
                     for output in [LitOutput::Hdr, LitOutput::Display(ToneMapper::Aces)] {
-                        variants.push(LitVariant::new(model, sun, AreaMode::Book, false, output).with_texture(texture));
+                        let variant = LitVariant::new(model, sun, AreaMode::Book, false, output).with_texture(texture);
+                        variants.extend([variant, variant.with_sky_ambient(true)]);
                     }
                 }
             }
@@ -330,9 +345,9 @@ mod tests {
     fn every_lit_variant_validates() {
         let variants = LitVariant::all();
         // Per model: 16 light mixes (3 area modes where a rectangle is), the longest, the crowd,
-        // the fused tone maps; per-fragment models also 3 surface textures and 2 model maps,
-        // × 2 outputs.
-        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3) + 8 * 10);
+        // the fused tone maps, the sky's ambient × 2 outputs; per-fragment models also 3 surface
+        // textures and 2 model maps, × 2 outputs, × with and without the sky's ambient.
+        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3 + 2) + 8 * 10 * 2);
         for variant in variants {
             let (vertex, fragment) = variant.entry_points();
             shaders::tests::validate_with(&variant.source(), &variant.constants(), &[vertex, fragment]);

@@ -17,7 +17,7 @@ use nvmc_scene::world::Part;
 
 use crate::lit_variant::{self, LightCode, LitOutput, LitTexture, LitVariant};
 use crate::settings::{Lighting, SkySource, Texturing, ToneMapper};
-use nvmc_scene::sky::Sky;
+use nvmc_scene::sky::{Sky, SkyIrradiance};
 
 /// The faces of a cube map in wgpu's layer order.
 pub const CUBE_FACE_NAMES: [&str; 6] = ["+X", "-X", "+Y", "-Y", "+Z", "-Z"];
@@ -119,6 +119,7 @@ impl fmt::Display for PipelineId {
                 let kinds = if kinds.is_empty() { "ambient only".to_owned() } else { kinds.join(" + ") };
                 let area = if c.rects.is_present() { format!(", area {}", v.area.name()) } else { String::new() };
                 let masked = if v.masked { ", masked" } else { "" };
+                let masked = if v.sky_ambient { format!(", sky ambient{masked}") } else { masked.to_owned() };
                 let texture = match v.texture {
                     LitTexture::None => "",
                     LitTexture::Albedo => ", textured",
@@ -200,10 +201,15 @@ pub enum Draw {
     /// A full-screen triangle that reads the pass's first texture.
     Tonemap(ToneMapper),
     /// A full-screen triangle writing one face of the sky's cube (+X, −X, +Y, −Y, +Z, −Z).
-    SkyBake { face: u32 },
+    SkyBake {
+        face: u32,
+    },
     /// The sky behind everything: the baked `cube`, or with None the photographs of
     /// `--textures` (`cubemap/*.jpg`), which the renderer holds.
-    Sky { pipeline: PipelineId, cube: Option<TextureId> },
+    Sky {
+        pipeline: PipelineId,
+        cube: Option<TextureId>,
+    },
 }
 
 impl Draw {
@@ -463,6 +469,8 @@ pub struct LightingPlan {
     pub texturing: Option<Texturing>,
     /// The sky drawn behind the scene; None where the frame clears to a colour.
     pub sky: Option<SkyPlan>,
+    /// The sky's light for `AmbientSource::Sky`; None with the constant ambient term.
+    pub sky_ambient: Option<SkyIrradiance>,
 }
 
 /// The sky a lit frame draws.
@@ -809,10 +817,14 @@ impl fmt::Display for FramePlan {
                     Draw::Cabin { pipeline } => writeln!(f, "    {pipeline} cabin (screen space)")?,
                     Draw::Windshield => writeln!(f, "    Windshield (screen space, alpha-blended)")?,
                     Draw::Tonemap(operator) => writeln!(f, "    Tonemap {} (full screen)", operator.name())?,
-                    Draw::SkyBake { face } => writeln!(f, "    SkyBake face {} (full screen)", CUBE_FACE_NAMES[face as usize])?,
-                    Draw::Sky { pipeline, cube: Some(cube) } => {
-                        writeln!(f, "    {pipeline} from {} (full screen, behind the scene)", target_name(Target::Texture(cube)))?
+                    Draw::SkyBake { face } => {
+                        writeln!(f, "    SkyBake face {} (full screen)", CUBE_FACE_NAMES[face as usize])?
                     }
+                    Draw::Sky { pipeline, cube: Some(cube) } => writeln!(
+                        f,
+                        "    {pipeline} from {} (full screen, behind the scene)",
+                        target_name(Target::Texture(cube))
+                    )?,
                     Draw::Sky { pipeline, cube: None } => {
                         writeln!(f, "    {pipeline} from the photographed cube map (full screen, behind the scene)")?
                     }

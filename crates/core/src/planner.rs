@@ -14,9 +14,9 @@ use crate::plan::{
     ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, LightingPlan, MeshSummary, OutputPlan, PassPlan,
     PipelineId, Placement, SkyPlan, Target, TextureDesc, TextureId, TexturePlan, TextureSize, View, ViewId, ViewPlan,
 };
-use crate::settings::{DepthPrecision, Lighting, RenderSettings, SkySource};
-use nvmc_scene::sky::Sky;
+use crate::settings::{AmbientSource, DepthPrecision, Lighting, RenderSettings, SkySource};
 use nvmc_scene::material::ShadingModel;
+use nvmc_scene::sky::Sky;
 
 /// What the device can do that changes a plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -205,6 +205,7 @@ impl FramePlan {
             draws.push(Draw::Cabin { pipeline: cabin });
         }
         let texturing = settings.texturing;
+        let sky_ambient = (lighting.ambient == AmbientSource::Sky).then(|| lights.sky.params().irradiance());
         for mesh in visible_front_to_back(scene, cockpit, view) {
             let surface = texturing.and_then(|t| mesh.surface.filter(|s| t.textures(s.surface)));
             // A model's maps are drawn where every surface is (the book's chapter-7 car has none).
@@ -228,7 +229,9 @@ impl FramePlan {
             };
             // Each draw's pipeline has the code of the light kinds that reach it and no other:
             // llvmpipe runs both sides of a divergent branch, so unused light code still costs.
-            let variant = LitVariant::new(model, list.counts(), lighting.area, cockpit, output).with_texture(texture);
+            let variant = LitVariant::new(model, list.counts(), lighting.area, cockpit, output)
+                .with_texture(texture)
+                .with_sky_ambient(sky_ambient.is_some() && model != ShadingModel::Unlit);
             draws.push(Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle });
             reaching.insert(mesh.handle, list);
         }
@@ -298,7 +301,8 @@ impl FramePlan {
                 draws: overlay,
             });
         }
-        let lighting = LightingPlan { settings: *lighting, lights, reaching, left_out, texturing, sky: sky_plan };
+        let lighting =
+            LightingPlan { settings: *lighting, lights, reaching, left_out, texturing, sky: sky_plan, sky_ambient };
         builder.finish(passes, Vec::new(), scene, Some(lighting))
     }
 
@@ -642,12 +646,47 @@ mod tests {
         }
     }
 
+    /// `AmbientSource::Sky` gives every lit draw but the unlit ones the sky-ambient variant and
+    /// the plan the sky's harmonics; the constant ambient neither.
+    #[test]
+    fn the_sky_ambient_reaches_every_lit_draw() {
+        let lights = SceneLights::default();
+        let view = everything();
+        let settings = RenderSettings::default();
+        for (ambient, expected) in [(AmbientSource::Sky, true), (AmbientSource::Constant, false)] {
+            let lighting = Lighting { ambient, ..Lighting::default() };
+            let plan = FramePlan::lit(
+                &scene(),
+                CameraKind::Chase,
+                &view,
+                &settings,
+                &lighting,
+                CAPS,
+                FORMAT,
+                lights.clone(),
+                None,
+            );
+            assert_eq!(plan.lighting.as_ref().unwrap().sky_ambient.is_some(), expected);
+            let lit: Vec<LitVariant> = plan
+                .pipelines()
+                .into_iter()
+                .filter_map(|p| match p {
+                    PipelineId::Lit(v) => Some(v),
+                    _ => None,
+                })
+                .collect();
+            assert!(!lit.is_empty() && lit.iter().all(|v| v.sky_ambient == expected), "{ambient:?}");
+        }
+    }
+
     #[test]
     fn no_sky_means_no_cube_and_the_photographs_need_no_bake() {
         let lights = SceneLights::default();
         let off = sky_plan(CameraKind::Chase, SkySource::Off, &lights, None);
         assert!(off.textures.iter().all(|t| t.name != "sky cube"));
-        assert!(off.passes.iter().flat_map(|p| &p.draws).all(|d| !matches!(d, Draw::Sky { .. } | Draw::SkyBake { .. })));
+        assert!(
+            off.passes.iter().flat_map(|p| &p.draws).all(|d| !matches!(d, Draw::Sky { .. } | Draw::SkyBake { .. }))
+        );
         assert!(off.lighting.unwrap().sky.is_none());
 
         let photos = sky_plan(CameraKind::Chase, SkySource::Textures, &lights, None);

@@ -273,6 +273,12 @@ impl Renderer {
         self.baked_sky
     }
 
+    /// Treats the sky's cube as empty, so that the next plan bakes it (the benchmark's cost of a
+    /// bake).
+    pub fn forget_baked_sky(&mut self) {
+        self.baked_sky = None;
+    }
+
     /// Whether the texture set has the book's skybox photographs (`--sky textures`).
     pub fn has_sky_photos(&self) -> bool {
         self.surface_textures.as_ref().is_some_and(|t| t.set().sky().is_some())
@@ -656,7 +662,8 @@ impl Renderer {
             chosen_by_pass.push(chosen);
         }
         self.chosen = chosen_by_pass;
-        let photographed_sky = plan.passes.iter().flat_map(|p| &p.draws).any(|d| matches!(d, Draw::Sky { cube: None, .. }));
+        let photographed_sky =
+            plan.passes.iter().flat_map(|p| &p.draws).any(|d| matches!(d, Draw::Sky { cube: None, .. }));
         if photographed_sky && self.sky.as_ref().is_some_and(|s| s.photos().is_none()) {
             let faces = self.surface_textures.as_ref().and_then(|t| t.set().sky()).expect("planned with photographs");
             let faces = std::array::from_fn(|i| &faces[i]);
@@ -705,7 +712,9 @@ impl Renderer {
                     let kept = &self.kept[t.name].texture;
                     FrameTexture { view: kept.view.clone(), layers: kept.layers.clone() }
                 }
-                false => FrameTexture { view: pooled_views.next().expect("one per pooled texture"), layers: Vec::new() },
+                false => {
+                    FrameTexture { view: pooled_views.next().expect("one per pooled texture"), layers: Vec::new() }
+                }
             })
             .collect()
     }

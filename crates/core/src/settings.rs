@@ -126,6 +126,28 @@ impl SkySource {
     }
 }
 
+/// Where the ambient term's light comes from (book eq. 6.58's L_amb).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum AmbientSource {
+    /// One colour from everywhere, fading with the time of day (`lights::sky_ambient`).
+    Constant,
+    /// The analytic sky at the time of day, along each surface's normal: its irradiance as nine
+    /// spherical harmonics, so that faces towards the sun's side of the sky and upward faces get
+    /// more than faces towards the ground.
+    Sky,
+}
+
+impl AmbientSource {
+    pub const ALL: [AmbientSource; 2] = [AmbientSource::Constant, AmbientSource::Sky];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            AmbientSource::Constant => "constant",
+            AmbientSource::Sky => "sky",
+        }
+    }
+}
+
 /// Lighting (book chapter 6): everything a lit frame adds to the chapters 2–5 look.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lighting {
@@ -143,6 +165,7 @@ pub struct Lighting {
     pub separate_tonemap: bool,
     /// What is seen where no geometry is (`Look::Full` draws the analytic sky).
     pub sky: SkySource,
+    pub ambient: AmbientSource,
 }
 
 impl Default for Lighting {
@@ -156,6 +179,7 @@ impl Default for Lighting {
             crease_degrees: nvmc_scene::normals::DEFAULT_CREASE_DEGREES,
             separate_tonemap: false,
             sky: SkySource::Off,
+            ambient: AmbientSource::Constant,
         }
     }
 }

@@ -56,7 +56,8 @@ pub const NORMAL_MAPS: ShaderFile = shader_file!("normal_maps.wgsl", []);
 pub const MIPMAP: ShaderFile = shader_file!("mipmap.wgsl", ["vs_fullscreen", "fs_downsample"]);
 
 /// The analytic sky's bake and the sky drawn at infinity (book §7.7.3).
-pub const SKY: ShaderFile = shader_file!("sky.wgsl", ["fs_bake", "vs_fullscreen", "vs_sky", "fs_sky", "fs_sky_display"]);
+pub const SKY: ShaderFile =
+    shader_file!("sky.wgsl", ["fs_bake", "vs_fullscreen", "vs_sky", "fs_sky", "fs_sky_display"]);
 
 /// Every file of `shaders/`; a test checks that the folder holds no other.
 pub const ALL: &[ShaderFile] = &[
@@ -237,7 +238,8 @@ pub mod tests {
                     sun_color,
                     ambient,
                     attenuation,
-                    display
+                    display,
+                    sky_ambient
                 }),
             ),
             (

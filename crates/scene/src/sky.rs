@@ -176,7 +176,8 @@ impl SkyParams {
     /// nine spherical-harmonic coefficients (Ramamoorthi and Hanrahan 2001), integrated over a
     /// grid of equal solid angles.
     pub fn irradiance(&self) -> SkyIrradiance {
-        let (rings, segments) = (64, 128);
+        // 2048 directions: the sky changes over tens of degrees, and a plan makes this per frame.
+        let (rings, segments) = (32, 64);
         let mut coefficients = [Vec3::ZERO; 9];
         let solid_angle = 4.0 * std::f32::consts::PI / (rings * segments) as f32;
         for ring in 0..rings {

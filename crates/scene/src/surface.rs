@@ -158,8 +158,14 @@ pub struct SurfaceImages {
 
 /// The book client's skybox photographs (book §7.7.3) in its texture folder, in wgpu's cube
 /// layer order (+X, −X, +Y, −Y, +Z, −Z).
-pub const BOOK_SKY_FILES: [&str; 6] =
-    ["cubemap/posx.jpg", "cubemap/negx.jpg", "cubemap/posy.jpg", "cubemap/negy.jpg", "cubemap/posz.jpg", "cubemap/negz.jpg"];
+pub const BOOK_SKY_FILES: [&str; 6] = [
+    "cubemap/posx.jpg",
+    "cubemap/negx.jpg",
+    "cubemap/posy.jpg",
+    "cubemap/negy.jpg",
+    "cubemap/posz.jpg",
+    "cubemap/negz.jpg",
+];
 
 /// The images of every surface, and the skybox's if the book's folder has them.
 #[derive(Clone, Debug, PartialEq)]

@@ -28,6 +28,7 @@ pub struct FrameUniforms {
     pub ambient: [f32; 4],
     pub attenuation: [f32; 4],
     pub display: [f32; 4],
+    pub sky_ambient: [[f32; 4]; 9],
 }
 
 /// lit_lights.wgsl's `Object`.
@@ -259,6 +260,9 @@ impl LitPass {
             ambient: lights.ambient.extend(0.0).to_array(),
             attenuation: [a.constant, a.linear, a.quadratic, 0.0],
             display: [lighting.settings.exposure, lighting.texturing.map_or(0.0, |t| t.mip_bias), 0.0, 0.0],
+            sky_ambient: lighting
+                .sky_ambient
+                .map_or([[0.0; 4]; 9], |sh| sh.coefficients.map(|c| c.extend(0.0).to_array())),
         })
     }
 

@@ -108,11 +108,8 @@ impl SkyPass {
             },
             count: None,
         };
-        let (draw_layout, draw_pipeline_layout) = shared::layouts(
-            device,
-            "sky",
-            &[shared::uniform_entry(1, fragment, true), cube, shared::sampler_entry(3)],
-        );
+        let (draw_layout, draw_pipeline_layout) =
+            shared::layouts(device, "sky", &[shared::uniform_entry(1, fragment, true), cube, shared::sampler_entry(3)]);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("sky"),
             mag_filter: wgpu::FilterMode::Linear,
