@@ -10,7 +10,7 @@ use std::time::Instant;
 use nvmc_core::offscreen;
 use nvmc_core::race_view;
 use nvmc_core::renderer::MaterialGroup;
-use nvmc_core::settings::{ANISOTROPY_LEVELS, EXPOSURE_RANGE, Filter, Texturing};
+use nvmc_core::settings::{ANISOTROPY_LEVELS, AmbientSource, EXPOSURE_RANGE, Filter, SkySource, Texturing};
 use nvmc_core::timing::{LaggedTimer, PassTimes};
 use nvmc_core::{AreaMode, DepthPrecision, Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
 use nvmc_scene::Race;
@@ -471,6 +471,14 @@ impl App {
         if maps.labels().iter().any(|label| !w.level_images.contains_key(label)) {
             fresh.extend(maps.level_views());
         }
+        // The sky's cube faces, once a frame has baked or uploaded them.
+        for source in [SkySource::Analytic, SkySource::Textures] {
+            let name = sky_faces_name(source);
+            if let (false, Some(faces)) = (w.level_images.contains_key(&name), w.renderer.sky_faces(source)) {
+                let size = if source == SkySource::Analytic { nvmc_core::planner::SKY_CUBE_SIZE } else { 0 };
+                fresh.push((name, faces.iter().map(|view| (view.clone(), (size, size))).collect()));
+            }
+        }
         for (name, levels) in fresh {
             if w.level_images.contains_key(&name) {
                 continue;
@@ -637,7 +645,11 @@ impl App {
             .show(ctx, |ui| {
                 textures_panel(ui, self.lit, &mut self.textured, &mut self.texturing, plan, renderer, level_images)
             });
-        egui::Window::new("Log").default_pos(panel_slot(6)).default_open(false).show(ctx, |ui| {
+        egui::Window::new("Sky")
+            .default_pos(panel_slot(6))
+            .default_open(false)
+            .show(ctx, |ui| sky_panel(ui, self.lit, &mut self.lighting, plan, renderer, level_images));
+        egui::Window::new("Log").default_pos(panel_slot(7)).default_open(false).show(ctx, |ui| {
             egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
                 for line in &self.log {
                     ui.monospace(line);
@@ -768,6 +780,83 @@ fn textures_panel(
     });
 }
 
+/// The level-image name of the cube faces of `source`.
+fn sky_faces_name(source: SkySource) -> String {
+    format!("sky: {}", source.name())
+}
+
+/// Book §7.7.3: what is drawn behind the scene, the ambient light, and the six faces of the cube
+/// the frame draws, laid out as the cube unfolds (Fig. 7.18).
+fn sky_panel(
+    ui: &mut egui::Ui,
+    lit: bool,
+    lighting: &mut Lighting,
+    plan: &nvmc_core::FramePlan,
+    renderer: &Renderer,
+    level_images: &LevelImages,
+) {
+    if !lit {
+        ui.label("the sky shows on lit frames (Lighting panel)");
+    }
+    ui.add_enabled_ui(lit, |ui| {
+        ui.horizontal(|ui| {
+            ui.label("sky");
+            ui.radio_value(&mut lighting.sky, SkySource::Analytic, "analytic (Preetham)");
+            ui.add_enabled(
+                renderer.has_sky_photos(),
+                egui::RadioButton::new(lighting.sky == SkySource::Textures, "the book's photographs"),
+            )
+            .clicked()
+            .then(|| lighting.sky = SkySource::Textures);
+            ui.radio_value(&mut lighting.sky, SkySource::Off, "off (clear colour)");
+        });
+        if !renderer.has_sky_photos() {
+            ui.small("photographs: --textures DIR with cubemap/posx.jpg … negz.jpg");
+        }
+        ui.horizontal(|ui| {
+            ui.label("ambient");
+            ui.radio_value(&mut lighting.ambient, AmbientSource::Constant, "constant");
+            ui.radio_value(&mut lighting.ambient, AmbientSource::Sky, "the sky's (9 harmonics)");
+        });
+        let Some(sky) = plan.lighting.as_ref().and_then(|l| l.sky) else { return };
+        let d = sky.sky.sun_direction;
+        ui.label(format!(
+            "sun towards ({:.2}, {:.2}, {:.2}){}",
+            d.x,
+            d.y,
+            d.z,
+            if sky.bakes { ", baked this frame" } else { "" }
+        ));
+        let faces = level_images.get(&sky_faces_name(sky.source)).map_or(&[][..], Vec::as_slice);
+        if faces.len() == 6 {
+            // The unfolded cross: +Y above, −X +Z +X −Z across, −Y below.
+            let side = 64.0;
+            let face = |ui: &mut egui::Ui, index: usize| {
+                ui.vertical(|ui| {
+                    ui.small(nvmc_core::plan::CUBE_FACE_NAMES[index]);
+                    ui.image((faces[index].0, egui::vec2(side, side)));
+                });
+            };
+            let blank = |ui: &mut egui::Ui| {
+                ui.add_space(side + 8.0);
+            };
+            ui.horizontal(|ui| {
+                blank(ui);
+                face(ui, 2);
+            });
+            ui.horizontal(|ui| {
+                for index in [1, 4, 0, 5] {
+                    face(ui, index);
+                }
+            });
+            ui.horizontal(|ui| {
+                blank(ui);
+                face(ui, 3);
+            });
+        }
+    });
+}
+
 /// One texture's mip levels, each at its own size up to 128 points: the pyramid of book §7.3.2.
 fn level_pyramid(ui: &mut egui::Ui, name: &str, source: &str, level_images: &LevelImages) {
     let levels = level_images.get(name).map_or(&[][..], Vec::as_slice);
@@ -830,8 +919,12 @@ fn material_editor(ui: &mut egui::Ui, material: &mut Material) {
 /// Where panel `index` starts: collapsed, side by side along the top, so none covers another or
 /// the road. Open panels cost frame time on a software rasteriser (the Timings panel shows the
 /// "panels" pass), so every panel starts closed.
+/// Where panel `index` starts, collapsed: five to a row, so that a row fits an 810-point-wide
+/// screen (1280 pixels at 1.5 pixels per point), where egui would push the last ones back over
+/// the others.
 fn panel_slot(index: usize) -> [f32; 2] {
-    [10.0 + 150.0 * index as f32, 10.0]
+    const PER_ROW: usize = 5;
+    [10.0 + 150.0 * (index % PER_ROW) as f32, 10.0 + 40.0 * (index / PER_ROW) as f32]
 }
 
 fn push_bounded(history: &mut VecDeque<f32>, value: f32) {

@@ -273,6 +273,16 @@ impl Renderer {
         self.baked_sky
     }
 
+    /// The faces of the cube `source` draws (+X, −X, +Y, −Y, +Z, −Z), once a frame has made or
+    /// uploaded it: what the Sky panel shows.
+    pub fn sky_faces(&self, source: SkySource) -> Option<&[wgpu::TextureView]> {
+        match source {
+            SkySource::Analytic => self.kept.get("sky cube").map(|k| k.texture.layers.as_slice()),
+            SkySource::Textures => self.sky.as_ref().map(|s| s.photo_faces()).filter(|f| !f.is_empty()),
+            SkySource::Off => None,
+        }
+    }
+
     /// Treats the sky's cube as empty, so that the next plan bakes it (the benchmark's cost of a
     /// bake).
     pub fn forget_baked_sky(&mut self) {

@@ -89,8 +89,9 @@ pub struct SkyPass {
     sampler: wgpu::Sampler,
     bake_group: CachedBindGroup<wgpu::Buffer>,
     draw_group: CachedBindGroup<(wgpu::TextureView, wgpu::Buffer)>,
-    /// The photographed cube, once uploaded.
+    /// The photographed cube, once uploaded, and a view of each face for panels.
     photos: Option<wgpu::TextureView>,
+    photo_faces: Vec<wgpu::TextureView>,
 }
 
 impl SkyPass {
@@ -125,6 +126,7 @@ impl SkyPass {
             bake_group: CachedBindGroup::default(),
             draw_group: CachedBindGroup::default(),
             photos: None,
+            photo_faces: Vec::new(),
         }
     }
 
@@ -174,6 +176,12 @@ impl SkyPass {
             );
         }
         self.photos = Some(texture.create_view(&cube_view()));
+        self.photo_faces = (0..6).map(|layer| texture.create_view(&layer_view(layer))).collect();
+    }
+
+    /// The photographed cube's faces in layer order, once uploaded.
+    pub fn photo_faces(&self) -> &[wgpu::TextureView] {
+        &self.photo_faces
     }
 
     /// The photographed cube, if one was given.
@@ -184,6 +192,7 @@ impl SkyPass {
     /// Forgets the photographed cube: the texture set changed.
     pub fn clear_photos(&mut self) {
         self.photos = None;
+        self.photo_faces.clear();
     }
 
     pub fn bake_group(&mut self, device: &wgpu::Device, arena: &UniformArena) -> &wgpu::BindGroup {
