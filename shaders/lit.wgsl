@@ -8,6 +8,7 @@
 #import lit_lights.wgsl
 #import tone_curves.wgsl
 #import draw_lights.wgsl
+#import reflections.wgsl
 
 // Set per pipeline (`LitVariant::constants`): whether the sun's term is evaluated, and whether
 // the ambient light is the sky's along the normal rather than the frame's constant.
@@ -57,6 +58,7 @@ fn shade_over(ambient: vec3<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: M
         color += reflect_model(n, frame.sun_direction.xyz, v, m) * frame.sun_color.rgb;
     }
     color += draw_lights_sum(p, n, v, m, first_word);
+    color += reflected_light(n, v, m);
     return min(color, vec3<f32>(MAX_HALF));
 }
 

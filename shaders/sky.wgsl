@@ -45,6 +45,8 @@ struct SkyView {
 @group(0) @binding(1) var<uniform> view: SkyView;
 @group(0) @binding(2) var sky_cube: texture_cube<f32>;
 @group(0) @binding(3) var sky_sampler: sampler;
+// The level above, of the face a mip pass writes.
+@group(0) @binding(4) var level_above: texture_2d<f32>;
 
 // The direction through texel `uv` (−1…1, v down the rows) of `face`, as wgpu looks cubes up.
 fn face_direction(face: u32, uv: vec2<f32>) -> vec3<f32> {
@@ -97,6 +99,19 @@ fn fs_bake(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
     return vec4<f32>(sky_radiance(face_direction(u32(bake.face.x), uv)), 1.0);
 }
 
+// One texel of a face's next mip level: the mean of the 2 × 2 texels above it (the cube's sides
+// are powers of two). A box, not the GGX lobe: rough reflections read a blur of about the
+// right width, not its exact shape.
+@fragment
+fn fs_mip(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
+    let corner = vec2<i32>(floor(pixel.xy)) * 2;
+    var sum = vec4<f32>(0.0);
+    for (var i = 0; i < 4; i++) {
+        sum += textureLoad(level_above, corner + vec2<i32>(i & 1, i >> 1u), 0);
+    }
+    return sum * 0.25;
+}
+
 struct SkyVaryings {
     @builtin(position) clip: vec4<f32>,
     @location(0) ndc: vec2<f32>,
@@ -116,7 +131,9 @@ fn sky_color(in: SkyVaryings) -> vec3<f32> {
     // The point on the near plane, relative to the eye: its direction is the pixel's.
     let near = view.clip_to_direction * vec4<f32>(in.ndc, NEAR_DEPTH, 1.0);
     let direction = normalize(near.xyz / near.w);
-    let sky = textureSample(sky_cube, sky_sampler, direction).rgb;
+    // The sharp level: seen from inside, a cube of 128² a face is magnified on any usual screen
+    // (its mip levels are for rough reflections).
+    let sky = textureSampleLevel(sky_cube, sky_sampler, direction, 0.0).rgb;
     let inside = step(view.sun.w, dot(direction, view.sun.xyz));
     return min(sky + view.disc.rgb * inside, vec3<f32>(MAX_HALF));
 }

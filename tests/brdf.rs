@@ -616,7 +616,11 @@ fn run_lit(gpu: &Gpu, bindings: &LitBindings, variant: LitVariant, cases: &[LitC
         }
         let group_variant = LitVariant::new(variant.model, counts, variant.area, variant.masked, variant.output);
         let light_sum = group_variant.light_sum();
-        let kernel = compose_kernel(LIT_KERNEL, &[(shaders::DRAW_LIGHTS.name, &light_sum)], &group_variant.constants());
+        let sources = [
+            (shaders::DRAW_LIGHTS.name, light_sum.as_str()),
+            (shaders::REFLECTIONS.name, nvmc_core::lit_variant::NO_REFLECTIONS),
+        ];
+        let kernel = compose_kernel(LIT_KERNEL, &sources, &group_variant.constants());
         let values =
             dispatch(gpu, &kernel, "lit_case", Some(bindings), &[&bytes], 3 * members.len(), members.len() as u32);
         for (&i, c) in members.iter().zip(values.chunks_exact(3)) {

@@ -221,7 +221,8 @@ fn the_baked_sky_is_kept_until_the_sun_moves() {
         renderer.plan_lit(CameraKind::Chase, &view, &settings, lighting, offscreen::FORMAT, lights_with(sky))
     };
     let first_plan = plan(&renderer, &lighting, sky);
-    assert_eq!(first_plan.passes.len(), 7, "six faces baked, then the frame");
+    let bake = 6 * nvmc_core::planner::SKY_CUBE_LEVELS as usize;
+    assert_eq!(first_plan.passes.len(), bake + 1, "six faces baked with their mip levels, then the frame");
     let first = render(&gpu, &mut renderer, &first_plan);
     assert_eq!(renderer.baked_sky(), Some(sky));
     let off = Lighting { sky: SkySource::Off, ..lighting };
@@ -232,7 +233,7 @@ fn the_baked_sky_is_kept_until_the_sun_moves() {
     let second = render(&gpu, &mut renderer, &second_plan);
     assert_eq!(second.rgba, first.rgba, "the kept cube shows the same sky");
     let moved = sky_with_sun(10.0, 10.0);
-    assert_eq!(plan(&renderer, &lighting, moved).passes.len(), 7);
+    assert_eq!(plan(&renderer, &lighting, moved).passes.len(), bake + 1);
 }
 
 /// A frame of one pixel draws the sky along its centre.
@@ -322,4 +323,60 @@ fn the_sky_ambient_is_the_cpu_irradiance_along_the_normal() {
         seen.push(actual);
     }
     assert!(seen[2].element_sum() > seen[3].element_sum() + 30.0, "above {} below {}", seen[2], seen[3]);
+}
+
+/// `--reflections static`: a chrome square on the car (a white metal, as smooth as a material
+/// gets) lit by nothing shows the sky along the reflected view direction, the direction taken in
+/// world space: looking straight down it shows the zenith, looking down at 45° the sky 45° up
+/// on the far side. The world's squares reflect nothing.
+#[test]
+fn a_chrome_square_reflects_the_sky_along_the_reflected_view() {
+    use nvmc_core::settings::Reflections;
+    use nvmc_scene::material::{Material, ShadingModel};
+    use nvmc_scene::world::{Drawable, Part};
+    let gpu = Gpu::headless().expect("a GPU");
+    let sky = sky_with_sun(35.0, 30.0);
+    let params = sky.params();
+    let lights = SceneLights { sun: None, ambient: Vec3::ZERO, sky, ..SceneLights::default() };
+    let lighting = Lighting {
+        model: ShadingModel::Ggx,
+        sky: SkySource::Off,
+        reflections: Reflections::Static,
+        tone_mapper: ToneMapper::Clamp,
+        ..Lighting::default()
+    };
+    let (settings, _) = settings(SkySource::Off, true);
+    let chrome = Material { ambient: 0.0, ..Material::from_pbr([1.0; 3], 1.0, 0.0) };
+    let square_at = |part| {
+        let mut drawable = Drawable::new(part, square(EYE - 2.0 * Vec3::Y, Vec3::Y));
+        (drawable.material, drawable.surface) = (chrome, None);
+        drawable
+    };
+    for (forward, up) in [(-Vec3::Y, Vec3::Z), (Vec3::new(1.0, -1.0, 0.0).normalize(), Vec3::Y)] {
+        let reflected = forward - 2.0 * forward.dot(Vec3::Y) * Vec3::Y;
+        let view = view_along(forward, up, true);
+        let centre = 4 * ((SIZE / 2) * SIZE + SIZE / 2) as usize;
+        let pixel = |image: &Image| {
+            Vec3::new(image.rgba[centre] as f32, image.rgba[centre + 1] as f32, image.rgba[centre + 2] as f32)
+        };
+        // On the car (its frame the identity here), the square reflects.
+        let mut renderer = Renderer::new(&gpu, &[], &[square_at(Part::CarBody)]);
+        let plan = renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights.clone());
+        assert!(plan.pipelines().iter().any(|p| matches!(p, nvmc_core::plan::PipelineId::Lit(v) if v.reflects)));
+        let actual = pixel(&render(&gpu, &mut renderer, &plan));
+        let expected = ToneMapper::Clamp.display(params.radiance(reflected), 1.0) * 255.0;
+        assert!(
+            (actual - expected).abs().max_element() <= 6.0,
+            "looking {forward}: {actual} against the sky's {expected}"
+        );
+        // In the world it does not.
+        let mut renderer = Renderer::new(&gpu, &[square_at(Part::Buildings)], &[]);
+        let plan = renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights.clone());
+        assert_eq!(
+            pixel(&render(&gpu, &mut renderer, &plan)),
+            Vec3::ZERO,
+            "looking {forward}: black without reflections"
+        );
+    }
+    gpu.check_errors().expect("no validation error");
 }

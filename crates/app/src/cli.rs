@@ -8,7 +8,7 @@ use clap::builder::PossibleValue;
 use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Args, CommandFactory, Parser, ValueEnum};
 use nvmc_core::settings::{
-    ANISOTROPY_LEVELS, AmbientSource, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE, SkySource, Texturing,
+    ANISOTROPY_LEVELS, AmbientSource, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE, Reflections, SkySource, Texturing,
 };
 use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
 use nvmc_scene::camera::CameraKind;
@@ -276,12 +276,26 @@ struct LightingFlags {
     /// (nine spherical harmonics) [default: constant]
     #[arg(long, value_enum)]
     ambient: Option<AmbientArg>,
+    /// What the car's paint, glass and chrome reflect: the sky's cube along the reflected view,
+    /// by Fresnel and blurred by roughness (book §7.7.4) [default: off]
+    #[arg(long, value_enum)]
+    reflections: Option<ReflectionsArg>,
 }
 
 impl LightingFlags {
     /// The names of the lighting flags on the command line.
     fn given(self) -> Vec<&'static str> {
-        let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure, sky, ambient } = self;
+        let LightingFlags {
+            shading,
+            time_of_day,
+            headlights,
+            area_lights,
+            tonemap,
+            exposure,
+            sky,
+            ambient,
+            reflections,
+        } = self;
         [
             ("--shading", shading.is_some()),
             ("--time-of-day", time_of_day.is_some()),
@@ -291,6 +305,7 @@ impl LightingFlags {
             ("--exposure", exposure.is_some()),
             ("--sky", sky.is_some()),
             ("--ambient", ambient.is_some()),
+            ("--reflections", reflections.is_some()),
         ]
         .into_iter()
         .filter_map(|(name, given)| given.then_some(name))
@@ -300,7 +315,17 @@ impl LightingFlags {
     /// The look's lighting with these flags over it; any of them lights an unlit look, from
     /// `Lighting::default()`.
     fn over(self, look: Look) -> Option<Lighting> {
-        let LightingFlags { shading, time_of_day, headlights, area_lights, tonemap, exposure, sky, ambient } = self;
+        let LightingFlags {
+            shading,
+            time_of_day,
+            headlights,
+            area_lights,
+            tonemap,
+            exposure,
+            sky,
+            ambient,
+            reflections,
+        } = self;
         if self.given().is_empty() {
             return look.lighting();
         }
@@ -313,6 +338,7 @@ impl LightingFlags {
                 exposure: exposure.unwrap_or(default.exposure),
                 sky: sky.map_or(default.sky, |s| s.0),
                 ambient: ambient.map_or(default.ambient, |a| a.0),
+                reflections: reflections.map_or(default.reflections, |r| r.0),
                 ..default
             };
             let lights = &mut lighting.lights;
@@ -527,6 +553,7 @@ value_enum_by_name!(LookArg, Look);
 value_enum_by_name!(FilterArg, Filter);
 value_enum_by_name!(SkyArg, SkySource);
 value_enum_by_name!(AmbientArg, AmbientSource);
+value_enum_by_name!(ReflectionsArg, Reflections);
 
 impl Default for LookArg {
     fn default() -> Self {

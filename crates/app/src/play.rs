@@ -10,7 +10,9 @@ use std::time::Instant;
 use nvmc_core::offscreen;
 use nvmc_core::race_view;
 use nvmc_core::renderer::MaterialGroup;
-use nvmc_core::settings::{ANISOTROPY_LEVELS, AmbientSource, EXPOSURE_RANGE, Filter, SkySource, Texturing};
+use nvmc_core::settings::{
+    ANISOTROPY_LEVELS, AmbientSource, EXPOSURE_RANGE, Filter, Reflections, SkySource, Texturing,
+};
 use nvmc_core::timing::{LaggedTimer, PassTimes};
 use nvmc_core::{AreaMode, DepthPrecision, Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
 use nvmc_scene::Race;
@@ -817,6 +819,11 @@ fn sky_panel(
             ui.label("ambient");
             ui.radio_value(&mut lighting.ambient, AmbientSource::Constant, "constant");
             ui.radio_value(&mut lighting.ambient, AmbientSource::Sky, "the sky's (9 harmonics)");
+        });
+        ui.horizontal(|ui| {
+            ui.label("car reflections (§7.7.4)");
+            ui.radio_value(&mut lighting.reflections, Reflections::Off, "off");
+            ui.radio_value(&mut lighting.reflections, Reflections::Static, "static (the sky's cube)");
         });
         let Some(sky) = plan.lighting.as_ref().and_then(|l| l.sky) else { return };
         let d = sky.sky.sun_direction;

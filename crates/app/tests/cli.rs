@@ -160,11 +160,13 @@ fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
     let kept = text(&render_ok("explain-msaa", &["--msaa", "4", "--explain"]).stdout);
     for needle in [
         "view 0 \"main\"",
-        "texture 0 \"sky cube\": 128x128 Rgba16Float, kept across frames, 1 mip(s), 6 layer(s)",
+        "texture 0 \"sky cube\": 128x128 Rgba16Float, kept across frames, 6 mip(s), 6 layer(s)",
         "texture 2 \"hdr colour\": 64x48 (frame-sized) Rgba16Float",
         "MiB",
         "pass \"sky +X\" (screen space)",
-        "writes colour layer 0 of texture 0 \"sky cube\"",
+        "writes colour layer 0 level 0 of texture 0 \"sky cube\"",
+        "writes colour layer 5 level 5 of texture 0 \"sky cube\"",
+        "SkyMip face -Z level 5 from level 4",
         "pass \"lit\" (view 0 \"main\")",
         "reads texture 0 \"sky cube\"",
         "Sky(linear) from texture 0 \"sky cube\"",

@@ -113,7 +113,19 @@ pub struct LitVariant {
     /// The ambient light from the sky's spherical harmonics along each normal, in place of the
     /// frame's constant (`AmbientSource::Sky`).
     pub sky_ambient: bool,
+    /// Reflects the environment's cube (group 2) along the reflected view direction, only with a
+    /// model shaded per fragment.
+    pub reflects: bool,
 }
+
+/// reflections.wgsl for a variant that reflects nothing.
+pub const NO_REFLECTIONS: &str = "\
+#import lighting.wgsl
+
+fn reflected_light(n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
+    return vec3<f32>(0.0);
+}
+";
 
 /// The words (vec4s) of one draw's light window in lit.wgsl, WebGPU's default 64 KiB uniform binding.
 pub const LIGHT_WORDS: usize = 4096;
@@ -140,7 +152,22 @@ impl LitVariant {
             rects: LightCode::of(counts.rects),
         };
         let area = if counts.rects > 0 { area } else { AreaMode::Book };
-        LitVariant { model, lights, area, masked, output, texture: LitTexture::None, sky_ambient: false }
+        LitVariant {
+            model,
+            lights,
+            area,
+            masked,
+            output,
+            texture: LitTexture::None,
+            sky_ambient: false,
+            reflects: false,
+        }
+    }
+
+    /// The same variant reflecting the environment or not (never for flat and Gouraud shading,
+    /// which light at the vertices).
+    pub fn with_reflections(self, reflects: bool) -> LitVariant {
+        LitVariant { reflects: reflects && LitVariant::can_texture(self.model), ..self }
     }
 
     /// The same variant with the sky's ambient light, or the constant one.
@@ -169,12 +196,20 @@ impl LitVariant {
 
     /// The WGSL of this variant: lit.wgsl, with this variant's sum over the draw's lights in place
     /// of draw_lights.wgsl, the general one.
+    /// A variant that reflects nothing has reflections.wgsl's function without its cube, so its
+    /// pipeline layout needs no group 2.
     pub fn source(&self) -> wgsl::Composed {
         let light_sum = self.light_sum();
         let c = self.lights;
         let loops_every_kind = [c.points, c.spots, c.rects].iter().all(|&code| code == LightCode::Loop);
-        let sources: &[(&str, &str)] = if loops_every_kind { &[] } else { &[(shaders::DRAW_LIGHTS.name, &light_sum)] };
-        wgsl::compose_with(shaders::LIT.name, sources).expect("lit.wgsl imports only files of shaders/")
+        let mut sources: Vec<(&str, &str)> = Vec::new();
+        if !loops_every_kind {
+            sources.push((shaders::DRAW_LIGHTS.name, &light_sum));
+        }
+        if !self.reflects {
+            sources.push((shaders::REFLECTIONS.name, NO_REFLECTIONS));
+        }
+        wgsl::compose_with(shaders::LIT.name, &sources).expect("lit.wgsl imports only files of shaders/")
     }
 
     /// The values of lit.wgsl's pipeline-overridable constants for this variant.
@@ -357,7 +392,8 @@ mod tests {
     /// draw_lights.wgsl is what the general variant generates, after its comment.
     #[test]
     fn the_general_light_sum_is_draw_lights_wgsl() {
-        let general = phong(LightCounts::default()).general();
+        // Reflecting, as lit.wgsl composed on its own does.
+        let general = phong(LightCounts::default()).general().with_reflections(true);
         assert!(shaders::DRAW_LIGHTS.text.ends_with(&format!("\n\n{}", general.light_sum())));
         assert_eq!(general.source().text(), wgsl::compose(shaders::LIT.name).unwrap().text());
         let unrolled = phong(LightCounts { points: 1, ..Default::default() }).source();

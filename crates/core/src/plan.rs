@@ -57,6 +57,8 @@ pub enum PipelineId {
     Tonemap(ToneMapper),
     /// One face of the analytic sky's cube map (book §7.7.3), from Preetham's model.
     SkyBake,
+    /// One mip level of a sky cube's face from the level above: the blur rough reflections read.
+    SkyMip,
     /// The sky's cube drawn at infinity where nothing opaque was drawn, with the sun's disc.
     /// `masked` as `Lit`'s; `output` linear or tone-mapped as the lit draws of its pass.
     Sky { masked: bool, output: LitOutput },
@@ -204,6 +206,12 @@ pub enum Draw {
     SkyBake {
         face: u32,
     },
+    /// A full-screen triangle writing mip `level` of face `face` of the pass's first read, from
+    /// `level − 1`.
+    SkyMip {
+        face: u32,
+        level: u32,
+    },
     /// The sky behind everything: the baked `cube`, or with None the photographs of
     /// `--textures` (`cubemap/*.jpg`), which the renderer holds.
     Sky {
@@ -219,6 +227,7 @@ impl Draw {
             Draw::Windshield => PipelineId::Windshield,
             Draw::Tonemap(operator) => PipelineId::Tonemap(operator),
             Draw::SkyBake { .. } => PipelineId::SkyBake,
+            Draw::SkyMip { .. } => PipelineId::SkyMip,
         }
     }
 }
@@ -343,15 +352,19 @@ pub enum Target {
     /// The caller's target: the offscreen image or the window.
     Output,
     Texture(TextureId),
-    /// One layer of a texture: a cube's face.
-    Layer(TextureId, u32),
+    /// One mip level of one layer of a texture: a cube's face.
+    Layer {
+        texture: TextureId,
+        layer: u32,
+        level: u32,
+    },
 }
 
 impl Target {
     /// The texture as a whole, which is what passes read: any layer written counts.
     fn whole(self) -> Target {
         match self {
-            Target::Layer(id, _) => Target::Texture(id),
+            Target::Layer { texture, .. } => Target::Texture(texture),
             other => other,
         }
     }
@@ -481,6 +494,8 @@ pub struct SkyPlan {
     pub sky: Sky,
     /// Whether this frame bakes the analytic cube (the sun moved, or nothing is baked yet).
     pub bakes: bool,
+    /// Whether it is drawn behind the scene; otherwise only reflections show it.
+    pub drawn: bool,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -534,7 +549,9 @@ impl FramePlan {
         let pass = &self.passes[index];
         let format_of = |target: Target| match target {
             Target::Output => (self.output.format, 1),
-            Target::Texture(id) | Target::Layer(id, _) => (self.texture(id).desc.format, self.texture(id).desc.samples),
+            Target::Texture(id) | Target::Layer { texture: id, .. } => {
+                (self.texture(id).desc.format, self.texture(id).desc.samples)
+            }
         };
         let color = pass.color.map(|c| format_of(c.target));
         let depth = pass.depth.map(|d| self.texture(d.texture).desc);
@@ -662,7 +679,7 @@ impl PassPlan {
         let target = |t: Target| match t {
             Target::Output => Target::Output,
             Target::Texture(id) => Target::Texture(renumber(id)),
-            Target::Layer(id, layer) => Target::Layer(renumber(id), layer),
+            Target::Layer { texture, layer, level } => Target::Layer { texture: renumber(texture), layer, level },
         };
         for read in &mut self.reads {
             *read = renumber(*read);
@@ -775,7 +792,9 @@ impl fmt::Display for FramePlan {
         let target_name = |t: Target| match t {
             Target::Output => "the output".to_owned(),
             Target::Texture(id) => format!("texture {} {:?}", id.0, self.texture(id).name),
-            Target::Layer(id, layer) => format!("layer {layer} of texture {} {:?}", id.0, self.texture(id).name),
+            Target::Layer { texture, layer, level } => {
+                format!("layer {layer} level {level} of texture {} {:?}", texture.0, self.texture(texture).name)
+            }
         };
         for pass in &self.passes {
             let view = pass
@@ -817,6 +836,12 @@ impl fmt::Display for FramePlan {
                     Draw::Cabin { pipeline } => writeln!(f, "    {pipeline} cabin (screen space)")?,
                     Draw::Windshield => writeln!(f, "    Windshield (screen space, alpha-blended)")?,
                     Draw::Tonemap(operator) => writeln!(f, "    Tonemap {} (full screen)", operator.name())?,
+                    Draw::SkyMip { face, level } => writeln!(
+                        f,
+                        "    SkyMip face {} level {level} from level {} (full screen)",
+                        CUBE_FACE_NAMES[face as usize],
+                        level - 1
+                    )?,
                     Draw::SkyBake { face } => {
                         writeln!(f, "    SkyBake face {} (full screen)", CUBE_FACE_NAMES[face as usize])?
                     }

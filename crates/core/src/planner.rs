@@ -14,7 +14,8 @@ use crate::plan::{
     ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, LightingPlan, MeshSummary, OutputPlan, PassPlan,
     PipelineId, Placement, SkyPlan, Target, TextureDesc, TextureId, TexturePlan, TextureSize, View, ViewId, ViewPlan,
 };
-use crate::settings::{AmbientSource, DepthPrecision, Lighting, RenderSettings, SkySource};
+use crate::settings::{AmbientSource, DepthPrecision, Lighting, Reflections, RenderSettings, SkySource};
+
 use nvmc_scene::material::ShadingModel;
 use nvmc_scene::sky::Sky;
 
@@ -44,8 +45,13 @@ fn opaque(color: Vec3) -> [f64; 4] {
 /// changes over tens of degrees (the sun's disc is drawn apart, exactly).
 pub const SKY_CUBE_SIZE: u32 = 128;
 
-/// The bake passes of the analytic sky, one per cube face in layer order.
+/// Mip levels of the sky's cube: 128² down to 4², the blur of the roughest reflections (each
+/// level a box filter of the one above).
+pub const SKY_CUBE_LEVELS: u32 = 6;
+
+/// The bake passes of the analytic sky, one per cube face in layer order, and its mip passes.
 const SKY_BAKE_PASSES: [&str; 6] = ["sky +X", "sky -X", "sky +Y", "sky -Y", "sky +Z", "sky -Z"];
+const SKY_MIP_PASS: &str = "sky mips";
 
 /// The main camera's view: the first of every plan.
 const MAIN_VIEW: ViewId = ViewId(0);
@@ -206,6 +212,8 @@ impl FramePlan {
         }
         let texturing = settings.texturing;
         let sky_ambient = (lighting.ambient == AmbientSource::Sky).then(|| lights.sky.params().irradiance());
+        // The car reflects the environment (book §7.7.4) where it is shaded per fragment.
+        let reflects = lighting.reflections != Reflections::Off;
         for mesh in visible_front_to_back(scene, cockpit, view) {
             let surface = texturing.and_then(|t| mesh.surface.filter(|s| t.textures(s.surface)));
             // A model's maps are drawn where every surface is (the book's chapter-7 car has none).
@@ -231,44 +239,60 @@ impl FramePlan {
             // llvmpipe runs both sides of a divergent branch, so unused light code still costs.
             let variant = LitVariant::new(model, list.counts(), lighting.area, cockpit, output)
                 .with_texture(texture)
-                .with_sky_ambient(sky_ambient.is_some() && model != ShadingModel::Unlit);
+                .with_sky_ambient(sky_ambient.is_some() && model != ShadingModel::Unlit)
+                .with_reflections(reflects && mesh.placement == Placement::Car && model != ShadingModel::Unlit);
             draws.push(Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle });
             reaching.insert(mesh.handle, list);
         }
         let sky = sky_color(&lights);
         let mut builder = Builder::new(camera, settings, output_format, view);
         let mut passes = Vec::new();
-        let sky_plan = match lighting.sky {
-            SkySource::Off => None,
-            source => {
-                let bakes = source == SkySource::Analytic && baked_sky != Some(lights.sky);
-                Some(SkyPlan { source, sky: lights.sky, bakes })
-            }
+        // The cube the sky is drawn from and the car reflects: the photographs where they are
+        // drawn, otherwise the analytic sky, even when only the reflections show it.
+        let source = match (lighting.sky, reflects) {
+            (SkySource::Off, false) => None,
+            (SkySource::Textures, _) => Some(SkySource::Textures),
+            _ => Some(SkySource::Analytic),
         };
+        let sky_plan = source.map(|source| {
+            let bakes = source == SkySource::Analytic && baked_sky != Some(lights.sky);
+            SkyPlan { source, sky: lights.sky, bakes, drawn: lighting.sky != SkySource::Off }
+        });
         let mut reads = Vec::new();
         if let Some(plan) = sky_plan {
             let cube = (plan.source == SkySource::Analytic).then(|| {
                 let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
                 let size = TextureSize::Fixed { width: SKY_CUBE_SIZE, height: SKY_CUBE_SIZE };
-                let desc = TextureDesc { size, format: HDR_FORMAT, mip_levels: 1, layers: 6, samples: 1, usage };
+                let desc =
+                    TextureDesc { size, format: HDR_FORMAT, mip_levels: SKY_CUBE_LEVELS, layers: 6, samples: 1, usage };
                 builder.kept_texture("sky cube", desc)
             });
             if let (Some(cube), true) = (cube, plan.bakes) {
-                for (face, name) in SKY_BAKE_PASSES.into_iter().enumerate() {
-                    let face = face as u32;
-                    let target = Target::Layer(cube, face);
-                    passes.push(PassPlan {
+                let face_pass = |name, face, level, reads: Vec<TextureId>, draw| {
+                    let target = Target::Layer { texture: cube, layer: face, level };
+                    PassPlan {
                         name,
                         view: None,
                         color: Some(ColorAttachment { target, resolve: None, clear: Some([0.0; 4]), store: true }),
                         depth: None,
-                        reads: Vec::new(),
-                        draws: vec![Draw::SkyBake { face }],
-                    });
+                        reads,
+                        draws: vec![draw],
+                    }
+                };
+                for (face, name) in SKY_BAKE_PASSES.into_iter().enumerate() {
+                    let face = face as u32;
+                    passes.push(face_pass(name, face, 0, Vec::new(), Draw::SkyBake { face }));
+                }
+                for level in 1..SKY_CUBE_LEVELS {
+                    for face in 0..6 {
+                        passes.push(face_pass(SKY_MIP_PASS, face, level, vec![cube], Draw::SkyMip { face, level }));
+                    }
                 }
             }
             reads.extend(cube);
-            draws.push(Draw::Sky { pipeline: PipelineId::Sky { masked: cockpit, output }, cube });
+            if plan.drawn {
+                draws.push(Draw::Sky { pipeline: PipelineId::Sky { masked: cockpit, output }, cube });
+            }
         }
         let depth = Some(builder.depth(cockpit, caps, false));
         if fused {
@@ -606,13 +630,24 @@ mod tests {
     fn the_sky_is_baked_only_when_the_sun_moves() {
         let lights = SceneLights::default();
         let first = sky_plan(CameraKind::Chase, SkySource::Analytic, &lights, None);
-        assert_eq!(pass_names(&first), ["sky +X", "sky -X", "sky +Y", "sky -Y", "sky +Z", "sky -Z", "lit"]);
+        let mips = 6 * (SKY_CUBE_LEVELS - 1) as usize;
+        assert_eq!(pass_names(&first)[..6], ["sky +X", "sky -X", "sky +Y", "sky -Y", "sky +Z", "sky -Z"]);
+        assert!(pass_names(&first)[6..6 + mips].iter().all(|&name| name == "sky mips"));
+        assert_eq!(pass_names(&first)[6 + mips..], ["lit"]);
         let cube = first.textures.iter().position(|t| t.name == "sky cube").map(|i| TextureId(i as u8));
         let cube = cube.expect("the plan names the cube");
         assert!(first.texture(cube).kept && first.texture(cube).desc.layers == 6);
         for (face, pass) in first.passes[..6].iter().enumerate() {
-            assert_eq!(pass.color.map(|c| c.target), Some(Target::Layer(cube, face as u32)));
+            let target = Target::Layer { texture: cube, layer: face as u32, level: 0 };
+            assert_eq!(pass.color.map(|c| c.target), Some(target));
             assert_eq!(pass.draws, [Draw::SkyBake { face: face as u32 }]);
+        }
+        // Each level of each face from the level above, level by level.
+        for (i, pass) in first.passes[6..6 + mips].iter().enumerate() {
+            let (face, level) = ((i % 6) as u32, (i / 6) as u32 + 1);
+            assert_eq!(pass.color.map(|c| c.target), Some(Target::Layer { texture: cube, layer: face, level }));
+            assert_eq!(pass.draws, [Draw::SkyMip { face, level }]);
+            assert_eq!(pass.reads, [cube]);
         }
         assert!(first.lighting.as_ref().unwrap().sky.unwrap().bakes);
 
@@ -627,7 +662,7 @@ mod tests {
 
         let moved = SceneLights { sky: Sky { sun_direction: Vec3::new(0.0, 0.5, 0.866), ..lights.sky }, ..lights };
         let again = sky_plan(CameraKind::Chase, SkySource::Analytic, &moved, Some(lights.sky));
-        assert_eq!(pass_names(&again).len(), 7, "a moved sun bakes again");
+        assert_eq!(pass_names(&again).len(), first.passes.len(), "a moved sun bakes again");
     }
 
     /// The sky comes after every opaque draw (the depth test spares covered pixels) and before
@@ -677,6 +712,37 @@ mod tests {
                 .collect();
             assert!(!lit.is_empty() && lit.iter().all(|v| v.sky_ambient == expected), "{ambient:?}");
         }
+    }
+
+    /// Reflections are the car's alone; with no sky drawn the analytic cube is still baked for
+    /// them, and read, but not drawn.
+    #[test]
+    fn only_the_car_reflects_and_the_cube_is_baked_for_it() {
+        let lights = SceneLights::default();
+        let lighting = Lighting { sky: SkySource::Off, reflections: Reflections::Static, ..Lighting::default() };
+        let settings = RenderSettings::default();
+        let plan = FramePlan::lit(
+            &scene(),
+            CameraKind::Chase,
+            &everything(),
+            &settings,
+            &lighting,
+            CAPS,
+            FORMAT,
+            lights,
+            None,
+        );
+        let lit = plan.passes.last().unwrap();
+        for draw in &lit.draws {
+            if let Draw::Mesh { pipeline: PipelineId::Lit(v), mesh } = draw {
+                assert_eq!(v.reflects, plan.mesh(*mesh).placement == Placement::Car, "{:?}", plan.mesh(*mesh).part);
+            }
+        }
+        assert!(lit.draws.iter().any(|d| matches!(d, Draw::Mesh { pipeline: PipelineId::Lit(v), .. } if v.reflects)));
+        assert!(lit.draws.iter().all(|d| !matches!(d, Draw::Sky { .. })), "no sky drawn");
+        let cube = TextureId(plan.textures.iter().position(|t| t.name == "sky cube").expect("a cube") as u8);
+        assert_eq!(lit.reads, [cube]);
+        assert!(plan.passes.iter().any(|p| p.draws == [Draw::SkyBake { face: 0 }]));
     }
 
     #[test]

@@ -101,10 +101,10 @@ enum Binding {
 }
 
 /// A texture of the frame: the view passes sample (a cube for six layers) and, for a layered
-/// texture, a view of each layer to render into.
+/// texture, a view of each mip level of each layer, by layer and level, to render into.
 struct FrameTexture {
     view: wgpu::TextureView,
-    layers: Vec<wgpu::TextureView>,
+    layers: Vec<Vec<wgpu::TextureView>>,
 }
 
 /// A texture whose contents outlive the frame (`TexturePlan::kept`), by name.
@@ -275,10 +275,12 @@ impl Renderer {
 
     /// The faces of the cube `source` draws (+X, −X, +Y, −Y, +Z, −Z), once a frame has made or
     /// uploaded it: what the Sky panel shows.
-    pub fn sky_faces(&self, source: SkySource) -> Option<&[wgpu::TextureView]> {
+    pub fn sky_faces(&self, source: SkySource) -> Option<Vec<wgpu::TextureView>> {
         match source {
-            SkySource::Analytic => self.kept.get("sky cube").map(|k| k.texture.layers.as_slice()),
-            SkySource::Textures => self.sky.as_ref().map(|s| s.photo_faces()).filter(|f| !f.is_empty()),
+            SkySource::Analytic => {
+                self.kept.get("sky cube").map(|k| k.texture.layers.iter().map(|levels| levels[0].clone()).collect())
+            }
+            SkySource::Textures => self.sky.as_ref().map(|s| s.photo_faces().to_vec()).filter(|f| !f.is_empty()),
             SkySource::Off => None,
         }
     }
@@ -413,7 +415,7 @@ impl Renderer {
             PipelineId::CockpitMask | PipelineId::CabinStencil | PipelineId::CabinOverlay | PipelineId::Windshield => {
                 self.cockpit.get_or_insert_with(|| CockpitPass::new(device));
             }
-            PipelineId::SkyBake | PipelineId::Sky { .. } => {
+            PipelineId::SkyBake | PipelineId::SkyMip | PipelineId::Sky { .. } => {
                 self.sky.get_or_insert_with(|| SkyPass::new(device));
             }
         }
@@ -590,7 +592,7 @@ impl Renderer {
             PipelineId::Tonemap(operator) => {
                 self.tonemap.as_ref().expect("made before its pipelines").pipeline(device, operator, &format)
             }
-            PipelineId::SkyBake | PipelineId::Sky { .. } => {
+            PipelineId::SkyBake | PipelineId::SkyMip | PipelineId::Sky { .. } => {
                 self.sky.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
             }
             _ => self.cockpit.as_ref().expect("made before its pipelines").pipeline(device, id, &format),
@@ -696,7 +698,13 @@ impl Renderer {
                 1 => FrameTexture { view: texture.create_view(&Default::default()), layers: Vec::new() },
                 layers => FrameTexture {
                     view: texture.create_view(&sky::cube_view()),
-                    layers: (0..layers).map(|layer| texture.create_view(&sky::layer_view(layer))).collect(),
+                    layers: (0..layers)
+                        .map(|layer| {
+                            (0..key.mip_levels)
+                                .map(|level| texture.create_view(&sky::layer_view(layer, level)))
+                                .collect()
+                        })
+                        .collect(),
                 },
             }
         };
@@ -772,7 +780,8 @@ impl Renderer {
                     }
                     Draw::SkyBake { face } => {
                         let sky = plan.lighting.as_ref().and_then(|l| l.sky).expect("a bake comes with a sky");
-                        let Some(crate::plan::Target::Layer(cube, _)) = pass.color.map(|c| c.target) else {
+                        let Some(crate::plan::Target::Layer { texture: cube, .. }) = pass.color.map(|c| c.target)
+                        else {
                             unreachable!("a bake renders into a cube face")
                         };
                         let size = plan.texture(cube).desc.extent((plan.output.width, plan.output.height)).0;
@@ -785,7 +794,7 @@ impl Renderer {
                         let sun = cube.map(|_| &params);
                         Binding::Sky(SkyPass::push_view(arena, &view, sun, lighting.settings.exposure))
                     }
-                    Draw::Cabin { .. } | Draw::Windshield => Binding::None,
+                    Draw::Cabin { .. } | Draw::Windshield | Draw::SkyMip { .. } => Binding::None,
                 };
                 pass_bindings.push(binding);
             }
@@ -853,7 +862,21 @@ impl Renderer {
         let view_of = |target: Target| match target {
             Target::Output => output.expect("a plan that writes the output is given one"),
             Target::Texture(id) => &textures[id.0 as usize].view,
-            Target::Layer(id, layer) => &textures[id.0 as usize].layers[layer as usize],
+            Target::Layer { texture, layer, level } => {
+                &textures[texture.0 as usize].layers[layer as usize][level as usize]
+            }
+        };
+        // The cube reflecting draws read: the plan's baked sky, or the photographs.
+        let reflects = self.chosen.iter().flatten().any(|id| matches!(id, PipelineId::Lit(v) if v.reflects));
+        let environment_group = match (&mut self.lit, plan.lighting.as_ref().and_then(|l| l.sky)) {
+            (Some(lit), Some(sky)) if reflects => {
+                let cube = match plan.textures.iter().position(|t| t.name == "sky cube") {
+                    Some(index) if sky.source == SkySource::Analytic => textures[index].view.clone(),
+                    _ => self.sky.as_ref().and_then(|s| s.photos()).expect("planned with photographs").clone(),
+                };
+                Some(lit.environment_group(device, &cube).clone())
+            }
+            _ => None,
         };
         let uses_sky = uses(|b| matches!(b, Binding::Sky(_)));
         let bake_group = match &mut self.sky {
@@ -936,6 +959,9 @@ impl Renderer {
                         if let Some(maps) = maps {
                             pass.set_bind_group(1, &map_groups[&maps], &[]);
                         }
+                        if matches!(chosen, PipelineId::Lit(v) if v.reflects) {
+                            pass.set_bind_group(2, environment_group.as_ref(), &[]);
+                        }
                         self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
                     }
                     (Draw::Tonemap(_), Binding::Tonemap(offset)) => {
@@ -948,6 +974,13 @@ impl Renderer {
                     }
                     (Draw::Sky { .. }, Binding::Sky(offset)) => {
                         pass.set_bind_group(0, sky_group.as_ref(), &[offset]);
+                        SkyPass::draw(&mut pass);
+                    }
+                    (Draw::SkyMip { face, level }, _) => {
+                        let cube = pass_plan.reads[0];
+                        let above = &textures[cube.0 as usize].layers[face as usize][level as usize - 1];
+                        let group = self.sky.as_ref().expect("prepared").mip_group(device, above);
+                        pass.set_bind_group(0, &group, &[]);
                         SkyPass::draw(&mut pass);
                     }
                     (Draw::Cabin { .. }, _) => self.cockpit.as_ref().expect("prepared").draw_cabin(&mut pass),

@@ -148,6 +148,26 @@ impl AmbientSource {
     }
 }
 
+/// What the car's body, glass and chrome reflect (book §7.7.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Reflections {
+    Off,
+    /// The sky's cube (the analytic sky, or the photographs where those are drawn) along the
+    /// reflected view direction, weighted by Schlick's Fresnel term, blurred by roughness.
+    Static,
+}
+
+impl Reflections {
+    pub const ALL: [Reflections; 2] = [Reflections::Off, Reflections::Static];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Reflections::Off => "off",
+            Reflections::Static => "static",
+        }
+    }
+}
+
 /// Lighting (book chapter 6): everything a lit frame adds to the chapters 2–5 look.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lighting {
@@ -166,6 +186,7 @@ pub struct Lighting {
     /// What is seen where no geometry is (`Look::Full` draws the analytic sky).
     pub sky: SkySource,
     pub ambient: AmbientSource,
+    pub reflections: Reflections,
 }
 
 impl Default for Lighting {
@@ -180,6 +201,7 @@ impl Default for Lighting {
             separate_tonemap: false,
             sky: SkySource::Off,
             ambient: AmbientSource::Constant,
+            reflections: Reflections::Off,
         }
     }
 }

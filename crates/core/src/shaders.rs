@@ -55,9 +55,11 @@ pub const NORMAL_MAPS: ShaderFile = shader_file!("normal_maps.wgsl", []);
 /// Mip levels on the GPU (book §7.3.2).
 pub const MIPMAP: ShaderFile = shader_file!("mipmap.wgsl", ["vs_fullscreen", "fs_downsample"]);
 
+/// The environment's reflection (book §7.7.4), which non-reflecting lit variants replace.
+pub const REFLECTIONS: ShaderFile = shader_file!("reflections.wgsl", []);
 /// The analytic sky's bake and the sky drawn at infinity (book §7.7.3).
 pub const SKY: ShaderFile =
-    shader_file!("sky.wgsl", ["fs_bake", "vs_fullscreen", "vs_sky", "fs_sky", "fs_sky_display"]);
+    shader_file!("sky.wgsl", ["fs_bake", "fs_mip", "vs_fullscreen", "vs_sky", "fs_sky", "fs_sky_display"]);
 
 /// Every file of `shaders/`; a test checks that the folder holds no other.
 pub const ALL: &[ShaderFile] = &[
@@ -73,6 +75,7 @@ pub const ALL: &[ShaderFile] = &[
     NORMAL_MAPS,
     MIPMAP,
     SKY,
+    REFLECTIONS,
 ];
 
 /// The file `#import name` names.

@@ -162,18 +162,19 @@ const LIGHT_WINDOW_BYTES: u64 = (LIGHT_WORDS * 16) as u64;
 /// a model material's maps.
 #[derive(Clone)]
 pub struct LitLayouts {
-    plain: wgpu::PipelineLayout,
-    textured: wgpu::PipelineLayout,
-    model: wgpu::PipelineLayout,
+    /// By group 1 (none, a surface's textures, a model's maps), and then with group 2, the
+    /// environment cube that reflecting variants read.
+    layouts: [[wgpu::PipelineLayout; 2]; 3],
 }
 
 impl LitLayouts {
     fn of(&self, variant: &LitVariant) -> &wgpu::PipelineLayout {
-        match variant.texture {
-            LitTexture::None => &self.plain,
-            LitTexture::Albedo | LitTexture::NormalMapped(_) => &self.textured,
-            LitTexture::Model { .. } => &self.model,
-        }
+        let group_1 = match variant.texture {
+            LitTexture::None => 0,
+            LitTexture::Albedo | LitTexture::NormalMapped(_) => 1,
+            LitTexture::Model { .. } => 2,
+        };
+        &self.layouts[group_1][variant.reflects as usize]
     }
 }
 
@@ -182,6 +183,10 @@ pub struct LitPass {
     bind_group_layout: wgpu::BindGroupLayout,
     surface_layout: wgpu::BindGroupLayout,
     model_layout: wgpu::BindGroupLayout,
+    environment_layout: wgpu::BindGroupLayout,
+    /// The trilinear sampler of the environment's cube.
+    environment_sampler: wgpu::Sampler,
+    environment_group: CachedBindGroup<wgpu::TextureView>,
     layouts: LitLayouts,
     /// Every draw's light window, one after the other; grows to fit.
     draw_lights: wgpu::Buffer,
@@ -192,7 +197,7 @@ pub struct LitPass {
 impl LitPass {
     pub fn new(device: &wgpu::Device) -> LitPass {
         let stages = wgpu::ShaderStages::VERTEX_FRAGMENT;
-        let (bind_group_layout, plain) = shared::layouts(
+        let (bind_group_layout, _) = shared::layouts(
             device,
             "lit",
             &[
@@ -203,20 +208,34 @@ impl LitPass {
         );
         let surface_layout = surface_textures::bind_group_layout(device);
         let model_layout = crate::model_textures::bind_group_layout(device);
-        let with_group_1 = |label, group: &wgpu::BindGroupLayout| {
+        let environment_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("lit environment"),
+            entries: &[shared::cube_texture_entry(0), shared::sampler_entry(1)],
+        });
+        let layout = |group_1: Option<&wgpu::BindGroupLayout>, reflects: bool| {
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(label),
-                bind_group_layouts: &[Some(&bind_group_layout), Some(group)],
+                label: Some("lit"),
+                bind_group_layouts: &[Some(&bind_group_layout), group_1, reflects.then_some(&environment_layout)],
                 immediate_size: 0,
             })
         };
-        let textured = with_group_1("lit textured", &surface_layout);
-        let model = with_group_1("lit model", &model_layout);
+        let both = |group_1: Option<&wgpu::BindGroupLayout>| [layout(group_1, false), layout(group_1, true)];
+        let layouts = [both(None), both(Some(&surface_layout)), both(Some(&model_layout))];
+        let environment_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("environment"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
         LitPass {
             bind_group_layout,
             surface_layout,
             model_layout,
-            layouts: LitLayouts { plain, textured, model },
+            environment_layout,
+            environment_sampler,
+            environment_group: CachedBindGroup::default(),
+            layouts: LitLayouts { layouts },
             draw_lights: light_windows(device, 0),
             staged_lights: Vec::new(),
             group: CachedBindGroup::default(),
@@ -240,6 +259,21 @@ impl LitPass {
     /// Group 1 of model variants.
     pub fn model_layout(&self) -> &wgpu::BindGroupLayout {
         &self.model_layout
+    }
+
+    /// Group 2 of reflecting variants: `cube` and its trilinear sampler.
+    pub fn environment_group(&mut self, device: &wgpu::Device, cube: &wgpu::TextureView) -> &wgpu::BindGroup {
+        let (layout, sampler) = (&self.environment_layout, &self.environment_sampler);
+        self.environment_group.get(cube.clone(), || {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("lit environment"),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(cube) },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(sampler) },
+                ],
+            })
+        })
     }
 
     /// Starts a frame's light windows.

@@ -84,6 +84,8 @@ pub struct CubeImages<'a> {
 pub struct SkyPass {
     bake_layout: wgpu::BindGroupLayout,
     bake_pipeline_layout: wgpu::PipelineLayout,
+    mip_layout: wgpu::BindGroupLayout,
+    mip_pipeline_layout: wgpu::PipelineLayout,
     draw_layout: wgpu::BindGroupLayout,
     draw_pipeline_layout: wgpu::PipelineLayout,
     sampler: wgpu::Sampler,
@@ -99,18 +101,11 @@ impl SkyPass {
         let fragment = wgpu::ShaderStages::FRAGMENT;
         let (bake_layout, bake_pipeline_layout) =
             shared::layouts(device, "sky bake", &[shared::uniform_entry(0, fragment, true)]);
-        let cube = wgpu::BindGroupLayoutEntry {
-            binding: 2,
-            visibility: fragment,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::Cube,
-                multisampled: false,
-            },
-            count: None,
-        };
-        let (draw_layout, draw_pipeline_layout) =
-            shared::layouts(device, "sky", &[shared::uniform_entry(1, fragment, true), cube, shared::sampler_entry(3)]);
+        let (mip_layout, mip_pipeline_layout) =
+            shared::layouts(device, "sky mip", &[shared::texture_entry(4, fragment)]);
+        let entries =
+            [shared::uniform_entry(1, fragment, true), shared::cube_texture_entry(2), shared::sampler_entry(3)];
+        let (draw_layout, draw_pipeline_layout) = shared::layouts(device, "sky", &entries);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("sky"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -120,6 +115,8 @@ impl SkyPass {
         SkyPass {
             bake_layout,
             bake_pipeline_layout,
+            mip_layout,
+            mip_pipeline_layout,
             draw_layout,
             draw_pipeline_layout,
             sampler,
@@ -176,7 +173,7 @@ impl SkyPass {
             );
         }
         self.photos = Some(texture.create_view(&cube_view()));
-        self.photo_faces = (0..6).map(|layer| texture.create_view(&layer_view(layer))).collect();
+        self.photo_faces = (0..6).map(|layer| texture.create_view(&layer_view(layer, 0))).collect();
     }
 
     /// The photographed cube's faces in layer order, once uploaded.
@@ -203,6 +200,15 @@ impl SkyPass {
                 layout,
                 entries: &[wgpu::BindGroupEntry { binding: 0, resource: arena.binding::<BakeBlock>() }],
             })
+        })
+    }
+
+    /// The bind group of a mip pass that reads `level_above` (a face's level as a 2D view).
+    pub fn mip_group(&self, device: &wgpu::Device, level_above: &wgpu::TextureView) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sky mip"),
+            layout: &self.mip_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(level_above) }],
         })
     }
 
@@ -239,6 +245,15 @@ impl SkyPass {
                 &module,
                 &[],
                 "fs_bake",
+                format,
+            ),
+            PipelineId::SkyMip => shared::fullscreen_pipeline(
+                device,
+                "sky mip",
+                &self.mip_pipeline_layout,
+                &module,
+                &[],
+                "fs_mip",
                 format,
             ),
             PipelineId::Sky { masked, output } => {
@@ -294,13 +309,16 @@ pub fn cube_view() -> wgpu::TextureViewDescriptor<'static> {
     }
 }
 
-/// A view of one layer (a cube face) as a render target.
-pub fn layer_view(layer: u32) -> wgpu::TextureViewDescriptor<'static> {
+/// A view of one mip level of one layer (a cube face): a render target, or what the next level
+/// is made from.
+pub fn layer_view(layer: u32, level: u32) -> wgpu::TextureViewDescriptor<'static> {
     wgpu::TextureViewDescriptor {
         label: Some("cube face"),
         dimension: Some(wgpu::TextureViewDimension::D2),
         base_array_layer: layer,
         array_layer_count: Some(1),
+        base_mip_level: level,
+        mip_level_count: Some(1),
         ..Default::default()
     }
 }
