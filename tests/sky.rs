@@ -380,3 +380,91 @@ fn a_chrome_square_reflects_the_sky_along_the_reflected_view() {
     }
     gpu.check_errors().expect("no validation error");
 }
+
+/// A square of `half` metres on a side's half at `centre`, facing `normal`, its sides along `a`
+/// and `b` (with a × b = normal), counter-clockwise seen from its front.
+fn patch(centre: Vec3, a: Vec3, b: Vec3, half: f32) -> nvmc_scene::mesh::Mesh {
+    let (a, b) = (a * half, b * half);
+    nvmc_scene::mesh::Mesh {
+        positions: vec![centre - a - b, centre + a - b, centre + a + b, centre - a + b],
+        normals: vec![a.cross(b).normalize(); 4],
+        uvs: vec![Vec2::ZERO; 4],
+        indices: vec![0, 1, 2, 0, 2, 3],
+        uvs1: Vec::new(),
+        tangents: Vec::new(),
+    }
+}
+
+/// Book §7.7.4's on-the-fly cube, face by face: six walls around the probe (1.5 m above the
+/// car's origin), each in four quadrants of their own colours, and a chrome square on the car.
+/// Looking at the chrome so that the reflected view leans into each quadrant of each wall, the
+/// pixel is that quadrant's colour: a face rendered upside down, mirrored or turned would show
+/// a neighbour's.
+#[test]
+fn the_dynamic_cube_shows_every_wall_the_right_way_round() {
+    use nvmc_core::settings::{ReflectionCube, Reflections};
+    use nvmc_scene::material::{Material, ShadingModel};
+    use nvmc_scene::world::{Drawable, Part};
+    let gpu = Gpu::headless().expect("a GPU");
+    let probe = Vec3::new(0.0, 1.5, 0.0);
+    let axes = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+    // Two directions across each wall, and a colour per quadrant.
+    let across = |n: Vec3| if n.y.abs() > 0.5 { (Vec3::X, Vec3::Z) } else { (Vec3::Y, n.cross(Vec3::Y).normalize()) };
+    let color = |wall: usize, sa: f32, sb: f32| {
+        [(wall as f32 + 1.0) / 7.0, if sa > 0.0 { 0.8 } else { 0.2 }, if sb > 0.0 { 0.7 } else { 0.1 }]
+    };
+    let signs = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)];
+    let mut walls = Vec::new();
+    for (wall, &n) in axes.iter().enumerate() {
+        let (a, b) = across(n);
+        for &(sa, sb) in &signs {
+            // Facing the probe: its front is towards −n.
+            let centre = probe + 5.0 * n + 2.5 * (sa * a + sb * b);
+            let (front_a, front_b) = if a.cross(b).dot(-n) > 0.0 { (a, b) } else { (b, a) };
+            let mut drawable = Drawable::new(Part::Buildings, patch(centre, front_a, front_b, 2.5));
+            let unlit =
+                Material { model: Some(ShadingModel::Unlit), ..Material::from_pbr(color(wall, sa, sb), 0.0, 0.5) };
+            (drawable.material, drawable.surface) = (unlit, None);
+            walls.push(drawable);
+        }
+    }
+    let lighting = Lighting {
+        model: ShadingModel::Ggx,
+        sky: SkySource::Off,
+        reflections: Reflections::Dynamic,
+        reflection_cube: ReflectionCube { size: 64, faces_per_frame: 1 },
+        tone_mapper: ToneMapper::Clamp,
+        ..Lighting::default()
+    };
+    let lights = SceneLights { sun: None, ambient: Vec3::ZERO, ..SceneLights::default() };
+    let (settings, _) = settings(SkySource::Off, true);
+    let settings = RenderSettings { width: 16, height: 16, ..settings };
+    let chrome = Material { ambient: 0.0, ..Material::from_pbr([1.0; 3], 1.0, 0.0) };
+    for (wall, &n) in axes.iter().enumerate() {
+        let (a, b) = across(n);
+        let mut square = Drawable::new(Part::CarBody, square(probe, n));
+        (square.material, square.surface) = (chrome, None);
+        let mut renderer = Renderer::new(&gpu, &walls, &[square]);
+        for &(sa, sb) in &signs {
+            // Reflected about n, the view leans 0.4 into quadrant (sa, sb) of wall n.
+            let forward = (-n + 0.4 * (sa * a + sb * b)).normalize();
+            let up = if forward.cross(Vec3::Y).length() > 0.1 { Vec3::Y } else { Vec3::Z };
+            let eye = probe - 2.0 * forward;
+            let projection = Projection::Perspective { fov_y: 0.2, near: 0.05, far: 300.0 };
+            let look = glam::camera::rh::view::look_to_mat4(eye, forward, up);
+            let view = View { view_proj: projection.matrix(1.0, true) * look, car_frame: Mat4::IDENTITY, eye };
+            let plan =
+                renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights.clone());
+            let image = render(&gpu, &mut renderer, &plan);
+            let centre = 4 * (8 * 16 + 8) as usize;
+            let actual =
+                Vec3::new(image.rgba[centre] as f32, image.rgba[centre + 1] as f32, image.rgba[centre + 2] as f32);
+            let expected = ToneMapper::Clamp.display(Vec3::from(color(wall, sa, sb)), 1.0) * 255.0;
+            assert!(
+                (actual - expected).abs().max_element() <= 3.0,
+                "wall {n}, quadrant ({sa}, {sb}): {actual}, expected {expected}"
+            );
+        }
+    }
+    gpu.check_errors().expect("no validation error");
+}

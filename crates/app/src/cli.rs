@@ -8,7 +8,8 @@ use clap::builder::PossibleValue;
 use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Args, CommandFactory, Parser, ValueEnum};
 use nvmc_core::settings::{
-    ANISOTROPY_LEVELS, AmbientSource, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE, Reflections, SkySource, Texturing,
+    ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE,
+    ReflectionCube, Reflections, SkySource, Texturing,
 };
 use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
 use nvmc_scene::camera::CameraKind;
@@ -280,6 +281,13 @@ struct LightingFlags {
     /// by Fresnel and blurred by roughness (book §7.7.4) [default: off]
     #[arg(long, value_enum)]
     reflections: Option<ReflectionsArg>,
+    /// Texels a side of each face of the dynamic reflection cube, 16 to 1024 (rounded up to a
+    /// power of two) [default: 128]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(16..=1024))]
+    cube_size: Option<u32>,
+    /// Faces of the dynamic reflection cube rendered per frame, round robin [default: 1]
+    #[arg(long, value_name = "1|2|3|6", value_parser = parse_faces_per_frame)]
+    cube_faces_per_frame: Option<u32>,
 }
 
 impl LightingFlags {
@@ -295,6 +303,8 @@ impl LightingFlags {
             sky,
             ambient,
             reflections,
+            cube_size,
+            cube_faces_per_frame,
         } = self;
         [
             ("--shading", shading.is_some()),
@@ -306,6 +316,8 @@ impl LightingFlags {
             ("--sky", sky.is_some()),
             ("--ambient", ambient.is_some()),
             ("--reflections", reflections.is_some()),
+            ("--cube-size", cube_size.is_some()),
+            ("--cube-faces-per-frame", cube_faces_per_frame.is_some()),
         ]
         .into_iter()
         .filter_map(|(name, given)| given.then_some(name))
@@ -325,6 +337,8 @@ impl LightingFlags {
             sky,
             ambient,
             reflections,
+            cube_size,
+            cube_faces_per_frame,
         } = self;
         if self.given().is_empty() {
             return look.lighting();
@@ -339,6 +353,10 @@ impl LightingFlags {
                 sky: sky.map_or(default.sky, |s| s.0),
                 ambient: ambient.map_or(default.ambient, |a| a.0),
                 reflections: reflections.map_or(default.reflections, |r| r.0),
+                reflection_cube: ReflectionCube {
+                    size: cube_size.unwrap_or(default.reflection_cube.size),
+                    faces_per_frame: cube_faces_per_frame.unwrap_or(default.reflection_cube.faces_per_frame),
+                },
                 ..default
             };
             let lights = &mut lighting.lights;
@@ -527,6 +545,13 @@ impl From<AreaLights> for AreaMode {
             AreaLights::Exact => AreaMode::Exact,
         }
     }
+}
+
+fn parse_faces_per_frame(text: &str) -> Result<u32, String> {
+    text.parse()
+        .ok()
+        .filter(|k| CUBE_FACES_PER_FRAME.contains(k))
+        .ok_or_else(|| format!("expected one of 1, 2, 3 or 6, got {text:?}"))
 }
 
 /// A clap value for each of a type's `ALL`, named by its `name()`.

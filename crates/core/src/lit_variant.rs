@@ -116,6 +116,9 @@ pub struct LitVariant {
     /// Reflects the environment's cube (group 2) along the reflected view direction, only with a
     /// model shaded per fragment.
     pub reflects: bool,
+    /// Drawn into a view whose transform mirrors (determinant −1: a cube face, a mirror), where
+    /// front faces wind clockwise on screen.
+    pub mirrored: bool,
 }
 
 /// reflections.wgsl for a variant that reflects nothing.
@@ -161,7 +164,13 @@ impl LitVariant {
             texture: LitTexture::None,
             sky_ambient: false,
             reflects: false,
+            mirrored: false,
         }
+    }
+
+    /// The same variant for a mirroring view or not.
+    pub fn with_mirrored(self, mirrored: bool) -> LitVariant {
+        LitVariant { mirrored, ..self }
     }
 
     /// The same variant reflecting the environment or not (never for flat and Gouraud shading,
@@ -341,7 +350,7 @@ impl LitVariant {
                 ] {
                     for output in [LitOutput::Hdr, LitOutput::Display(ToneMapper::Aces)] {
                         let variant = LitVariant::new(model, sun, AreaMode::Book, false, output).with_texture(texture);
-                        variants.extend([variant, variant.with_sky_ambient(true)]);
+                        variants.extend([variant, variant.with_sky_ambient(true), variant.with_reflections(true)]);
                     }
                 }
             }
@@ -381,8 +390,8 @@ mod tests {
         let variants = LitVariant::all();
         // Per model: 16 light mixes (3 area modes where a rectangle is), the longest, the crowd,
         // the fused tone maps, the sky's ambient × 2 outputs; per-fragment models also 3 surface
-        // textures and 2 model maps, × 2 outputs, × with and without the sky's ambient.
-        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3 + 2) + 8 * 10 * 2);
+        // textures and 2 model maps, × 2 outputs, × plain, with the sky's ambient, reflecting.
+        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3 + 2) + 8 * 10 * 3);
         for variant in variants {
             let (vertex, fragment) = variant.entry_points();
             shaders::tests::validate_with(&variant.source(), &variant.constants(), &[vertex, fragment]);

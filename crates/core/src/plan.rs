@@ -122,6 +122,8 @@ impl fmt::Display for PipelineId {
                 let area = if c.rects.is_present() { format!(", area {}", v.area.name()) } else { String::new() };
                 let masked = if v.masked { ", masked" } else { "" };
                 let masked = if v.sky_ambient { format!(", sky ambient{masked}") } else { masked.to_owned() };
+                let masked = if v.reflects { format!(", reflecting{masked}") } else { masked };
+                let masked = if v.mirrored { format!("{masked}, mirrored") } else { masked };
                 let texture = match v.texture {
                     LitTexture::None => "",
                     LitTexture::Albedo => ", textured",
@@ -484,6 +486,32 @@ pub struct LightingPlan {
     pub sky: Option<SkyPlan>,
     /// The sky's light for `AmbientSource::Sky`; None with the constant ambient term.
     pub sky_ambient: Option<SkyIrradiance>,
+    /// The dynamic reflection cube's faces this frame renders; None without dynamic reflections.
+    pub reflection: Option<ReflectionPlan>,
+}
+
+/// The faces of the dynamic reflection cube (`size`² each) a frame renders, in order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReflectionPlan {
+    pub size: u32,
+    pub faces: Vec<u32>,
+}
+
+/// What the renderer's kept textures hold, so that a plan renders only what changed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Kept {
+    /// The sky the analytic sky's cube holds.
+    pub sky: Option<Sky>,
+    /// The dynamic reflection cube, once all its faces are rendered.
+    pub reflection: Option<KeptReflection>,
+}
+
+/// A dynamic reflection cube whose every face has been rendered at least once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KeptReflection {
+    pub size: u32,
+    /// The face the round robin renders next.
+    pub next_face: u32,
 }
 
 /// The sky a lit frame draws.

@@ -11,13 +11,15 @@ use nvmc_scene::world::Part;
 
 use crate::lit_variant::{self, LitOutput, LitTexture, LitVariant};
 use crate::plan::{
-    ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, LightingPlan, MeshSummary, OutputPlan, PassPlan,
-    PipelineId, Placement, SkyPlan, Target, TextureDesc, TextureId, TexturePlan, TextureSize, View, ViewId, ViewPlan,
+    ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, Kept, LightingPlan, MeshSummary, OutputPlan,
+    PassPlan, PipelineId, Placement, ReflectionPlan, SkyPlan, Target, TextureDesc, TextureId, TexturePlan, TextureSize,
+    View, ViewId, ViewPlan,
 };
-use crate::settings::{AmbientSource, DepthPrecision, Lighting, Reflections, RenderSettings, SkySource};
+use crate::settings::{
+    AmbientSource, DepthPrecision, Lighting, ReflectionCube, Reflections, RenderSettings, SkySource,
+};
 
 use nvmc_scene::material::ShadingModel;
-use nvmc_scene::sky::Sky;
 
 /// What the device can do that changes a plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -53,6 +55,87 @@ pub const SKY_CUBE_LEVELS: u32 = 6;
 const SKY_BAKE_PASSES: [&str; 6] = ["sky +X", "sky -X", "sky +Y", "sky -Y", "sky +Z", "sky -Z"];
 const SKY_MIP_PASS: &str = "sky mips";
 
+/// The dynamic reflection cube's views and passes, one per face, and its mip passes.
+const REFLECTION_VIEWS: [&str; 6] = ["cube +X", "cube -X", "cube +Y", "cube -Y", "cube +Z", "cube -Z"];
+const REFLECTION_PASSES: [&str; 6] =
+    ["reflection +X", "reflection -X", "reflection +Y", "reflection -Y", "reflection +Z", "reflection -Z"];
+const REFLECTION_MIP_PASS: &str = "reflection mips";
+/// Where the cube is rendered from, in car space: 1.5 m above the car's origin, as the book's
+/// client does (peers.md). It lies inside the car, which the faces do not draw.
+const REFLECTION_PROBE: Vec3 = Vec3::new(0.0, 1.5, 0.0);
+/// The faces' projection (book §7.7.4: 90°, aspect 1; far 300, and near 0.1 as in its client).
+const REFLECTION_NEAR: f32 = 0.1;
+const REFLECTION_FAR: f32 = 300.0;
+
+/// A cube map of `size`² faces with `levels` mip levels, rendered into and sampled.
+fn cube_desc(size: u32, levels: u32) -> TextureDesc {
+    TextureDesc {
+        size: TextureSize::Fixed { width: size, height: size },
+        format: HDR_FORMAT,
+        mip_levels: levels,
+        layers: 6,
+        samples: 1,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+    }
+}
+
+/// The mip levels of a reflection cube of `size`² faces: down to 4² (a power of two).
+pub fn reflection_levels(size: u32) -> u32 {
+    size.max(4).ilog2() - 1
+}
+
+/// A pass that writes mip `level` of face `face` of `cube` with `draw`.
+fn face_pass(
+    name: &'static str,
+    cube: TextureId,
+    face: u32,
+    level: u32,
+    reads: Vec<TextureId>,
+    draw: Draw,
+) -> PassPlan {
+    let target = Target::Layer { texture: cube, layer: face, level };
+    PassPlan {
+        name,
+        view: None,
+        color: Some(ColorAttachment { target, resolve: None, clear: Some([0.0; 4]), store: true }),
+        depth: None,
+        reads,
+        draws: vec![draw],
+    }
+}
+
+/// Each level after the first of each of `faces`, from the level above, level by level.
+fn mip_passes(name: &'static str, cube: TextureId, levels: u32, faces: &[u32]) -> Vec<PassPlan> {
+    (1..levels)
+        .flat_map(|level| faces.iter().map(move |&face| (face, level)))
+        .map(|(face, level)| face_pass(name, cube, face, level, vec![cube], Draw::SkyMip { face, level }))
+        .collect()
+}
+
+/// The view of cube face `face` (+X, −X, +Y, −Y, +Z, −Z) from `probe`: what a cube lookup along
+/// a direction of that face reads is what this view shows at that pixel, as wgpu's face table
+/// lays faces out (the texel column along sc, the row along tc). That layout is a mirror image
+/// of a right-handed camera's, so the view's determinant is −1 and its draws wind clockwise.
+pub fn cube_face_view(probe: Vec3, face: u32, car_frame: glam::Mat4, reversed_z: bool) -> View {
+    // (right = sc, up = −tc, forward = the major axis) per face.
+    let (right, up, forward) = match face {
+        0 => (-Vec3::Z, Vec3::Y, Vec3::X),
+        1 => (Vec3::Z, Vec3::Y, -Vec3::X),
+        2 => (Vec3::X, -Vec3::Z, Vec3::Y),
+        3 => (Vec3::X, Vec3::Z, -Vec3::Y),
+        4 => (Vec3::X, Vec3::Y, Vec3::Z),
+        _ => (-Vec3::X, Vec3::Y, -Vec3::Z),
+    };
+    let rotation = glam::Mat3::from_cols(right, up, -forward).transpose();
+    let look = glam::Mat4::from_mat3(rotation) * glam::Mat4::from_translation(-probe);
+    let projection = nvmc_scene::camera::Projection::Perspective {
+        fov_y: std::f32::consts::FRAC_PI_2,
+        near: REFLECTION_NEAR,
+        far: REFLECTION_FAR,
+    };
+    View { view_proj: projection.matrix(1.0, reversed_z) * look, car_frame, eye: probe }
+}
+
 /// The main camera's view: the first of every plan.
 const MAIN_VIEW: ViewId = ViewId(0);
 
@@ -61,13 +144,20 @@ struct Builder {
     camera: CameraKind,
     settings: RenderSettings,
     output_format: wgpu::TextureFormat,
-    view: View,
+    views: Vec<ViewPlan>,
     textures: Vec<TexturePlan>,
 }
 
 impl Builder {
     fn new(camera: CameraKind, settings: &RenderSettings, output_format: wgpu::TextureFormat, view: &View) -> Builder {
-        Builder { camera, settings: *settings, output_format, view: *view, textures: Vec::new() }
+        let views = vec![ViewPlan { name: "main", view: *view }];
+        Builder { camera, settings: *settings, output_format, views, textures: Vec::new() }
+    }
+
+    /// Another view the plan's passes may be seen from.
+    fn view(&mut self, name: &'static str, view: View) -> ViewId {
+        self.views.push(ViewPlan { name, view });
+        ViewId(self.views.len() as u8 - 1)
     }
 
     fn texture(&mut self, name: &'static str, desc: TextureDesc) -> TextureId {
@@ -122,7 +212,7 @@ impl Builder {
             camera: self.camera,
             output: OutputPlan { width: settings.width, height: settings.height, format: self.output_format },
             reversed_z: settings.reversed_z,
-            views: vec![ViewPlan { name: "main", view: self.view }],
+            views: self.views,
             textures: self.textures,
             passes,
             exports,
@@ -186,7 +276,9 @@ impl FramePlan {
     /// With a sky (`Lighting::sky`), it is drawn after the opaque draws where the depth is still
     /// the far plane's (book §7.7.3 draws it first with depth writes off; last, the depth test
     /// spares every covered pixel its lookup). The analytic sky's cube is kept across frames and
-    /// baked, one pass per face, only when it holds no sky or another sky than `baked_sky`.
+    /// baked, one pass per face, only when it holds no sky or another sky than `kept.sky`.
+    /// Dynamic reflections render the faces of their kept cube the round robin of
+    /// `kept.reflection` is at.
     #[allow(clippy::too_many_arguments)]
     pub fn lit(
         scene: &[MeshSummary],
@@ -197,7 +289,7 @@ impl FramePlan {
         caps: Capabilities,
         output_format: wgpu::TextureFormat,
         lights: SceneLights,
-        baked_sky: Option<Sky>,
+        kept: &Kept,
     ) -> FramePlan {
         let cockpit = camera == CameraKind::Driver;
         let fused = settings.msaa == 1 && !lighting.separate_tonemap;
@@ -214,7 +306,10 @@ impl FramePlan {
         let sky_ambient = (lighting.ambient == AmbientSource::Sky).then(|| lights.sky.params().irradiance());
         // The car reflects the environment (book §7.7.4) where it is shaded per fragment.
         let reflects = lighting.reflections != Reflections::Off;
-        for mesh in visible_front_to_back(scene, cockpit, view) {
+        // One lit draw of `mesh` seen from `view`. Each draw's pipeline has the code of the light
+        // kinds that reach it and no other: llvmpipe runs both sides of a divergent branch, so
+        // unused light code still costs.
+        let mut lit_draw = |mesh: &MeshSummary, view: &View, output: LitOutput, masked: bool, mirrored: bool| {
             let surface = texturing.and_then(|t| mesh.surface.filter(|s| t.textures(s.surface)));
             // A model's maps are drawn where every surface is (the book's chapter-7 car has none).
             let maps = texturing.and_then(|t| mesh.maps.filter(|_| !t.book_surfaces_only));
@@ -235,63 +330,106 @@ impl FramePlan {
                 (None, Some(m)) => LitTexture::Model { normal_map: normal_maps && m.normal_map },
                 (None, None) => LitTexture::None,
             };
-            // Each draw's pipeline has the code of the light kinds that reach it and no other:
-            // llvmpipe runs both sides of a divergent branch, so unused light code still costs.
-            let variant = LitVariant::new(model, list.counts(), lighting.area, cockpit, output)
+            let variant = LitVariant::new(model, list.counts(), lighting.area, masked, output)
                 .with_texture(texture)
                 .with_sky_ambient(sky_ambient.is_some() && model != ShadingModel::Unlit)
-                .with_reflections(reflects && mesh.placement == Placement::Car && model != ShadingModel::Unlit);
-            draws.push(Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle });
+                .with_reflections(reflects && mesh.placement == Placement::Car && model != ShadingModel::Unlit)
+                .with_mirrored(mirrored);
             reaching.insert(mesh.handle, list);
+            Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle }
+        };
+        for mesh in visible_front_to_back(scene, cockpit, view) {
+            draws.push(lit_draw(mesh, view, output, cockpit, false));
         }
         let sky = sky_color(&lights);
         let mut builder = Builder::new(camera, settings, output_format, view);
         let mut passes = Vec::new();
-        // The cube the sky is drawn from and the car reflects: the photographs where they are
-        // drawn, otherwise the analytic sky, even when only the reflections show it.
-        let source = match (lighting.sky, reflects) {
-            (SkySource::Off, false) => None,
-            (SkySource::Textures, _) => Some(SkySource::Textures),
-            _ => Some(SkySource::Analytic),
+        // The cube the sky is drawn from and static reflections show: the photographs where they
+        // are drawn, otherwise the analytic sky, even when only the reflections show it.
+        let source = match (lighting.sky, lighting.reflections) {
+            (SkySource::Off, Reflections::Static) => Some(SkySource::Analytic),
+            (SkySource::Off, _) => None,
+            (source, _) => Some(source),
         };
         let sky_plan = source.map(|source| {
-            let bakes = source == SkySource::Analytic && baked_sky != Some(lights.sky);
+            let bakes = source == SkySource::Analytic && kept.sky != Some(lights.sky);
             SkyPlan { source, sky: lights.sky, bakes, drawn: lighting.sky != SkySource::Off }
         });
         let mut reads = Vec::new();
+        let mut sky_cube = None;
         if let Some(plan) = sky_plan {
             let cube = (plan.source == SkySource::Analytic).then(|| {
-                let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
-                let size = TextureSize::Fixed { width: SKY_CUBE_SIZE, height: SKY_CUBE_SIZE };
-                let desc =
-                    TextureDesc { size, format: HDR_FORMAT, mip_levels: SKY_CUBE_LEVELS, layers: 6, samples: 1, usage };
+                let desc = cube_desc(SKY_CUBE_SIZE, SKY_CUBE_LEVELS);
                 builder.kept_texture("sky cube", desc)
             });
             if let (Some(cube), true) = (cube, plan.bakes) {
-                let face_pass = |name, face, level, reads: Vec<TextureId>, draw| {
-                    let target = Target::Layer { texture: cube, layer: face, level };
-                    PassPlan {
-                        name,
-                        view: None,
-                        color: Some(ColorAttachment { target, resolve: None, clear: Some([0.0; 4]), store: true }),
-                        depth: None,
-                        reads,
-                        draws: vec![draw],
-                    }
-                };
                 for (face, name) in SKY_BAKE_PASSES.into_iter().enumerate() {
                     let face = face as u32;
-                    passes.push(face_pass(name, face, 0, Vec::new(), Draw::SkyBake { face }));
+                    passes.push(face_pass(name, cube, face, 0, Vec::new(), Draw::SkyBake { face }));
                 }
-                for level in 1..SKY_CUBE_LEVELS {
-                    for face in 0..6 {
-                        passes.push(face_pass(SKY_MIP_PASS, face, level, vec![cube], Draw::SkyMip { face, level }));
-                    }
-                }
+                passes.extend(mip_passes(SKY_MIP_PASS, cube, SKY_CUBE_LEVELS, &[0, 1, 2, 3, 4, 5]));
             }
-            reads.extend(cube);
+            sky_cube = cube;
             if plan.drawn {
+                reads.extend(cube);
                 draws.push(Draw::Sky { pipeline: PipelineId::Sky { masked: cockpit, output }, cube });
+            }
+        }
+        // Book §7.7.4's cube rendered around the car without the car: the faces the round robin
+        // is at (every face while the kept cube is new), each through the lit draws of the world
+        // it sees and the sky, into linear HDR.
+        let mut reflection = None;
+        match lighting.reflections {
+            Reflections::Off => {}
+            Reflections::Static => reads.extend(sky_cube.filter(|cube| !reads.contains(cube))),
+            Reflections::Dynamic => {
+                let ReflectionCube { size, faces_per_frame } = lighting.reflection_cube.clamped();
+                let faces: Vec<u32> = match kept.reflection {
+                    Some(k) if k.size == size => (0..faces_per_frame).map(|i| (k.next_face + i) % 6).collect(),
+                    _ => (0..6).collect(),
+                };
+                let levels = reflection_levels(size);
+                let cube = builder.kept_texture("reflection cube", cube_desc(size, levels));
+                let fixed = TextureSize::Fixed { width: size, height: size };
+                let depth_usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+                let depth_desc = TextureDesc {
+                    size: fixed,
+                    format: wgpu::TextureFormat::Depth32Float,
+                    mip_levels: 1,
+                    layers: 1,
+                    samples: 1,
+                    usage: depth_usage,
+                };
+                let face_depth = builder.texture("reflection depth", depth_desc);
+                let probe = view.car_frame.transform_point3(REFLECTION_PROBE);
+                for &face in &faces {
+                    let face_view = cube_face_view(probe, face, view.car_frame, settings.reversed_z);
+                    let id = builder.view(REFLECTION_VIEWS[face as usize], face_view);
+                    let mut face_draws: Vec<Draw> = visible_front_to_back(scene, false, &face_view)
+                        .into_iter()
+                        .filter(|m| m.placement == Placement::World)
+                        .map(|m| lit_draw(m, &face_view, LitOutput::Hdr, false, true))
+                        .collect();
+                    let mut face_reads = Vec::new();
+                    if sky_plan.is_some_and(|p| p.drawn) {
+                        let pipeline = PipelineId::Sky { masked: false, output: LitOutput::Hdr };
+                        face_draws.push(Draw::Sky { pipeline, cube: sky_cube });
+                        face_reads.extend(sky_cube);
+                    }
+                    let target = Target::Layer { texture: cube, layer: face, level: 0 };
+                    let far = if settings.reversed_z { 0.0 } else { 1.0 };
+                    passes.push(PassPlan {
+                        name: REFLECTION_PASSES[face as usize],
+                        view: Some(id),
+                        color: Some(ColorAttachment { target, resolve: None, clear: Some(opaque(sky)), store: true }),
+                        depth: Some(DepthAttachment { texture: face_depth, clear: Some(far), store: false }),
+                        reads: face_reads,
+                        draws: face_draws,
+                    });
+                }
+                passes.extend(mip_passes(REFLECTION_MIP_PASS, cube, levels, &faces));
+                reads.push(cube);
+                reflection = Some(ReflectionPlan { size, faces });
             }
         }
         let depth = Some(builder.depth(cockpit, caps, false));
@@ -325,8 +463,16 @@ impl FramePlan {
                 draws: overlay,
             });
         }
-        let lighting =
-            LightingPlan { settings: *lighting, lights, reaching, left_out, texturing, sky: sky_plan, sky_ambient };
+        let lighting = LightingPlan {
+            settings: *lighting,
+            lights,
+            reaching,
+            left_out,
+            texturing,
+            sky: sky_plan,
+            sky_ambient,
+            reflection,
+        };
         builder.finish(passes, Vec::new(), scene, Some(lighting))
     }
 
@@ -416,7 +562,8 @@ mod tests {
     use nvmc_scene::race::Aabb;
 
     use super::*;
-    use crate::plan::MeshHandle;
+    use crate::plan::{KeptReflection, MeshHandle};
+    use nvmc_scene::sky::Sky;
 
     const CAPS: Capabilities = Capabilities { depth32_stencil8: true };
     const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -610,14 +757,15 @@ mod tests {
 
     fn lit_plan(camera: CameraKind, lights: SceneLights, car_frame: Mat4, settings: RenderSettings) -> FramePlan {
         let view = View { car_frame, ..everything() };
-        FramePlan::lit(&scene(), camera, &view, &settings, &Lighting::default(), CAPS, FORMAT, lights, None)
+        FramePlan::lit(&scene(), camera, &view, &settings, &Lighting::default(), CAPS, FORMAT, lights, &Kept::default())
     }
 
     fn sky_plan(camera: CameraKind, source: SkySource, lights: &SceneLights, baked: Option<Sky>) -> FramePlan {
         let lighting = Lighting { sky: source, ..Lighting::default() };
         let settings = RenderSettings::default();
         let view = everything();
-        FramePlan::lit(&scene(), camera, &view, &settings, &lighting, CAPS, FORMAT, lights.clone(), baked)
+        let kept = Kept { sky: baked, ..Kept::default() };
+        FramePlan::lit(&scene(), camera, &view, &settings, &lighting, CAPS, FORMAT, lights.clone(), &kept)
     }
 
     fn pass_names(plan: &FramePlan) -> Vec<&'static str> {
@@ -699,7 +847,7 @@ mod tests {
                 CAPS,
                 FORMAT,
                 lights.clone(),
-                None,
+                &Kept::default(),
             );
             assert_eq!(plan.lighting.as_ref().unwrap().sky_ambient.is_some(), expected);
             let lit: Vec<LitVariant> = plan
@@ -730,7 +878,7 @@ mod tests {
             CAPS,
             FORMAT,
             lights,
-            None,
+            &Kept::default(),
         );
         let lit = plan.passes.last().unwrap();
         for draw in &lit.draws {
@@ -743,6 +891,90 @@ mod tests {
         let cube = TextureId(plan.textures.iter().position(|t| t.name == "sky cube").expect("a cube") as u8);
         assert_eq!(lit.reads, [cube]);
         assert!(plan.passes.iter().any(|p| p.draws == [Draw::SkyBake { face: 0 }]));
+    }
+
+    /// Dynamic reflections (book §7.7.4): a new cube renders all six faces, each from its own
+    /// 90° view at the probe through the world's lit draws without the car, mirrored and in
+    /// linear HDR, then its mip levels; a kept cube only the faces the round robin is at; another
+    /// size all six again. The car reads the reflection cube.
+    #[test]
+    fn dynamic_reflections_render_the_faces_the_round_robin_is_at() {
+        let lights = SceneLights::default();
+        let cube = ReflectionCube { size: 64, faces_per_frame: 2 };
+        let lighting = Lighting { reflections: Reflections::Dynamic, reflection_cube: cube, ..Lighting::default() };
+        let settings = RenderSettings::default();
+        let plan_with = |kept: &Kept| {
+            FramePlan::lit(
+                &scene(),
+                CameraKind::Chase,
+                &everything(),
+                &settings,
+                &lighting,
+                CAPS,
+                FORMAT,
+                lights.clone(),
+                kept,
+            )
+        };
+        let first = plan_with(&Kept::default());
+        assert_eq!(
+            first.lighting.as_ref().unwrap().reflection,
+            Some(ReflectionPlan { size: 64, faces: (0..6).collect() })
+        );
+        let names: Vec<&str> = first.views.iter().map(|v| v.name).collect();
+        assert_eq!(names, ["main", "cube +X", "cube -X", "cube +Y", "cube -Y", "cube +Z", "cube -Z"]);
+        let faces: Vec<&PassPlan> = first
+            .passes
+            .iter()
+            .filter(|p| p.name.starts_with("reflection +") || p.name.starts_with("reflection -"))
+            .collect();
+        assert_eq!(faces.len(), 6);
+        let cube_id = TextureId(first.textures.iter().position(|t| t.name == "reflection cube").unwrap() as u8);
+        assert!(first.texture(cube_id).kept);
+        for (face, pass) in faces.iter().enumerate() {
+            assert_eq!(pass.view, Some(ViewId(face as u8 + 1)));
+            assert_eq!(pass.color.unwrap().target, Target::Layer { texture: cube_id, layer: face as u32, level: 0 });
+            for draw in &pass.draws {
+                let Draw::Mesh { pipeline: PipelineId::Lit(v), mesh } = draw else { continue };
+                assert_eq!(first.mesh(*mesh).placement, Placement::World, "the car is not in its own reflection");
+                assert!(v.mirrored && v.output == LitOutput::Hdr && !v.masked && !v.reflects);
+            }
+            // Every face view mirrors: its determinant is negative.
+            assert!(first.view(pass.view.unwrap()).view_proj.determinant() < 0.0);
+        }
+        let mips = first.passes.iter().filter(|p| p.name == "reflection mips").count();
+        assert_eq!(mips, 6 * (reflection_levels(64) as usize - 1));
+        let main = first.passes.last().unwrap();
+        assert!(main.reads.contains(&cube_id));
+        assert!(main.draws.iter().any(|d| matches!(d, Draw::Mesh { pipeline: PipelineId::Lit(v), .. } if v.reflects)));
+
+        let kept = Kept { reflection: Some(KeptReflection { size: 64, next_face: 5 }), ..Kept::default() };
+        let next = plan_with(&kept);
+        assert_eq!(next.lighting.as_ref().unwrap().reflection.as_ref().unwrap().faces, [5, 0], "round robin");
+        assert_eq!(next.views.len(), 3);
+        let resized = Kept { reflection: Some(KeptReflection { size: 128, next_face: 5 }), ..Kept::default() };
+        assert_eq!(plan_with(&resized).lighting.unwrap().reflection.unwrap().faces.len(), 6);
+    }
+
+    /// Each face view shows at a pixel what a cube lookup along that pixel's direction reads:
+    /// directions into face f land inside f's view, at the texel wgpu's face table gives them.
+    #[test]
+    fn cube_face_views_follow_the_face_table() {
+        let probe = Vec3::new(3.0, 1.5, -2.0);
+        for reversed_z in [false, true] {
+            for face in 0..6u32 {
+                let view = cube_face_view(probe, face, Mat4::IDENTITY, reversed_z);
+                for (s, t) in [(0.25, 0.25), (0.8, 0.3), (0.5, 0.5), (0.1, 0.9)] {
+                    let d = crate::passes::sky::face_direction(face, glam::Vec2::new(2.0 * s - 1.0, 2.0 * t - 1.0));
+                    let ndc = view.view_proj.project_point3(probe + 10.0 * d);
+                    let expected = (2.0 * s - 1.0, 1.0 - 2.0 * t);
+                    assert!(
+                        (ndc.x - expected.0).abs() < 1e-4 && (ndc.y - expected.1).abs() < 1e-4,
+                        "face {face}: {ndc}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -28,7 +28,8 @@ use crate::passes::shared::UniformArena;
 use crate::passes::sky::{self, CubeImages, SkyPass};
 use crate::passes::tonemap::TonemapPass;
 use crate::plan::{
-    Draw, FramePlan, MeshHandle, MeshSummary, PassFormat, PipelineId, Placement, Target, VertexInput, View,
+    Draw, FramePlan, Kept, KeptReflection, MeshHandle, MeshSummary, PassFormat, PipelineId, Placement, Target,
+    VertexInput, View,
 };
 use crate::planner::Capabilities;
 use crate::settings::{Lighting, RenderSettings, SkySource, Texturing};
@@ -136,8 +137,9 @@ pub struct Renderer {
     sky: Option<SkyPass>,
     /// Kept textures, by name; never freed while the renderer lives.
     kept: HashMap<&'static str, KeptTexture>,
-    /// The sky the kept "sky cube" holds, once a plan baked it.
-    baked_sky: Option<Sky>,
+    /// What the kept textures hold: the sky the "sky cube" was baked for, the faces of the
+    /// "reflection cube" rendered.
+    kept_contents: Kept,
     /// The surfaces' textures, ours unless `set_textures` gives others; uploaded as plans sample
     /// them.
     surface_textures: Option<SurfaceTextures>,
@@ -181,7 +183,7 @@ impl Renderer {
             cockpit: None,
             sky: None,
             kept: HashMap::new(),
-            baked_sky: None,
+            kept_contents: Kept::default(),
             surface_textures: None,
             model_textures: ModelTextures::default(),
             caps: Capabilities { depth32_stencil8: gpu.has(wgpu::Features::DEPTH32FLOAT_STENCIL8) },
@@ -265,12 +267,13 @@ impl Renderer {
         if lighting.sky == SkySource::Textures && !self.has_sky_photos() {
             lighting.sky = SkySource::Analytic;
         }
-        FramePlan::lit(&scene, camera, view, settings, &lighting, self.caps, color_format, lights, self.baked_sky)
+        let kept = &self.kept_contents;
+        FramePlan::lit(&scene, camera, view, settings, &lighting, self.caps, color_format, lights, kept)
     }
 
     /// The sky the analytic sky's cube holds, once a frame baked it.
     pub fn baked_sky(&self) -> Option<Sky> {
-        self.baked_sky
+        self.kept_contents.sky
     }
 
     /// The faces of the cube `source` draws (+X, −X, +Y, −Y, +Z, −Z), once a frame has made or
@@ -288,7 +291,7 @@ impl Renderer {
     /// Treats the sky's cube as empty, so that the next plan bakes it (the benchmark's cost of a
     /// bake).
     pub fn forget_baked_sky(&mut self) {
-        self.baked_sky = None;
+        self.kept_contents.sky = None;
     }
 
     /// Whether the texture set has the book's skybox photographs (`--sky textures`).
@@ -712,8 +715,11 @@ impl Renderer {
             let key = PoolKey::new(&texture.desc, frame);
             if self.kept.get(texture.name).is_none_or(|kept| kept.key != key) {
                 self.kept.insert(texture.name, KeptTexture { key, texture: make(texture.name, &key) });
-                // A new cube holds no sky yet.
-                self.baked_sky = None;
+                // A new cube holds nothing yet.
+                match texture.name {
+                    "sky cube" => self.kept_contents.sky = None,
+                    _ => self.kept_contents.reflection = None,
+                }
             }
         }
         let pooled: Vec<usize> = (0..plan.textures.len()).filter(|&i| !plan.textures[i].kept).collect();
@@ -868,11 +874,12 @@ impl Renderer {
         };
         // The cube reflecting draws read: the plan's baked sky, or the photographs.
         let reflects = self.chosen.iter().flatten().any(|id| matches!(id, PipelineId::Lit(v) if v.reflects));
-        let environment_group = match (&mut self.lit, plan.lighting.as_ref().and_then(|l| l.sky)) {
-            (Some(lit), Some(sky)) if reflects => {
-                let cube = match plan.textures.iter().position(|t| t.name == "sky cube") {
-                    Some(index) if sky.source == SkySource::Analytic => textures[index].view.clone(),
-                    _ => self.sky.as_ref().and_then(|s| s.photos()).expect("planned with photographs").clone(),
+        let environment_group = match &mut self.lit {
+            Some(lit) if reflects => {
+                let named = |name: &str| plan.textures.iter().position(|t| t.name == name);
+                let cube = match named("reflection cube").or(named("sky cube")) {
+                    Some(index) => textures[index].view.clone(),
+                    None => self.sky.as_ref().and_then(|s| s.photos()).expect("planned with photographs").clone(),
                 };
                 Some(lit.environment_group(device, &cube).clone())
             }
@@ -994,7 +1001,11 @@ impl Renderer {
             }
         }
         if let Some(sky) = plan.lighting.as_ref().and_then(|l| l.sky).filter(|s| s.bakes) {
-            self.baked_sky = Some(sky.sky);
+            self.kept_contents.sky = Some(sky.sky);
+        }
+        if let Some(reflection) = plan.lighting.as_ref().and_then(|l| l.reflection.as_ref()) {
+            let next_face = reflection.faces.last().map_or(0, |&face| (face + 1) % 6);
+            self.kept_contents.reflection = Some(KeptReflection { size: reflection.size, next_face });
         }
     }
 }

@@ -155,18 +155,51 @@ pub enum Reflections {
     /// The sky's cube (the analytic sky, or the photographs where those are drawn) along the
     /// reflected view direction, weighted by Schlick's Fresnel term, blurred by roughness.
     Static,
+    /// The same from a cube rendered around the car without the car (book §7.7.4's on-the-fly
+    /// cube map): the road, the buildings and the trees too.
+    Dynamic,
 }
 
 impl Reflections {
-    pub const ALL: [Reflections; 2] = [Reflections::Off, Reflections::Static];
+    pub const ALL: [Reflections; 3] = [Reflections::Off, Reflections::Static, Reflections::Dynamic];
 
     pub fn name(self) -> &'static str {
         match self {
             Reflections::Off => "off",
             Reflections::Static => "static",
+            Reflections::Dynamic => "dynamic",
         }
     }
 }
+
+/// The dynamic reflection cube's knobs: what a frame spends on it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ReflectionCube {
+    /// Texels a face side, 16–1024.
+    pub size: u32,
+    /// Faces re-rendered per frame, round robin: 6, 3, 2 or 1.
+    pub faces_per_frame: u32,
+}
+
+impl ReflectionCube {
+    /// Within the accepted ranges: the size a power of two (the mip levels halve exactly), the
+    /// faces per frame one of `CUBE_FACES_PER_FRAME` (the next one up).
+    pub fn clamped(self) -> ReflectionCube {
+        let size = self.size.clamp(*CUBE_SIZE_RANGE.start(), *CUBE_SIZE_RANGE.end()).next_power_of_two();
+        let faces_per_frame = CUBE_FACES_PER_FRAME.into_iter().find(|&n| n >= self.faces_per_frame).unwrap_or(6);
+        ReflectionCube { size, faces_per_frame }
+    }
+}
+
+impl Default for ReflectionCube {
+    fn default() -> Self {
+        ReflectionCube { size: 128, faces_per_frame: 1 }
+    }
+}
+
+/// The face sizes and faces per frame the settings accept.
+pub const CUBE_SIZE_RANGE: std::ops::RangeInclusive<u32> = 16..=1024;
+pub const CUBE_FACES_PER_FRAME: [u32; 4] = [1, 2, 3, 6];
 
 /// Lighting (book chapter 6): everything a lit frame adds to the chapters 2–5 look.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -187,6 +220,7 @@ pub struct Lighting {
     pub sky: SkySource,
     pub ambient: AmbientSource,
     pub reflections: Reflections,
+    pub reflection_cube: ReflectionCube,
 }
 
 impl Default for Lighting {
@@ -202,6 +236,7 @@ impl Default for Lighting {
             sky: SkySource::Off,
             ambient: AmbientSource::Constant,
             reflections: Reflections::Off,
+            reflection_cube: ReflectionCube::default(),
         }
     }
 }

@@ -540,7 +540,7 @@ pub fn build_pipeline(
             fragment_entry: Some(fragment_entry),
             buffers: &streams,
             primitive: wgpu::PrimitiveState {
-                front_face: wgpu::FrontFace::Ccw,
+                front_face: if variant.mirrored { wgpu::FrontFace::Cw } else { wgpu::FrontFace::Ccw },
                 cull_mode: Some(wgpu::Face::Back),
                 ..Default::default()
             },
