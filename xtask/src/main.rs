@@ -15,7 +15,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nvmc_core::offscreen::OffscreenTarget;
 use nvmc_core::plan::FramePlan;
 use nvmc_core::race_view::{self, Shot};
-use nvmc_core::settings::{AmbientSource, Look, SkySource, Texturing};
+use nvmc_core::settings::{AmbientSource, Look, Reflections, SkySource, Texturing};
 use nvmc_core::timing::FrameTimer;
 use nvmc_core::{AreaMode, Gpu, Lighting, RenderSettings, Renderer};
 use nvmc_scene::Race;
@@ -155,6 +155,16 @@ const GOALS: &[Goal] = &[
         case: "book-chapter4/chase/phong/exact-area",
         limit: Limit::Milliseconds(65.0),
     },
+    Goal {
+        description: "the chapter-7/4 client's frame (skybox, six 512² faces a frame), at most 28 ms (book client: 85 ms)",
+        case: "book-chapter4/chase/book-7.4",
+        limit: Limit::Milliseconds(28.0),
+    },
+    Goal {
+        description: "dynamic reflections, one face a frame, within 1.3x the frame without reflections",
+        case: "book-chapter4/chase/full/reflections-dynamic",
+        limit: Limit::TimesCase(1.3, "book-chapter4/chase/full"),
+    },
 ];
 
 #[derive(Parser)]
@@ -284,6 +294,21 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         cases.push(textured(sky_ambient, Look::Full.texturing()));
         let baking = chase("book-chapter4/chase/full/sky-bake", "book-chapter4", false, at_dusk(Look::Full));
         cases.push(Case { bake_every_frame: true, ..textured(baking, Look::Full.texturing()) });
+        // Car reflections (book §7.7.4): the sky's cube, and the cube rendered around the car at
+        // the default size and one face a frame.
+        let reflecting = |reflections| at_dusk(Look::Full).map(|l| Lighting { reflections, ..l });
+        for (name, reflections) in [("static", Reflections::Static), ("dynamic", Reflections::Dynamic)] {
+            let case = chase(
+                &format!("book-chapter4/chase/full/reflections-{name}"),
+                "book-chapter4",
+                false,
+                reflecting(reflections),
+            );
+            cases.push(textured(case, Look::Full.texturing()));
+        }
+        // The book's chapter-7/4 client: textures, the skybox, a cube of six 512² faces every frame.
+        let book_7_4 = chase("book-chapter4/chase/book-7.4", "book-chapter4", false, Look::Book7_4.lighting());
+        cases.push(textured(book_7_4, Look::Book7_4.texturing()));
         // Textures (book chapter 7): the book's chapter-7 client, and each texture knob's cost.
         let book_7 = chase("book-chapter4/chase/book-7.0", "book-chapter4", false, Look::Book7_0.lighting());
         cases.push(textured(book_7, Look::Book7_0.texturing()));
@@ -345,11 +370,22 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             renderer.forget_baked_sky();
         }
         let mut shot = Shot::new(renderer, race, case.camera, case.time, &settings);
-        if !case.bake_every_frame && shot.plan.lighting.as_ref().and_then(|l| l.sky).is_some_and(|s| s.bakes) {
-            // The sky is baked once, as the sun stands still; the timed frames only read it.
+        let fills_kept = |plan: &FramePlan| {
+            let lighting = plan.lighting.as_ref();
+            let bakes = lighting.and_then(|l| l.sky).is_some_and(|s| s.bakes);
+            let reflection = lighting.and_then(|l| l.reflection.as_ref());
+            let fills = reflection.is_some_and(|r| r.faces.len() == 6);
+            (bakes && !case.bake_every_frame) || fills
+        };
+        if fills_kept(&shot.plan) {
+            // The sky is baked once, as the sun stands still, and a new reflection cube is
+            // rendered whole once; the timed frames only read the one and go round the other.
             timer.time_frame(&gpu, renderer, &shot.plan, Some(target.view())).map_err(|e| e.to_string())?;
             shot = Shot::new(renderer, race, case.camera, case.time, &settings);
         }
+        // A round robin renders other faces each frame: each frame is planned anew.
+        let round_robin =
+            shot.plan.lighting.as_ref().and_then(|l| l.reflection.as_ref()).is_some_and(|r| r.faces.len() < 6);
         let floor_plan =
             FramePlan::depth_only(&renderer.scene(), case.camera, &shot.view, &settings, renderer.capabilities());
         // Floor and frame alternate frame by frame, so drifting machine load (large on a shared
@@ -358,6 +394,9 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         let mut passes: Vec<(&'static str, Vec<f64>)> = shot.plan.passes.iter().map(|p| (p.name, Vec::new())).collect();
         for frame in 0..WARM_UP_FRAMES + FRAMES {
             let floor_time = timer.time_frame(&gpu, renderer, &floor_plan, None).map_err(|e| e.to_string())?;
+            if round_robin {
+                shot = Shot::new(renderer, race, case.camera, case.time, &settings);
+            }
             let frame_time =
                 timer.time_frame(&gpu, renderer, &shot.plan, Some(target.view())).map_err(|e| e.to_string())?;
             if frame >= WARM_UP_FRAMES {

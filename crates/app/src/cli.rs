@@ -125,7 +125,8 @@ struct RenderFlags {
     #[command(flatten)]
     race: RaceFlags,
     /// The feature set of a book client (book-4.1: flat colours and edges; book-6.3: Phong under
-    /// every light; book-7.0: textures, unlit), or everything nvmc draws; other flags override
+    /// every light; book-7.0: textures, unlit; book-7.4: and a skybox and a car reflecting a cube
+    /// of six 512² faces rendered every frame), or everything nvmc draws; other flags override
     /// parts of it
     #[arg(long, value_enum, default_value_t = LookArg::default())]
     look: LookArg,
@@ -812,6 +813,36 @@ mod tests {
     }
 
     /// Texture flags texture the frame over the look's textures, and light an unlit look.
+    /// The sky and reflection flags, and book-7.4's look.
+    #[test]
+    fn sky_and_reflection_flags_reach_the_lighting() {
+        let lighting = |line: &str| match parse(args(line)).unwrap() {
+            Command::Render(r) => r.settings.lighting.expect("lit"),
+            _ => panic!("{line}"),
+        };
+        let l =
+            lighting("render --sky off --ambient sky --reflections dynamic --cube-size 100 --cube-faces-per-frame 3");
+        assert_eq!((l.sky, l.ambient, l.reflections), (SkySource::Off, AmbientSource::Sky, Reflections::Dynamic));
+        assert_eq!(l.reflection_cube, ReflectionCube { size: 100, faces_per_frame: 3 });
+        assert_eq!(l.reflection_cube.clamped().size, 128, "a power of two");
+        let full = lighting("render");
+        assert_eq!((full.sky, full.reflections), (SkySource::Analytic, Reflections::Off));
+        let book = lighting("render --look book-7.4");
+        assert_eq!((book.sky, book.reflections), (SkySource::Textures, Reflections::Dynamic));
+        assert_eq!(book.reflection_cube, ReflectionCube { size: 512, faces_per_frame: 6 });
+        assert_eq!(lighting("render --look book-7.0").sky, SkySource::Off, "the chapter-7/0 client has no skybox");
+        for (line, flag) in [
+            ("render --cube-faces-per-frame 4", "--cube-faces-per-frame"),
+            ("render --cube-size 8", "--cube-size"),
+            ("render --cube-size 2048", "--cube-size"),
+            ("render --sky cloudy", "--sky"),
+            ("render --reflections mirror", "--reflections"),
+        ] {
+            let Err(UsageError(message)) = parse(args(line)) else { panic!("{line} parsed") };
+            assert!(message.contains(flag), "{line}: {message}");
+        }
+    }
+
     #[test]
     fn texture_flags_texture_the_frame() {
         let render = |line: &str| match parse(args(line)).unwrap() {

@@ -11,7 +11,8 @@ use nvmc_core::offscreen;
 use nvmc_core::race_view;
 use nvmc_core::renderer::MaterialGroup;
 use nvmc_core::settings::{
-    ANISOTROPY_LEVELS, AmbientSource, EXPOSURE_RANGE, Filter, Reflections, SkySource, Texturing,
+    ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, CUBE_SIZE_RANGE, EXPOSURE_RANGE, Filter, Reflections,
+    SkySource, Texturing,
 };
 use nvmc_core::timing::{LaggedTimer, PassTimes};
 use nvmc_core::{AreaMode, DepthPrecision, Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
@@ -473,13 +474,25 @@ impl App {
         if maps.labels().iter().any(|label| !w.level_images.contains_key(label)) {
             fresh.extend(maps.level_views());
         }
-        // The sky's cube faces, once a frame has baked or uploaded them.
+        // The sky's cube faces, once a frame has baked or uploaded them, and the reflection
+        // cube's (again whenever its size changes).
         for source in [SkySource::Analytic, SkySource::Textures] {
             let name = sky_faces_name(source);
             if let (false, Some(faces)) = (w.level_images.contains_key(&name), w.renderer.sky_faces(source)) {
                 let size = if source == SkySource::Analytic { nvmc_core::planner::SKY_CUBE_SIZE } else { 0 };
                 fresh.push((name, faces.iter().map(|view| (view.clone(), (size, size))).collect()));
             }
+        }
+        let reflection_size = self.lighting.reflection_cube.clamped().size;
+        let stale = w.level_images.get(REFLECTION_FACES).is_some_and(|faces| faces[0].1[0] != reflection_size);
+        if stale {
+            for (id, _) in w.level_images.remove(REFLECTION_FACES).unwrap_or_default() {
+                w.egui_renderer.free_texture(&id);
+            }
+        }
+        if let (false, Some(faces)) = (w.level_images.contains_key(REFLECTION_FACES), w.renderer.reflection_faces()) {
+            let size = (reflection_size, reflection_size);
+            fresh.push((REFLECTION_FACES.to_owned(), faces.iter().map(|view| (view.clone(), size)).collect()));
         }
         for (name, levels) in fresh {
             if w.level_images.contains_key(&name) {
@@ -782,6 +795,9 @@ fn textures_panel(
     });
 }
 
+/// The level-image name of the dynamic reflection cube's faces.
+const REFLECTION_FACES: &str = "reflection cube";
+
 /// The level-image name of the cube faces of `source`.
 fn sky_faces_name(source: SkySource) -> String {
     format!("sky: {}", source.name())
@@ -824,6 +840,24 @@ fn sky_panel(
             ui.label("car reflections (§7.7.4)");
             ui.radio_value(&mut lighting.reflections, Reflections::Off, "off");
             ui.radio_value(&mut lighting.reflections, Reflections::Static, "static (the sky's cube)");
+            ui.radio_value(&mut lighting.reflections, Reflections::Dynamic, "dynamic (rendered)");
+        });
+        ui.add_enabled_ui(lighting.reflections == Reflections::Dynamic, |ui| {
+            let cube = &mut lighting.reflection_cube;
+            let mut exponent = cube.clamped().size.ilog2();
+            let (low, high) = (CUBE_SIZE_RANGE.start().ilog2(), CUBE_SIZE_RANGE.end().ilog2());
+            ui.add(
+                egui::Slider::new(&mut exponent, low..=high)
+                    .custom_formatter(|e, _| format!("{}²", 1u32 << e as u32))
+                    .text("face size"),
+            );
+            cube.size = 1 << exponent;
+            ui.horizontal(|ui| {
+                ui.label("faces per frame");
+                for k in CUBE_FACES_PER_FRAME {
+                    ui.radio_value(&mut cube.faces_per_frame, k, k.to_string());
+                }
+            });
         });
         let Some(sky) = plan.lighting.as_ref().and_then(|l| l.sky) else { return };
         let d = sky.sky.sun_direction;
@@ -834,33 +868,42 @@ fn sky_panel(
             d.z,
             if sky.bakes { ", baked this frame" } else { "" }
         ));
-        let faces = level_images.get(&sky_faces_name(sky.source)).map_or(&[][..], Vec::as_slice);
-        if faces.len() == 6 {
-            // The unfolded cross: +Y above, −X +Z +X −Z across, −Y below.
-            let side = 64.0;
-            let face = |ui: &mut egui::Ui, index: usize| {
-                ui.vertical(|ui| {
-                    ui.small(nvmc_core::plan::CUBE_FACE_NAMES[index]);
-                    ui.image((faces[index].0, egui::vec2(side, side)));
-                });
-            };
-            let blank = |ui: &mut egui::Ui| {
-                ui.add_space(side + 8.0);
-            };
-            ui.horizontal(|ui| {
-                blank(ui);
-                face(ui, 2);
-            });
-            ui.horizontal(|ui| {
-                for index in [1, 4, 0, 5] {
-                    face(ui, index);
-                }
-            });
-            ui.horizontal(|ui| {
-                blank(ui);
-                face(ui, 3);
-            });
+        cube_cross(ui, level_images.get(&sky_faces_name(sky.source)).map_or(&[][..], Vec::as_slice));
+        if lighting.reflections == Reflections::Dynamic {
+            ui.label("the reflection cube, around the car");
+            cube_cross(ui, level_images.get(REFLECTION_FACES).map_or(&[][..], Vec::as_slice));
         }
+    });
+}
+
+/// Six cube faces unfolded as a cross: +Y above, −X +Z +X −Z across, −Y below (Fig. 7.18).
+fn cube_cross(ui: &mut egui::Ui, faces: &[(egui::TextureId, [u32; 2])]) {
+    if faces.len() != 6 {
+        return;
+    }
+    // The unfolded cross: +Y above, −X +Z +X −Z across, −Y below.
+    let side = 64.0;
+    let face = |ui: &mut egui::Ui, index: usize| {
+        ui.vertical(|ui| {
+            ui.small(nvmc_core::plan::CUBE_FACE_NAMES[index]);
+            ui.image((faces[index].0, egui::vec2(side, side)));
+        });
+    };
+    let blank = |ui: &mut egui::Ui| {
+        ui.add_space(side + 8.0);
+    };
+    ui.horizontal(|ui| {
+        blank(ui);
+        face(ui, 2);
+    });
+    ui.horizontal(|ui| {
+        for index in [1, 4, 0, 5] {
+            face(ui, index);
+        }
+    });
+    ui.horizontal(|ui| {
+        blank(ui);
+        face(ui, 3);
     });
 }
 

@@ -55,10 +55,10 @@ pub const SKY_CUBE_LEVELS: u32 = 6;
 const SKY_BAKE_PASSES: [&str; 6] = ["sky +X", "sky -X", "sky +Y", "sky -Y", "sky +Z", "sky -Z"];
 const SKY_MIP_PASS: &str = "sky mips";
 
-/// The dynamic reflection cube's views and passes, one per face, and its mip passes.
+/// The dynamic reflection cube's views, one per face, its face passes (each seen from its face's
+/// view, so one name serves frames that render different faces) and its mip passes.
 const REFLECTION_VIEWS: [&str; 6] = ["cube +X", "cube -X", "cube +Y", "cube -Y", "cube +Z", "cube -Z"];
-const REFLECTION_PASSES: [&str; 6] =
-    ["reflection +X", "reflection -X", "reflection +Y", "reflection -Y", "reflection +Z", "reflection -Z"];
+const REFLECTION_PASS: &str = "reflection face";
 const REFLECTION_MIP_PASS: &str = "reflection mips";
 /// Where the cube is rendered from, in car space: 1.5 m above the car's origin, as the book's
 /// client does (peers.md). It lies inside the car, which the faces do not draw.
@@ -419,7 +419,7 @@ impl FramePlan {
                     let target = Target::Layer { texture: cube, layer: face, level: 0 };
                     let far = if settings.reversed_z { 0.0 } else { 1.0 };
                     passes.push(PassPlan {
-                        name: REFLECTION_PASSES[face as usize],
+                        name: REFLECTION_PASS,
                         view: Some(id),
                         color: Some(ColorAttachment { target, resolve: None, clear: Some(opaque(sky)), store: true }),
                         depth: Some(DepthAttachment { texture: face_depth, clear: Some(far), store: false }),
@@ -923,11 +923,7 @@ mod tests {
         );
         let names: Vec<&str> = first.views.iter().map(|v| v.name).collect();
         assert_eq!(names, ["main", "cube +X", "cube -X", "cube +Y", "cube -Y", "cube +Z", "cube -Z"]);
-        let faces: Vec<&PassPlan> = first
-            .passes
-            .iter()
-            .filter(|p| p.name.starts_with("reflection +") || p.name.starts_with("reflection -"))
-            .collect();
+        let faces: Vec<&PassPlan> = first.passes.iter().filter(|p| p.name == "reflection face").collect();
         assert_eq!(faces.len(), 6);
         let cube_id = TextureId(first.textures.iter().position(|t| t.name == "reflection cube").unwrap() as u8);
         assert!(first.texture(cube_id).kept);

@@ -288,6 +288,11 @@ impl Renderer {
         }
     }
 
+    /// The faces of the dynamic reflection cube, once a frame has rendered it.
+    pub fn reflection_faces(&self) -> Option<Vec<wgpu::TextureView>> {
+        self.kept.get("reflection cube").map(|k| k.texture.layers.iter().map(|levels| levels[0].clone()).collect())
+    }
+
     /// Treats the sky's cube as empty, so that the next plan bakes it (the benchmark's cost of a
     /// bake).
     pub fn forget_baked_sky(&mut self) {

@@ -374,18 +374,23 @@ pub enum Look {
     /// The chapter-7 client (book §7.4): the ground, the road, the facades and the roofs
     /// textured (trilinear, repeat) and unlit; the trees and the car lit by the sun, Lambert.
     Book7_0,
+    /// The chapter-7 client with its skybox and on-the-fly car reflections (book §7.7.3–7.7.4):
+    /// `Book7_0`, the skybox photographs of `--textures` (ours where they are missing), and the
+    /// car reflecting a cube of six 512² faces rendered every frame.
+    Book7_4,
     /// Everything nvmc draws: GGX under every light that is on, the exact area-light integral.
     Full,
 }
 
 impl Look {
-    pub const ALL: [Look; 4] = [Look::Book4_1, Look::Book6_3, Look::Book7_0, Look::Full];
+    pub const ALL: [Look; 5] = [Look::Book4_1, Look::Book6_3, Look::Book7_0, Look::Book7_4, Look::Full];
 
     pub fn name(self) -> &'static str {
         match self {
             Look::Book4_1 => "book-4.1",
             Look::Book6_3 => "book-6.3",
             Look::Book7_0 => "book-7.0",
+            Look::Book7_4 => "book-7.4",
             Look::Full => "full",
         }
     }
@@ -408,6 +413,12 @@ impl Look {
                 lighting.lights.headlights = false;
                 Some(lighting)
             }
+            Look::Book7_4 => Look::Book7_0.lighting().map(|lighting| Lighting {
+                sky: SkySource::Textures,
+                reflections: Reflections::Dynamic,
+                reflection_cube: ReflectionCube { size: 512, faces_per_frame: 6 },
+                ..lighting
+            }),
             Look::Full => Some(Lighting {
                 model: ShadingModel::Ggx,
                 area: AreaMode::Exact,
@@ -421,7 +432,7 @@ impl Look {
     pub fn texturing(self) -> Option<Texturing> {
         match self {
             Look::Book4_1 | Look::Book6_3 => None,
-            Look::Book7_0 => Some(Texturing {
+            Look::Book7_0 | Look::Book7_4 => Some(Texturing {
                 normal_maps: false,
                 book_surfaces_only: true,
                 untextured_model: Some(ShadingModel::Lambert),
