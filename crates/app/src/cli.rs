@@ -9,7 +9,7 @@ use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Args, CommandFactory, Parser, ValueEnum};
 use nvmc_core::settings::{
     ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE,
-    ReflectionCube, Reflections, SkySource, Texturing,
+    MirrorSettings, ReflectionCube, Reflections, SkySource, Texturing,
 };
 use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
 use nvmc_scene::camera::CameraKind;
@@ -289,6 +289,20 @@ struct LightingFlags {
     /// Faces of the dynamic reflection cube rendered per frame, round robin [default: 1]
     #[arg(long, value_name = "1|2|3|6", value_parser = parse_faces_per_frame)]
     cube_faces_per_frame: Option<u32>,
+    /// The car's mirrors (book §7.6): the rear-view mirror in the driver's view, the wing
+    /// mirror from outside, each the scene seen from its mirrored camera [default: on in the
+    /// full look, off in the book's]
+    #[arg(long, value_name = "on|off", value_enum)]
+    mirror: Option<Switch>,
+    /// Texels a side of the mirror's image, 32 to 1024 [default: 256]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(32..=1024))]
+    mirror_size: Option<u32>,
+    /// The mirror's image is rendered every N frames, 1 to 60; between, it shows the last [default: 1]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=60))]
+    mirror_interval: Option<u32>,
+    /// Samples per texel of the mirror's image, 1 or 4 [default: 1]
+    #[arg(long, value_name = "1|4", value_parser = parse_msaa)]
+    mirror_msaa: Option<u32>,
 }
 
 impl LightingFlags {
@@ -306,6 +320,10 @@ impl LightingFlags {
             reflections,
             cube_size,
             cube_faces_per_frame,
+            mirror,
+            mirror_size,
+            mirror_interval,
+            mirror_msaa,
         } = self;
         [
             ("--shading", shading.is_some()),
@@ -319,6 +337,10 @@ impl LightingFlags {
             ("--reflections", reflections.is_some()),
             ("--cube-size", cube_size.is_some()),
             ("--cube-faces-per-frame", cube_faces_per_frame.is_some()),
+            ("--mirror", mirror.is_some()),
+            ("--mirror-size", mirror_size.is_some()),
+            ("--mirror-interval", mirror_interval.is_some()),
+            ("--mirror-msaa", mirror_msaa.is_some()),
         ]
         .into_iter()
         .filter_map(|(name, given)| given.then_some(name))
@@ -340,6 +362,10 @@ impl LightingFlags {
             reflections,
             cube_size,
             cube_faces_per_frame,
+            mirror,
+            mirror_size,
+            mirror_interval,
+            mirror_msaa,
         } = self;
         if self.given().is_empty() {
             return look.lighting();
@@ -357,6 +383,12 @@ impl LightingFlags {
                 reflection_cube: ReflectionCube {
                     size: cube_size.unwrap_or(default.reflection_cube.size),
                     faces_per_frame: cube_faces_per_frame.unwrap_or(default.reflection_cube.faces_per_frame),
+                },
+                mirror: MirrorSettings {
+                    on: mirror.map_or(default.mirror.on, bool::from),
+                    size: mirror_size.unwrap_or(default.mirror.size),
+                    interval: mirror_interval.unwrap_or(default.mirror.interval),
+                    msaa: mirror_msaa.unwrap_or(default.mirror.msaa),
                 },
                 ..default
             };
@@ -831,12 +863,22 @@ mod tests {
         assert_eq!((book.sky, book.reflections), (SkySource::Textures, Reflections::Dynamic));
         assert_eq!(book.reflection_cube, ReflectionCube { size: 512, faces_per_frame: 6 });
         assert_eq!(lighting("render --look book-7.0").sky, SkySource::Off, "the chapter-7/0 client has no skybox");
+        let mirror = lighting("render --mirror-size 512 --mirror-interval 3 --mirror-msaa 4").mirror;
+        assert_eq!(mirror, MirrorSettings { on: true, size: 512, interval: 3, msaa: 4 }, "on in the full look");
+        assert!(!lighting("render --look book-6.3 --mirror-size 64").mirror.on, "off in the book's");
+        assert!(lighting("render --look book-6.3 --mirror on").mirror.on);
+        assert!(!lighting("render --mirror off").mirror.on);
         for (line, flag) in [
             ("render --cube-faces-per-frame 4", "--cube-faces-per-frame"),
             ("render --cube-size 8", "--cube-size"),
             ("render --cube-size 2048", "--cube-size"),
             ("render --sky cloudy", "--sky"),
             ("render --reflections mirror", "--reflections"),
+            ("render --mirror-size 16", "--mirror-size"),
+            ("render --mirror-size 2048", "--mirror-size"),
+            ("render --mirror-interval 0", "--mirror-interval"),
+            ("render --mirror-msaa 2", "--mirror-msaa"),
+            ("render --mirror sometimes", "--mirror"),
         ] {
             let Err(UsageError(message)) = parse(args(line)) else { panic!("{line} parsed") };
             assert!(message.contains(flag), "{line}: {message}");

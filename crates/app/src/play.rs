@@ -11,8 +11,8 @@ use nvmc_core::offscreen;
 use nvmc_core::race_view;
 use nvmc_core::renderer::MaterialGroup;
 use nvmc_core::settings::{
-    ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, CUBE_SIZE_RANGE, EXPOSURE_RANGE, Filter, Reflections,
-    SkySource, Texturing,
+    ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, CUBE_SIZE_RANGE, EXPOSURE_RANGE, Filter,
+    MAX_MIRROR_INTERVAL, MIRROR_SIZE_RANGE, Reflections, SkySource, Texturing,
 };
 use nvmc_core::timing::{LaggedTimer, PassTimes};
 use nvmc_core::{AreaMode, DepthPrecision, Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
@@ -494,6 +494,16 @@ impl App {
             let size = (reflection_size, reflection_size);
             fresh.push((REFLECTION_FACES.to_owned(), faces.iter().map(|view| (view.clone(), size)).collect()));
         }
+        // The mirror's image (again whenever its size changes).
+        let mirror = w.renderer.mirror_image();
+        if w.level_images.get(MIRROR_IMAGE).is_some_and(|image| Some(image[0].1[0]) != mirror.as_ref().map(|m| m.1)) {
+            for (id, _) in w.level_images.remove(MIRROR_IMAGE).unwrap_or_default() {
+                w.egui_renderer.free_texture(&id);
+            }
+        }
+        if let Some((view, size)) = mirror {
+            fresh.push((MIRROR_IMAGE.to_owned(), vec![(view, (size, size))]));
+        }
         for (name, levels) in fresh {
             if w.level_images.contains_key(&name) {
                 continue;
@@ -664,7 +674,11 @@ impl App {
             .default_pos(panel_slot(6))
             .default_open(false)
             .show(ctx, |ui| sky_panel(ui, self.lit, &mut self.lighting, plan, renderer, level_images));
-        egui::Window::new("Log").default_pos(panel_slot(7)).default_open(false).show(ctx, |ui| {
+        egui::Window::new("Mirror")
+            .default_pos(panel_slot(7))
+            .default_open(false)
+            .show(ctx, |ui| mirror_panel(ui, self.lit, &mut self.lighting, plan, level_images));
+        egui::Window::new("Log").default_pos(panel_slot(8)).default_open(false).show(ctx, |ui| {
             egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
                 for line in &self.log {
                     ui.monospace(line);
@@ -791,6 +805,43 @@ fn textures_panel(
         // The car's maps, once a frame has drawn them.
         for label in renderer.model_textures().labels() {
             level_pyramid(ui, &label, "the car model", level_images);
+        }
+    });
+}
+
+/// The level-image name of the mirror's image.
+const MIRROR_IMAGE: &str = "mirror";
+
+/// Book §7.6's mirrors: on or off, the image's size, update interval and MSAA, and the image.
+fn mirror_panel(
+    ui: &mut egui::Ui,
+    lit: bool,
+    lighting: &mut Lighting,
+    plan: &nvmc_core::FramePlan,
+    level_images: &LevelImages,
+) {
+    if !lit {
+        ui.label("the mirrors show on lit frames (Lighting panel)");
+    }
+    ui.add_enabled_ui(lit, |ui| {
+        let m = &mut lighting.mirror;
+        ui.checkbox(&mut m.on, "mirrors (the rear-view mirror in the driver's view, the wing mirror outside)");
+        ui.add(egui::Slider::new(&mut m.size, MIRROR_SIZE_RANGE).logarithmic(true).text("texels a side"));
+        ui.add(egui::Slider::new(&mut m.interval, 1..=MAX_MIRROR_INTERVAL).text("rendered every N frames"));
+        ui.horizontal(|ui| {
+            ui.label("MSAA");
+            ui.radio_value(&mut m.msaa, 1, "1");
+            ui.radio_value(&mut m.msaa, 4, "4");
+        });
+        let Some(shown) = plan.lighting.as_ref().and_then(|l| l.mirror) else {
+            ui.label("this camera sees no mirror");
+            return;
+        };
+        let which = if shown.mirror.inside { "rear-view mirror" } else { "wing mirror" };
+        let when = if shown.renders { "rendered this frame" } else { "kept from an earlier frame" };
+        ui.label(format!("{which}, {}², {when}", shown.size));
+        if let Some(image) = level_images.get(MIRROR_IMAGE).and_then(|images| images.first()) {
+            ui.image((image.0, egui::vec2(192.0, 192.0)));
         }
     });
 }

@@ -150,6 +150,18 @@ fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
     let driver = text(&render_ok("explain-driver", &["--camera", "driver", "--explain"]).stdout);
     assert!(driver.contains("frame plan") && driver.contains("total:"), "{driver}");
     assert!(driver.contains("CockpitMask") && driver.contains("stencil"), "{driver}");
+    // The full look's rear-view mirror (book §7.6): a pass from the mirrored camera into a kept
+    // texture, mirrored lit draws, and the glass drawn masked by the cabin.
+    for needle in [
+        "mirror: the rear-view mirror, 256² texels, 1 sample(s), rendered this frame",
+        "view 1 \"mirror\"",
+        "\"mirror\": 256x256 Rgba16Float, kept across frames",
+        "pass \"mirror\" (view 1 \"mirror\")",
+        ", mirrored)",
+        "Mirror(tone-mapped aces, masked) glass showing texture",
+    ] {
+        assert!(driver.contains(needle), "missing {needle:?} in: {driver}");
+    }
 
     let chase = text(&render_ok("explain-chase", &["--camera", "chase", "--explain"]).stdout);
     assert!(chase.contains("frame plan") && chase.contains("total:"), "{chase}");
@@ -157,7 +169,7 @@ fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
 
     // Views, textures with their bytes, and passes with what each writes and reads: at four
     // samples the lit pass resolves into an HDR texture that the tone-mapping pass reads.
-    let kept = text(&render_ok("explain-msaa", &["--msaa", "4", "--explain"]).stdout);
+    let kept = text(&render_ok("explain-msaa", &["--msaa", "4", "--mirror", "off", "--explain"]).stdout);
     for needle in [
         "view 0 \"main\"",
         "texture 0 \"sky cube\": 128x128 Rgba16Float, kept across frames, 6 mip(s), 6 layer(s)",

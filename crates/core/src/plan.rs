@@ -17,6 +17,7 @@ use nvmc_scene::world::Part;
 
 use crate::lit_variant::{self, LightCode, LitOutput, LitTexture, LitVariant};
 use crate::settings::{Lighting, SkySource, Texturing, ToneMapper};
+use nvmc_scene::mirror::Mirror;
 use nvmc_scene::sky::{Sky, SkyIrradiance};
 
 /// The faces of a cube map in wgpu's layer order.
@@ -62,6 +63,9 @@ pub enum PipelineId {
     /// The sky's cube drawn at infinity where nothing opaque was drawn, with the sun's disc.
     /// `masked` as `Lit`'s; `output` linear or tone-mapped as the lit draws of its pass.
     Sky { masked: bool, output: LitOutput },
+    /// The car's mirror textured with its mirrored camera's image (book §7.6); `masked` and
+    /// `output` as `Lit`'s.
+    Mirror { masked: bool, output: LitOutput },
 }
 
 /// The vertex data a pipeline reads from the mesh store.
@@ -139,11 +143,12 @@ impl fmt::Display for PipelineId {
                 write!(f, "Lit({}, {kinds}{area}{texture}{masked}{output})", v.model)
             }
             PipelineId::Tonemap(operator) => write!(f, "Tonemap({})", operator.name()),
-            PipelineId::Sky { masked, output } => {
+            PipelineId::Sky { masked, output } | PipelineId::Mirror { masked, output } => {
+                let name = if matches!(self, PipelineId::Sky { .. }) { "Sky" } else { "Mirror" };
                 let masked = if *masked { ", masked" } else { "" };
                 match output {
-                    LitOutput::Hdr => write!(f, "Sky(linear{masked})"),
-                    LitOutput::Display(operator) => write!(f, "Sky(tone-mapped {}{masked})", operator.name()),
+                    LitOutput::Hdr => write!(f, "{name}(linear{masked})"),
+                    LitOutput::Display(operator) => write!(f, "{name}(tone-mapped {}{masked})", operator.name()),
                 }
             }
             other => write!(f, "{other:?}"),
@@ -220,12 +225,20 @@ pub enum Draw {
         pipeline: PipelineId,
         cube: Option<TextureId>,
     },
+    /// The car's mirror (the plan's `LightingPlan::mirror`), its glass showing `texture`.
+    Mirror {
+        pipeline: PipelineId,
+        texture: TextureId,
+    },
 }
 
 impl Draw {
     pub fn pipeline(&self) -> PipelineId {
         match *self {
-            Draw::Mesh { pipeline, .. } | Draw::Cabin { pipeline } | Draw::Sky { pipeline, .. } => pipeline,
+            Draw::Mesh { pipeline, .. }
+            | Draw::Cabin { pipeline }
+            | Draw::Sky { pipeline, .. }
+            | Draw::Mirror { pipeline, .. } => pipeline,
             Draw::Windshield => PipelineId::Windshield,
             Draw::Tonemap(operator) => PipelineId::Tonemap(operator),
             Draw::SkyBake { .. } => PipelineId::SkyBake,
@@ -488,6 +501,21 @@ pub struct LightingPlan {
     pub sky_ambient: Option<SkyIrradiance>,
     /// The dynamic reflection cube's faces this frame renders; None without dynamic reflections.
     pub reflection: Option<ReflectionPlan>,
+    /// The mirror the frame shows; None where its camera sees none (or mirrors are off).
+    pub mirror: Option<MirrorPlan>,
+}
+
+/// The car's mirror a frame shows (book §7.6), and whether it renders the mirror's image anew.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MirrorPlan {
+    pub mirror: Mirror,
+    pub size: u32,
+    pub samples: u32,
+    /// Rendered this frame; otherwise the kept image of an earlier frame is shown.
+    pub renders: bool,
+    /// Car space to the clip space of the mirrored camera that rendered the image: the glass's
+    /// projective texture coordinates.
+    pub texcoords: Mat4,
 }
 
 /// The faces of the dynamic reflection cube (`size`² each) a frame renders, in order.
@@ -504,6 +532,20 @@ pub struct Kept {
     pub sky: Option<Sky>,
     /// The dynamic reflection cube, once all its faces are rendered.
     pub reflection: Option<KeptReflection>,
+    /// The mirror's image.
+    pub mirror: Option<KeptMirror>,
+}
+
+/// The image a mirror's kept texture holds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeptMirror {
+    pub mirror: Mirror,
+    pub size: u32,
+    pub samples: u32,
+    /// Frames since it was rendered (0 in the frame that rendered it).
+    pub age: u32,
+    /// As `MirrorPlan::texcoords` when it was rendered.
+    pub texcoords: Mat4,
 }
 
 /// A dynamic reflection cube whose every face has been rendered at least once.
@@ -700,7 +742,10 @@ impl PassPlan {
         self.reads.contains(&id)
             || self.color.is_some_and(|c| c.target.whole() == target || c.resolve == Some(target))
             || self.depth.is_some_and(|d| d.texture == id)
-            || self.draws.iter().any(|d| matches!(d, Draw::Sky { cube: Some(cube), .. } if *cube == id))
+            || self.draws.iter().any(|d| match *d {
+                Draw::Sky { cube: Some(texture), .. } | Draw::Mirror { texture, .. } => texture == id,
+                _ => false,
+            })
     }
 
     fn renumber(&mut self, renumber: &impl Fn(TextureId) -> TextureId) {
@@ -713,8 +758,8 @@ impl PassPlan {
             *read = renumber(*read);
         }
         for draw in &mut self.draws {
-            if let Draw::Sky { cube: Some(cube), .. } = draw {
-                *cube = renumber(*cube);
+            if let Draw::Sky { cube: Some(texture), .. } | Draw::Mirror { texture, .. } = draw {
+                *texture = renumber(*texture);
             }
         }
         if let Some(color) = &mut self.color {
@@ -778,6 +823,11 @@ impl fmt::Display for FramePlan {
                 };
                 let d = sky.sky.sun_direction;
                 writeln!(f, "  sky: {}, sun towards ({:.3}, {:.3}, {:.3}){bake}", sky.source.name(), d.x, d.y, d.z)?;
+            }
+            if let Some(m) = &lighting.mirror {
+                let which = if m.mirror.inside { "the rear-view mirror" } else { "the wing mirror" };
+                let when = if m.renders { "rendered this frame" } else { "kept from an earlier frame" };
+                writeln!(f, "  mirror: {which}, {}² texels, {} sample(s), {when}", m.size, m.samples)?;
             }
             if lighting.left_out > 0 {
                 writeln!(
@@ -881,6 +931,11 @@ impl fmt::Display for FramePlan {
                     Draw::Sky { pipeline, cube: None } => {
                         writeln!(f, "    {pipeline} from the photographed cube map (full screen, behind the scene)")?
                     }
+                    Draw::Mirror { pipeline, texture } => writeln!(
+                        f,
+                        "    {pipeline} glass showing {} (projective texture coordinates)",
+                        target_name(Target::Texture(texture))
+                    )?,
                 }
             }
         }

@@ -11,13 +11,14 @@ use nvmc_scene::world::Part;
 
 use crate::lit_variant::{self, LitOutput, LitTexture, LitVariant};
 use crate::plan::{
-    ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, Kept, LightingPlan, MeshSummary, OutputPlan,
-    PassPlan, PipelineId, Placement, ReflectionPlan, SkyPlan, Target, TextureDesc, TextureId, TexturePlan, TextureSize,
-    View, ViewId, ViewPlan,
+    ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, Kept, LightingPlan, MeshSummary, MirrorPlan,
+    OutputPlan, PassPlan, PipelineId, Placement, ReflectionPlan, SkyPlan, Target, TextureDesc, TextureId, TexturePlan,
+    TextureSize, View, ViewId, ViewPlan,
 };
 use crate::settings::{
-    AmbientSource, DepthPrecision, Lighting, ReflectionCube, Reflections, RenderSettings, SkySource,
+    AmbientSource, DepthPrecision, Lighting, MirrorSettings, ReflectionCube, Reflections, RenderSettings, SkySource,
 };
+use nvmc_scene::mirror::Mirror;
 
 use nvmc_scene::material::ShadingModel;
 
@@ -66,6 +67,42 @@ const REFLECTION_PROBE: Vec3 = Vec3::new(0.0, 1.5, 0.0);
 /// The faces' projection (book §7.7.4: 90°, aspect 1; far 300, and near 0.1 as in its client).
 const REFLECTION_NEAR: f32 = 0.1;
 const REFLECTION_FAR: f32 = 300.0;
+
+/// The mirror's pass and view.
+const MIRROR_PASS: &str = "mirror";
+/// The least area of the glass on screen, pixels, that is worth a pass: smaller, it is a dot.
+const MIN_MIRROR_PIXELS: f32 = 4.0;
+
+/// The mirror of `mirrors` a frame seen from `view` shows: the first on its camera's side of the
+/// cabin (the rear-view mirror for the driver; outside ones for perspective cameras outside)
+/// whose glass faces the eye and covers a few pixels on screen; with its mirrored camera.
+fn seen_mirror(
+    mirrors: &[Mirror],
+    camera: CameraKind,
+    view: &View,
+    settings: &RenderSettings,
+) -> Option<(Mirror, glam::Mat4)> {
+    // The top view's parallel projection has no eye to mirror, and shows mirrors as dots.
+    if camera == CameraKind::Top {
+        return None;
+    }
+    let cockpit = camera == CameraKind::Driver;
+    mirrors.iter().filter(|m| m.inside == cockpit).find_map(|mirror| {
+        let mirrored = mirror.view_proj(view.view_proj, view.eye, view.car_frame, settings.reversed_z)?;
+        let clip = mirror.world_corners(view.car_frame).map(|c| view.view_proj * c.extend(1.0));
+        if clip.iter().all(|c| c.w > 0.0) {
+            let pixel = |c: glam::Vec4| {
+                glam::Vec2::new(c.x / c.w * settings.width as f32, c.y / c.w * settings.height as f32) / 2.0
+            };
+            let [a, b, c, d] = clip.map(pixel);
+            let area = ((c - a).perp_dot(d - b) / 2.0).abs();
+            if area < MIN_MIRROR_PIXELS {
+                return None;
+            }
+        }
+        Some((*mirror, mirrored))
+    })
+}
 
 /// A cube map of `size`² faces with `levels` mip levels, rendered into and sampled.
 fn cube_desc(size: u32, levels: u32) -> TextureDesc {
@@ -135,6 +172,8 @@ pub fn cube_face_view(probe: Vec3, face: u32, car_frame: glam::Mat4, reversed_z:
     };
     View { view_proj: projection.matrix(1.0, reversed_z) * look, car_frame, eye: probe }
 }
+
+const RENDER_ATTACHMENT_ONLY: wgpu::TextureUsages = wgpu::TextureUsages::RENDER_ATTACHMENT;
 
 /// The main camera's view: the first of every plan.
 const MAIN_VIEW: ViewId = ViewId(0);
@@ -278,7 +317,9 @@ impl FramePlan {
     /// spares every covered pixel its lookup). The analytic sky's cube is kept across frames and
     /// baked, one pass per face, only when it holds no sky or another sky than `kept.sky`.
     /// Dynamic reflections render the faces of their kept cube the round robin of
-    /// `kept.reflection` is at.
+    /// `kept.reflection` is at. With mirrors on, the first of `mirrors` the camera sees is drawn,
+    /// its image rendered from its mirrored camera when `kept.mirror` is older than the
+    /// settings' interval (book §7.6).
     #[allow(clippy::too_many_arguments)]
     pub fn lit(
         scene: &[MeshSummary],
@@ -289,6 +330,7 @@ impl FramePlan {
         caps: Capabilities,
         output_format: wgpu::TextureFormat,
         lights: SceneLights,
+        mirrors: &[Mirror],
         kept: &Kept,
     ) -> FramePlan {
         let cockpit = camera == CameraKind::Driver;
@@ -432,6 +474,79 @@ impl FramePlan {
                 reflection = Some(ReflectionPlan { size, faces });
             }
         }
+        // Book §7.6's mirror: the scene from the mirrored camera into a texture kept across frames,
+        // then the glass textured with it among the opaque draws.
+        let mut mirror_plan = None;
+        let mirror_settings = lighting.mirror.clamped();
+        if let Some((mirror, mirrored)) = seen_mirror(mirrors, camera, view, settings).filter(|_| mirror_settings.on) {
+            let MirrorSettings { size, interval, msaa, .. } = mirror_settings;
+            let fresh = kept.mirror.filter(|k| k.mirror == mirror && k.size == size && k.samples == msaa);
+            let renders = fresh.is_none_or(|k| k.age + 1 >= interval);
+            let fixed = TextureSize::Fixed { width: size, height: size };
+            let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+            let image = TextureDesc { size: fixed, format: HDR_FORMAT, mip_levels: 1, layers: 1, samples: 1, usage };
+            let texture = builder.kept_texture("mirror", image);
+            let texcoords = match fresh {
+                Some(k) if !renders => k.texcoords,
+                _ => mirrored * view.car_frame,
+            };
+            if renders {
+                let eye = mirror.reflection(view.car_frame).transform_point3(view.eye);
+                let mirror_view = View { view_proj: mirrored, car_frame: view.car_frame, eye };
+                let id = builder.view("mirror", mirror_view);
+                // The rear-view mirror, like the driver, sees the world without the car.
+                let mut mirror_draws: Vec<Draw> = visible_front_to_back(scene, mirror.inside, &mirror_view)
+                    .into_iter()
+                    .map(|m| lit_draw(m, &mirror_view, LitOutput::Hdr, false, true))
+                    .collect();
+                let mut mirror_reads = Vec::new();
+                if sky_plan.is_some_and(|p| p.drawn) {
+                    let pipeline = PipelineId::Sky { masked: false, output: LitOutput::Hdr };
+                    mirror_draws.push(Draw::Sky { pipeline, cube: sky_cube });
+                    mirror_reads.extend(sky_cube);
+                }
+                let attachment = RENDER_ATTACHMENT_ONLY;
+                let color = if msaa > 1 {
+                    let samples = TextureDesc { samples: msaa, usage: attachment, ..image };
+                    let samples = builder.texture("mirror samples", samples);
+                    let resolve = Some(Target::Texture(texture));
+                    ColorAttachment {
+                        target: Target::Texture(samples),
+                        resolve,
+                        clear: Some(opaque(sky)),
+                        store: false,
+                    }
+                } else {
+                    ColorAttachment {
+                        target: Target::Texture(texture),
+                        resolve: None,
+                        clear: Some(opaque(sky)),
+                        store: true,
+                    }
+                };
+                let depth_desc = TextureDesc {
+                    format: depth_format(settings.depth, false, caps),
+                    samples: msaa,
+                    usage: attachment,
+                    ..image
+                };
+                let depth = builder.texture("mirror depth", depth_desc);
+                let far = if settings.reversed_z { 0.0 } else { 1.0 };
+                passes.push(PassPlan {
+                    name: MIRROR_PASS,
+                    view: Some(id),
+                    color: Some(color),
+                    depth: Some(DepthAttachment { texture: depth, clear: Some(far), store: false }),
+                    reads: mirror_reads,
+                    draws: mirror_draws,
+                });
+            }
+            // Opaque: among the scene's draws, before the sky fills what is left.
+            let at = draws.iter().position(|d| matches!(d, Draw::Sky { .. })).unwrap_or(draws.len());
+            draws.insert(at, Draw::Mirror { pipeline: PipelineId::Mirror { masked: cockpit, output }, texture });
+            reads.push(texture);
+            mirror_plan = Some(MirrorPlan { mirror, size, samples: msaa, renders, texcoords });
+        }
         let depth = Some(builder.depth(cockpit, caps, false));
         if fused {
             if cockpit {
@@ -472,6 +587,7 @@ impl FramePlan {
             sky: sky_plan,
             sky_ambient,
             reflection,
+            mirror: mirror_plan,
         };
         builder.finish(passes, Vec::new(), scene, Some(lighting))
     }
@@ -757,7 +873,18 @@ mod tests {
 
     fn lit_plan(camera: CameraKind, lights: SceneLights, car_frame: Mat4, settings: RenderSettings) -> FramePlan {
         let view = View { car_frame, ..everything() };
-        FramePlan::lit(&scene(), camera, &view, &settings, &Lighting::default(), CAPS, FORMAT, lights, &Kept::default())
+        FramePlan::lit(
+            &scene(),
+            camera,
+            &view,
+            &settings,
+            &Lighting::default(),
+            CAPS,
+            FORMAT,
+            lights,
+            &[],
+            &Kept::default(),
+        )
     }
 
     fn sky_plan(camera: CameraKind, source: SkySource, lights: &SceneLights, baked: Option<Sky>) -> FramePlan {
@@ -765,7 +892,7 @@ mod tests {
         let settings = RenderSettings::default();
         let view = everything();
         let kept = Kept { sky: baked, ..Kept::default() };
-        FramePlan::lit(&scene(), camera, &view, &settings, &lighting, CAPS, FORMAT, lights.clone(), &kept)
+        FramePlan::lit(&scene(), camera, &view, &settings, &lighting, CAPS, FORMAT, lights.clone(), &[], &kept)
     }
 
     fn pass_names(plan: &FramePlan) -> Vec<&'static str> {
@@ -847,6 +974,7 @@ mod tests {
                 CAPS,
                 FORMAT,
                 lights.clone(),
+                &[],
                 &Kept::default(),
             );
             assert_eq!(plan.lighting.as_ref().unwrap().sky_ambient.is_some(), expected);
@@ -878,6 +1006,7 @@ mod tests {
             CAPS,
             FORMAT,
             lights,
+            &[],
             &Kept::default(),
         );
         let lit = plan.passes.last().unwrap();
@@ -913,6 +1042,7 @@ mod tests {
                 CAPS,
                 FORMAT,
                 lights.clone(),
+                &[],
                 kept,
             )
         };

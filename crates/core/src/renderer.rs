@@ -24,17 +24,19 @@ use crate::model_textures::ModelTextures;
 use crate::passes::cockpit::CockpitPass;
 use crate::passes::flat::FlatPass;
 use crate::passes::lit::{DrawMaps, LitLayouts, LitPass};
+use crate::passes::mirror::MirrorPass;
 use crate::passes::shared::UniformArena;
 use crate::passes::sky::{self, CubeImages, SkyPass};
 use crate::passes::tonemap::TonemapPass;
 use crate::plan::{
-    Draw, FramePlan, Kept, KeptReflection, MeshHandle, MeshSummary, PassFormat, PipelineId, Placement, Target,
-    VertexInput, View,
+    Draw, FramePlan, Kept, KeptMirror, KeptReflection, MeshHandle, MeshSummary, PassFormat, PipelineId, Placement,
+    Target, VertexInput, View,
 };
 use crate::planner::Capabilities;
 use crate::settings::{Lighting, RenderSettings, SkySource, Texturing};
 use crate::surface_textures::{SamplerKey, SurfaceTextures};
 use crate::texture_pool::{PoolKey, TexturePool};
+use nvmc_scene::mirror::Mirror;
 use nvmc_scene::sky::Sky;
 use nvmc_scene::surface::{Surface, TextureSet};
 
@@ -99,6 +101,7 @@ enum Binding {
     Tonemap(u32),
     /// A sky bake's or a sky draw's block.
     Sky(u32),
+    Mirror(u32),
 }
 
 /// A texture of the frame: the view passes sample (a cube for six layers) and, for a layered
@@ -135,6 +138,9 @@ pub struct Renderer {
     tonemap: Option<TonemapPass>,
     cockpit: Option<CockpitPass>,
     sky: Option<SkyPass>,
+    mirror: Option<MirrorPass>,
+    /// The car's mirrors (`mirror::car_mirrors` unless `set_mirrors` gives others).
+    mirrors: Vec<Mirror>,
     /// Kept textures, by name; never freed while the renderer lives.
     kept: HashMap<&'static str, KeptTexture>,
     /// What the kept textures hold: the sky the "sky cube" was baked for, the faces of the
@@ -182,6 +188,8 @@ impl Renderer {
             tonemap: None,
             cockpit: None,
             sky: None,
+            mirror: None,
+            mirrors: nvmc_scene::mirror::car_mirrors().to_vec(),
             kept: HashMap::new(),
             kept_contents: Kept::default(),
             surface_textures: None,
@@ -268,7 +276,18 @@ impl Renderer {
             lighting.sky = SkySource::Analytic;
         }
         let kept = &self.kept_contents;
-        FramePlan::lit(&scene, camera, view, settings, &lighting, self.caps, color_format, lights, kept)
+        let mirrors = &self.mirrors;
+        FramePlan::lit(&scene, camera, view, settings, &lighting, self.caps, color_format, lights, mirrors, kept)
+    }
+
+    /// The mirrors lit frames may show from now on, in car space.
+    pub fn set_mirrors(&mut self, mirrors: &[Mirror]) {
+        self.mirrors = mirrors.to_vec();
+    }
+
+    /// The mirror's image, once a frame has rendered it: what the Mirror panel shows.
+    pub fn mirror_image(&self) -> Option<(wgpu::TextureView, u32)> {
+        self.kept.get("mirror").map(|k| (k.texture.view.clone(), k.key.width))
     }
 
     /// The sky the analytic sky's cube holds, once a frame baked it.
@@ -425,6 +444,9 @@ impl Renderer {
             }
             PipelineId::SkyBake | PipelineId::SkyMip | PipelineId::Sky { .. } => {
                 self.sky.get_or_insert_with(|| SkyPass::new(device));
+            }
+            PipelineId::Mirror { .. } => {
+                self.mirror.get_or_insert_with(|| MirrorPass::new(device));
             }
         }
     }
@@ -603,6 +625,9 @@ impl Renderer {
             PipelineId::SkyBake | PipelineId::SkyMip | PipelineId::Sky { .. } => {
                 self.sky.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
             }
+            PipelineId::Mirror { .. } => {
+                self.mirror.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
+            }
             _ => self.cockpit.as_ref().expect("made before its pipelines").pipeline(device, id, &format),
         };
         self.note_compile(id, started.elapsed());
@@ -723,6 +748,7 @@ impl Renderer {
                 // A new cube holds nothing yet.
                 match texture.name {
                     "sky cube" => self.kept_contents.sky = None,
+                    "mirror" => self.kept_contents.mirror = None,
                     _ => self.kept_contents.reflection = None,
                 }
             }
@@ -804,6 +830,21 @@ impl Renderer {
                         let params = lighting.sky.expect("a sky draw has a sky plan").sky.params();
                         let sun = cube.map(|_| &params);
                         Binding::Sky(SkyPass::push_view(arena, &view, sun, lighting.settings.exposure))
+                    }
+                    Draw::Mirror { .. } => {
+                        let view = view.expect("a mirror is seen from a view");
+                        let lighting = plan.lighting.as_ref().expect("a mirror comes with lighting");
+                        let m = lighting.mirror.expect("a mirror draw has a mirror plan");
+                        let exposure = lighting.settings.exposure;
+                        let (frame, view_proj) = (view.car_frame, view.view_proj);
+                        Binding::Mirror(MirrorPass::push_draw(
+                            arena,
+                            &m.mirror,
+                            frame,
+                            view_proj,
+                            m.texcoords,
+                            exposure,
+                        ))
                     }
                     Draw::Cabin { .. } | Draw::Windshield | Draw::SkyMip { .. } => Binding::None,
                 };
@@ -910,6 +951,14 @@ impl Renderer {
             }
             _ => None,
         };
+        let mirror_texture = plan.passes.iter().flat_map(|p| &p.draws).find_map(|d| match d {
+            Draw::Mirror { texture, .. } => Some(*texture),
+            _ => None,
+        });
+        let mirror_group = match (mirror_texture, &mut self.mirror) {
+            (Some(id), Some(mirror)) => Some(mirror.bind_group(device, arena, &textures[id.0 as usize].view).clone()),
+            _ => None,
+        };
 
         for (index, pass_plan) in plan.passes.iter().enumerate() {
             let format = plan.pass_format(index);
@@ -988,6 +1037,10 @@ impl Renderer {
                         pass.set_bind_group(0, sky_group.as_ref(), &[offset]);
                         SkyPass::draw(&mut pass);
                     }
+                    (Draw::Mirror { .. }, Binding::Mirror(offset)) => {
+                        pass.set_bind_group(0, mirror_group.as_ref(), &[offset]);
+                        MirrorPass::draw(&mut pass);
+                    }
                     (Draw::SkyMip { face, level }, _) => {
                         let cube = pass_plan.reads[0];
                         let above = &textures[cube.0 as usize].layers[face as usize][level as usize - 1];
@@ -1011,6 +1064,14 @@ impl Renderer {
         if let Some(reflection) = plan.lighting.as_ref().and_then(|l| l.reflection.as_ref()) {
             let next_face = reflection.faces.last().map_or(0, |&face| (face + 1) % 6);
             self.kept_contents.reflection = Some(KeptReflection { size: reflection.size, next_face });
+        }
+        if let Some(m) = plan.lighting.as_ref().and_then(|l| l.mirror) {
+            let age = match self.kept_contents.mirror {
+                Some(kept) if !m.renders => kept.age + 1,
+                _ => 0,
+            };
+            let (mirror, size, samples, texcoords) = (m.mirror, m.size, m.samples, m.texcoords);
+            self.kept_contents.mirror = Some(KeptMirror { mirror, size, samples, age, texcoords });
         }
     }
 }

@@ -201,6 +201,40 @@ impl Default for ReflectionCube {
 pub const CUBE_SIZE_RANGE: std::ops::RangeInclusive<u32> = 16..=1024;
 pub const CUBE_FACES_PER_FRAME: [u32; 4] = [1, 2, 3, 6];
 
+/// The car's mirrors (book §7.6): the rear-view mirror in the driver's view, the wing mirror in
+/// the others, each the scene rendered from its mirrored camera into a texture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MirrorSettings {
+    pub on: bool,
+    /// Texels a side of the square texture, 32–1024.
+    pub size: u32,
+    /// Rendered every this many frames (1–`MAX_MIRROR_INTERVAL`); between, it shows the last.
+    pub interval: u32,
+    /// Samples per texel: 1 or 4.
+    pub msaa: u32,
+}
+
+impl MirrorSettings {
+    /// Within the accepted ranges: the size clamped, the interval at least 1, MSAA 1 or 4.
+    pub fn clamped(self) -> MirrorSettings {
+        MirrorSettings {
+            size: self.size.clamp(*MIRROR_SIZE_RANGE.start(), *MIRROR_SIZE_RANGE.end()),
+            interval: self.interval.clamp(1, MAX_MIRROR_INTERVAL),
+            msaa: if self.msaa > 1 { 4 } else { 1 },
+            ..self
+        }
+    }
+}
+
+impl Default for MirrorSettings {
+    fn default() -> Self {
+        MirrorSettings { on: false, size: 256, interval: 1, msaa: 1 }
+    }
+}
+
+pub const MIRROR_SIZE_RANGE: std::ops::RangeInclusive<u32> = 32..=1024;
+pub const MAX_MIRROR_INTERVAL: u32 = 60;
+
 /// Lighting (book chapter 6): everything a lit frame adds to the chapters 2–5 look.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lighting {
@@ -221,6 +255,7 @@ pub struct Lighting {
     pub ambient: AmbientSource,
     pub reflections: Reflections,
     pub reflection_cube: ReflectionCube,
+    pub mirror: MirrorSettings,
 }
 
 impl Default for Lighting {
@@ -237,6 +272,7 @@ impl Default for Lighting {
             ambient: AmbientSource::Constant,
             reflections: Reflections::Off,
             reflection_cube: ReflectionCube::default(),
+            mirror: MirrorSettings::default(),
         }
     }
 }
@@ -378,7 +414,8 @@ pub enum Look {
     /// `Book7_0`, the skybox photographs of `--textures` (ours where they are missing), and the
     /// car reflecting a cube of six 512² faces rendered every frame.
     Book7_4,
-    /// Everything nvmc draws: GGX under every light that is on, the exact area-light integral.
+    /// Everything nvmc draws: GGX under every light that is on, the exact area-light integral,
+    /// the analytic sky and the car's mirrors.
     Full,
 }
 
@@ -423,6 +460,7 @@ impl Look {
                 model: ShadingModel::Ggx,
                 area: AreaMode::Exact,
                 sky: SkySource::Analytic,
+                mirror: MirrorSettings { on: true, ..MirrorSettings::default() },
                 ..Lighting::default()
             }),
         }

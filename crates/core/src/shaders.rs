@@ -61,6 +61,9 @@ pub const REFLECTIONS: ShaderFile = shader_file!("reflections.wgsl", []);
 pub const SKY: ShaderFile =
     shader_file!("sky.wgsl", ["fs_bake", "fs_mip", "vs_fullscreen", "vs_sky", "fs_sky", "fs_sky_display"]);
 
+/// The car's mirror drawn in the main view (book §7.6).
+pub const MIRROR: ShaderFile = shader_file!("mirror.wgsl", ["vs_mirror", "fs_mirror", "fs_mirror_display"]);
+
 /// Every file of `shaders/`; a test checks that the folder holds no other.
 pub const ALL: &[ShaderFile] = &[
     FLAT,
@@ -76,6 +79,7 @@ pub const ALL: &[ShaderFile] = &[
     MIPMAP,
     SKY,
     REFLECTIONS,
+    MIRROR,
 ];
 
 /// The file `#import name` names.
@@ -226,7 +230,7 @@ pub mod tests {
     /// blocks are bound in whole 16-byte rows, so a Rust block may end in padding.
     #[test]
     fn uniform_blocks_have_the_layout_of_their_wgsl_structs() {
-        use crate::passes::{flat, lit, sky, tonemap};
+        use crate::passes::{flat, lit, mirror, sky, tonemap};
         let module_of = |file: &ShaderFile| wgsl::compose(file.name).unwrap().validate().unwrap().0;
         let sky_module = module_of(&SKY);
         let (lit_module, flat_module, tonemap_module) = (module_of(&LIT), module_of(&FLAT), module_of(&TONEMAP));
@@ -281,6 +285,7 @@ pub mod tests {
             ),
             (&sky_module, "Bake", rust_layout!(sky::BakeBlock { sky, face })),
             (&sky_module, "SkyView", rust_layout!(sky::ViewBlock { clip_to_direction, sun, disc })),
+            (&module_of(&MIRROR), "MirrorDraw", rust_layout!(mirror::MirrorBlock { clip, projective, rim })),
         ];
         for (module, name, (rust_size, rust_offsets)) in cases {
             let (wgsl_size, wgsl_offsets) = wgsl_layout(module, name);

@@ -9,6 +9,7 @@ pub mod geom;
 pub mod lights;
 pub mod material;
 pub mod mesh;
+pub mod mirror;
 pub mod model;
 pub mod normals;
 pub mod race;

@@ -6,6 +6,7 @@ pub mod cockpit;
 pub mod flat;
 pub mod lit;
 pub mod mipmap;
+pub mod mirror;
 pub mod shared;
 pub mod sky;
 pub mod tonemap;
