@@ -1273,4 +1273,68 @@ mod tests {
         assert_eq!(clear, opaque(expected));
         assert!(clear[..3].iter().all(|c| (0.0..=1.0).contains(c)));
     }
+
+    /// Book §7.6: the driver gets the rear-view mirror and the chase camera the wing mirror, each
+    /// through a pass from its mirrored view (mirrored winding, the car left out inside); the top
+    /// view and mirrors off get none; the glass is drawn among the opaque draws, before the sky.
+    #[test]
+    fn each_camera_gets_its_own_mirror() {
+        use nvmc_scene::camera;
+        let mirrors = nvmc_scene::mirror::car_mirrors();
+        let on = Lighting {
+            sky: SkySource::Analytic,
+            mirror: MirrorSettings { on: true, ..MirrorSettings::default() },
+            ..Lighting::default()
+        };
+        let settings = RenderSettings::default();
+        let car = Mat4::from_translation(Vec3::new(5.0, 0.0, -3.0));
+        // The world spread round the car, so every mirror sees some of it.
+        let mut scene = scene();
+        for mesh in scene.iter_mut().filter(|m| m.placement == Placement::World) {
+            mesh.bounds = Some(Aabb { min: Vec3::new(-100.0, -1.0, -100.0), max: Vec3::new(100.0, 0.0, 100.0) });
+        }
+        let plan_of = |kind: CameraKind, lighting: &Lighting| {
+            let camera = match kind {
+                CameraKind::Driver => camera::driver_view(car),
+                CameraKind::Chase => camera::chase_view(car),
+                _ => camera::top_view(&Aabb { min: Vec3::splat(-50.0), max: Vec3::splat(50.0) }, settings.aspect()),
+            };
+            let view = View {
+                view_proj: camera.projection.matrix(settings.aspect(), true) * camera.view,
+                car_frame: car,
+                eye: camera.eye,
+            };
+            let lights = SceneLights::default();
+            FramePlan::lit(&scene, kind, &view, &settings, lighting, CAPS, FORMAT, lights, &mirrors, &Kept::default())
+        };
+        for (kind, inside) in [(CameraKind::Driver, true), (CameraKind::Chase, false)] {
+            let plan = plan_of(kind, &on);
+            let shown = plan.lighting.as_ref().unwrap().mirror.expect("a mirror");
+            assert_eq!(shown.mirror.inside, inside, "{kind:?}");
+            assert!(shown.renders);
+            let pass = plan.passes.iter().find(|p| p.name == "mirror").expect("a mirror pass");
+            assert_eq!(plan.views[pass.view.unwrap().0 as usize].name, "mirror");
+            let mirrored_draws: Vec<&Draw> = pass.draws.iter().filter(|d| matches!(d, Draw::Mesh { .. })).collect();
+            assert!(!mirrored_draws.is_empty());
+            for draw in mirrored_draws {
+                let Draw::Mesh { pipeline: PipelineId::Lit(v), mesh } = draw else { panic!("{draw:?}") };
+                assert!(v.mirrored && !v.masked);
+                assert!(!(inside && plan.mesh(*mesh).placement == Placement::Car), "the rear-view mirror sees no car");
+            }
+            let lit = plan.passes.iter().find(|p| p.name == "lit").unwrap();
+            let glass = lit.draws.iter().position(|d| matches!(d, Draw::Mirror { .. })).expect("the glass");
+            let sky = lit.draws.iter().position(|d| matches!(d, Draw::Sky { .. })).expect("the sky");
+            assert!(glass < sky, "the glass is opaque: drawn before the sky");
+            let Draw::Mirror { pipeline: PipelineId::Mirror { masked, .. }, texture } = lit.draws[glass] else {
+                panic!()
+            };
+            assert_eq!(masked, inside, "masked by the cabin in the driver's view");
+            assert!(lit.reads.contains(&texture) && plan.texture(texture).kept);
+        }
+        assert!(plan_of(CameraKind::Top, &on).lighting.unwrap().mirror.is_none());
+        let off = Lighting { mirror: MirrorSettings { on: false, ..on.mirror }, ..on };
+        let plan = plan_of(CameraKind::Driver, &off);
+        assert!(plan.lighting.as_ref().unwrap().mirror.is_none() && plan.passes.iter().all(|p| p.name != "mirror"));
+        assert!(plan.textures.iter().all(|t| !t.name.starts_with("mirror")));
+    }
 }
