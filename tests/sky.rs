@@ -432,7 +432,7 @@ fn the_dynamic_cube_shows_every_wall_the_right_way_round() {
         model: ShadingModel::Ggx,
         sky: SkySource::Off,
         reflections: Reflections::Dynamic,
-        reflection_cube: ReflectionCube { size: 64, faces_per_frame: 1 },
+        reflection_cube: ReflectionCube { size: 64, faces_per_frame: 1, ..ReflectionCube::default() },
         tone_mapper: ToneMapper::Clamp,
         ..Lighting::default()
     };

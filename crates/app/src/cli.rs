@@ -8,7 +8,7 @@ use clap::builder::PossibleValue;
 use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Args, CommandFactory, Parser, ValueEnum};
 use nvmc_core::settings::{
-    ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE,
+    ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, CubeContent, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE,
     MirrorSettings, ReflectionCube, Reflections, SkySource, Texturing,
 };
 use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
@@ -289,6 +289,13 @@ struct LightingFlags {
     /// Faces of the dynamic reflection cube rendered per frame, round robin [default: 1]
     #[arg(long, value_name = "1|2|3|6", value_parser = parse_faces_per_frame)]
     cube_faces_per_frame: Option<u32>,
+    /// The dynamic cube's faces are rendered every N frames, 1 to 60 [default: 1]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=60))]
+    cube_interval: Option<u32>,
+    /// What the dynamic cube's faces draw: the lit world and the sky, the world's albedo unlit
+    /// and the sky, or the sky alone [default: full]
+    #[arg(long, value_enum)]
+    cube_content: Option<CubeContentArg>,
     /// The car's mirrors (book §7.6): the rear-view mirror in the driver's view, the wing
     /// mirror from outside, each the scene seen from its mirrored camera [default: on in the
     /// full look, off in the book's]
@@ -320,6 +327,8 @@ impl LightingFlags {
             reflections,
             cube_size,
             cube_faces_per_frame,
+            cube_interval,
+            cube_content,
             mirror,
             mirror_size,
             mirror_interval,
@@ -337,6 +346,8 @@ impl LightingFlags {
             ("--reflections", reflections.is_some()),
             ("--cube-size", cube_size.is_some()),
             ("--cube-faces-per-frame", cube_faces_per_frame.is_some()),
+            ("--cube-interval", cube_interval.is_some()),
+            ("--cube-content", cube_content.is_some()),
             ("--mirror", mirror.is_some()),
             ("--mirror-size", mirror_size.is_some()),
             ("--mirror-interval", mirror_interval.is_some()),
@@ -362,6 +373,8 @@ impl LightingFlags {
             reflections,
             cube_size,
             cube_faces_per_frame,
+            cube_interval,
+            cube_content,
             mirror,
             mirror_size,
             mirror_interval,
@@ -383,6 +396,8 @@ impl LightingFlags {
                 reflection_cube: ReflectionCube {
                     size: cube_size.unwrap_or(default.reflection_cube.size),
                     faces_per_frame: cube_faces_per_frame.unwrap_or(default.reflection_cube.faces_per_frame),
+                    interval: cube_interval.unwrap_or(default.reflection_cube.interval),
+                    content: cube_content.map_or(default.reflection_cube.content, |c| c.0),
                 },
                 mirror: MirrorSettings {
                     on: mirror.map_or(default.mirror.on, bool::from),
@@ -612,6 +627,7 @@ value_enum_by_name!(FilterArg, Filter);
 value_enum_by_name!(SkyArg, SkySource);
 value_enum_by_name!(AmbientArg, AmbientSource);
 value_enum_by_name!(ReflectionsArg, Reflections);
+value_enum_by_name!(CubeContentArg, CubeContent);
 
 impl Default for LookArg {
     fn default() -> Self {
@@ -855,14 +871,16 @@ mod tests {
         let l =
             lighting("render --sky off --ambient sky --reflections dynamic --cube-size 100 --cube-faces-per-frame 3");
         assert_eq!((l.sky, l.ambient, l.reflections), (SkySource::Off, AmbientSource::Sky, Reflections::Dynamic));
-        assert_eq!(l.reflection_cube, ReflectionCube { size: 100, faces_per_frame: 3 });
+        assert_eq!(l.reflection_cube, ReflectionCube { size: 100, faces_per_frame: 3, ..ReflectionCube::default() });
         assert_eq!(l.reflection_cube.clamped().size, 128, "a power of two");
         let full = lighting("render");
         assert_eq!((full.sky, full.reflections), (SkySource::Analytic, Reflections::Off));
         let book = lighting("render --look book-7.4");
         assert_eq!((book.sky, book.reflections), (SkySource::Textures, Reflections::Dynamic));
-        assert_eq!(book.reflection_cube, ReflectionCube { size: 512, faces_per_frame: 6 });
+        assert_eq!(book.reflection_cube, ReflectionCube { size: 512, faces_per_frame: 6, ..ReflectionCube::default() });
         assert_eq!(lighting("render --look book-7.0").sky, SkySource::Off, "the chapter-7/0 client has no skybox");
+        let cube = lighting("render --reflections dynamic --cube-interval 4 --cube-content albedo").reflection_cube;
+        assert_eq!((cube.interval, cube.content), (4, CubeContent::Albedo));
         let mirror = lighting("render --mirror-size 512 --mirror-interval 3 --mirror-msaa 4").mirror;
         assert_eq!(mirror, MirrorSettings { on: true, size: 512, interval: 3, msaa: 4 }, "on in the full look");
         assert!(!lighting("render --look book-6.3 --mirror-size 64").mirror.on, "off in the book's");
@@ -875,6 +893,8 @@ mod tests {
             ("render --sky cloudy", "--sky"),
             ("render --reflections mirror", "--reflections"),
             ("render --mirror-size 16", "--mirror-size"),
+            ("render --cube-interval 0", "--cube-interval"),
+            ("render --cube-content lit", "--cube-content"),
             ("render --mirror-size 2048", "--mirror-size"),
             ("render --mirror-interval 0", "--mirror-interval"),
             ("render --mirror-msaa 2", "--mirror-msaa"),

@@ -11,8 +11,8 @@ use nvmc_core::offscreen;
 use nvmc_core::race_view;
 use nvmc_core::renderer::MaterialGroup;
 use nvmc_core::settings::{
-    ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, CUBE_SIZE_RANGE, EXPOSURE_RANGE, Filter,
-    MAX_MIRROR_INTERVAL, MIRROR_SIZE_RANGE, Reflections, SkySource, Texturing,
+    ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, CUBE_SIZE_RANGE, CubeContent, EXPOSURE_RANGE, Filter,
+    MAX_CUBE_INTERVAL, MAX_MIRROR_INTERVAL, MIRROR_SIZE_RANGE, Reflections, SkySource, Texturing,
 };
 use nvmc_core::timing::{LaggedTimer, PassTimes};
 use nvmc_core::{AreaMode, DepthPrecision, Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
@@ -907,6 +907,13 @@ fn sky_panel(
                 ui.label("faces per frame");
                 for k in CUBE_FACES_PER_FRAME {
                     ui.radio_value(&mut cube.faces_per_frame, k, k.to_string());
+                }
+            });
+            ui.add(egui::Slider::new(&mut cube.interval, 1..=MAX_CUBE_INTERVAL).text("every N frames"));
+            ui.horizontal(|ui| {
+                ui.label("faces draw");
+                for content in CubeContent::ALL {
+                    ui.radio_value(&mut cube.content, content, content.name());
                 }
             });
         });

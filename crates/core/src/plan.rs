@@ -16,7 +16,7 @@ use nvmc_scene::race::Aabb;
 use nvmc_scene::world::Part;
 
 use crate::lit_variant::{self, LightCode, LitOutput, LitTexture, LitVariant};
-use crate::settings::{Lighting, SkySource, Texturing, ToneMapper};
+use crate::settings::{CubeContent, Lighting, SkySource, Texturing, ToneMapper};
 use nvmc_scene::mirror::Mirror;
 use nvmc_scene::sky::{Sky, SkyIrradiance};
 
@@ -522,6 +522,8 @@ pub struct MirrorPlan {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReflectionPlan {
     pub size: u32,
+    pub content: CubeContent,
+    /// None between updates (`ReflectionCube::interval`): the cube keeps what it holds.
     pub faces: Vec<u32>,
 }
 
@@ -552,8 +554,11 @@ pub struct KeptMirror {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct KeptReflection {
     pub size: u32,
+    pub content: CubeContent,
     /// The face the round robin renders next.
     pub next_face: u32,
+    /// Frames since faces were last rendered (0 in that frame).
+    pub age: u32,
 }
 
 /// The sky a lit frame draws.

@@ -16,7 +16,8 @@ use crate::plan::{
     TextureSize, View, ViewId, ViewPlan,
 };
 use crate::settings::{
-    AmbientSource, DepthPrecision, Lighting, MirrorSettings, ReflectionCube, Reflections, RenderSettings, SkySource,
+    AmbientSource, CubeContent, DepthPrecision, Lighting, MirrorSettings, ReflectionCube, Reflections, RenderSettings,
+    SkySource,
 };
 use nvmc_scene::mirror::Mirror;
 
@@ -351,37 +352,41 @@ impl FramePlan {
         // One lit draw of `mesh` seen from `view`. Each draw's pipeline has the code of the light
         // kinds that reach it and no other: llvmpipe runs both sides of a divergent branch, so
         // unused light code still costs.
-        let mut lit_draw = |mesh: &MeshSummary, view: &View, output: LitOutput, masked: bool, mirrored: bool| {
-            let surface = texturing.and_then(|t| mesh.surface.filter(|s| t.textures(s.surface)));
-            // A model's maps are drawn where every surface is (the book's chapter-7 car has none).
-            let maps = texturing.and_then(|t| mesh.maps.filter(|_| !t.book_surfaces_only));
-            let untextured_model =
-                texturing.and_then(|t| t.untextured_model).filter(|_| surface.is_none() && maps.is_none());
-            let model = mesh.model.or(untextured_model).unwrap_or(lighting.model);
-            // An unlit draw evaluates no light.
-            let list = if model == ShadingModel::Unlit {
-                LightList::default()
-            } else {
-                lights_reaching(mesh, &lights, view, &mut left_out)
+        // `albedo_only`: unlit whatever the material, for the cube's `CubeContent::Albedo`.
+        let mut lit_draw =
+            |mesh: &MeshSummary, view: &View, output: LitOutput, masked: bool, mirrored: bool, albedo_only: bool| {
+                let surface = texturing.and_then(|t| mesh.surface.filter(|s| t.textures(s.surface)));
+                // A model's maps are drawn where every surface is (the book's chapter-7 car has none).
+                let maps = texturing.and_then(|t| mesh.maps.filter(|_| !t.book_surfaces_only));
+                let untextured_model =
+                    texturing.and_then(|t| t.untextured_model).filter(|_| surface.is_none() && maps.is_none());
+                let own_model = mesh.model.or(untextured_model).unwrap_or(lighting.model);
+                let model = if albedo_only { ShadingModel::Unlit } else { own_model };
+                // The mesh's light window, which all its draws share; an unlit draw evaluates none of it.
+                let list = if own_model == ShadingModel::Unlit {
+                    LightList::default()
+                } else {
+                    lights_reaching(mesh, &lights, view, &mut left_out)
+                };
+                let counts = if model == ShadingModel::Unlit { LightList::default().counts() } else { list.counts() };
+                // An unlit draw has no use for a normal.
+                let normal_maps = texturing.is_some_and(|t| t.normal_maps) && model != ShadingModel::Unlit;
+                let texture = match (surface, maps) {
+                    (Some(s), _) if normal_maps && s.normal_map => LitTexture::NormalMapped(s.surface.normal_space()),
+                    (Some(_), _) => LitTexture::Albedo,
+                    (None, Some(m)) => LitTexture::Model { normal_map: normal_maps && m.normal_map },
+                    (None, None) => LitTexture::None,
+                };
+                let variant = LitVariant::new(model, counts, lighting.area, masked, output)
+                    .with_texture(texture)
+                    .with_sky_ambient(sky_ambient.is_some() && model != ShadingModel::Unlit)
+                    .with_reflections(reflects && mesh.placement == Placement::Car && model != ShadingModel::Unlit)
+                    .with_mirrored(mirrored);
+                reaching.insert(mesh.handle, list);
+                Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle }
             };
-            // An unlit draw has no use for a normal.
-            let normal_maps = texturing.is_some_and(|t| t.normal_maps) && model != ShadingModel::Unlit;
-            let texture = match (surface, maps) {
-                (Some(s), _) if normal_maps && s.normal_map => LitTexture::NormalMapped(s.surface.normal_space()),
-                (Some(_), _) => LitTexture::Albedo,
-                (None, Some(m)) => LitTexture::Model { normal_map: normal_maps && m.normal_map },
-                (None, None) => LitTexture::None,
-            };
-            let variant = LitVariant::new(model, list.counts(), lighting.area, masked, output)
-                .with_texture(texture)
-                .with_sky_ambient(sky_ambient.is_some() && model != ShadingModel::Unlit)
-                .with_reflections(reflects && mesh.placement == Placement::Car && model != ShadingModel::Unlit)
-                .with_mirrored(mirrored);
-            reaching.insert(mesh.handle, list);
-            Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle }
-        };
         for mesh in visible_front_to_back(scene, cockpit, view) {
-            draws.push(lit_draw(mesh, view, output, cockpit, false));
+            draws.push(lit_draw(mesh, view, output, cockpit, false, false));
         }
         let sky = sky_color(&lights);
         let mut builder = Builder::new(camera, settings, output_format, view);
@@ -425,10 +430,11 @@ impl FramePlan {
             Reflections::Off => {}
             Reflections::Static => reads.extend(sky_cube.filter(|cube| !reads.contains(cube))),
             Reflections::Dynamic => {
-                let ReflectionCube { size, faces_per_frame } = lighting.reflection_cube.clamped();
-                let faces: Vec<u32> = match kept.reflection {
-                    Some(k) if k.size == size => (0..faces_per_frame).map(|i| (k.next_face + i) % 6).collect(),
-                    _ => (0..6).collect(),
+                let ReflectionCube { size, faces_per_frame, interval, content } = lighting.reflection_cube.clamped();
+                let faces: Vec<u32> = match kept.reflection.filter(|k| k.size == size && k.content == content) {
+                    None => (0..6).collect(),
+                    Some(k) if k.age + 1 >= interval => (0..faces_per_frame).map(|i| (k.next_face + i) % 6).collect(),
+                    Some(_) => Vec::new(),
                 };
                 let levels = reflection_levels(size);
                 let cube = builder.kept_texture("reflection cube", cube_desc(size, levels));
@@ -447,11 +453,12 @@ impl FramePlan {
                 for &face in &faces {
                     let face_view = cube_face_view(probe, face, view.car_frame, settings.reversed_z);
                     let id = builder.view(REFLECTION_VIEWS[face as usize], face_view);
-                    let mut face_draws: Vec<Draw> = visible_front_to_back(scene, false, &face_view)
+                    let world = visible_front_to_back(scene, false, &face_view)
                         .into_iter()
-                        .filter(|m| m.placement == Placement::World)
-                        .map(|m| lit_draw(m, &face_view, LitOutput::Hdr, false, true))
-                        .collect();
+                        .filter(|m| m.placement == Placement::World && content != CubeContent::Sky);
+                    let albedo_only = content == CubeContent::Albedo;
+                    let mut face_draws: Vec<Draw> =
+                        world.map(|m| lit_draw(m, &face_view, LitOutput::Hdr, false, true, albedo_only)).collect();
                     let mut face_reads = Vec::new();
                     if sky_plan.is_some_and(|p| p.drawn) {
                         let pipeline = PipelineId::Sky { masked: false, output: LitOutput::Hdr };
@@ -471,7 +478,7 @@ impl FramePlan {
                 }
                 passes.extend(mip_passes(REFLECTION_MIP_PASS, cube, levels, &faces));
                 reads.push(cube);
-                reflection = Some(ReflectionPlan { size, faces });
+                reflection = Some(ReflectionPlan { size, content, faces });
             }
         }
         // Book §7.6's mirror: the scene from the mirrored camera into a texture kept across frames,
@@ -497,7 +504,7 @@ impl FramePlan {
                 // The rear-view mirror, like the driver, sees the world without the car.
                 let mut mirror_draws: Vec<Draw> = visible_front_to_back(scene, mirror.inside, &mirror_view)
                     .into_iter()
-                    .map(|m| lit_draw(m, &mirror_view, LitOutput::Hdr, false, true))
+                    .map(|m| lit_draw(m, &mirror_view, LitOutput::Hdr, false, true, false))
                     .collect();
                 let mut mirror_reads = Vec::new();
                 if sky_plan.is_some_and(|p| p.drawn) {
@@ -1029,7 +1036,7 @@ mod tests {
     #[test]
     fn dynamic_reflections_render_the_faces_the_round_robin_is_at() {
         let lights = SceneLights::default();
-        let cube = ReflectionCube { size: 64, faces_per_frame: 2 };
+        let cube = ReflectionCube { size: 64, faces_per_frame: 2, ..ReflectionCube::default() };
         let lighting = Lighting { reflections: Reflections::Dynamic, reflection_cube: cube, ..Lighting::default() };
         let settings = RenderSettings::default();
         let plan_with = |kept: &Kept| {
@@ -1049,7 +1056,7 @@ mod tests {
         let first = plan_with(&Kept::default());
         assert_eq!(
             first.lighting.as_ref().unwrap().reflection,
-            Some(ReflectionPlan { size: 64, faces: (0..6).collect() })
+            Some(ReflectionPlan { size: 64, content: CubeContent::Full, faces: (0..6).collect() })
         );
         let names: Vec<&str> = first.views.iter().map(|v| v.name).collect();
         assert_eq!(names, ["main", "cube +X", "cube -X", "cube +Y", "cube -Y", "cube +Z", "cube -Z"]);
@@ -1074,12 +1081,80 @@ mod tests {
         assert!(main.reads.contains(&cube_id));
         assert!(main.draws.iter().any(|d| matches!(d, Draw::Mesh { pipeline: PipelineId::Lit(v), .. } if v.reflects)));
 
-        let kept = Kept { reflection: Some(KeptReflection { size: 64, next_face: 5 }), ..Kept::default() };
+        let kept = Kept {
+            reflection: Some(KeptReflection { size: 64, content: CubeContent::Full, next_face: 5, age: 0 }),
+            ..Kept::default()
+        };
         let next = plan_with(&kept);
         assert_eq!(next.lighting.as_ref().unwrap().reflection.as_ref().unwrap().faces, [5, 0], "round robin");
         assert_eq!(next.views.len(), 3);
-        let resized = Kept { reflection: Some(KeptReflection { size: 128, next_face: 5 }), ..Kept::default() };
+        let resized = Kept {
+            reflection: Some(KeptReflection { size: 128, content: CubeContent::Full, next_face: 5, age: 0 }),
+            ..Kept::default()
+        };
         assert_eq!(plan_with(&resized).lighting.unwrap().reflection.unwrap().faces.len(), 6);
+    }
+
+    /// The cube's update interval skips frames whole (no face, no mip pass, the kept cube read);
+    /// its content knob draws the world unlit, or the sky alone; another content starts anew.
+    #[test]
+    fn the_cube_interval_and_content_shape_its_passes() {
+        let lights = SceneLights::default();
+        let settings = RenderSettings::default();
+        let plan_with = |cube: ReflectionCube, kept: &Kept| {
+            let lighting = Lighting {
+                sky: SkySource::Analytic,
+                reflections: Reflections::Dynamic,
+                reflection_cube: cube,
+                ..Lighting::default()
+            };
+            FramePlan::lit(
+                &scene(),
+                CameraKind::Chase,
+                &everything(),
+                &settings,
+                &lighting,
+                CAPS,
+                FORMAT,
+                lights.clone(),
+                &[],
+                kept,
+            )
+        };
+        let every_third = ReflectionCube { interval: 3, ..ReflectionCube::default() };
+        let kept = |age, content| Kept {
+            reflection: Some(KeptReflection { size: 128, content, next_face: 2, age }),
+            sky: Some(lights.sky),
+            ..Kept::default()
+        };
+        let skipped = plan_with(every_third, &kept(1, CubeContent::Full));
+        assert!(skipped.lighting.as_ref().unwrap().reflection.as_ref().unwrap().faces.is_empty());
+        assert!(skipped.passes.iter().all(|p| !p.name.starts_with("reflection")), "{skipped}");
+        let cube = skipped.textures.iter().position(|t| t.name == "reflection cube").unwrap() as u8;
+        assert!(skipped.passes.last().unwrap().reads.contains(&TextureId(cube)));
+        let due = plan_with(every_third, &kept(2, CubeContent::Full));
+        assert_eq!(due.lighting.unwrap().reflection.unwrap().faces, [2]);
+        let content_changed = plan_with(every_third, &kept(0, CubeContent::Albedo));
+        assert_eq!(content_changed.lighting.unwrap().reflection.unwrap().faces.len(), 6);
+
+        for content in [CubeContent::Albedo, CubeContent::Sky] {
+            let cube = ReflectionCube { content, ..ReflectionCube::default() };
+            let plan = plan_with(cube, &Kept { sky: Some(lights.sky), ..Kept::default() });
+            let faces: Vec<&PassPlan> = plan.passes.iter().filter(|p| p.name == "reflection face").collect();
+            assert!(faces.len() == 6 && faces.iter().all(|f| matches!(f.draws.last(), Some(Draw::Sky { .. }))));
+            let meshes: Vec<LitVariant> = faces
+                .iter()
+                .flat_map(|f| &f.draws)
+                .filter_map(|d| match d {
+                    Draw::Mesh { pipeline: PipelineId::Lit(v), .. } => Some(*v),
+                    _ => None,
+                })
+                .collect();
+            match content {
+                CubeContent::Sky => assert!(meshes.is_empty()),
+                _ => assert!(!meshes.is_empty() && meshes.iter().all(|v| v.model == ShadingModel::Unlit)),
+            }
+        }
     }
 
     /// Each face view shows at a pixel what a cube lookup along that pixel's direction reads:

@@ -1062,8 +1062,13 @@ impl Renderer {
             self.kept_contents.sky = Some(sky.sky);
         }
         if let Some(reflection) = plan.lighting.as_ref().and_then(|l| l.reflection.as_ref()) {
-            let next_face = reflection.faces.last().map_or(0, |&face| (face + 1) % 6);
-            self.kept_contents.reflection = Some(KeptReflection { size: reflection.size, next_face });
+            let previous = self.kept_contents.reflection;
+            let (next_face, age) = match reflection.faces.last() {
+                Some(&face) => ((face + 1) % 6, 0),
+                None => previous.map_or((0, 0), |k| (k.next_face, k.age + 1)),
+            };
+            let (size, content) = (reflection.size, reflection.content);
+            self.kept_contents.reflection = Some(KeptReflection { size, content, next_face, age });
         }
         if let Some(m) = plan.lighting.as_ref().and_then(|l| l.mirror) {
             let age = match self.kept_contents.mirror {

@@ -179,23 +179,53 @@ pub struct ReflectionCube {
     pub size: u32,
     /// Faces re-rendered per frame, round robin: 6, 3, 2 or 1.
     pub faces_per_frame: u32,
+    /// Faces are rendered every this many frames (1–`MAX_CUBE_INTERVAL`); between, the cube
+    /// keeps what it holds.
+    pub interval: u32,
+    /// What the faces draw.
+    pub content: CubeContent,
+}
+
+/// What the dynamic cube's faces draw: the cost of a face against what the car reflects.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CubeContent {
+    /// The world lit as the main view lights it, and the sky.
+    Full,
+    /// The world's albedo (textures or material colours) with no light evaluated, and the sky.
+    Albedo,
+    /// The sky alone: a cube as the static one, rendered around the car.
+    Sky,
+}
+
+impl CubeContent {
+    pub const ALL: [CubeContent; 3] = [CubeContent::Full, CubeContent::Albedo, CubeContent::Sky];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            CubeContent::Full => "full",
+            CubeContent::Albedo => "albedo",
+            CubeContent::Sky => "sky",
+        }
+    }
 }
 
 impl ReflectionCube {
     /// Within the accepted ranges: the size a power of two (the mip levels halve exactly), the
-    /// faces per frame one of `CUBE_FACES_PER_FRAME` (the next one up).
+    /// faces per frame one of `CUBE_FACES_PER_FRAME` (the next one up), the interval at least 1.
     pub fn clamped(self) -> ReflectionCube {
         let size = self.size.clamp(*CUBE_SIZE_RANGE.start(), *CUBE_SIZE_RANGE.end()).next_power_of_two();
         let faces_per_frame = CUBE_FACES_PER_FRAME.into_iter().find(|&n| n >= self.faces_per_frame).unwrap_or(6);
-        ReflectionCube { size, faces_per_frame }
+        ReflectionCube { size, faces_per_frame, interval: self.interval.clamp(1, MAX_CUBE_INTERVAL), ..self }
     }
 }
 
 impl Default for ReflectionCube {
     fn default() -> Self {
-        ReflectionCube { size: 128, faces_per_frame: 1 }
+        ReflectionCube { size: 128, faces_per_frame: 1, interval: 1, content: CubeContent::Full }
     }
 }
+
+pub const MAX_CUBE_INTERVAL: u32 = 60;
 
 /// The face sizes and faces per frame the settings accept.
 pub const CUBE_SIZE_RANGE: std::ops::RangeInclusive<u32> = 16..=1024;
@@ -453,7 +483,7 @@ impl Look {
             Look::Book7_4 => Look::Book7_0.lighting().map(|lighting| Lighting {
                 sky: SkySource::Textures,
                 reflections: Reflections::Dynamic,
-                reflection_cube: ReflectionCube { size: 512, faces_per_frame: 6 },
+                reflection_cube: ReflectionCube { size: 512, faces_per_frame: 6, ..ReflectionCube::default() },
                 ..lighting
             }),
             Look::Full => Some(Lighting {
