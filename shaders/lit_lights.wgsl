@@ -4,6 +4,7 @@
 // space on the CPU; the result is the same).
 
 #import lighting.wgsl
+#import spot_cone.wgsl
 
 const MODEL_FLAT: u32 = 0u;
 const MODEL_GOURAUD: u32 = 1u;
@@ -159,13 +160,10 @@ fn point_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Ma
 
 fn spot_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
     let i = incidence(light, p, n);
-    // book eq. 6.42: (cos α)^f inside the cutoff, nothing outside.
-    let cos_axis = dot(-i.l, light.direction.xyz);
-    if cos_axis < light.direction.w {
+    let cone = spot_cone(light.direction.xyz, light.direction.w, light.color.w, -i.l);
+    if cone <= 0.0 {
         return vec3<f32>(0.0);
     }
-    // pow(0, 0) is undefined in WGSL: a fall-off of 0 means no fall-off at all.
-    let cone = select(pow(max(cos_axis, 0.0), light.color.w), 1.0, light.color.w <= 0.0);
     return reflect_model(n, i.l, v, m) * light.color.rgb * (cone * i.attenuation);
 }
 

@@ -317,3 +317,85 @@ fn flat_shading_gives_each_face_one_colour() {
     assert_eq!(colours(ShadingModel::Flat), 2, "one colour per face");
     assert!(colours(ShadingModel::Phong) > 50, "Phong shading varies across a face");
 }
+
+/// Book §7.7.5's projected headlights: on a wall 10 m ahead of the car at night, the lens
+/// pattern leaves the wall dark above its cut-off line, where the smooth cone lights it, lights
+/// it below, and cuts off within a few pixel rows; a night race frame renders with it.
+#[test]
+fn the_headlight_pattern_cuts_off_sharply() {
+    use glam::{Mat4, Vec2, Vec3};
+    use nvmc_core::offscreen::{self, OffscreenTarget};
+    use nvmc_core::plan::View;
+    use nvmc_scene::lights::{LightSettings, SceneLights};
+    use nvmc_scene::material::Material;
+    use nvmc_scene::world::{Drawable, Part};
+    let gpu = Gpu::headless().expect("a GPU");
+    let size = 128;
+    // The wall faces the car (+z), 10 m ahead of its headlights.
+    let (centre, half) = (Vec3::new(0.0, 2.0, -12.15), 8.0);
+    let mesh = nvmc_scene::mesh::Mesh {
+        positions: [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+            .map(|(x, y)| centre + Vec3::new(x, y, 0.0) * half)
+            .to_vec(),
+        normals: vec![Vec3::Z; 4],
+        uvs: vec![Vec2::ZERO; 4],
+        indices: vec![0, 1, 2, 0, 2, 3],
+        uvs1: Vec::new(),
+        tangents: Vec::new(),
+    };
+    let mut wall = Drawable::new(Part::Buildings, mesh);
+    (wall.material, wall.surface) = (Material { ambient: 0.0, ..Material::from_pbr([0.8; 3], 0.0, 0.9) }, None);
+    let mut renderer = Renderer::new(&gpu, &[wall], &[]);
+    let lights = SceneLights {
+        sun: None,
+        ambient: Vec3::ZERO,
+        spots: nvmc_scene::lights::headlights(Mat4::IDENTITY, &LightSettings::default()),
+        ..SceneLights::default()
+    };
+    let eye = Vec3::new(0.0, 1.0, 1.0);
+    let projection = nvmc_scene::camera::Projection::Perspective { fov_y: 0.9, near: 0.1, far: 100.0 };
+    let look = glam::camera::rh::view::look_to_mat4(eye, -Vec3::Z, Vec3::Y);
+    let view = View { view_proj: projection.matrix(1.0, true) * look, car_frame: Mat4::IDENTITY, eye };
+    let shoot = |renderer: &mut Renderer, headlight_pattern: bool| {
+        let lighting = Lighting {
+            model: ShadingModel::Lambert,
+            headlight_pattern,
+            tone_mapper: nvmc_core::settings::ToneMapper::Clamp,
+            ..Lighting::default()
+        };
+        let settings =
+            RenderSettings { width: size, height: size, lighting: Some(lighting), ..RenderSettings::default() };
+        let plan = renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights.clone());
+        let patterned = plan.pipelines().iter().any(|p| matches!(p, PipelineId::Lit(v) if v.headlight_pattern));
+        assert_eq!(patterned, headlight_pattern, "{plan}");
+        OffscreenTarget::new(&gpu, size, size).render(&gpu, renderer, &plan).expect("render")
+    };
+    // The red channel of the wall's point (x, y) on screen.
+    let at = |image: &Image, x: f32, y: f32| {
+        let ndc = view.view_proj.project_point3(Vec3::new(x, y, centre.z));
+        let (column, row) = (((ndc.x + 1.0) / 2.0 * size as f32) as u32, ((1.0 - ndc.y) / 2.0 * size as f32) as u32);
+        image.rgba[4 * (row * size + column) as usize]
+    };
+    let smooth = shoot(&mut renderer, false);
+    let pattern = shoot(&mut renderer, true);
+    // Left of the axis, 1 m up: inside the cone, above the cut-off line.
+    assert!(at(&smooth, -1.0, 1.0) > 40, "the cone lights the wall: {}", at(&smooth, -1.0, 1.0));
+    assert!(at(&pattern, -1.0, 1.0) < 3, "above the cut-off: {}", at(&pattern, -1.0, 1.0));
+    assert!(at(&pattern, -1.0, 0.2) > 40, "below the cut-off: {}", at(&pattern, -1.0, 0.2));
+    // Up the wall at x = −1, the light falls from most of its brightest to nothing within three
+    // rows of pixels (4.5 cm each here).
+    let column: Vec<u8> = (0..60).map(|i| at(&pattern, -1.0, 0.2 + i as f32 * 0.01)).collect();
+    let brightest = *column.iter().max().unwrap();
+    let last_bright = column.iter().rposition(|&v| v as u32 * 2 > brightest as u32).unwrap();
+    let first_dark = column.iter().position(|&v| v < 3).expect("a dark part");
+    assert!(first_dark > last_bright && first_dark - last_bright <= 14, "{column:?}");
+    gpu.check_errors().expect("no validation error");
+
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let mut settings = lit(ShadingModel::Phong, TimeOfDay::NIGHT, AreaMode::Book);
+    settings.lighting.as_mut().unwrap().headlight_pattern = true;
+    let image = render(&gpu, &mut renderer, &race, CameraKind::Chase, TIME, &settings);
+    assert!(mean_luminance(&image) > 0.0);
+    gpu.check_errors().expect("no validation error");
+}

@@ -15,7 +15,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nvmc_core::offscreen::OffscreenTarget;
 use nvmc_core::plan::FramePlan;
 use nvmc_core::race_view::{self, Shot};
-use nvmc_core::settings::{AmbientSource, Look, Reflections, SkySource, Texturing};
+use nvmc_core::settings::{AmbientSource, Look, MirrorSettings, Reflections, SkySource, Texturing};
 use nvmc_core::timing::FrameTimer;
 use nvmc_core::{AreaMode, Gpu, Lighting, RenderSettings, Renderer};
 use nvmc_scene::Race;
@@ -27,6 +27,7 @@ use nvmc_scene::world::{self, CarChoice};
 mod accuracy;
 mod car_model;
 mod filtering;
+mod render_to_texture;
 mod textures;
 
 const WIDTH: u32 = 1280;
@@ -165,6 +166,11 @@ const GOALS: &[Goal] = &[
         case: "book-chapter4/chase/full/reflections-dynamic",
         limit: Limit::TimesCase(1.3, "book-chapter4/chase/full"),
     },
+    Goal {
+        description: "the rear-view mirror at 256², within 1.25x the driver's view without it",
+        case: "book-chapter4/driver/full/mirror-256",
+        limit: Limit::TimesCase(1.25, "book-chapter4/driver/full/mirror-off"),
+    },
 ];
 
 #[derive(Parser)]
@@ -172,8 +178,10 @@ const GOALS: &[Goal] = &[
 enum Task {
     /// Milliseconds per frame of every case, then speed against accuracy; writes target/bench.json
     Bench {
-        /// Only the cases whose name contains it; "accuracy" runs only the lighting accuracy table,
-        /// "filtering" only the texture filtering table (and its plot, docs/bench/texture-filtering.svg)
+        /// Only the cases whose name contains it (or one of its `|`-separated parts); "accuracy" runs
+        /// only the lighting accuracy table,
+        /// "filtering" only the texture filtering table (and its plot, docs/bench/texture-filtering.svg),
+        /// "render-to-texture" only the mirror and cube tables (docs/bench/render-to-texture.svg)
         filter: Option<String>,
     },
     /// Regenerates assets/car.glb, our own car model
@@ -201,7 +209,8 @@ fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask/ is inside the workspace").to_path_buf()
 }
 
-/// `filter`: only the cases whose name contains it, and the accuracy tables only if it is
+/// `filter`: only the cases whose name contains it or one of its `|`-separated parts, and the
+/// accuracy tables only if it is
 /// "accuracy" (lighting) or "filtering" (textures); everything without it.
 fn bench(filter: Option<&str>) -> Result<(), String> {
     let book_race = workspace_root().join("../shared/nvmc-book/race-chapter4.js");
@@ -306,6 +315,12 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             );
             cases.push(textured(case, Look::Full.texturing()));
         }
+        // The rear-view mirror (book §7.6) at its default 256², against the driver's view without.
+        for (name, on) in [("mirror-off", false), ("mirror-256", true)] {
+            let lighting = at_dusk(Look::Full).map(|l| Lighting { mirror: MirrorSettings { on, ..l.mirror }, ..l });
+            let case = chase(&format!("book-chapter4/driver/full/{name}"), "book-chapter4", false, lighting);
+            cases.push(textured(Case { camera: CameraKind::Driver, ..case }, Look::Full.texturing()));
+        }
         // The book's chapter-7/4 client: textures, the skybox, a cube of six 512² faces every frame.
         let book_7_4 = chase("book-chapter4/chase/book-7.4", "book-chapter4", false, Look::Book7_4.lighting());
         cases.push(textured(book_7_4, Look::Book7_4.texturing()));
@@ -339,7 +354,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         });
     }
 
-    cases.retain(|case| filter.is_none_or(|f| case.name.contains(f)));
+    cases.retain(|case| filter.is_none_or(|f| f.split('|').any(|alternative| case.name.contains(alternative))));
     let car = world::car_choice_drawables(&CarChoice::Default).map_err(|e| e.to_string())?;
     let gpu = Gpu::headless().map_err(|e| e.to_string())?;
     let timer = FrameTimer::new(&gpu);
@@ -383,9 +398,10 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             timer.time_frame(&gpu, renderer, &shot.plan, Some(target.view())).map_err(|e| e.to_string())?;
             shot = Shot::new(renderer, race, case.camera, case.time, &settings);
         }
-        // A round robin renders other faces each frame: each frame is planned anew.
-        let round_robin =
-            shot.plan.lighting.as_ref().and_then(|l| l.reflection.as_ref()).is_some_and(|r| r.faces.len() < 6);
+        // A round robin renders other faces each frame, and a mirror or cube with an interval
+        // renders only some frames: each frame is planned anew from what is kept.
+        let replans = case.bake_every_frame
+            || shot.plan.lighting.as_ref().is_some_and(|l| l.reflection.is_some() || l.mirror.is_some());
         let floor_plan =
             FramePlan::depth_only(&renderer.scene(), case.camera, &shot.view, &settings, renderer.capabilities());
         // Floor and frame alternate frame by frame, so drifting machine load (large on a shared
@@ -394,7 +410,10 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         let mut passes: Vec<(&'static str, Vec<f64>)> = shot.plan.passes.iter().map(|p| (p.name, Vec::new())).collect();
         for frame in 0..WARM_UP_FRAMES + FRAMES {
             let floor_time = timer.time_frame(&gpu, renderer, &floor_plan, None).map_err(|e| e.to_string())?;
-            if round_robin {
+            if replans {
+                if case.bake_every_frame {
+                    renderer.forget_baked_sky();
+                }
                 shot = Shot::new(renderer, race, case.camera, case.time, &settings);
             }
             let frame_time =
@@ -433,6 +452,11 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         Some(_) => Vec::new(),
     };
     filtering::write_plot(&filtering, &workspace_root().join("docs/bench/texture-filtering.svg"))?;
+    let render_to_texture = match filter {
+        None | Some("render-to-texture") => render_to_texture::measure(&gpu, &timer, renderer, race, &target)?,
+        Some(_) => Vec::new(),
+    };
+    render_to_texture::write_plot(&render_to_texture, &workspace_root().join("docs/bench/render-to-texture.svg"))?;
     // The slowest pipeline to create, per race: what a frame would wait for without background
     // compiles, and what the unroll limit of the light calls bounds.
     let slowest: Vec<(String, String, f64)> = renderers
@@ -442,7 +466,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             Some((name.to_string(), pipeline.to_string(), took.as_secs_f64() * 1000.0))
         })
         .collect();
-    report(&gpu, &timer, &results, &accuracy, &filtering, &slowest)
+    report(&gpu, &timer, &results, &accuracy, &filtering, &render_to_texture, &slowest)
 }
 
 /// The median GPU time of `frames` frames of `plan` drawn into `target`.
@@ -473,6 +497,7 @@ fn report(
     results: &[Measured],
     accuracy: &[accuracy::Row],
     filtering: &[filtering::Row],
+    render_to_texture: &[render_to_texture::Row],
     slowest: &[(String, String, f64)],
 ) -> Result<(), String> {
     println!(
@@ -529,12 +554,14 @@ fn report(
         "goals": goals,
         "speed_against_accuracy": accuracy::to_json(accuracy),
         "texture_filtering": filtering::to_json(filtering),
+        "render_to_texture": render_to_texture::to_json(render_to_texture),
         "slowest_pipelines": slowest.iter().map(|(race, pipeline, ms)| serde_json::json!({
             "race": race, "pipeline": pipeline, "ms": ms,
         })).collect::<Vec<_>>(),
     });
     accuracy::print(accuracy);
     filtering::print(filtering);
+    render_to_texture::print(render_to_texture);
     let path = workspace_root().join("target/bench.json");
     std::fs::create_dir_all(path.parent().expect("target/ has a parent")).map_err(|e| e.to_string())?;
     std::fs::write(&path, serde_json::to_string_pretty(&json).expect("JSON of plain values"))

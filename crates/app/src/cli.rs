@@ -260,6 +260,10 @@ struct LightingFlags {
     /// The car's headlights [default: on]
     #[arg(long, value_name = "on|off", value_enum)]
     headlights: Option<Switch>,
+    /// The headlights project a lens pattern with a sharp cut-off line (book §7.7.5) in place of
+    /// the smooth cone [default: off]
+    #[arg(long, value_name = "on|off", value_enum)]
+    headlight_pattern: Option<Switch>,
     /// The tunnel lights: the book's 3x2 samples or the exact integral [default: book]
     #[arg(long, value_enum)]
     area_lights: Option<AreaLights>,
@@ -319,6 +323,7 @@ impl LightingFlags {
             shading,
             time_of_day,
             headlights,
+            headlight_pattern,
             area_lights,
             tonemap,
             exposure,
@@ -338,6 +343,7 @@ impl LightingFlags {
             ("--shading", shading.is_some()),
             ("--time-of-day", time_of_day.is_some()),
             ("--headlights", headlights.is_some()),
+            ("--headlight-pattern", headlight_pattern.is_some()),
             ("--area-lights", area_lights.is_some()),
             ("--tonemap", tonemap.is_some()),
             ("--exposure", exposure.is_some()),
@@ -365,6 +371,7 @@ impl LightingFlags {
             shading,
             time_of_day,
             headlights,
+            headlight_pattern,
             area_lights,
             tonemap,
             exposure,
@@ -399,6 +406,7 @@ impl LightingFlags {
                     interval: cube_interval.unwrap_or(default.reflection_cube.interval),
                     content: cube_content.map_or(default.reflection_cube.content, |c| c.0),
                 },
+                headlight_pattern: headlight_pattern.map_or(default.headlight_pattern, bool::from),
                 mirror: MirrorSettings {
                     on: mirror.map_or(default.mirror.on, bool::from),
                     size: mirror_size.unwrap_or(default.mirror.size),
@@ -886,6 +894,8 @@ mod tests {
         assert!(!lighting("render --look book-6.3 --mirror-size 64").mirror.on, "off in the book's");
         assert!(lighting("render --look book-6.3 --mirror on").mirror.on);
         assert!(!lighting("render --mirror off").mirror.on);
+        assert!(lighting("render --headlight-pattern on").headlight_pattern);
+        assert!(!lighting("render").headlight_pattern);
         for (line, flag) in [
             ("render --cube-faces-per-frame 4", "--cube-faces-per-frame"),
             ("render --cube-size 8", "--cube-size"),

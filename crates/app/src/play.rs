@@ -718,6 +718,7 @@ fn lighting_panel(ui: &mut egui::Ui, lit: &mut bool, lighting: &mut Lighting, pl
         });
         lights.time_of_day = TimeOfDay::from_minutes(minutes).unwrap_or(lights.time_of_day);
         ui.checkbox(&mut lights.headlights, "headlights (H)");
+        ui.checkbox(&mut lighting.headlight_pattern, "headlights project a lens pattern (§7.7.5)");
         ui.horizontal(|ui| {
             ui.label("tunnel area lights (§6.7.7)");
             ui.radio_value(&mut lighting.area, AreaMode::Book, "book 3×2 samples");

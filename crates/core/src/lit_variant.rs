@@ -119,6 +119,9 @@ pub struct LitVariant {
     /// Drawn into a view whose transform mirrors (determinant −1: a cube face, a mirror), where
     /// front faces wind clockwise on screen.
     pub mirrored: bool,
+    /// Spots project the headlights' lens pattern (book §7.7.5) in place of the smooth cone;
+    /// only with spots.
+    pub headlight_pattern: bool,
 }
 
 /// reflections.wgsl for a variant that reflects nothing.
@@ -165,7 +168,15 @@ impl LitVariant {
             sky_ambient: false,
             reflects: false,
             mirrored: false,
+            headlight_pattern: false,
         }
+    }
+
+    /// The same variant projecting the headlights' pattern or not (never without spots, where
+    /// it would only duplicate a pipeline).
+    pub fn with_headlight_pattern(self, pattern: bool) -> LitVariant {
+        let spots = self.lights.spots != LightCode::Calls(0);
+        LitVariant { headlight_pattern: pattern && spots, ..self }
     }
 
     /// The same variant for a mirroring view or not.
@@ -217,6 +228,9 @@ impl LitVariant {
         }
         if !self.reflects {
             sources.push((shaders::REFLECTIONS.name, NO_REFLECTIONS));
+        }
+        if self.headlight_pattern {
+            sources.push((shaders::SPOT_CONE.name, shaders::HEADLIGHT_PATTERN.text));
         }
         wgsl::compose_with(shaders::LIT.name, &sources).expect("lit.wgsl imports only files of shaders/")
     }

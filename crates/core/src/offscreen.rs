@@ -96,6 +96,15 @@ impl OffscreenTarget {
         &self.view
     }
 
+    /// Reads back what the target holds (the last frame drawn into `view`).
+    pub fn read(&self, gpu: &Gpu) -> Result<Image, GpuError> {
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        self.readback.record(&mut encoder, &self.texture);
+        gpu.queue.submit([encoder.finish()]);
+        gpu.check_errors()?;
+        self.readback.read(gpu, FORMAT)
+    }
+
     /// Renders `plan` into this target and reads the picture back.
     pub fn render(&self, gpu: &Gpu, renderer: &mut Renderer, plan: &FramePlan) -> Result<Image, GpuError> {
         let mut encoder = gpu.device.create_command_encoder(&Default::default());

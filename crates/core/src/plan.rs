@@ -128,6 +128,7 @@ impl fmt::Display for PipelineId {
                 let masked = if v.sky_ambient { format!(", sky ambient{masked}") } else { masked.to_owned() };
                 let masked = if v.reflects { format!(", reflecting{masked}") } else { masked };
                 let masked = if v.mirrored { format!("{masked}, mirrored") } else { masked };
+                let masked = if v.headlight_pattern { format!(", headlight pattern{masked}") } else { masked };
                 let texture = match v.texture {
                     LitTexture::None => "",
                     LitTexture::Albedo => ", textured",

@@ -381,7 +381,8 @@ impl FramePlan {
                     .with_texture(texture)
                     .with_sky_ambient(sky_ambient.is_some() && model != ShadingModel::Unlit)
                     .with_reflections(reflects && mesh.placement == Placement::Car && model != ShadingModel::Unlit)
-                    .with_mirrored(mirrored);
+                    .with_mirrored(mirrored)
+                    .with_headlight_pattern(lighting.headlight_pattern);
                 reaching.insert(mesh.handle, list);
                 Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle }
             };

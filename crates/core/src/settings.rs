@@ -286,6 +286,9 @@ pub struct Lighting {
     pub reflections: Reflections,
     pub reflection_cube: ReflectionCube,
     pub mirror: MirrorSettings,
+    /// The headlights project a lens pattern with a sharp cut-off line (book §7.7.5) in place of
+    /// the smooth cone.
+    pub headlight_pattern: bool,
 }
 
 impl Default for Lighting {
@@ -303,6 +306,7 @@ impl Default for Lighting {
             reflections: Reflections::Off,
             reflection_cube: ReflectionCube::default(),
             mirror: MirrorSettings::default(),
+            headlight_pattern: false,
         }
     }
 }

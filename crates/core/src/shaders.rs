@@ -61,6 +61,10 @@ pub const REFLECTIONS: ShaderFile = shader_file!("reflections.wgsl", []);
 pub const SKY: ShaderFile =
     shader_file!("sky.wgsl", ["fs_bake", "fs_mip", "vs_fullscreen", "vs_sky", "fs_sky", "fs_sky_display"]);
 
+/// A spot's cone (book eq. 6.42), which headlight-pattern variants replace.
+pub const SPOT_CONE: ShaderFile = shader_file!("spot_cone.wgsl", []);
+/// The headlights' projected pattern (book §7.7.5), in `SPOT_CONE`'s place.
+pub const HEADLIGHT_PATTERN: ShaderFile = shader_file!("headlight_pattern.wgsl", []);
 /// The car's mirror drawn in the main view (book §7.6).
 pub const MIRROR: ShaderFile = shader_file!("mirror.wgsl", ["vs_mirror", "fs_mirror", "fs_mirror_display"]);
 
@@ -80,6 +84,8 @@ pub const ALL: &[ShaderFile] = &[
     SKY,
     REFLECTIONS,
     MIRROR,
+    SPOT_CONE,
+    HEADLIGHT_PATTERN,
 ];
 
 /// The file `#import name` names.

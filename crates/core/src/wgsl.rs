@@ -162,10 +162,13 @@ mod tests {
         let lighting_lines = shaders::LIGHTING.text.lines().count();
         assert_eq!(composed.origin(1), ("lighting.wgsl", 1));
         assert_eq!(composed.origin(lighting_lines), ("lighting.wgsl", lighting_lines));
-        // lit_lights.wgsl's own import line is left out of the text.
+        // lit_lights.wgsl up to its imports, spot_cone.wgsl in place of the second (the first,
+        // lighting.wgsl, is in already), then the rest of lit_lights.wgsl.
         assert_eq!(composed.origin(lighting_lines + 1), ("lit_lights.wgsl", 1));
         let import = shaders::LIT_LIGHTS.text.lines().position(|l| l.starts_with("#import")).unwrap();
-        assert_eq!(composed.origin(lighting_lines + import + 1), ("lit_lights.wgsl", import + 2));
+        let spot_lines = shaders::SPOT_CONE.text.lines().count();
+        assert_eq!(composed.origin(lighting_lines + import + 1), ("spot_cone.wgsl", 1));
+        assert_eq!(composed.origin(lighting_lines + import + spot_lines + 1), ("lit_lights.wgsl", import + 3));
     }
 
     #[test]

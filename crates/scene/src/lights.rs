@@ -394,6 +394,51 @@ pub fn headlights(car_frame: Mat4, settings: &LightSettings) -> Vec<SpotLight> {
         .to_vec()
 }
 
+/// The headlights' projected pattern (book §7.7.5) at `st`, the point across the spot's cone
+/// (−1…1 each way from its axis, x to the car's right, y up; the cone's edge at |st| = 1): a low
+/// beam's lens pattern of ours. Dark above a sharp cut-off line 1.7° above the beam's axis (1.3°
+/// below the horizontal, the axis dipping 3°), which rises at 15° on the right, the kerb's side in
+/// right-hand traffic; a hot spot just under it, a wide spread below, fading to 0 at the cone.
+pub fn headlight_pattern_at(st: glam::Vec2) -> f32 {
+    let r = st.length();
+    // NaN too: only a point inside the cone is lit.
+    if r.is_nan() || r >= 1.0 {
+        return 0.0;
+    }
+    let cut_off = HEADLIGHT_CUT_OFF + st.x.max(0.0) * 15f32.to_radians().tan();
+    if st.y > cut_off {
+        return 0.0;
+    }
+    let gauss =
+        |x: f32, y: f32, cx: f32, cy: f32, sx: f32, sy: f32| (-((x - cx) / sx).powi(2) - ((y - cy) / sy).powi(2)).exp();
+    let hot_spot = gauss(st.x, st.y, 0.1, HEADLIGHT_CUT_OFF - 0.12, 0.45, 0.12);
+    let spread = 0.45 * gauss(st.x, st.y, 0.0, -0.15, 0.8, 0.4);
+    // Dark from 98 % of the radius out, so the cone's edge texels are 0.
+    let edge = ((0.98 - r) / 0.13).clamp(0.0, 1.0);
+    (hot_spot + spread).min(1.0) * edge * edge * (3.0 - 2.0 * edge)
+}
+
+/// Where the pattern's cut-off line crosses the beam's axis and to its left, in units of the
+/// cone's radius.
+const HEADLIGHT_CUT_OFF: f32 = 0.15;
+
+/// `headlight_pattern_at` as a `size`² image, each texel at its centre, row 0 at the top, the
+/// value in every channel (linear, 8 bits).
+pub fn headlight_pattern(size: u32) -> crate::texture::TexelImage {
+    let mut rgba = Vec::with_capacity((4 * size * size) as usize);
+    for row in 0..size {
+        for column in 0..size {
+            let st = glam::Vec2::new(
+                (column as f32 + 0.5) / size as f32 * 2.0 - 1.0,
+                1.0 - (row as f32 + 0.5) / size as f32 * 2.0,
+            );
+            let value = (headlight_pattern_at(st) * 255.0).round() as u8;
+            rgba.extend([value, value, value, 255]);
+        }
+    }
+    crate::texture::TexelImage { width: size, height: size, rgba }
+}
+
 /// GAP: the book never says where a lamp's light sits (spec §1.2). Ours is on the lamp's axis
 /// this far below the head cube, so it lights the head's underside like a glowing shade and is
 /// not inside the cube. The pole reaches up to the head (`world::lamp_mesh`), so the point lies
@@ -1161,5 +1206,28 @@ mod tests {
             }
         }
         assert!(lit_samples > 2000 && culled > 1000, "lit {lit_samples}, culled {culled}");
+    }
+
+    /// The lens pattern: dark above its cut-off line (rising on the right), bright just under it
+    /// near the axis, zero at and beyond the cone's edge, and never above 1.
+    #[test]
+    fn the_headlight_pattern_has_a_sharp_cut_off() {
+        use glam::Vec2;
+        assert!(headlight_pattern_at(Vec2::new(-0.3, HEADLIGHT_CUT_OFF + 0.01)) == 0.0);
+        assert!(headlight_pattern_at(Vec2::new(-0.3, HEADLIGHT_CUT_OFF - 0.02)) > 0.4);
+        assert!(headlight_pattern_at(Vec2::new(0.1, HEADLIGHT_CUT_OFF - 0.1)) > 0.9, "the hot spot");
+        // On the right the line has risen: lit where the left is dark.
+        assert!(headlight_pattern_at(Vec2::new(0.5, HEADLIGHT_CUT_OFF + 0.05)) > 0.1);
+        for angle in 0..64 {
+            let a = angle as f32 / 64.0 * std::f32::consts::TAU;
+            for r in [1.0, 1.5, f32::INFINITY] {
+                assert_eq!(headlight_pattern_at(Vec2::new(a.cos(), a.sin()) * r), 0.0);
+            }
+        }
+        assert_eq!(headlight_pattern_at(Vec2::NAN), 0.0);
+        let image = headlight_pattern(64);
+        assert!(image.rgba.chunks_exact(4).all(|t| t[0] == t[1] && t[1] == t[2] && t[3] == 255));
+        let border: Vec<u8> = (0..64).flat_map(|i| [image.rgba[4 * i], image.rgba[4 * (64 * i)]]).collect();
+        assert!(border.iter().all(|&v| v == 0), "the cone's edge is dark");
     }
 }

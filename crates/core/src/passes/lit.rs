@@ -192,6 +192,78 @@ pub struct LitPass {
     draw_lights: wgpu::Buffer,
     staged_lights: Vec<[f32; 4]>,
     group: CachedBindGroup<(wgpu::Buffer, wgpu::Buffer)>,
+    /// The headlights' lens pattern (book §7.7.5), in every frame group whether a variant reads
+    /// it or not; uploaded with the first light windows.
+    pattern: HeadlightPattern,
+    pattern_uploaded: bool,
+}
+
+/// Texels a side of the headlights' pattern: its cut-off line is one texel sharp, 0.09° of an
+/// 11.5° cone.
+const HEADLIGHT_PATTERN_SIZE: u32 = 256;
+
+/// The headlights' pattern texture (linear, one channel) and its clamped bilinear sampler.
+struct HeadlightPattern {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    sampler: wgpu::Sampler,
+}
+
+impl HeadlightPattern {
+    fn new(device: &wgpu::Device, size: u32) -> HeadlightPattern {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("headlight pattern"),
+            size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::R8Unorm,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("headlight pattern"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        HeadlightPattern { view: texture.create_view(&Default::default()), texture, sampler }
+    }
+
+    fn upload(&self, queue: &wgpu::Queue) {
+        let size = self.texture.width();
+        let image = nvmc_scene::lights::headlight_pattern(size);
+        let texels: Vec<u8> = image.rgba.chunks_exact(4).map(|t| t[0]).collect();
+        queue.write_texture(
+            self.texture.as_image_copy(),
+            &texels,
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size), rows_per_image: Some(size) },
+            wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 1 },
+        );
+    }
+}
+
+/// The pattern is read wherever spots are evaluated: per vertex in Gouraud variants.
+fn pattern_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+fn pattern_sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+        count: None,
+    }
 }
 
 impl LitPass {
@@ -204,6 +276,8 @@ impl LitPass {
                 shared::uniform_entry(0, stages, true),
                 shared::uniform_entry(1, stages, true),
                 shared::uniform_entry(2, stages, true),
+                pattern_texture_entry(3),
+                pattern_sampler_entry(4),
             ],
         );
         let surface_layout = surface_textures::bind_group_layout(device);
@@ -239,6 +313,8 @@ impl LitPass {
             draw_lights: light_windows(device, 0),
             staged_lights: Vec::new(),
             group: CachedBindGroup::default(),
+            pattern: HeadlightPattern::new(device, HEADLIGHT_PATTERN_SIZE),
+            pattern_uploaded: false,
         }
     }
 
@@ -347,21 +423,29 @@ impl LitPass {
         if !self.staged_lights.is_empty() {
             gpu.queue.write_buffer(&self.draw_lights, 0, bytemuck::cast_slice(&self.staged_lights));
         }
+        if !self.pattern_uploaded {
+            self.pattern.upload(&gpu.queue);
+            self.pattern_uploaded = true;
+        }
     }
 
     /// The frame's bind group, after the arena and the light windows are uploaded.
     pub fn bind_group(&mut self, device: &wgpu::Device, arena: &UniformArena) -> &wgpu::BindGroup {
-        let (layout, draw_lights) = (&self.bind_group_layout, &self.draw_lights);
-        self.group.get((arena.buffer().clone(), draw_lights.clone()), || bind_group(device, layout, arena, draw_lights))
+        let (layout, draw_lights, pattern) = (&self.bind_group_layout, &self.draw_lights, &self.pattern);
+        self.group.get((arena.buffer().clone(), draw_lights.clone()), || {
+            bind_group(device, layout, arena, draw_lights, pattern)
+        })
     }
 }
 
-/// The lit bind group: the arena's frame and object blocks, and a window of `draw_lights`.
+/// The lit bind group: the arena's frame and object blocks, a window of `draw_lights`, and the
+/// headlights' pattern.
 fn bind_group(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     arena: &UniformArena,
     draw_lights: &wgpu::Buffer,
+    pattern: &HeadlightPattern,
 ) -> wgpu::BindGroup {
     device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("lit"),
@@ -377,6 +461,8 @@ fn bind_group(
                     size: wgpu::BufferSize::new(LIGHT_WINDOW_BYTES),
                 }),
             },
+            wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&pattern.view) },
+            wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::Sampler(&pattern.sampler) },
         ],
     })
 }
@@ -402,7 +488,9 @@ pub fn warm_up(
     let object = arena.push(&ObjectUniforms { model: identity, ..Zeroable::zeroed() });
     arena.upload_to(device, queue);
     let draw_lights = light_windows(device, 0);
-    let group = &bind_group(device, &pipeline.get_bind_group_layout(0), &arena, &draw_lights);
+    // An unwritten pattern: its texels' values do not change what the driver compiles.
+    let pattern = HeadlightPattern::new(device, 1);
+    let group = &bind_group(device, &pipeline.get_bind_group_layout(0), &arena, &draw_lights, &pattern);
     // A textured variant's group 1: one texel for each map.
     let model = matches!(variant.texture, LitTexture::Model { .. });
     let stand_in = (textured && surfaces.is_empty()).then(|| {
