@@ -315,6 +315,10 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             );
             cases.push(textured(case, Look::Full.texturing()));
         }
+        // The headlights' projected pattern (book §7.7.5), at dusk when they are on.
+        let patterned = at_dusk(Look::Full).map(|l| Lighting { headlight_pattern: true, ..l });
+        let case = chase("book-chapter4/chase/full/headlight-pattern", "book-chapter4", false, patterned);
+        cases.push(textured(case, Look::Full.texturing()));
         // The rear-view mirror (book §7.6) at its default 256², against the driver's view without.
         for (name, on) in [("mirror-off", false), ("mirror-256", true)] {
             let lighting = at_dusk(Look::Full).map(|l| Lighting { mirror: MirrorSettings { on, ..l.mirror }, ..l });
