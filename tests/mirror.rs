@@ -210,6 +210,14 @@ fn tiny_frames_and_stale_images_draw() {
     }
     assert_eq!(rendered, [true, false, false, true, false, false]);
     assert!(images.iter().all(|image| image.rgba == images[0].rgba), "a kept image shows the same");
+    // Four samples a texel, resolved into the same texture: the walls' edges soften (the picture
+    // changes) and nothing else (no clearly visible difference).
+    lighting.mirror = MirrorSettings { msaa: 4, interval: 1, ..lighting.mirror };
+    let p = plan(&renderer, &view, &settings, &lighting);
+    assert!(p.textures.iter().any(|t| t.name == "mirror samples" && t.desc.samples == 4), "{p}");
+    let multisampled = render(&gpu, &mut renderer, &p);
+    let (stats, _) = nvmc_tests::flip(&images[0], &multisampled);
+    assert!(multisampled.rgba != images[0].rgba && stats.visible_share == 0.0, "{stats:?}");
     gpu.check_errors().expect("no validation error");
 }
 

@@ -468,3 +468,24 @@ fn the_dynamic_cube_shows_every_wall_the_right_way_round() {
     }
     gpu.check_errors().expect("no validation error");
 }
+
+/// Car reflections (book §7.7.4) on the chase view of the default race at noon: the sky's cube,
+/// and the cube rendered around the car (128², a face a frame, after a frame that renders all six).
+#[test]
+fn reflection_goldens_on_the_chase_view() {
+    use nvmc_core::settings::Reflections;
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    for (name, reflections) in [("static", Reflections::Static), ("dynamic", Reflections::Dynamic)] {
+        let mut settings = Look::Full.settings();
+        (settings.width, settings.height) = (480, 270);
+        settings.lighting.as_mut().expect("lit").reflections = reflections;
+        let mut image = None;
+        for _ in 0..2 {
+            let shot = Shot::new(&renderer, &race, CameraKind::Chase, 3.0, &settings);
+            image = Some(shot.render(&gpu, &mut renderer).expect("render"));
+        }
+        assert_golden(&format!("reflections-{name}-chase"), &image.unwrap(), SKY_VIEW);
+    }
+}

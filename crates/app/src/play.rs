@@ -674,11 +674,15 @@ impl App {
             .default_pos(panel_slot(6))
             .default_open(false)
             .show(ctx, |ui| sky_panel(ui, self.lit, &mut self.lighting, plan, renderer, level_images));
-        egui::Window::new("Mirror")
+        egui::Window::new("Reflections")
             .default_pos(panel_slot(7))
             .default_open(false)
+            .show(ctx, |ui| reflections_panel(ui, self.lit, &mut self.lighting, level_images));
+        egui::Window::new("Mirror")
+            .default_pos(panel_slot(8))
+            .default_open(false)
             .show(ctx, |ui| mirror_panel(ui, self.lit, &mut self.lighting, plan, level_images));
-        egui::Window::new("Log").default_pos(panel_slot(8)).default_open(false).show(ctx, |ui| {
+        egui::Window::new("Log").default_pos(panel_slot(9)).default_open(false).show(ctx, |ui| {
             egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
                 for line in &self.log {
                     ui.monospace(line);
@@ -888,8 +892,28 @@ fn sky_panel(
             ui.radio_value(&mut lighting.ambient, AmbientSource::Constant, "constant");
             ui.radio_value(&mut lighting.ambient, AmbientSource::Sky, "the sky's (9 harmonics)");
         });
+        let Some(sky) = plan.lighting.as_ref().and_then(|l| l.sky) else { return };
+        let d = sky.sky.sun_direction;
+        ui.label(format!(
+            "sun towards ({:.2}, {:.2}, {:.2}){}",
+            d.x,
+            d.y,
+            d.z,
+            if sky.bakes { ", baked this frame" } else { "" }
+        ));
+        cube_cross(ui, level_images.get(&sky_faces_name(sky.source)).map_or(&[][..], Vec::as_slice));
+    });
+}
+
+/// Book §7.7.4's car reflections: off, the sky's cube or a cube rendered around the car, the
+/// dynamic cube's knobs, and its six faces.
+fn reflections_panel(ui: &mut egui::Ui, lit: bool, lighting: &mut Lighting, level_images: &LevelImages) {
+    if !lit {
+        ui.label("reflections show on lit frames (Lighting panel)");
+    }
+    ui.add_enabled_ui(lit, |ui| {
         ui.horizontal(|ui| {
-            ui.label("car reflections (§7.7.4)");
+            ui.label("the car reflects");
             ui.radio_value(&mut lighting.reflections, Reflections::Off, "off");
             ui.radio_value(&mut lighting.reflections, Reflections::Static, "static (the sky's cube)");
             ui.radio_value(&mut lighting.reflections, Reflections::Dynamic, "dynamic (rendered)");
@@ -918,16 +942,6 @@ fn sky_panel(
                 }
             });
         });
-        let Some(sky) = plan.lighting.as_ref().and_then(|l| l.sky) else { return };
-        let d = sky.sky.sun_direction;
-        ui.label(format!(
-            "sun towards ({:.2}, {:.2}, {:.2}){}",
-            d.x,
-            d.y,
-            d.z,
-            if sky.bakes { ", baked this frame" } else { "" }
-        ));
-        cube_cross(ui, level_images.get(&sky_faces_name(sky.source)).map_or(&[][..], Vec::as_slice));
         if lighting.reflections == Reflections::Dynamic {
             ui.label("the reflection cube, around the car");
             cube_cross(ui, level_images.get(REFLECTION_FACES).map_or(&[][..], Vec::as_slice));
