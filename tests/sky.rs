@@ -489,3 +489,21 @@ fn reflection_goldens_on_the_chase_view() {
         assert_golden(&format!("reflections-{name}-chase"), &image.unwrap(), SKY_VIEW);
     }
 }
+
+/// The load's warm-up draws (`Renderer::precompile`, which on a software rasteriser draws each
+/// variant once) give reflecting variants the environment cube they read.
+#[test]
+fn reflecting_variants_warm_up_cleanly() {
+    use nvmc_core::settings::Reflections;
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let mut settings = Look::Full.settings();
+    (settings.width, settings.height) = (64, 36);
+    settings.lighting.as_mut().expect("lit").reflections = Reflections::Dynamic;
+    let shot = Shot::new(&renderer, &race, CameraKind::Chase, 3.0, &settings);
+    let keys = shot.plan.pipeline_keys();
+    assert!(keys.iter().any(|(id, _)| matches!(id, nvmc_core::plan::PipelineId::Lit(v) if v.reflects)));
+    renderer.precompile(&gpu, &keys, settings.texturing.as_ref(), |_, _| {});
+    gpu.check_errors().expect("no validation error");
+}

@@ -518,6 +518,29 @@ pub fn warm_up(
             surface_textures::bind_group(device, layout, &albedo, &normal, &sampler)
         }
     });
+    // A reflecting variant's group 2: a one-texel cube.
+    let environment = variant.reflects.then(|| {
+        let cube = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("warm-up cube"),
+            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 6 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: crate::plan::HDR_FORMAT,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let view = cube.create_view(&crate::passes::sky::cube_view());
+        let sampler = device.create_sampler(&Default::default());
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("warm-up environment"),
+            layout: &pipeline.get_bind_group_layout(2),
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
+            ],
+        })
+    });
     // One triangle over the pixel, in front of a cleared depth buffer either way round; padded
     // to the 48 bytes the tangent stream (16 a vertex) reads from the same buffer, which every
     // stream reads.
@@ -574,6 +597,9 @@ pub fn warm_up(
         });
         render.set_pipeline(pipeline);
         render.set_bind_group(0, group, &[frame, object, 0]);
+        if let Some(environment) = &environment {
+            render.set_bind_group(2, environment, &[]);
+        }
         for slot in 0..5 {
             render.set_vertex_buffer(slot, stream.slice(..));
         }
