@@ -243,29 +243,6 @@ impl HeadlightPattern {
     }
 }
 
-/// The pattern is read wherever spots are evaluated: per vertex in Gouraud variants.
-fn pattern_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: true },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    }
-}
-
-fn pattern_sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-        count: None,
-    }
-}
-
 impl LitPass {
     pub fn new(device: &wgpu::Device) -> LitPass {
         let stages = wgpu::ShaderStages::VERTEX_FRAGMENT;
@@ -276,8 +253,9 @@ impl LitPass {
                 shared::uniform_entry(0, stages, true),
                 shared::uniform_entry(1, stages, true),
                 shared::uniform_entry(2, stages, true),
-                pattern_texture_entry(3),
-                pattern_sampler_entry(4),
+                // The headlights' pattern, read wherever spots are: per vertex in Gouraud variants.
+                shared::float_texture_entry(3, stages, true),
+                shared::sampler_entry_for(4, stages),
             ],
         );
         let surface_layout = surface_textures::bind_group_layout(device);
@@ -658,12 +636,7 @@ pub fn build_pipeline(
                 cull_mode: Some(wgpu::Face::Back),
                 ..Default::default()
             },
-            depth: DepthUse {
-                write: true,
-                compare: shared::depth_compare(format.reversed_z, false),
-                stencil,
-                bias: wgpu::DepthBiasState::default(),
-            },
+            depth: DepthUse::opaque(format, stencil),
             blend: None,
             write_mask: wgpu::ColorWrites::ALL,
         },

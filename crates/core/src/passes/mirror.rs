@@ -110,12 +110,7 @@ impl MirrorPass {
                 fragment_entry: Some(fragment_entry),
                 buffers: &[],
                 primitive: wgpu::PrimitiveState::default(),
-                depth: DepthUse {
-                    write: true,
-                    compare: shared::depth_compare(format.reversed_z, false),
-                    stencil,
-                    bias: wgpu::DepthBiasState::default(),
-                },
+                depth: DepthUse::opaque(format, stencil),
                 blend: None,
                 write_mask: wgpu::ColorWrites::ALL,
             },

@@ -31,7 +31,12 @@ pub fn sampled_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     float_texture_entry(binding, wgpu::ShaderStages::FRAGMENT, true)
 }
 
-fn float_texture_entry(binding: u32, visibility: wgpu::ShaderStages, filterable: bool) -> wgpu::BindGroupLayoutEntry {
+/// A 2D float texture read by `visibility`'s stages, sampled with filtering where `filterable`.
+pub fn float_texture_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    filterable: bool,
+) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility,
@@ -60,9 +65,14 @@ pub fn cube_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
 
 /// A filtering sampler of the fragment shader.
 pub fn sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    sampler_entry_for(binding, wgpu::ShaderStages::FRAGMENT)
+}
+
+/// A filtering sampler of `visibility`'s stages.
+pub fn sampler_entry_for(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
+        visibility,
         ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
         count: None,
     }
@@ -110,6 +120,18 @@ pub struct DepthUse {
     pub compare: wgpu::CompareFunction,
     pub stencil: wgpu::StencilState,
     pub bias: wgpu::DepthBiasState,
+}
+
+impl DepthUse {
+    /// An opaque surface's: tested against what is nearer and written, no bias.
+    pub fn opaque(format: &PassFormat, stencil: wgpu::StencilState) -> DepthUse {
+        DepthUse {
+            write: true,
+            compare: depth_compare(format.reversed_z, false),
+            stencil,
+            bias: wgpu::DepthBiasState::default(),
+        }
+    }
 }
 
 /// Everything of a render pipeline but the pass's formats, which `PassFormat` supplies.
