@@ -879,6 +879,12 @@ mod tests {
         assert_eq!(culled.passes[0].depth.map(|d| d.texture), Some(TextureId(1)));
     }
 
+    /// A lit plan of the chase camera seeing everything under the default lights, with no mirror.
+    fn chase_plan(lighting: &Lighting, kept: &Kept) -> FramePlan {
+        let (settings, lights) = (RenderSettings::default(), SceneLights::default());
+        FramePlan::lit(&scene(), CameraKind::Chase, &everything(), &settings, lighting, CAPS, FORMAT, lights, &[], kept)
+    }
+
     fn lit_plan(camera: CameraKind, lights: SceneLights, car_frame: Mat4, settings: RenderSettings) -> FramePlan {
         let view = View { car_frame, ..everything() };
         FramePlan::lit(
@@ -1036,24 +1042,9 @@ mod tests {
     /// size all six again. The car reads the reflection cube.
     #[test]
     fn dynamic_reflections_render_the_faces_the_round_robin_is_at() {
-        let lights = SceneLights::default();
         let cube = ReflectionCube { size: 64, faces_per_frame: 2, ..ReflectionCube::default() };
         let lighting = Lighting { reflections: Reflections::Dynamic, reflection_cube: cube, ..Lighting::default() };
-        let settings = RenderSettings::default();
-        let plan_with = |kept: &Kept| {
-            FramePlan::lit(
-                &scene(),
-                CameraKind::Chase,
-                &everything(),
-                &settings,
-                &lighting,
-                CAPS,
-                FORMAT,
-                lights.clone(),
-                &[],
-                kept,
-            )
-        };
+        let plan_with = |kept: &Kept| chase_plan(&lighting, kept);
         let first = plan_with(&Kept::default());
         assert_eq!(
             first.lighting.as_ref().unwrap().reflection,
@@ -1101,7 +1092,6 @@ mod tests {
     #[test]
     fn the_cube_interval_and_content_shape_its_passes() {
         let lights = SceneLights::default();
-        let settings = RenderSettings::default();
         let plan_with = |cube: ReflectionCube, kept: &Kept| {
             let lighting = Lighting {
                 sky: SkySource::Analytic,
@@ -1109,18 +1099,7 @@ mod tests {
                 reflection_cube: cube,
                 ..Lighting::default()
             };
-            FramePlan::lit(
-                &scene(),
-                CameraKind::Chase,
-                &everything(),
-                &settings,
-                &lighting,
-                CAPS,
-                FORMAT,
-                lights.clone(),
-                &[],
-                kept,
-            )
+            chase_plan(&lighting, kept)
         };
         let every_third = ReflectionCube { interval: 3, ..ReflectionCube::default() };
         let kept = |age, content| Kept {
