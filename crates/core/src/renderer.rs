@@ -1044,7 +1044,7 @@ impl Renderer {
                     (Draw::SkyMip { face, level }, _) => {
                         let cube = pass_plan.reads[0];
                         let above = &textures[cube.0 as usize].layers[face as usize][level as usize - 1];
-                        let group = self.sky.as_ref().expect("prepared").mip_group(device, above);
+                        let group = self.sky.as_mut().expect("prepared").mip_group(device, above);
                         pass.set_bind_group(0, &group, &[]);
                         SkyPass::draw(&mut pass);
                     }

@@ -80,6 +80,10 @@ pub struct CubeImages<'a> {
     pub faces: [&'a TexelImage; 6],
 }
 
+/// Mip groups kept at most: the sky cube's and a reflection cube's levels (6 × 5 and 6 × 9),
+/// with room to spare.
+const MAX_MIP_GROUPS: usize = 128;
+
 /// Created the first time a plan has a sky.
 pub struct SkyPass {
     bake_layout: wgpu::BindGroupLayout,
@@ -91,6 +95,8 @@ pub struct SkyPass {
     sampler: wgpu::Sampler,
     bake_group: CachedBindGroup<wgpu::Buffer>,
     draw_group: CachedBindGroup<(wgpu::TextureView, wgpu::Buffer)>,
+    /// Each mip pass's group, by the level view it reads.
+    mip_groups: Vec<(wgpu::TextureView, wgpu::BindGroup)>,
     /// The photographed cube, once uploaded, and a view of each face for panels.
     photos: Option<wgpu::TextureView>,
     photo_faces: Vec<wgpu::TextureView>,
@@ -122,6 +128,7 @@ impl SkyPass {
             sampler,
             bake_group: CachedBindGroup::default(),
             draw_group: CachedBindGroup::default(),
+            mip_groups: Vec::new(),
             photos: None,
             photo_faces: Vec::new(),
         }
@@ -203,13 +210,23 @@ impl SkyPass {
         })
     }
 
-    /// The bind group of a mip pass that reads `level_above` (a face's level as a 2D view).
-    pub fn mip_group(&self, device: &wgpu::Device, level_above: &wgpu::TextureView) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
+    /// The bind group of a mip pass that reads `level_above` (a face's level as a 2D view), made
+    /// once per view: the kept cubes' level views live as long as their cubes.
+    pub fn mip_group(&mut self, device: &wgpu::Device, level_above: &wgpu::TextureView) -> wgpu::BindGroup {
+        if let Some((_, group)) = self.mip_groups.iter().find(|(view, _)| view == level_above) {
+            return group.clone();
+        }
+        // Views of cubes remade at another size are never read again.
+        if self.mip_groups.len() >= MAX_MIP_GROUPS {
+            self.mip_groups.clear();
+        }
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sky mip"),
             layout: &self.mip_layout,
             entries: &[wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(level_above) }],
-        })
+        });
+        self.mip_groups.push((level_above.clone(), group.clone()));
+        group
     }
 
     /// The bind group of a sky drawn from `cube`, after the arena is uploaded.
