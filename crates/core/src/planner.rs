@@ -440,14 +440,13 @@ impl FramePlan {
                 let levels = reflection_levels(size);
                 let cube = builder.kept_texture("reflection cube", cube_desc(size, levels));
                 let fixed = TextureSize::Fixed { width: size, height: size };
-                let depth_usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
                 let depth_desc = TextureDesc {
                     size: fixed,
                     format: wgpu::TextureFormat::Depth32Float,
                     mip_levels: 1,
                     layers: 1,
                     samples: 1,
-                    usage: depth_usage,
+                    usage: RENDER_ATTACHMENT_ONLY,
                 };
                 let face_depth = builder.texture("reflection depth", depth_desc);
                 let probe = view.car_frame.transform_point3(REFLECTION_PROBE);
