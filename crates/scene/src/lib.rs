@@ -13,6 +13,7 @@ pub mod mirror;
 pub mod model;
 pub mod normals;
 pub mod race;
+pub mod shadow;
 pub mod sim;
 pub mod sky;
 pub mod surface;
