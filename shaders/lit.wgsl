@@ -9,11 +9,32 @@
 #import tone_curves.wgsl
 #import draw_lights.wgsl
 #import reflections.wgsl
+#import sun_shadow.wgsl
 
 // Set per pipeline (`LitVariant::constants`): whether the sun's term is evaluated, and whether
 // the ambient light is the sky's along the normal rather than the frame's constant.
 override HAS_SUN: bool = true;
 override SKY_AMBIENT: bool = false;
+// The book client's shadow look (book §8.3): the whole colour × 0.6 where the sun is shadowed,
+// rather than the sun's direct light alone.
+override BOOK_SHADOW: bool = false;
+const BOOK_SHADOW_FACTOR: f32 = 0.6;
+
+// The share of the sun's direct light that reaches p: a shadowed point keeps its ambient term
+// and the other lights (book §8.1); under the book's look all of it (see `book_shadowed`).
+fn sun_share(p: vec3<f32>, n: vec3<f32>) -> f32 {
+    if BOOK_SHADOW {
+        return 1.0;
+    }
+    return sun_visibility(p, n);
+}
+
+fn book_shadowed(color: vec3<f32>, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    if BOOK_SHADOW {
+        return color * mix(BOOK_SHADOW_FACTOR, 1.0, sun_visibility(p, n));
+    }
+    return color;
+}
 
 fn unpack_material(m0: vec4<f32>, m1: vec4<f32>, m2: vec4<f32>) -> Material {
     return Material(m0.rgb, m0.a, m1.x, m1.y, m1.z, m1.w, m2.x, m2.y, m2.z, m2.w);
@@ -55,7 +76,7 @@ fn ambient_along(constant: vec3<f32>, m: Material, n: vec3<f32>) -> vec3<f32> {
 fn shade_over(ambient: vec3<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, first_word: u32) -> vec3<f32> {
     var color = ambient;
     if HAS_SUN {
-        color += reflect_model(n, frame.sun_direction.xyz, v, m) * frame.sun_color.rgb;
+        color += reflect_model(n, frame.sun_direction.xyz, v, m) * (frame.sun_color.rgb * sun_share(p, n));
     }
     color += draw_lights_sum(p, n, v, m, first_word);
     color += reflected_light(n, v, m);
@@ -98,8 +119,12 @@ fn vs_lit(vertex: Vertex) -> Varyings {
     return out;
 }
 
-// Per-fragment lighting (Phong shading, book §6.8).
 fn lit_color(in: Varyings) -> vec3<f32> {
+    return book_shadowed(lit_unshadowed(in), in.world_position, safe_normalize(in.normal, vec3<f32>(0.0, 1.0, 0.0)));
+}
+
+// Per-fragment lighting (Phong shading, book §6.8).
+fn lit_unshadowed(in: Varyings) -> vec3<f32> {
     let m = unpack_material(in.material0, in.material1, in.material2);
     if SHADING_MODEL == MODEL_UNLIT {
         return m.base_color;
@@ -139,7 +164,7 @@ fn vs_gouraud(vertex: Vertex) -> GouraudVaryings {
     let m = unpack_material(object.material0, object.material1, object.material2);
     var out: GouraudVaryings;
     out.clip = frame.view_proj * world;
-    out.color = vec4<f32>(shade(world.xyz, n, v, m, 0u), frame.display.x);
+    out.color = vec4<f32>(book_shadowed(shade(world.xyz, n, v, m, 0u), world.xyz, n), frame.display.x);
     return out;
 }
 
@@ -179,7 +204,7 @@ fn vs_faceted(vertex: FacetedVertex) -> FacetedVaryings {
     let m = unpack_material(object.material0, object.material1, object.material2);
     var out: FacetedVaryings;
     out.clip = frame.view_proj * world;
-    out.color = vec4<f32>(shade(centre, n, v, m, 0u), frame.display.x);
+    out.color = vec4<f32>(book_shadowed(shade(centre, n, v, m, 0u), centre, n), frame.display.x);
     return out;
 }
 
@@ -266,6 +291,11 @@ fn mapped_normal(d: vec3<f32>, n: vec3<f32>, tangent: vec4<f32>) -> vec3<f32> {
 }
 
 fn textured_color(in: TexturedVaryings) -> vec3<f32> {
+    let n = safe_normalize(in.normal, vec3<f32>(0.0, 1.0, 0.0));
+    return book_shadowed(textured_unshadowed(in), in.world_position, n);
+}
+
+fn textured_unshadowed(in: TexturedVaryings) -> vec3<f32> {
     let bias = in.eye_bias.w;
     let albedo = textureSampleBias(albedo_map, surface_sampler, in.uv, bias).rgb;
     // Sampled before any branch on the model's result: derivatives need every pixel of the quad
@@ -395,6 +425,11 @@ fn model_uv(in: ModelVaryings, set_bit: u32) -> vec2<f32> {
 }
 
 fn model_color(in: ModelVaryings) -> vec3<f32> {
+    let n = safe_normalize(in.normal, vec3<f32>(0.0, 1.0, 0.0));
+    return book_shadowed(model_unshadowed(in), in.world_position, n);
+}
+
+fn model_unshadowed(in: ModelVaryings) -> vec3<f32> {
     let bias = in.eye_bias.w;
     // Every map is sampled before any branch on the result: derivatives need the whole quad.
     let base = textureSampleBias(base_color_map, base_color_sampler, model_uv(in, MAP_BASE_COLOR_SET), bias);

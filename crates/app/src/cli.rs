@@ -9,7 +9,8 @@ use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Args, CommandFactory, Parser, ValueEnum};
 use nvmc_core::settings::{
     ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, CubeContent, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE,
-    MirrorSettings, ReflectionCube, Reflections, SkySource, Texturing,
+    MirrorSettings, ReflectionCube, Reflections, ShadowBias, ShadowFilter, ShadowFormat, ShadowMode,
+    Shadows, SkySource, Texturing,
 };
 use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
 use nvmc_scene::camera::CameraKind;
@@ -314,6 +315,28 @@ struct LightingFlags {
     /// Samples per texel of the mirror's image, 1 or 4 [default: 1]
     #[arg(long, value_name = "1|4", value_parser = parse_msaa)]
     mirror_msaa: Option<u32>,
+    /// The sun's shadows (book chapter 8): the book client's one map around the scene with its
+    /// × 0.6, or cascaded maps that take the sun's light alone [default: maps in the full look,
+    /// off in the book's]
+    #[arg(long, value_enum)]
+    shadows: Option<ShadowsArg>,
+    /// Texels a side of each shadow map, 256 to 8192 (rounded up to a power of two) [default:
+    /// 2048 for maps, 4096 for the book's]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(256..=8192))]
+    shadow_size: Option<u32>,
+    /// Cascades of --shadows maps over the view, 1 to 4 [default: 3]
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(1..=4))]
+    cascades: Option<u32>,
+    /// Constant (depth units), slope-scaled and normal-offset (texels) shadow bias [default:
+    /// 0.0002,1.5,1 for maps, 0.007,0,0 for the book's]
+    #[arg(long, value_name = "C,S,N", value_parser = parse_shadow_bias)]
+    shadow_bias: Option<ShadowBias>,
+    /// How shadow maps are filtered [default: pcf3 for maps, single for the book's]
+    #[arg(long, value_enum)]
+    shadow_filter: Option<ShadowFilterArg>,
+    /// How shadow depths are stored: a float depth texture, or the book's RGBA8 digits [default: depth32]
+    #[arg(long, value_enum)]
+    shadow_format: Option<ShadowFormatArg>,
 }
 
 impl LightingFlags {
@@ -338,6 +361,12 @@ impl LightingFlags {
             mirror_size,
             mirror_interval,
             mirror_msaa,
+            shadows,
+            shadow_size,
+            cascades,
+            shadow_bias,
+            shadow_filter,
+            shadow_format,
         } = self;
         [
             ("--shading", shading.is_some()),
@@ -358,6 +387,12 @@ impl LightingFlags {
             ("--mirror-size", mirror_size.is_some()),
             ("--mirror-interval", mirror_interval.is_some()),
             ("--mirror-msaa", mirror_msaa.is_some()),
+            ("--shadows", shadows.is_some()),
+            ("--shadow-size", shadow_size.is_some()),
+            ("--cascades", cascades.is_some()),
+            ("--shadow-bias", shadow_bias.is_some()),
+            ("--shadow-filter", shadow_filter.is_some()),
+            ("--shadow-format", shadow_format.is_some()),
         ]
         .into_iter()
         .filter_map(|(name, given)| given.then_some(name))
@@ -386,6 +421,12 @@ impl LightingFlags {
             mirror_size,
             mirror_interval,
             mirror_msaa,
+            shadows,
+            shadow_size,
+            cascades,
+            shadow_bias,
+            shadow_filter,
+            shadow_format,
         } = self;
         if self.given().is_empty() {
             return look.lighting();
@@ -412,6 +453,18 @@ impl LightingFlags {
                     size: mirror_size.unwrap_or(default.mirror.size),
                     interval: mirror_interval.unwrap_or(default.mirror.interval),
                     msaa: mirror_msaa.unwrap_or(default.mirror.msaa),
+                },
+                shadows: {
+                    // A mode's own defaults, then the knobs given.
+                    let base = shadows.map_or(default.shadows, |s| Shadows::of(s.0));
+                    Shadows {
+                        size: shadow_size.unwrap_or(base.size),
+                        cascades: cascades.unwrap_or(base.cascades),
+                        bias: shadow_bias.unwrap_or(base.bias),
+                        filter: shadow_filter.map_or(base.filter, |f| f.0),
+                        format: shadow_format.map_or(base.format, |f| f.0),
+                        ..base
+                    }
                 },
                 ..default
             };
@@ -636,6 +689,22 @@ value_enum_by_name!(SkyArg, SkySource);
 value_enum_by_name!(AmbientArg, AmbientSource);
 value_enum_by_name!(ReflectionsArg, Reflections);
 value_enum_by_name!(CubeContentArg, CubeContent);
+value_enum_by_name!(ShadowsArg, ShadowMode);
+value_enum_by_name!(ShadowFilterArg, ShadowFilter);
+value_enum_by_name!(ShadowFormatArg, ShadowFormat);
+
+/// `C,S,N`: three finite numbers, none negative.
+fn parse_shadow_bias(text: &str) -> Result<ShadowBias, String> {
+    let numbers: Vec<f32> = text.split(',').map(|part| part.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| {
+        format!("expected three numbers C,S,N (constant, slope, normal), got {text:?}")
+    })?;
+    match numbers[..] {
+        [constant, slope, normal] if numbers.iter().all(|x| x.is_finite() && *x >= 0.0) => {
+            Ok(ShadowBias { constant, slope, normal })
+        }
+        _ => Err(format!("expected three numbers C,S,N, none negative, got {text:?}")),
+    }
+}
 
 impl Default for LookArg {
     fn default() -> Self {

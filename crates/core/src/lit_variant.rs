@@ -6,7 +6,7 @@ use nvmc_scene::lights::{LightCounts, LightKinds};
 use nvmc_scene::material::ShadingModel;
 use nvmc_scene::surface::NormalSpace;
 
-use crate::settings::{AreaMode, ToneMapper};
+use crate::settings::{AreaMode, ShadowFilter, ToneMapper};
 use crate::{shaders, wgsl};
 
 /// How a variant evaluates the lights of one kind.
@@ -98,6 +98,29 @@ impl LitTexture {
     }
 }
 
+/// How a lit variant looks up the sun's shadow (book chapter 8).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ShadowLookup {
+    /// No shadow: sun_shadow.wgsl's full sunlight.
+    #[default]
+    None,
+    /// A `Depth32Float` map through a comparison sampler (group 3).
+    Depth { filter: ShadowFilter, book: bool },
+    /// The book's RGBA8 digits, read with `textureLoad` (group 3).
+    Packed { filter: ShadowFilter, book: bool },
+}
+
+impl ShadowLookup {
+    /// Its filter and whether it darkens the whole colour as the book's client does (× 0.6),
+    /// rather than the sun's direct light alone.
+    pub fn filter_and_book(self) -> Option<(ShadowFilter, bool)> {
+        match self {
+            ShadowLookup::None => None,
+            ShadowLookup::Depth { filter, book } | ShadowLookup::Packed { filter, book } => Some((filter, book)),
+        }
+    }
+}
+
 /// One lit pipeline's compile-time choices.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct LitVariant {
@@ -122,6 +145,7 @@ pub struct LitVariant {
     /// Spots project the headlights' lens pattern (book §7.7.5) in place of the smooth cone;
     /// only with spots.
     pub headlight_pattern: bool,
+    pub shadow: ShadowLookup,
 }
 
 /// reflections.wgsl for a variant that reflects nothing.
@@ -169,7 +193,13 @@ impl LitVariant {
             reflects: false,
             mirrored: false,
             headlight_pattern: false,
+            shadow: ShadowLookup::None,
         }
+    }
+
+    /// The same variant looking up the sun's shadow so.
+    pub fn with_shadow(self, shadow: ShadowLookup) -> LitVariant {
+        LitVariant { shadow, ..self }
     }
 
     /// The same variant projecting the headlights' pattern or not (never without spots, where
@@ -232,11 +262,19 @@ impl LitVariant {
         if self.headlight_pattern {
             sources.push((shaders::SPOT_CONE.name, shaders::HEADLIGHT_PATTERN.text));
         }
+        match self.shadow {
+            ShadowLookup::None => {}
+            ShadowLookup::Depth { .. } => sources.push((shaders::SUN_SHADOW.name, shaders::SHADOW_LOOKUP.text)),
+            ShadowLookup::Packed { .. } => sources.extend([
+                (shaders::SUN_SHADOW.name, shaders::SHADOW_LOOKUP.text),
+                (shaders::SHADOW_TAPS.name, shaders::SHADOW_TAPS_PACKED.text),
+            ]),
+        }
         wgsl::compose_with(shaders::LIT.name, &sources).expect("lit.wgsl imports only files of shaders/")
     }
 
     /// The values of lit.wgsl's pipeline-overridable constants for this variant.
-    pub fn constants(&self) -> [(&'static str, f64); 7] {
+    pub fn constants(&self) -> Vec<(&'static str, f64)> {
         let area_samples = match self.area {
             AreaMode::Reference(n) => n.max(1),
             AreaMode::Book | AreaMode::Exact => 1,
@@ -245,7 +283,7 @@ impl LitVariant {
             LitOutput::Hdr => ToneMapper::Clamp,
             LitOutput::Display(operator) => operator,
         };
-        [
+        let mut constants = vec![
             ("SHADING_MODEL", self.model.index() as f64),
             ("HAS_SUN", if self.lights.sun { 1.0 } else { 0.0 }),
             ("AREA_MODE", self.area.index() as f64),
@@ -253,7 +291,13 @@ impl LitVariant {
             ("OPERATOR", operator.index() as f64),
             ("NORMAL_MAP", self.texture.normal_map_index() as f64),
             ("SKY_AMBIENT", if self.sky_ambient { 1.0 } else { 0.0 }),
-        ]
+            ("BOOK_SHADOW", if self.shadow.filter_and_book().is_some_and(|(_, book)| book) { 1.0 } else { 0.0 }),
+        ];
+        // Declared by the shadow lookups only.
+        if let Some((filter, _)) = self.shadow.filter_and_book() {
+            constants.push(("SHADOW_FILTER", filter.index() as f64));
+        }
+        constants
     }
 
     /// draw_lights.wgsl for this variant: each light kind is straight-line calls or a loop over the
@@ -353,6 +397,14 @@ impl LitVariant {
             for output in [LitOutput::Hdr, LitOutput::Display(ToneMapper::Aces)] {
                 variants.push(LitVariant::new(model, sun, AreaMode::Book, false, output).with_sky_ambient(true));
             }
+            // The sun's shadow: every filter of a depth map, the book's look, the RGBA8 digits.
+            let sun_variant = LitVariant::new(model, sun, AreaMode::Book, false, LitOutput::Hdr);
+            for filter in ShadowFilter::ALL {
+                variants.push(sun_variant.with_shadow(ShadowLookup::Depth { filter, book: false }));
+            }
+            variants.push(sun_variant.with_shadow(ShadowLookup::Depth { filter: ShadowFilter::Single, book: true }));
+            variants.push(sun_variant.with_shadow(ShadowLookup::Packed { filter: ShadowFilter::Book4, book: true }));
+            variants.push(sun_variant.with_shadow(ShadowLookup::Packed { filter: ShadowFilter::Pcss, book: false }));
             if LitVariant::can_texture(model) {
                 let sun = LightCounts { sun: true, spots: 2, ..Default::default() };
                 for texture in [
@@ -364,7 +416,13 @@ impl LitVariant {
                 ] {
                     for output in [LitOutput::Hdr, LitOutput::Display(ToneMapper::Aces)] {
                         let variant = LitVariant::new(model, sun, AreaMode::Book, false, output).with_texture(texture);
-                        variants.extend([variant, variant.with_sky_ambient(true), variant.with_reflections(true)]);
+                        let shadowed = variant.with_shadow(ShadowLookup::Depth { filter: ShadowFilter::Pcf3, book: false });
+                        variants.extend([
+                            variant,
+                            variant.with_sky_ambient(true),
+                            variant.with_reflections(true),
+                            shadowed,
+                        ]);
                     }
                 }
             }
@@ -403,9 +461,10 @@ mod tests {
     fn every_lit_variant_validates() {
         let variants = LitVariant::all();
         // Per model: 16 light mixes (3 area modes where a rectangle is), the longest, the crowd,
-        // the fused tone maps, the sky's ambient × 2 outputs; per-fragment models also 3 surface
-        // textures and 2 model maps, × 2 outputs, × plain, with the sky's ambient, reflecting.
-        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3 + 2) + 8 * 10 * 3);
+        // the fused tone maps, the sky's ambient × 2 outputs, 7 shadow filters and 3 other
+        // lookups; per-fragment models also 3 surface textures and 2 model maps, × 2 outputs,
+        // × plain, with the sky's ambient, reflecting, shadowed.
+        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3 + 2 + 10) + 8 * 10 * 4);
         for variant in variants {
             let (vertex, fragment) = variant.entry_points();
             shaders::tests::validate_with(&variant.source(), &variant.constants(), &[vertex, fragment]);

@@ -16,7 +16,8 @@ use nvmc_scene::race::Aabb;
 use nvmc_scene::world::Part;
 
 use crate::lit_variant::{self, LightCode, LitOutput, LitTexture, LitVariant};
-use crate::settings::{CubeContent, Lighting, SkySource, Texturing, ToneMapper};
+use crate::settings::{CubeContent, Lighting, MAX_CASCADES, ShadowFormat, Shadows, SkySource, Texturing, ToneMapper};
+use nvmc_scene::shadow::LightCamera;
 use nvmc_scene::mirror::Mirror;
 use nvmc_scene::sky::{Sky, SkyIrradiance};
 
@@ -26,6 +27,9 @@ use nvmc_scene::surface::{NormalSpace, Surface};
 
 /// The colour format lit passes shade into when the HDR image is kept (linear, beyond 1).
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// The colour format of the book's RGBA8 shadow maps (book §8.3.1).
+pub const PACKED_SHADOW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
 /// A mesh of the renderer's mesh store; any pass can draw any mesh.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -66,6 +70,10 @@ pub enum PipelineId {
     /// The car's mirror textured with its mirrored camera's image (book §7.6); `masked` and
     /// `output` as `Lit`'s.
     Mirror { masked: bool, output: LitOutput },
+    /// A shadow caster seen from the sun (book §8.3): depth only, or with `packed` its depth
+    /// written as RGBA8 digits; both faces, pushed back by `slope_bias` (an f32's bits) times
+    /// its depth slope.
+    ShadowCaster { packed: bool, slope_bias: u32 },
 }
 
 /// The vertex data a pipeline reads from the mesh store.
@@ -91,7 +99,9 @@ impl PipelineId {
     /// What the pipeline reads from the mesh store; None for screen-space draws.
     pub fn vertex_input(&self) -> Option<VertexInput> {
         match self {
-            PipelineId::Fill { .. } | PipelineId::DepthOnly => Some(VertexInput::Positions),
+            PipelineId::Fill { .. } | PipelineId::DepthOnly | PipelineId::ShadowCaster { .. } => {
+                Some(VertexInput::Positions)
+            }
             PipelineId::Edges { .. } => Some(VertexInput::Edges),
             PipelineId::Lit(v) if matches!(v.texture, LitTexture::Model { .. }) => Some(VertexInput::Model),
             PipelineId::Lit(v) if v.texture != LitTexture::None => Some(VertexInput::Textured),
@@ -129,6 +139,14 @@ impl fmt::Display for PipelineId {
                 let masked = if v.reflects { format!(", reflecting{masked}") } else { masked };
                 let masked = if v.mirrored { format!("{masked}, mirrored") } else { masked };
                 let masked = if v.headlight_pattern { format!(", headlight pattern{masked}") } else { masked };
+                let masked = match v.shadow {
+                    lit_variant::ShadowLookup::None => masked,
+                    lit_variant::ShadowLookup::Depth { filter, book } | lit_variant::ShadowLookup::Packed { filter, book } => {
+                        let packed = if matches!(v.shadow, lit_variant::ShadowLookup::Packed { .. }) { " RGBA8" } else { "" };
+                        let book = if book { " × 0.6" } else { "" };
+                        format!(", sun shadow{packed} {}{book}{masked}", filter.name())
+                    }
+                };
                 let texture = match v.texture {
                     LitTexture::None => "",
                     LitTexture::Albedo => ", textured",
@@ -144,6 +162,10 @@ impl fmt::Display for PipelineId {
                 write!(f, "Lit({}, {kinds}{area}{texture}{masked}{output})", v.model)
             }
             PipelineId::Tonemap(operator) => write!(f, "Tonemap({})", operator.name()),
+            PipelineId::ShadowCaster { packed, slope_bias } => {
+                let packed = if *packed { "RGBA8 digits" } else { "depth" };
+                write!(f, "ShadowCaster({packed}, slope bias {})", f32::from_bits(*slope_bias))
+            }
             PipelineId::Sky { masked, output } | PipelineId::Mirror { masked, output } => {
                 let name = if matches!(self, PipelineId::Sky { .. }) { "Sky" } else { "Mirror" };
                 let masked = if *masked { ", masked" } else { "" };
@@ -319,6 +341,8 @@ pub struct TextureDesc {
     pub format: wgpu::TextureFormat,
     pub mip_levels: u32,
     pub layers: u32,
+    /// Its layers are sampled as a 2D array (shadow maps), not as a cube.
+    pub array: bool,
     pub samples: u32,
     pub usage: wgpu::TextureUsages,
 }
@@ -326,7 +350,7 @@ pub struct TextureDesc {
 impl TextureDesc {
     /// A one-level, one-layer texture the size of the frame.
     pub fn frame_sized(format: wgpu::TextureFormat, samples: u32, usage: wgpu::TextureUsages) -> TextureDesc {
-        TextureDesc { size: TextureSize::Frame, format, mip_levels: 1, layers: 1, samples, usage }
+        TextureDesc { size: TextureSize::Frame, format, mip_levels: 1, layers: 1, array: false, samples, usage }
     }
 
     /// Width and height for a frame of `frame` pixels.
@@ -401,6 +425,8 @@ pub struct ColorAttachment {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DepthAttachment {
     pub texture: TextureId,
+    /// The layer of an array texture rendered into; None for a texture of one layer.
+    pub layer: Option<u32>,
     /// Cleared to this depth, or None to keep what is there.
     pub clear: Option<f32>,
     /// Whether later passes may read or load the depth (and stencil).
@@ -504,6 +530,60 @@ pub struct LightingPlan {
     pub reflection: Option<ReflectionPlan>,
     /// The mirror the frame shows; None where its camera sees none (or mirrors are off).
     pub mirror: Option<MirrorPlan>,
+    /// The sun's shadow maps; None without shadows or without a sun.
+    pub shadow: Option<ShadowPlan>,
+}
+
+/// The sun's shadow maps a frame looks up (book chapter 8): layer k of the "sun shadow" texture
+/// holds what `layers[k]` sees.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShadowPlan {
+    /// The settings, clamped.
+    pub shadows: Shadows,
+    /// Towards the sun.
+    pub sun: Vec3,
+    /// The cascades (the book's one camera), then with `car` the car's camera.
+    pub layers: Vec<LightCamera>,
+    pub car: bool,
+    /// The layers rendered this frame; the others hold what an earlier frame rendered.
+    pub rendered: Vec<u32>,
+}
+
+impl ShadowPlan {
+    /// Layers that hold the static world: the cascades.
+    pub fn cascades(&self) -> &[LightCamera] {
+        &self.layers[..self.layers.len() - self.car as usize]
+    }
+}
+
+/// The sun's static cascades a kept shadow texture holds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeptSunShadow {
+    pub sun: Vec3,
+    pub size: u32,
+    pub format: ShadowFormat,
+    /// The texture's layers.
+    pub layers: u32,
+    /// Each cascade's camera as it was rendered.
+    pub cascades: [Option<LightCamera>; MAX_CASCADES as usize],
+}
+
+impl KeptSunShadow {
+    /// What the kept texture holds once `plan` is rendered over what it held (`previous`);
+    /// None for the book's map, which is not kept.
+    pub fn after(plan: &ShadowPlan, previous: Option<KeptSunShadow>) -> Option<KeptSunShadow> {
+        if plan.shadows.mode != crate::settings::ShadowMode::Maps {
+            return None;
+        }
+        let layers = plan.layers.len() as u32;
+        let (sun, size, format) = (plan.sun, plan.shadows.size, plan.shadows.format);
+        let same = |k: &KeptSunShadow| k.sun == sun && k.size == size && k.format == format && k.layers == layers;
+        let mut cascades = previous.filter(same).map_or([None; MAX_CASCADES as usize], |k| k.cascades);
+        for &layer in plan.rendered.iter().filter(|&&l| (l as usize) < plan.cascades().len()) {
+            cascades[layer as usize] = Some(plan.layers[layer as usize]);
+        }
+        Some(KeptSunShadow { sun, size, format, layers, cascades })
+    }
 }
 
 /// The car's mirror a frame shows (book §7.6), and whether it renders the mirror's image anew.
@@ -537,6 +617,8 @@ pub struct Kept {
     pub reflection: Option<KeptReflection>,
     /// The mirror's image.
     pub mirror: Option<KeptMirror>,
+    /// The sun's static cascades.
+    pub sun_shadow: Option<KeptSunShadow>,
 }
 
 /// The image a mirror's kept texture holds.
@@ -703,7 +785,14 @@ impl FramePlan {
             .iter()
             .flat_map(|p| &p.draws)
             .filter_map(|d| match *d {
-                Draw::Mesh { pipeline: PipelineId::Fill { .. } | PipelineId::DepthOnly | PipelineId::Lit(_), mesh } => {
+                Draw::Mesh {
+                    pipeline:
+                        PipelineId::Fill { .. }
+                        | PipelineId::DepthOnly
+                        | PipelineId::Lit(_)
+                        | PipelineId::ShadowCaster { .. },
+                    mesh,
+                } => {
                     Some(self.mesh(mesh).triangles as u64)
                 }
                 _ => None,
@@ -830,6 +919,24 @@ impl fmt::Display for FramePlan {
                 let d = sky.sky.sun_direction;
                 writeln!(f, "  sky: {}, sun towards ({:.3}, {:.3}, {:.3}){bake}", sky.source.name(), d.x, d.y, d.z)?;
             }
+            if let Some(s) = &lighting.shadow {
+                let b = s.shadows.bias;
+                let rendered: Vec<String> = s.rendered.iter().map(|l| l.to_string()).collect();
+                writeln!(
+                    f,
+                    "  shadows: {}, {} cascade(s){}, {}² {}, filter {}, bias {} + {} × slope + {} texel(s) along the normal; layers rendered this frame: {}",
+                    s.shadows.mode.name(),
+                    s.cascades().len(),
+                    if s.car { " and the car's map" } else { "" },
+                    s.shadows.size,
+                    s.shadows.format.name(),
+                    s.shadows.filter.name(),
+                    b.constant,
+                    b.slope,
+                    b.normal,
+                    if rendered.is_empty() { "none (kept)".to_owned() } else { rendered.join(", ") }
+                )?;
+            }
             if let Some(m) = &lighting.mirror {
                 let which = if m.mirror.inside { "the rear-view mirror" } else { "the wing mirror" };
                 let when = if m.renders { "rendered this frame" } else { "kept from an earlier frame" };
@@ -894,7 +1001,11 @@ impl fmt::Display for FramePlan {
             if let Some(d) = &pass.depth {
                 let load = if d.clear.is_some() { "clear" } else { "load" };
                 let store = if d.store { "store" } else { "discard" };
-                writeln!(f, "    writes depth {} ({load}, {store})", target_name(Target::Texture(d.texture)))?;
+                let target = match d.layer {
+                    Some(layer) => Target::Layer { texture: d.texture, layer, level: 0 },
+                    None => Target::Texture(d.texture),
+                };
+                writeln!(f, "    writes depth {} ({load}, {store})", target_name(target))?;
             }
             for &read in &pass.reads {
                 writeln!(f, "    reads {}", target_name(Target::Texture(read)))?;

@@ -9,16 +9,18 @@ use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::{LightList, SceneLights};
 use nvmc_scene::world::Part;
 
-use crate::lit_variant::{self, LitOutput, LitTexture, LitVariant};
+use crate::lit_variant::{self, LitOutput, LitTexture, LitVariant, ShadowLookup};
 use crate::plan::{
-    ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, Kept, LightingPlan, MeshSummary, MirrorPlan,
-    OutputPlan, PassPlan, PipelineId, Placement, ReflectionPlan, SkyPlan, Target, TextureDesc, TextureId, TexturePlan,
-    TextureSize, View, ViewId, ViewPlan,
+    ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, Kept, LightingPlan, MeshSummary,
+    MirrorPlan, OutputPlan, PassPlan, PipelineId, Placement, ReflectionPlan, ShadowPlan, SkyPlan, Target, TextureDesc,
+    TextureId, TexturePlan, TextureSize, View, ViewId, ViewPlan,
 };
 use crate::settings::{
     AmbientSource, CubeContent, DepthPrecision, Lighting, MirrorSettings, ReflectionCube, Reflections, RenderSettings,
-    SkySource,
+    ShadowFormat, ShadowMode, Shadows, SkySource,
 };
+use nvmc_scene::race::Aabb;
+use nvmc_scene::shadow;
 use nvmc_scene::mirror::Mirror;
 
 use nvmc_scene::material::ShadingModel;
@@ -112,6 +114,7 @@ fn cube_desc(size: u32, levels: u32) -> TextureDesc {
         format: HDR_FORMAT,
         mip_levels: levels,
         layers: 6,
+        array: false,
         samples: 1,
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
     }
@@ -176,6 +179,161 @@ pub fn cube_face_view(probe: Vec3, face: u32, car_frame: glam::Mat4, reversed_z:
 
 const RENDER_ATTACHMENT_ONLY: wgpu::TextureUsages = wgpu::TextureUsages::RENDER_ATTACHMENT;
 
+/// The sun's shadow texture, its passes and views: the book's one map, each cascade, the car's.
+const SUN_SHADOW: &str = "sun shadow";
+const SUN_SHADOW_DEPTH: &str = "sun shadow depth";
+const CASCADE_PASSES: [&str; 4] = ["sun cascade 0", "sun cascade 1", "sun cascade 2", "sun cascade 3"];
+const CAR_SHADOW_PASS: &str = "car shadow";
+/// The cascades' split between uniform (0) and logarithmic (1) splits.
+const CASCADE_LAMBDA: f32 = 0.75;
+/// How far the view may move inside a cascade before it is fitted again: a fifth of its sphere's
+/// radius each side.
+const CASCADE_MARGIN: f32 = 0.2;
+/// Shadows end this far along the view, or at the casters' diagonal if that is nearer: a fixed
+/// distance, so the cascades' sizes stay the same while the camera moves.
+const MAX_SHADOW_DISTANCE: f32 = 300.0;
+
+/// The meshes that cast the sun's shadow: everything but the ground and the road, which only
+/// receive (nothing lies under them).
+fn casts_shadow(mesh: &MeshSummary) -> bool {
+    !matches!(mesh.part, Part::Ground | Part::Road) && mesh.triangles > 0
+}
+
+/// The world-space box of `meshes` seen with the car at `car_frame`.
+fn world_bounds<'a>(meshes: impl Iterator<Item = &'a MeshSummary>, car_frame: glam::Mat4) -> Option<Aabb> {
+    meshes.filter_map(|m| m.bounds.map(|b| if m.placement == Placement::Car { b.transformed(car_frame) } else { b })).reduce(
+        |a, b| Aabb { min: a.min.min(b.min), max: a.max.max(b.max) },
+    )
+}
+
+/// What a frame's sun shadow is before its passes exist: the plan's `ShadowPlan` and how lit
+/// draws look it up.
+struct ShadowSetup {
+    plan: ShadowPlan,
+    lookup: ShadowLookup,
+}
+
+/// The sun's shadow for a frame seen from `view` (book chapter 8), or None without a sun, with
+/// shadows off or with nothing to cast one. The book's map is fitted to the scene and rendered
+/// every frame; cascades are fitted to slices of the view and kept while `kept` shows the sun
+/// where it was and the slice inside its cascade's margin; the car's map is rendered every frame.
+fn plan_sun_shadow(
+    scene: &[MeshSummary],
+    view: &View,
+    settings: &RenderSettings,
+    shadows: &Shadows,
+    lights: &SceneLights,
+    kept: &Kept,
+) -> Option<ShadowSetup> {
+    let shadows = shadows.clamped();
+    let sun = lights.sun?.direction;
+    let book = match shadows.mode {
+        ShadowMode::Off => return None,
+        ShadowMode::Book => true,
+        ShadowMode::Maps => false,
+    };
+    let filter = shadows.filter;
+    let lookup = match shadows.format {
+        ShadowFormat::Depth32 => ShadowLookup::Depth { filter, book },
+        ShadowFormat::Rgba8 => ShadowLookup::Packed { filter, book },
+    };
+    let size = shadows.size;
+    if book {
+        let casters = world_bounds(scene.iter().filter(|m| m.part != Part::Ground), view.car_frame)?;
+        let camera = shadow::book_sun_camera(sun, &casters, size);
+        let plan = ShadowPlan { shadows, sun, layers: vec![camera], car: false, rendered: vec![0] };
+        return Some(ShadowSetup { plan, lookup });
+    }
+    let statics = scene.iter().filter(|m| m.placement == Placement::World && casts_shadow(m));
+    let car = world_bounds(scene.iter().filter(|m| m.placement == Placement::Car && casts_shadow(m)), view.car_frame);
+    let Some(casters) = world_bounds(statics, view.car_frame) else {
+        // Only the car casts: its map alone.
+        let car = shadow::fit_around(sun, &car?, size, filter.reach_texels() + 1.0);
+        let plan = ShadowPlan { shadows: Shadows { cascades: 0, ..shadows }, sun, layers: vec![car], car: true, rendered: vec![0] };
+        return Some(ShadowSetup { plan, lookup });
+    };
+    let count = shadows.cascades;
+    let layers = count + car.is_some() as u32;
+    let kept = kept.sun_shadow.filter(|k| k.sun == sun && k.size == size && k.format == shadows.format && k.layers == layers);
+    let corners = shadow::frustum_corners(view.view_proj, settings.reversed_z);
+    let centroid = |range: std::ops::Range<usize>| corners[range].iter().copied().sum::<Vec3>() / 4.0;
+    let (near_centre, far_centre) = (centroid(0..4), centroid(4..8));
+    let forward = (far_centre - near_centre).normalize_or(Vec3::NEG_Z);
+    let (near, far) = ((near_centre - view.eye).dot(forward), (far_centre - view.eye).dot(forward));
+    let reach = far.min(casters.size().length()).min(MAX_SHADOW_DISTANCE).max(near * 1.01 + 1e-3);
+    let splits = shadow::cascade_splits(near, reach, count, CASCADE_LAMBDA);
+    let mut cameras = Vec::new();
+    let mut rendered = Vec::new();
+    for (k, pair) in splits.windows(2).enumerate() {
+        let slice = shadow::frustum_slice(&corners, near, far, pair[0], pair[1]);
+        let (centre, radius) = shadow::bounding_sphere(&slice);
+        // Kept while it holds the slice and is not much larger than a fit would be (the view
+        // narrowed or shortened).
+        let reusable = kept.and_then(|kept| kept.cascades[k]).filter(|c| {
+            shadow::covers(c, sun, centre, radius) && c.half_side <= 1.05 * radius * (1.0 + CASCADE_MARGIN)
+        });
+        match reusable {
+            Some(camera) => cameras.push(camera),
+            None => {
+                cameras.push(shadow::fit_cascade(sun, centre, radius, CASCADE_MARGIN, &casters, size));
+                rendered.push(k as u32);
+            }
+        }
+    }
+    if let Some(car) = car {
+        cameras.push(shadow::fit_around(sun, &car, size, filter.reach_texels() + 1.0));
+        rendered.push(count);
+    }
+    let plan = ShadowPlan { shadows, sun, layers: cameras, car: car.is_some(), rendered };
+    Some(ShadowSetup { plan, lookup })
+}
+
+/// The passes that render `plan`'s layers this frame into `texture` (and through `depth` for
+/// the RGBA8 map), each seen from its light camera.
+fn shadow_passes(
+    builder: &mut Builder,
+    scene: &[MeshSummary],
+    view: &View,
+    plan: &ShadowPlan,
+    texture: TextureId,
+    depth: Option<TextureId>,
+) -> Vec<PassPlan> {
+    let packed = depth.is_some();
+    let pipeline = PipelineId::ShadowCaster { packed, slope_bias: plan.shadows.bias.slope.to_bits() };
+    let book = plan.shadows.mode == ShadowMode::Book;
+    plan.rendered
+        .iter()
+        .map(|&layer| {
+            let car_layer = plan.car && layer as usize == plan.layers.len() - 1;
+            let name = if book {
+                SUN_SHADOW
+            } else if car_layer {
+                CAR_SHADOW_PASS
+            } else {
+                CASCADE_PASSES[layer as usize]
+            };
+            let light = View { view_proj: plan.layers[layer as usize].view_proj, car_frame: view.car_frame, eye: view.eye };
+            let id = builder.view(name, light);
+            let draws = scene
+                .iter()
+                .filter(|m| casts_shadow(m))
+                .filter(|m| book || (m.placement == Placement::Car) == car_layer)
+                .filter(|m| light.may_see(m))
+                .map(|m| Draw::Mesh { pipeline, mesh: m.handle })
+                .collect();
+            let target = Target::Layer { texture, layer, level: 0 };
+            let (color, depth) = match depth {
+                Some(depth) => (
+                    Some(ColorAttachment { target, resolve: None, clear: Some([1.0; 4]), store: true }),
+                    DepthAttachment { texture: depth, layer: None, clear: Some(1.0), store: false },
+                ),
+                None => (None, DepthAttachment { texture, layer: Some(layer), clear: Some(1.0), store: true }),
+            };
+            PassPlan { name, view: Some(id), color, depth: Some(depth), reads: Vec::new(), draws }
+        })
+        .collect()
+}
+
 /// The main camera's view: the first of every plan.
 const MAIN_VIEW: ViewId = ViewId(0);
 
@@ -217,7 +375,7 @@ impl Builder {
         let format = depth_format(settings.depth, stencil, caps);
         let desc = TextureDesc::frame_sized(format, settings.msaa, wgpu::TextureUsages::RENDER_ATTACHMENT);
         let texture = self.texture("depth", desc);
-        DepthAttachment { texture, clear: Some(if settings.reversed_z { 0.0 } else { 1.0 }), store }
+        DepthAttachment { texture, layer: None, clear: Some(if settings.reversed_z { 0.0 } else { 1.0 }), store }
     }
 
     /// A colour attachment that ends up in `destination`, through a multisampled texture
@@ -349,6 +507,10 @@ impl FramePlan {
         let sky_ambient = (lighting.ambient == AmbientSource::Sky).then(|| lights.sky.params().irradiance());
         // The car reflects the environment (book §7.7.4) where it is shaded per fragment.
         let reflects = lighting.reflections != Reflections::Off;
+        let shadow_setup = plan_sun_shadow(scene, view, settings, &lighting.shadows, &lights, kept);
+        let shadow_lookup = shadow_setup.as_ref().map(|s| s.lookup);
+        // The book's look darkens every draw; ours takes the sun's light from draws it reaches.
+        let book_shadow = shadow_lookup.and_then(ShadowLookup::filter_and_book).is_some_and(|(_, book)| book);
         // One lit draw of `mesh` seen from `view`. Each draw's pipeline has the code of the light
         // kinds that reach it and no other: llvmpipe runs both sides of a divergent branch, so
         // unused light code still costs.
@@ -383,6 +545,8 @@ impl FramePlan {
                     .with_reflections(reflects && mesh.placement == Placement::Car && model != ShadingModel::Unlit)
                     .with_mirrored(mirrored)
                     .with_headlight_pattern(lighting.headlight_pattern);
+                let shadowed = book_shadow || (counts.sun && model != ShadingModel::Unlit);
+                let variant = variant.with_shadow(shadow_lookup.filter(|_| shadowed).unwrap_or_default());
                 reaching.insert(mesh.handle, list);
                 Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle }
             };
@@ -392,6 +556,39 @@ impl FramePlan {
         let sky = sky_color(&lights);
         let mut builder = Builder::new(camera, settings, output_format, view);
         let mut passes = Vec::new();
+        // Book chapter 8: the sun's maps before every pass that looks them up.
+        let shadow_texture = shadow_setup.as_ref().map(|setup| {
+            let plan = &setup.plan;
+            let (format, packed) = match plan.shadows.format {
+                ShadowFormat::Depth32 => (wgpu::TextureFormat::Depth32Float, false),
+                ShadowFormat::Rgba8 => (crate::plan::PACKED_SHADOW_FORMAT, true),
+            };
+            let size = plan.shadows.size;
+            let desc = TextureDesc {
+                size: TextureSize::Fixed { width: size, height: size },
+                format,
+                mip_levels: 1,
+                layers: plan.layers.len() as u32,
+                array: true,
+                samples: 1,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            };
+            // The book's map is drawn anew every frame; cascades are kept between their fits.
+            let texture = match plan.shadows.mode {
+                ShadowMode::Book => builder.texture(SUN_SHADOW, desc),
+                _ => builder.kept_texture(SUN_SHADOW, desc),
+            };
+            let depth_desc = TextureDesc {
+                format: wgpu::TextureFormat::Depth32Float,
+                layers: 1,
+                array: false,
+                usage: RENDER_ATTACHMENT_ONLY,
+                ..desc
+            };
+            let depth = packed.then(|| builder.texture(SUN_SHADOW_DEPTH, depth_desc));
+            passes.extend(shadow_passes(&mut builder, scene, view, plan, texture, depth));
+            texture
+        });
         // The cube the sky is drawn from and static reflections show: the photographs where they
         // are drawn, otherwise the analytic sky, even when only the reflections show it.
         let source = match (lighting.sky, lighting.reflections) {
@@ -445,6 +642,7 @@ impl FramePlan {
                     format: wgpu::TextureFormat::Depth32Float,
                     mip_levels: 1,
                     layers: 1,
+                    array: false,
                     samples: 1,
                     usage: RENDER_ATTACHMENT_ONLY,
                 };
@@ -471,7 +669,7 @@ impl FramePlan {
                         name: REFLECTION_PASS,
                         view: Some(id),
                         color: Some(ColorAttachment { target, resolve: None, clear: Some(opaque(sky)), store: true }),
-                        depth: Some(DepthAttachment { texture: face_depth, clear: Some(far), store: false }),
+                        depth: Some(DepthAttachment { texture: face_depth, layer: None, clear: Some(far), store: false }),
                         reads: face_reads,
                         draws: face_draws,
                     });
@@ -491,7 +689,8 @@ impl FramePlan {
             let renders = fresh.is_none_or(|k| k.age + 1 >= interval);
             let fixed = TextureSize::Fixed { width: size, height: size };
             let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
-            let image = TextureDesc { size: fixed, format: HDR_FORMAT, mip_levels: 1, layers: 1, samples: 1, usage };
+            let image =
+                TextureDesc { size: fixed, format: HDR_FORMAT, mip_levels: 1, layers: 1, array: false, samples: 1, usage };
             let texture = builder.kept_texture("mirror", image);
             let texcoords = match fresh {
                 Some(k) if !renders => k.texcoords,
@@ -543,7 +742,7 @@ impl FramePlan {
                     name: MIRROR_PASS,
                     view: Some(id),
                     color: Some(color),
-                    depth: Some(DepthAttachment { texture: depth, clear: Some(far), store: false }),
+                    depth: Some(DepthAttachment { texture: depth, layer: None, clear: Some(far), store: false }),
                     reads: mirror_reads,
                     draws: mirror_draws,
                 });
@@ -595,7 +794,17 @@ impl FramePlan {
             sky_ambient,
             reflection,
             mirror: mirror_plan,
+            shadow: shadow_setup.map(|s| s.plan),
         };
+        if let Some(texture) = shadow_texture {
+            for pass in &mut passes {
+                let shadowed =
+                    pass.draws.iter().any(|d| matches!(d.pipeline(), PipelineId::Lit(v) if v.shadow != ShadowLookup::None));
+                if shadowed && !pass.reads.contains(&texture) {
+                    pass.reads.push(texture);
+                }
+            }
+        }
         builder.finish(passes, Vec::new(), scene, Some(lighting))
     }
 
@@ -685,7 +894,7 @@ mod tests {
     use nvmc_scene::race::Aabb;
 
     use super::*;
-    use crate::plan::{KeptReflection, MeshHandle};
+    use crate::plan::{KeptReflection, KeptSunShadow, MeshHandle};
     use nvmc_scene::sky::Sky;
 
     const CAPS: Capabilities = Capabilities { depth32_stencil8: true };
@@ -849,6 +1058,7 @@ mod tests {
             format,
             mip_levels: 1,
             layers: 1,
+            array: false,
             samples: 1,
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
         };
@@ -858,7 +1068,7 @@ mod tests {
             name,
             view: Some(MAIN_VIEW),
             color: None,
-            depth: Some(DepthAttachment { texture, clear: Some(1.0), store: true }),
+            depth: Some(DepthAttachment { texture, layer: None, clear: Some(1.0), store: true }),
             reads: Vec::new(),
             draws: vec![Draw::Mesh { pipeline: PipelineId::DepthOnly, mesh: MeshHandle(0) }],
         };
@@ -1390,5 +1600,111 @@ mod tests {
         let plan = plan_of(CameraKind::Driver, &off);
         assert!(plan.lighting.as_ref().unwrap().mirror.is_none() && plan.passes.iter().all(|p| p.name != "mirror"));
         assert!(plan.textures.iter().all(|t| !t.name.starts_with("mirror")));
+    }
+
+    /// A street of buildings and the car, under the sun, seen by a chase-like camera.
+    fn shadow_scene() -> Vec<MeshSummary> {
+        let mut meshes = vec![summary(0, Part::Ground, Placement::World, 2), summary(1, Part::Road, Placement::World, 160)];
+        for i in 0..8 {
+            let mut building = summary(2 + i, Part::Buildings, Placement::World, 12);
+            let at = Vec3::new(if i % 2 == 0 { -12.0 } else { 12.0 }, 5.0, -30.0 * i as f32);
+            building.bounds = Some(Aabb { min: at - Vec3::splat(5.0), max: at + Vec3::splat(5.0) });
+            meshes.push(building);
+        }
+        meshes.push(summary(20, Part::CarBody, Placement::Car, 12));
+        meshes
+    }
+
+    fn chase_view(eye: Vec3) -> View {
+        let projection = glam::camera::rh::proj::directx::perspective(45f32.to_radians(), 16.0 / 9.0, 0.1, 300.0);
+        // Reversed Z, as `RenderSettings::default`.
+        let reverse = Mat4::from_cols_array(&[1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 1.0]);
+        let look = glam::camera::rh::view::look_to_mat4(eye, Vec3::new(0.0, -0.2, -1.0), Vec3::Y);
+        View { view_proj: reverse * projection * look, car_frame: Mat4::from_translation(eye - Vec3::new(0.0, 1.5, -4.0)), eye }
+    }
+
+    fn sun_lights(direction: Vec3) -> SceneLights {
+        let sun = nvmc_scene::lights::Sun { direction: direction.normalize(), color: Vec3::ONE };
+        SceneLights { sun: Some(sun), ..SceneLights::default() }
+    }
+
+    fn shadow_plan(shadows: crate::settings::Shadows, view: &View, lights: &SceneLights, kept: &Kept) -> FramePlan {
+        let lighting = Lighting { shadows, ..Lighting::default() };
+        let settings = RenderSettings::default();
+        FramePlan::lit(&shadow_scene(), CameraKind::Chase, view, &settings, &lighting, CAPS, FORMAT, lights.clone(), &[], kept)
+    }
+
+    fn after(plan: &FramePlan, kept: Kept) -> Kept {
+        let shadow = plan.lighting.as_ref().and_then(|l| l.shadow.as_ref()).expect("a shadow plan");
+        Kept { sun_shadow: KeptSunShadow::after(shadow, kept.sun_shadow), ..kept }
+    }
+
+    /// Book chapter 8 with our cascades: the static world's cascades are rendered only when the
+    /// sun moves or the view leaves a cascade's margin, the car's map every frame; every lit draw
+    /// the sun reaches looks them up, and at night there is nothing of it.
+    #[test]
+    fn static_cascades_are_rendered_only_when_the_sun_moves_or_the_view_leaves_them() {
+        let shadows = crate::settings::Shadows::maps();
+        let sun = sun_lights(Vec3::new(0.4, 1.0, 0.6));
+        let view = chase_view(Vec3::new(0.0, 1.5, 10.0));
+        let first = shadow_plan(shadows, &view, &sun, &Kept::default());
+        assert_eq!(pass_names(&first)[..4], ["sun cascade 0", "sun cascade 1", "sun cascade 2", "car shadow"], "{first}");
+        let map = first.textures.iter().position(|t| t.name == SUN_SHADOW).expect("the maps");
+        assert!(first.textures[map].kept && first.textures[map].desc.layers == 4 && first.textures[map].desc.array);
+        let lit = first.passes.iter().find(|p| p.name == "lit").unwrap();
+        assert!(lit.reads.contains(&TextureId(map as u8)));
+        for draw in &lit.draws {
+            if let Draw::Mesh { pipeline: PipelineId::Lit(v), .. } = draw {
+                assert!(matches!(v.shadow, ShadowLookup::Depth { .. }), "{draw:?}");
+            }
+        }
+        // The car's map holds the car and nothing else; the cascades hold no ground, road or car.
+        let car_pass = first.passes.iter().find(|p| p.name == CAR_SHADOW_PASS).unwrap();
+        assert!(car_pass.draws.iter().all(|d| matches!(d, Draw::Mesh { mesh, .. } if mesh.0 == 20)));
+        for pass in first.passes.iter().filter(|p| p.name.starts_with("sun cascade")) {
+            assert!(pass.draws.iter().all(|d| matches!(d, Draw::Mesh { mesh, .. } if (2..10).contains(&mesh.0))), "{}", pass.name);
+        }
+        let kept = after(&first, Kept::default());
+        let still = shadow_plan(shadows, &view, &sun, &kept);
+        assert_eq!(pass_names(&still)[0], "car shadow", "the sun and the view stood still: {still}");
+        assert!(!pass_names(&still).iter().any(|n| n.starts_with("sun cascade")));
+        // A step of 20 cm stays inside every cascade's margin; 60 m leaves them.
+        let near = shadow_plan(shadows, &chase_view(Vec3::new(0.0, 1.5, 9.8)), &sun, &kept);
+        assert!(!pass_names(&near).iter().any(|n| n.starts_with("sun cascade")), "{near}");
+        let far = shadow_plan(shadows, &chase_view(Vec3::new(0.0, 1.5, -50.0)), &sun, &kept);
+        assert!(pass_names(&far).contains(&"sun cascade 0"), "{far}");
+        let moved = shadow_plan(shadows, &view, &sun_lights(Vec3::new(0.5, 1.0, 0.6)), &kept);
+        assert_eq!(pass_names(&moved)[..4], ["sun cascade 0", "sun cascade 1", "sun cascade 2", "car shadow"]);
+        let night = shadow_plan(shadows, &view, &SceneLights { sun: None, ..SceneLights::default() }, &kept);
+        assert!(night.lighting.as_ref().unwrap().shadow.is_none());
+        assert!(!night.textures.iter().any(|t| t.name == SUN_SHADOW), "{night}");
+    }
+
+    /// The book's map is fitted to the scene and drawn every frame with every caster, the car
+    /// too; its draws darken the whole colour, the unlit ones included.
+    #[test]
+    fn the_book_map_is_rendered_every_frame_with_every_caster() {
+        let shadows = crate::settings::Shadows::book();
+        let sun = sun_lights(Vec3::new(2.4, 1.0, 0.0));
+        let view = chase_view(Vec3::new(0.0, 1.5, 10.0));
+        let first = shadow_plan(shadows, &view, &sun, &Kept::default());
+        let second = shadow_plan(shadows, &view, &sun, &Kept::default());
+        for plan in [&first, &second] {
+            assert_eq!(pass_names(plan)[0], SUN_SHADOW);
+            let pass = &plan.passes[0];
+            let casters: Vec<u32> = pass.draws.iter().filter_map(|d| match d { Draw::Mesh { mesh, .. } => Some(mesh.0), _ => None }).collect();
+            assert!(casters.contains(&20) && !casters.contains(&0) && !casters.contains(&1), "{casters:?}");
+        }
+        let map = first.textures.iter().find(|t| t.name == SUN_SHADOW).unwrap();
+        assert!(!map.kept && map.desc.layers == 1 && map.desc.size == TextureSize::Fixed { width: 4096, height: 4096 });
+        let lit = first.passes.iter().find(|p| p.name == "lit").unwrap();
+        assert!(lit.draws.iter().all(|d| !matches!(d, Draw::Mesh { pipeline: PipelineId::Lit(v), .. }
+            if v.shadow != ShadowLookup::Depth { filter: crate::settings::ShadowFilter::Single, book: true })));
+        // The RGBA8 map renders colour digits through a depth buffer of its own.
+        let packed = crate::settings::Shadows { format: ShadowFormat::Rgba8, ..shadows };
+        let packed = shadow_plan(packed, &view, &sun, &Kept::default());
+        let pass = &packed.passes[0];
+        assert!(pass.color.is_some() && pass.depth.is_some_and(|d| d.layer.is_none()), "{packed}");
+        assert!(pass.draws.iter().all(|d| d.pipeline() == PipelineId::ShadowCaster { packed: true, slope_bias: 0 }));
     }
 }

@@ -25,14 +25,16 @@ use crate::passes::cockpit::CockpitPass;
 use crate::passes::flat::FlatPass;
 use crate::passes::lit::{DrawMaps, LitLayouts, LitPass};
 use crate::passes::mirror::MirrorPass;
+use crate::passes::shadow::{ShadowPass, SunShadowBlock};
 use crate::passes::shared::UniformArena;
 use crate::passes::sky::{self, CubeImages, SkyPass};
 use crate::passes::tonemap::TonemapPass;
 use crate::plan::{
-    Draw, FramePlan, Kept, KeptMirror, KeptReflection, MeshHandle, MeshSummary, PassFormat, PipelineId, Placement,
+    Draw, FramePlan, Kept, KeptMirror, KeptReflection, KeptSunShadow, MeshHandle, MeshSummary, PassFormat, PipelineId, Placement,
     Target, VertexInput, View,
 };
 use crate::planner::Capabilities;
+use crate::lit_variant::ShadowLookup;
 use crate::settings::{Lighting, RenderSettings, SkySource, Texturing};
 use crate::surface_textures::{SamplerKey, SurfaceTextures};
 use crate::texture_pool::{PoolKey, TexturePool};
@@ -102,10 +104,13 @@ enum Binding {
     /// A sky bake's or a sky draw's block.
     Sky(u32),
     Mirror(u32),
+    /// A shadow caster's light camera and model blocks.
+    Shadow([u32; 2]),
 }
 
 /// A texture of the frame: the view passes sample (a cube for six layers) and, for a layered
 /// texture, a view of each mip level of each layer, by layer and level, to render into.
+#[derive(Clone)]
 struct FrameTexture {
     view: wgpu::TextureView,
     layers: Vec<Vec<wgpu::TextureView>>,
@@ -131,7 +136,7 @@ pub struct Renderer {
     /// The pipeline each draw of the last prepared plan is drawn with, pass by pass.
     chosen: Vec<Vec<PipelineId>>,
     stand_ins: usize,
-    pool: TexturePool<wgpu::TextureView>,
+    pool: TexturePool<FrameTexture>,
     arena: Option<UniformArena>,
     flat: Option<FlatPass>,
     lit: Option<LitPass>,
@@ -139,6 +144,7 @@ pub struct Renderer {
     cockpit: Option<CockpitPass>,
     sky: Option<SkyPass>,
     mirror: Option<MirrorPass>,
+    shadow: Option<ShadowPass>,
     /// The car's mirrors (`mirror::car_mirrors` unless `set_mirrors` gives others).
     mirrors: Vec<Mirror>,
     /// Kept textures, by name; never freed while the renderer lives.
@@ -189,6 +195,7 @@ impl Renderer {
             cockpit: None,
             sky: None,
             mirror: None,
+            shadow: None,
             mirrors: nvmc_scene::mirror::car_mirrors().to_vec(),
             kept: HashMap::new(),
             kept_contents: Kept::default(),
@@ -448,6 +455,9 @@ impl Renderer {
             PipelineId::Mirror { .. } => {
                 self.mirror.get_or_insert_with(|| MirrorPass::new(device));
             }
+            PipelineId::ShadowCaster { .. } => {
+                self.shadow.get_or_insert_with(|| ShadowPass::new(device));
+            }
         }
     }
 
@@ -628,6 +638,9 @@ impl Renderer {
             PipelineId::Mirror { .. } => {
                 self.mirror.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
             }
+            PipelineId::ShadowCaster { .. } => {
+                self.shadow.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
+            }
             _ => self.cockpit.as_ref().expect("made before its pipelines").pipeline(device, id, &format),
         };
         self.note_compile(id, started.elapsed());
@@ -727,18 +740,20 @@ impl Renderer {
                 usage: key.usage,
                 view_formats: &[],
             });
+            let layer_views = || {
+                (0..key.layers)
+                    .map(|layer| {
+                        (0..key.mip_levels).map(|level| texture.create_view(&sky::layer_view(layer, level))).collect()
+                    })
+                    .collect()
+            };
             match key.layers {
-                1 => FrameTexture { view: texture.create_view(&Default::default()), layers: Vec::new() },
-                layers => FrameTexture {
-                    view: texture.create_view(&sky::cube_view()),
-                    layers: (0..layers)
-                        .map(|layer| {
-                            (0..key.mip_levels)
-                                .map(|level| texture.create_view(&sky::layer_view(layer, level)))
-                                .collect()
-                        })
-                        .collect(),
+                _ if key.array => FrameTexture {
+                    view: texture.create_view(&crate::passes::shadow::array_view()),
+                    layers: layer_views(),
                 },
+                1 => FrameTexture { view: texture.create_view(&Default::default()), layers: Vec::new() },
+                _ => FrameTexture { view: texture.create_view(&sky::cube_view()), layers: layer_views() },
             }
         };
         for texture in plan.textures.iter().filter(|t| t.kept) {
@@ -749,6 +764,7 @@ impl Renderer {
                 match texture.name {
                     "sky cube" => self.kept_contents.sky = None,
                     "mirror" => self.kept_contents.mirror = None,
+                    "sun shadow" => self.kept_contents.sun_shadow = None,
                     _ => self.kept_contents.reflection = None,
                 }
             }
@@ -757,7 +773,7 @@ impl Renderer {
         let keys: Vec<PoolKey> = pooled.iter().map(|&i| PoolKey::new(&plan.textures[i].desc, frame)).collect();
         let mut pooled_views = self
             .pool
-            .assign(&keys, |index, key| make(plan.textures[pooled[index]].name, key).view)
+            .assign(&keys, |index, key| make(plan.textures[pooled[index]].name, key))
             .into_iter()
             .cloned();
         plan.textures
@@ -767,27 +783,34 @@ impl Renderer {
                     let kept = &self.kept[t.name].texture;
                     FrameTexture { view: kept.view.clone(), layers: kept.layers.clone() }
                 }
-                false => {
-                    FrameTexture { view: pooled_views.next().expect("one per pooled texture"), layers: Vec::new() }
-                }
+                false => pooled_views.next().expect("one per pooled texture"),
             })
             .collect()
     }
 
-    /// Stages every draw's uniforms and returns their offsets, pass by pass.
-    fn stage_uniforms(&mut self, plan: &FramePlan) -> Vec<Vec<Binding>> {
+    /// Stages every draw's uniforms and returns their offsets, pass by pass, and the offset of
+    /// the frame's `SunShadow` block if it has one.
+    fn stage_uniforms(&mut self, plan: &FramePlan) -> (Vec<Vec<Binding>>, Option<u32>) {
         let arena = self.arena.as_mut().expect("prepared");
         arena.clear();
         if let Some(lit) = &mut self.lit {
             lit.clear();
         }
+        let sun_shadow = plan.lighting.as_ref().and_then(|l| l.shadow.as_ref());
+        let sun_shadow = sun_shadow.map(|s| arena.push(&SunShadowBlock::of(s)));
         let mut bindings = Vec::with_capacity(plan.passes.len());
         for pass in &plan.passes {
             let view = pass.view.map(|v| *plan.view(v));
-            let (mut flat_view, mut lit_view) = (None, None);
+            let (mut flat_view, mut lit_view, mut caster_view) = (None, None, None);
             let mut pass_bindings = Vec::with_capacity(pass.draws.len());
             for draw in &pass.draws {
                 let binding = match *draw {
+                    Draw::Mesh { pipeline: PipelineId::ShadowCaster { .. }, mesh } => {
+                        let view = view.expect("a caster is seen from its light camera");
+                        let frame = *caster_view.get_or_insert_with(|| ShadowPass::push_view(arena, view.view_proj));
+                        let model = view.model(self.store.summary(mesh).placement);
+                        Binding::Shadow([frame, ShadowPass::push_draw(arena, model)])
+                    }
                     Draw::Mesh { pipeline: PipelineId::Lit(_), mesh } => {
                         let view = view.expect("mesh draws have a view");
                         let lighting = plan.lighting.as_ref().expect("lit draws come with lighting");
@@ -852,7 +875,7 @@ impl Renderer {
             }
             bindings.push(pass_bindings);
         }
-        bindings
+        (bindings, sun_shadow)
     }
 
     /// Records `plan` into `encoder`, drawing into `output` (the plan's output format and size;
@@ -867,7 +890,7 @@ impl Renderer {
         profiler: Option<&wgpu_profiler::GpuProfiler>,
     ) {
         let textures = self.prepare(gpu, plan);
-        let bindings = self.stage_uniforms(plan);
+        let (bindings, sun_shadow_block) = self.stage_uniforms(plan);
         let device = &gpu.device;
         let arena = self.arena.as_mut().expect("prepared");
         arena.upload(gpu);
@@ -931,6 +954,20 @@ impl Renderer {
             }
             _ => None,
         };
+        let caster_group = match &mut self.shadow {
+            Some(shadow) if uses(|b| matches!(b, Binding::Shadow(_))) => Some(shadow.bind_group(device, arena).clone()),
+            _ => None,
+        };
+        // The sun's maps that shadowed draws look up.
+        let shadowed =
+            self.chosen.iter().flatten().any(|id| matches!(id, PipelineId::Lit(v) if v.shadow != ShadowLookup::None));
+        let lookup_group = match (&mut self.lit, plan.lighting.as_ref().and_then(|l| l.shadow.as_ref())) {
+            (Some(lit), Some(shadow)) if shadowed => {
+                let index = plan.textures.iter().position(|t| t.name == "sun shadow").expect("planned with its maps");
+                Some(lit.shadow_group(device, shadow.shadows.format, &textures[index].view, arena).clone())
+            }
+            _ => None,
+        };
         let uses_sky = uses(|b| matches!(b, Binding::Sky(_)));
         let bake_group = match &mut self.sky {
             Some(sky) if uses_sky => Some(sky.bake_group(device, arena).clone()),
@@ -976,8 +1013,9 @@ impl Renderer {
             });
             let depth_stencil_attachment = pass_plan.depth.map(|d| {
                 let store = if d.store { wgpu::StoreOp::Store } else { wgpu::StoreOp::Discard };
+                let texture = &textures[d.texture.0 as usize];
                 wgpu::RenderPassDepthStencilAttachment {
-                    view: &textures[d.texture.0 as usize].view,
+                    view: d.layer.map_or(&texture.view, |layer| &texture.layers[layer as usize][0]),
                     depth_ops: Some(wgpu::Operations {
                         load: d.clear.map_or(wgpu::LoadOp::Load, wgpu::LoadOp::Clear),
                         store,
@@ -1023,7 +1061,15 @@ impl Renderer {
                         if matches!(chosen, PipelineId::Lit(v) if v.reflects) {
                             pass.set_bind_group(2, environment_group.as_ref(), &[]);
                         }
+                        if matches!(chosen, PipelineId::Lit(v) if v.shadow != ShadowLookup::None) {
+                            let offset = sun_shadow_block.expect("staged with the plan's shadow");
+                            pass.set_bind_group(3, lookup_group.as_ref(), &[offset]);
+                        }
                         self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
+                    }
+                    (Draw::Mesh { mesh, .. }, Binding::Shadow(offsets)) => {
+                        pass.set_bind_group(0, caster_group.as_ref(), &offsets);
+                        self.store.draw(&mut pass, mesh, VertexInput::Positions);
                     }
                     (Draw::Tonemap(_), Binding::Tonemap(offset)) => {
                         pass.set_bind_group(0, tonemap_group, &[offset]);
@@ -1069,6 +1115,9 @@ impl Renderer {
             };
             let (size, content) = (reflection.size, reflection.content);
             self.kept_contents.reflection = Some(KeptReflection { size, content, next_face, age });
+        }
+        if let Some(s) = plan.lighting.as_ref().and_then(|l| l.shadow.as_ref()) {
+            self.kept_contents.sun_shadow = KeptSunShadow::after(s, self.kept_contents.sun_shadow);
         }
         if let Some(m) = plan.lighting.as_ref().and_then(|l| l.mirror) {
             let age = match self.kept_contents.mirror {

@@ -265,6 +265,199 @@ impl Default for MirrorSettings {
 pub const MIRROR_SIZE_RANGE: std::ops::RangeInclusive<u32> = 32..=1024;
 pub const MAX_MIRROR_INTERVAL: u32 = 60;
 
+/// What shadows the sun (book chapter 8).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ShadowMode {
+    Off,
+    /// The book's client (§8.3): one map around the whole scene, re-rendered every frame, and
+    /// "× 0.6 where shadowed" over the whole colour.
+    Book,
+    /// Cascades over the view frustum for the static world, rendered only when the sun moves or
+    /// the view leaves a cascade, and a map around the car every frame; a shadow takes away the
+    /// sun's direct light only.
+    Maps,
+}
+
+impl ShadowMode {
+    pub const ALL: [ShadowMode; 3] = [ShadowMode::Off, ShadowMode::Book, ShadowMode::Maps];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadowMode::Off => "off",
+            ShadowMode::Book => "book",
+            ShadowMode::Maps => "maps",
+        }
+    }
+}
+
+/// How a shadow map is filtered where it is looked up (book §8.4.2: average the tests, never the
+/// depths).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ShadowFilter {
+    /// One depth test at the texel under the point: the book client's default.
+    Single,
+    /// Four tests at ± half a texel, averaged: the book client's filter.
+    Book4,
+    /// The comparison sampler's bilinear 2×2 (one tap).
+    Hw2x2,
+    /// 3 × 3 and 5 × 5 bilinear taps a texel apart.
+    Pcf3,
+    Pcf5,
+    /// 16 bilinear taps on a Poisson disc of 2 texels, turned per texel to trade banding for noise.
+    Poisson,
+    /// Percentage-closer soft shadows: the blockers' mean depth sets a penumbra as wide as the
+    /// sun's 0.53° disc makes it, then Poisson taps over that width.
+    Pcss,
+}
+
+impl ShadowFilter {
+    pub const ALL: [ShadowFilter; 7] = [
+        ShadowFilter::Single,
+        ShadowFilter::Book4,
+        ShadowFilter::Hw2x2,
+        ShadowFilter::Pcf3,
+        ShadowFilter::Pcf5,
+        ShadowFilter::Poisson,
+        ShadowFilter::Pcss,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadowFilter::Single => "single",
+            ShadowFilter::Book4 => "book4",
+            ShadowFilter::Hw2x2 => "hw2x2",
+            ShadowFilter::Pcf3 => "pcf3",
+            ShadowFilter::Pcf5 => "pcf5",
+            ShadowFilter::Poisson => "poisson",
+            ShadowFilter::Pcss => "pcss",
+        }
+    }
+
+    /// shadow_filters.wgsl's `SHADOW_FILTER`.
+    pub fn index(self) -> u32 {
+        self as u32
+    }
+
+    /// Texels beyond the looked-up one that the filter reads at most: a cascade is chosen only
+    /// where all of them lie inside it.
+    pub fn reach_texels(self) -> f32 {
+        match self {
+            ShadowFilter::Single | ShadowFilter::Book4 | ShadowFilter::Hw2x2 => 1.0,
+            ShadowFilter::Pcf3 => 2.0,
+            ShadowFilter::Pcf5 => 3.0,
+            ShadowFilter::Poisson => 3.0,
+            ShadowFilter::Pcss => MAX_PENUMBRA_TEXELS + 1.0,
+        }
+    }
+}
+
+/// The widest penumbra PCSS filters over, texels.
+pub const MAX_PENUMBRA_TEXELS: f32 = 12.0;
+
+/// How shadow-map depths are stored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ShadowFormat {
+    /// `Depth32Float`, read through a comparison sampler.
+    Depth32,
+    /// The book's RGBA8 colour target holding the depth as four base-255 digits (book §8.3.1,
+    /// its base-256 erratum fixed), read with `textureLoad`.
+    Rgba8,
+}
+
+impl ShadowFormat {
+    pub const ALL: [ShadowFormat; 2] = [ShadowFormat::Depth32, ShadowFormat::Rgba8];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadowFormat::Depth32 => "depth32",
+            ShadowFormat::Rgba8 => "rgba8",
+        }
+    }
+}
+
+/// What keeps a surface from shadowing itself (book §8.4.1: acne), each a knob.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowBias {
+    /// Subtracted from the point's depth before the test, in the map's depth units (0…1 over
+    /// its depth range): the book's `DepthBias`.
+    pub constant: f32,
+    /// Times the caster's depth slope, added as it is rendered (the pipeline's slope-scaled bias).
+    pub slope: f32,
+    /// The point moved along its normal before it is looked up, in texels of its map.
+    pub normal: f32,
+}
+
+/// The sun's shadows (book chapter 8) and their knobs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shadows {
+    pub mode: ShadowMode,
+    /// Texels a side of each map, 256–8192 (a power of two).
+    pub size: u32,
+    /// Cascades of `ShadowMode::Maps`, 1–`MAX_CASCADES`.
+    pub cascades: u32,
+    pub bias: ShadowBias,
+    pub filter: ShadowFilter,
+    pub format: ShadowFormat,
+}
+
+pub const MAX_CASCADES: u32 = 4;
+pub const SHADOW_SIZE_RANGE: std::ops::RangeInclusive<u32> = 256..=8192;
+
+impl Shadows {
+    /// The book's chapter-8 client: a 4096² map, bias 0.007, one tap, × 0.6 in shadow.
+    pub fn book() -> Shadows {
+        Shadows {
+            mode: ShadowMode::Book,
+            size: 4096,
+            cascades: 1,
+            bias: ShadowBias { constant: 0.007, slope: 0.0, normal: 0.0 },
+            filter: ShadowFilter::Single,
+            format: ShadowFormat::Depth32,
+        }
+    }
+
+    /// Ours: three 2048² cascades, a small constant bias with slope and normal offsets, 3 × 3 PCF.
+    pub fn maps() -> Shadows {
+        Shadows {
+            mode: ShadowMode::Maps,
+            size: 2048,
+            cascades: 3,
+            bias: ShadowBias { constant: 0.0002, slope: 1.5, normal: 1.0 },
+            filter: ShadowFilter::Pcf3,
+            format: ShadowFormat::Depth32,
+        }
+    }
+
+    /// The settings of `mode`, its own defaults.
+    pub fn of(mode: ShadowMode) -> Shadows {
+        match mode {
+            ShadowMode::Off => Shadows { mode, ..Shadows::maps() },
+            ShadowMode::Book => Shadows::book(),
+            ShadowMode::Maps => Shadows::maps(),
+        }
+    }
+
+    /// Within the accepted ranges: the size a power of two, 1–4 cascades (1 for the book's), the
+    /// biases finite and not negative.
+    pub fn clamped(self) -> Shadows {
+        let size = self.size.clamp(*SHADOW_SIZE_RANGE.start(), *SHADOW_SIZE_RANGE.end()).next_power_of_two();
+        let cascades = if self.mode == ShadowMode::Book { 1 } else { self.cascades.clamp(1, MAX_CASCADES) };
+        let sane = |x: f32| if x.is_finite() { x.max(0.0) } else { 0.0 };
+        let bias = ShadowBias {
+            constant: sane(self.bias.constant).min(1.0),
+            slope: sane(self.bias.slope),
+            normal: sane(self.bias.normal),
+        };
+        Shadows { size, cascades, bias, ..self }
+    }
+}
+
+impl Default for Shadows {
+    fn default() -> Self {
+        Shadows::of(ShadowMode::Off)
+    }
+}
+
 /// Lighting (book chapter 6): everything a lit frame adds to the chapters 2–5 look.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lighting {
@@ -289,6 +482,8 @@ pub struct Lighting {
     /// The headlights project a lens pattern with a sharp cut-off line (book §7.7.5) in place of
     /// the smooth cone.
     pub headlight_pattern: bool,
+    /// The sun's shadows (book chapter 8).
+    pub shadows: Shadows,
 }
 
 impl Default for Lighting {
@@ -307,6 +502,7 @@ impl Default for Lighting {
             reflection_cube: ReflectionCube::default(),
             mirror: MirrorSettings::default(),
             headlight_pattern: false,
+            shadows: Shadows::default(),
         }
     }
 }
@@ -495,6 +691,7 @@ impl Look {
                 area: AreaMode::Exact,
                 sky: SkySource::Analytic,
                 mirror: MirrorSettings { on: true, ..MirrorSettings::default() },
+                shadows: Shadows::maps(),
                 ..Lighting::default()
             }),
         }

@@ -65,6 +65,17 @@ pub const SKY: ShaderFile =
 pub const SPOT_CONE: ShaderFile = shader_file!("spot_cone.wgsl", []);
 /// The headlights' projected pattern (book §7.7.5), in `SPOT_CONE`'s place.
 pub const HEADLIGHT_PATTERN: ShaderFile = shader_file!("headlight_pattern.wgsl", []);
+/// The sun's shadow (book chapter 8): none, which shadowed variants replace with the lookup.
+pub const SUN_SHADOW: ShaderFile = shader_file!("sun_shadow.wgsl", []);
+/// The lookup in the sun's maps, in `SUN_SHADOW`'s place, with the taps of a depth map or, in
+/// `SHADOW_TAPS`'s place, of the RGBA8 map.
+pub const SHADOW_LOOKUP: ShaderFile = shader_file!("shadow_lookup.wgsl", []);
+pub const SHADOW_TAPS: ShaderFile = shader_file!("shadow_taps.wgsl", []);
+pub const SHADOW_TAPS_PACKED: ShaderFile = shader_file!("shadow_taps_packed.wgsl", []);
+/// RGBA8 depth digits (book §8.3.1, base 255).
+pub const SHADOW_PACKING: ShaderFile = shader_file!("shadow_packing.wgsl", []);
+/// The shadow pass: casters from the sun's light camera.
+pub const SHADOW: ShaderFile = shader_file!("shadow.wgsl", ["vs_caster", "fs_packed"]);
 /// The car's mirror drawn in the main view (book §7.6).
 pub const MIRROR: ShaderFile = shader_file!("mirror.wgsl", ["vs_mirror", "fs_mirror", "fs_mirror_display"]);
 
@@ -86,6 +97,12 @@ pub const ALL: &[ShaderFile] = &[
     MIRROR,
     SPOT_CONE,
     HEADLIGHT_PATTERN,
+    SUN_SHADOW,
+    SHADOW_LOOKUP,
+    SHADOW_TAPS,
+    SHADOW_TAPS_PACKED,
+    SHADOW_PACKING,
+    SHADOW,
 ];
 
 /// The file `#import name` names.
@@ -206,6 +223,15 @@ pub mod tests {
             crate::model_textures::MAP_BITS.iter().map(|&(name, bit)| (name.to_owned(), bit)).collect();
         assert_eq!(map_bits, expected, "lit.wgsl's MAP_* against model_textures::MAP_BITS");
 
+        let lookup = wgsl::compose(SHADOW_LOOKUP.name).unwrap().validate().unwrap().0;
+        let mut filters = u32_constants(&lookup, "FILTER_");
+        filters.sort_by_key(|(_, value)| *value);
+        let expected: Vec<(String, u32)> = crate::settings::ShadowFilter::ALL
+            .iter()
+            .map(|f| (f.name().to_ascii_uppercase(), f.index()))
+            .collect();
+        assert_eq!(filters, expected, "shadow_lookup.wgsl's FILTER_* against ShadowFilter::index");
+
         let light_words = u32_constants(&lit, "LIGHT_WORDS");
         assert_eq!(light_words, [(String::new(), crate::lit_variant::LIGHT_WORDS as u32)]);
     }
@@ -236,7 +262,7 @@ pub mod tests {
     /// blocks are bound in whole 16-byte rows, so a Rust block may end in padding.
     #[test]
     fn uniform_blocks_have_the_layout_of_their_wgsl_structs() {
-        use crate::passes::{flat, lit, mirror, sky, tonemap};
+        use crate::passes::{flat, lit, mirror, shadow, sky, tonemap};
         let module_of = |file: &ShaderFile| wgsl::compose(file.name).unwrap().validate().unwrap().0;
         let sky_module = module_of(&SKY);
         let (lit_module, flat_module, tonemap_module) = (module_of(&LIT), module_of(&FLAT), module_of(&TONEMAP));
@@ -292,6 +318,13 @@ pub mod tests {
             (&sky_module, "Bake", rust_layout!(sky::BakeBlock { sky, face })),
             (&sky_module, "SkyView", rust_layout!(sky::ViewBlock { clip_to_direction, sun, disc })),
             (&module_of(&MIRROR), "MirrorDraw", rust_layout!(mirror::MirrorBlock { clip, projective, rim })),
+            (
+                &module_of(&SHADOW_LOOKUP),
+                "SunShadow",
+                rust_layout!(shadow::SunShadowBlock { to_map, layer_scale, params, map }),
+            ),
+            (&module_of(&SHADOW), "CasterView", rust_layout!(shadow::CasterViewBlock { view_proj })),
+            (&module_of(&SHADOW), "Caster", rust_layout!(shadow::CasterBlock { model })),
         ];
         for (module, name, (rust_size, rust_offsets)) in cases {
             let (wgsl_size, wgsl_offsets) = wgsl_layout(module, name);

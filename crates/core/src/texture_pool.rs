@@ -13,6 +13,7 @@ pub struct PoolKey {
     pub format: wgpu::TextureFormat,
     pub mip_levels: u32,
     pub layers: u32,
+    pub array: bool,
     pub samples: u32,
     pub usage: wgpu::TextureUsages,
 }
@@ -26,6 +27,7 @@ impl PoolKey {
             format: desc.format,
             mip_levels: desc.mip_levels,
             layers: desc.layers,
+            array: desc.array,
             samples: desc.samples,
             usage: desc.usage,
         }
@@ -87,6 +89,7 @@ mod tests {
             format: wgpu::TextureFormat::Depth32Float,
             mip_levels: 1,
             layers: 1,
+            array: false,
             samples: 1,
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
         }

@@ -12,7 +12,9 @@ use nvmc_scene::lights::{LightList, PointLight, RectLight, SceneLights, SpotLigh
 use nvmc_scene::material::{Material, ShadingModel};
 
 use crate::gpu::Gpu;
-use crate::lit_variant::{LIGHT_WORDS, LitTexture, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
+use crate::lit_variant::{LIGHT_WORDS, LitTexture, LitVariant, POINT_SPOT_WORDS, RECT_WORDS, ShadowLookup};
+use crate::passes::shadow;
+use crate::settings::ShadowFormat;
 use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec, UniformArena};
 use crate::plan::{LightingPlan, PassFormat, View};
 use crate::surface_textures;
@@ -162,9 +164,19 @@ const LIGHT_WINDOW_BYTES: u64 = (LIGHT_WORDS * 16) as u64;
 /// a model material's maps.
 #[derive(Clone)]
 pub struct LitLayouts {
-    /// By group 1 (none, a surface's textures, a model's maps), and then with group 2, the
-    /// environment cube that reflecting variants read.
-    layouts: [[wgpu::PipelineLayout; 2]; 3],
+    /// By group 1 (none, a surface's textures, a model's maps), then with group 2 or not (the
+    /// environment cube that reflecting variants read), then by group 3 (none, the sun's depth
+    /// maps, its RGBA8 maps).
+    layouts: [[[wgpu::PipelineLayout; 3]; 2]; 3],
+}
+
+/// Which group 3 a shadow lookup reads: none, a depth map or an RGBA8 one.
+fn shadow_group_index(shadow: ShadowLookup) -> usize {
+    match shadow {
+        ShadowLookup::None => 0,
+        ShadowLookup::Depth { .. } => 1,
+        ShadowLookup::Packed { .. } => 2,
+    }
 }
 
 impl LitLayouts {
@@ -174,7 +186,7 @@ impl LitLayouts {
             LitTexture::Albedo | LitTexture::NormalMapped(_) => 1,
             LitTexture::Model { .. } => 2,
         };
-        &self.layouts[group_1][variant.reflects as usize]
+        &self.layouts[group_1][variant.reflects as usize][shadow_group_index(variant.shadow)]
     }
 }
 
@@ -187,6 +199,11 @@ pub struct LitPass {
     /// The trilinear sampler of the environment's cube.
     environment_sampler: wgpu::Sampler,
     environment_group: CachedBindGroup<wgpu::TextureView>,
+    /// Group 3 of shadowed variants (`shadow::lookup_layouts`), its comparison sampler and the
+    /// frame's group.
+    shadow_layouts: [wgpu::BindGroupLayout; 2],
+    shadow_sampler: wgpu::Sampler,
+    shadow_group: CachedBindGroup<(wgpu::TextureView, wgpu::Buffer)>,
     layouts: LitLayouts,
     /// Every draw's light window, one after the other; grows to fit.
     draw_lights: wgpu::Buffer,
@@ -264,15 +281,23 @@ impl LitPass {
             label: Some("lit environment"),
             entries: &[shared::cube_texture_entry(0), shared::sampler_entry(1)],
         });
-        let layout = |group_1: Option<&wgpu::BindGroupLayout>, reflects: bool| {
+        let shadow_layouts = shadow::lookup_layouts(device);
+        let layout = |group_1: Option<&wgpu::BindGroupLayout>, reflects: bool, shadow: Option<&wgpu::BindGroupLayout>| {
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("lit"),
-                bind_group_layouts: &[Some(&bind_group_layout), group_1, reflects.then_some(&environment_layout)],
+                bind_group_layouts: &[
+                    Some(&bind_group_layout),
+                    group_1,
+                    reflects.then_some(&environment_layout),
+                    shadow,
+                ],
                 immediate_size: 0,
             })
         };
-        let both = |group_1: Option<&wgpu::BindGroupLayout>| [layout(group_1, false), layout(group_1, true)];
-        let layouts = [both(None), both(Some(&surface_layout)), both(Some(&model_layout))];
+        let groups_1 = [None, Some(&surface_layout), Some(&model_layout)];
+        let groups_3 = [None, Some(&shadow_layouts[0]), Some(&shadow_layouts[1])];
+        let layouts = groups_1
+            .map(|group_1| [false, true].map(|reflects| groups_3.map(|group_3| layout(group_1, reflects, group_3))));
         let environment_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("environment"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -287,6 +312,9 @@ impl LitPass {
             environment_layout,
             environment_sampler,
             environment_group: CachedBindGroup::default(),
+            shadow_sampler: shadow::comparison_sampler(device),
+            shadow_layouts,
+            shadow_group: CachedBindGroup::default(),
             layouts: LitLayouts { layouts },
             draw_lights: light_windows(device, 0),
             staged_lights: Vec::new(),
@@ -327,6 +355,22 @@ impl LitPass {
                     wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(sampler) },
                 ],
             })
+        })
+    }
+
+    /// Group 3 of shadowed variants: the sun's `maps` (a 2D array view) of `format` and the
+    /// arena's `SunShadow` block.
+    pub fn shadow_group(
+        &mut self,
+        device: &wgpu::Device,
+        format: ShadowFormat,
+        maps: &wgpu::TextureView,
+        arena: &UniformArena,
+    ) -> &wgpu::BindGroup {
+        let layout = &self.shadow_layouts[(format == ShadowFormat::Rgba8) as usize];
+        let sampler = &self.shadow_sampler;
+        self.shadow_group.get((maps.clone(), arena.buffer().clone()), || {
+            shadow::lookup_group(device, layout, format, maps, sampler, arena)
         })
     }
 
@@ -464,6 +508,7 @@ pub fn warm_up(
     let mut arena = UniformArena::new(device);
     let frame = arena.push(&FrameUniforms { view_proj: identity, ..Zeroable::zeroed() });
     let object = arena.push(&ObjectUniforms { model: identity, ..Zeroable::zeroed() });
+    let shadow_block = arena.push(&shadow::SunShadowBlock::zeroed());
     arena.upload_to(device, queue);
     let draw_lights = light_windows(device, 0);
     // An unwritten pattern: its texels' values do not change what the driver compiles.
@@ -518,6 +563,31 @@ pub fn warm_up(
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
             ],
         })
+    });
+    // A shadowed variant's group 3: a one-texel map of its format.
+    let shadow_format = match variant.shadow {
+        ShadowLookup::None => None,
+        ShadowLookup::Depth { .. } => Some(ShadowFormat::Depth32),
+        ShadowLookup::Packed { .. } => Some(ShadowFormat::Rgba8),
+    };
+    let shadow_group = shadow_format.map(|format| {
+        let texel = match format {
+            ShadowFormat::Depth32 => wgpu::TextureFormat::Depth32Float,
+            ShadowFormat::Rgba8 => crate::plan::PACKED_SHADOW_FORMAT,
+        };
+        let map = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("warm-up shadow map"),
+            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: texel,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let view = map.create_view(&shadow::array_view());
+        let sampler = shadow::comparison_sampler(device);
+        shadow::lookup_group(device, &pipeline.get_bind_group_layout(3), format, &view, &sampler, &arena)
     });
     // One triangle over the pixel, in front of a cleared depth buffer either way round; padded
     // to the 48 bytes the tangent stream (16 a vertex) reads from the same buffer, which every
@@ -577,6 +647,9 @@ pub fn warm_up(
         render.set_bind_group(0, group, &[frame, object, 0]);
         if let Some(environment) = &environment {
             render.set_bind_group(2, environment, &[]);
+        }
+        if let Some(shadow_group) = &shadow_group {
+            render.set_bind_group(3, shadow_group, &[shadow_block]);
         }
         for slot in 0..5 {
             render.set_vertex_buffer(slot, stream.slice(..));

@@ -7,6 +7,7 @@ pub mod flat;
 pub mod lit;
 pub mod mipmap;
 pub mod mirror;
+pub mod shadow;
 pub mod shared;
 pub mod sky;
 pub mod tonemap;

@@ -1,0 +1,210 @@
+//! The shadow pass (book §8.3): the sun's casters rendered from its light cameras into the layers
+//! of the "sun shadow" texture, and what lit variants look the maps up with (group 3 of
+//! shadow_lookup.wgsl: the maps, the comparison sampler and the `SunShadow` block).
+
+use bytemuck::{Pod, Zeroable};
+use glam::Mat4;
+
+use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec, UniformArena};
+use crate::plan::{PassFormat, PipelineId, ShadowPlan};
+use crate::settings::{MAX_CASCADES, MAX_PENUMBRA_TEXELS, ShadowFormat};
+use crate::{shaders, wgsl};
+
+/// Layers of the sun's shadow texture at most: the cascades and the car's map.
+pub const MAX_LAYERS: usize = MAX_CASCADES as usize + 1;
+
+/// shadow_lookup.wgsl's `SunShadow`.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub struct SunShadowBlock {
+    pub to_map: [[[f32; 4]; 4]; MAX_LAYERS],
+    pub layer_scale: [[f32; 4]; MAX_LAYERS],
+    pub params: [f32; 4],
+    pub map: [f32; 4],
+}
+
+/// The sun's disc, 0.53° across: a blocker d metres above a receiver casts a penumbra
+/// 2 d tan(0.265°) wide.
+const SUN_DISC_PENUMBRA_PER_METRE: f32 = 2.0 * 0.004_625_2;
+
+impl SunShadowBlock {
+    pub fn of(plan: &ShadowPlan) -> SunShadowBlock {
+        let mut block = SunShadowBlock::zeroed();
+        for (k, camera) in plan.layers.iter().enumerate().take(MAX_LAYERS) {
+            block.to_map[k] = camera.to_map().to_cols_array_2d();
+            block.layer_scale[k] = [camera.texel, camera.depth_range, 0.0, 0.0];
+        }
+        let s = plan.shadows;
+        let cascades = plan.cascades().len() as f32;
+        let car = if plan.car { cascades } else { -1.0 };
+        block.params = [cascades, car, s.bias.constant, s.bias.normal];
+        block.map = [s.size as f32, MAX_PENUMBRA_TEXELS, SUN_DISC_PENUMBRA_PER_METRE, s.filter.reach_texels()];
+        block
+    }
+}
+
+/// shadow.wgsl's `CasterView` and `Caster`.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub struct CasterViewBlock {
+    pub view_proj: [[f32; 4]; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub struct CasterBlock {
+    pub model: [[f32; 4]; 4],
+}
+
+const POSITION: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float32x3];
+
+/// Group 3 of shadowed lit variants, for a depth map (`[0]`) and an RGBA8 one (`[1]`).
+pub fn lookup_layouts(device: &wgpu::Device) -> [wgpu::BindGroupLayout; 2] {
+    let stages = wgpu::ShaderStages::VERTEX_FRAGMENT;
+    let array = |sample_type| wgpu::BindGroupLayoutEntry {
+        binding: 0,
+        visibility: stages,
+        ty: wgpu::BindingType::Texture {
+            sample_type,
+            view_dimension: wgpu::TextureViewDimension::D2Array,
+            multisampled: false,
+        },
+        count: None,
+    };
+    let comparison = wgpu::BindGroupLayoutEntry {
+        binding: 1,
+        visibility: stages,
+        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+        count: None,
+    };
+    let block = shared::uniform_entry(2, stages, true);
+    let layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
+        device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries })
+    };
+    [
+        layout("sun shadow (depth)", &[array(wgpu::TextureSampleType::Depth), comparison, block]),
+        layout("sun shadow (RGBA8)", &[array(wgpu::TextureSampleType::Float { filterable: false }), block]),
+    ]
+}
+
+/// A view of every layer of a shadow texture, as group 3 reads it.
+pub fn array_view() -> wgpu::TextureViewDescriptor<'static> {
+    wgpu::TextureViewDescriptor {
+        label: Some("sun shadow layers"),
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    }
+}
+
+/// The comparison sampler of depth maps: lit where the reference is no deeper than the map,
+/// 2×2 bilinear, clamped at the edges.
+pub fn comparison_sampler(device: &wgpu::Device) -> wgpu::Sampler {
+    device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("sun shadow"),
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        compare: Some(wgpu::CompareFunction::LessEqual),
+        ..Default::default()
+    })
+}
+
+/// Group 3: `maps` (a 2D array view) of `format`, the comparison sampler for a depth map, and
+/// the arena's `SunShadow` block.
+pub fn lookup_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    format: ShadowFormat,
+    maps: &wgpu::TextureView,
+    sampler: &wgpu::Sampler,
+    arena: &UniformArena,
+) -> wgpu::BindGroup {
+    let texture = wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(maps) };
+    let block = wgpu::BindGroupEntry { binding: 2, resource: arena.binding::<SunShadowBlock>() };
+    let entries = match format {
+        ShadowFormat::Depth32 => {
+            vec![texture, wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(sampler) }, block]
+        }
+        ShadowFormat::Rgba8 => vec![texture, block],
+    };
+    device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("sun shadow"), layout, entries: &entries })
+}
+
+/// The shadow pass's layout and bind group over the frame's uniform arena.
+pub struct ShadowPass {
+    bind_group_layout: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    group: CachedBindGroup<wgpu::Buffer>,
+}
+
+impl ShadowPass {
+    pub fn new(device: &wgpu::Device) -> ShadowPass {
+        let stages = wgpu::ShaderStages::VERTEX;
+        let (bind_group_layout, layout) = shared::layouts(
+            device,
+            "shadow",
+            &[shared::uniform_entry(0, stages, true), shared::uniform_entry(1, stages, true)],
+        );
+        ShadowPass { bind_group_layout, layout, group: CachedBindGroup::default() }
+    }
+
+    /// A caster pipeline: both faces (meshes need not be closed), the standard depth test of
+    /// light cameras whatever the frame's convention, and the slope-scaled bias.
+    pub fn pipeline(&self, device: &wgpu::Device, id: PipelineId, format: &PassFormat) -> wgpu::RenderPipeline {
+        let PipelineId::ShadowCaster { packed, slope_bias } = id else { unreachable!("a shadow pipeline") };
+        let slope = f32::from_bits(slope_bias);
+        let source = wgsl::compose(shaders::SHADOW.name).expect("imports only files of shaders/");
+        let module = shared::shader_module(device, shaders::SHADOW.name, &source);
+        let constants = [("SLOPE_BIAS", slope as f64)];
+        // The RGBA8 map biases its colour in the shader; its depth buffer only keeps the nearest.
+        let bias = wgpu::DepthBiasState { constant: 0, slope_scale: if packed { 0.0 } else { slope }, clamp: 0.0 };
+        let label = id.to_string();
+        shared::render_pipeline(
+            device,
+            &PipelineSpec {
+                label: &label,
+                layout: &self.layout,
+                module: &module,
+                constants: if packed { &constants } else { &[] },
+                vertex_entry: "vs_caster",
+                fragment_entry: packed.then_some("fs_packed"),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: 12,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &POSITION,
+                })],
+                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                depth: DepthUse {
+                    write: true,
+                    compare: wgpu::CompareFunction::Less,
+                    stencil: wgpu::StencilState::default(),
+                    bias,
+                },
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            },
+            format,
+        )
+    }
+
+    pub fn push_view(arena: &mut UniformArena, view_proj: Mat4) -> u32 {
+        arena.push(&CasterViewBlock { view_proj: view_proj.to_cols_array_2d() })
+    }
+
+    pub fn push_draw(arena: &mut UniformArena, model: Mat4) -> u32 {
+        arena.push(&CasterBlock { model: model.to_cols_array_2d() })
+    }
+
+    pub fn bind_group(&mut self, device: &wgpu::Device, arena: &UniformArena) -> &wgpu::BindGroup {
+        let layout = &self.bind_group_layout;
+        self.group.get(arena.buffer().clone(), || {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("shadow"),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: arena.binding::<CasterViewBlock>() },
+                    wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<CasterBlock>() },
+                ],
+            })
+        })
+    }
+}

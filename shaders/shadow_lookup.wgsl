@@ -1,0 +1,163 @@
+// The sun's shadow looked up in its maps (book §8.3–8.4), in sun_shadow.wgsl's place: the first
+// cascade that holds the point (the book's one map), times the car's map where it holds it.
+// A layer's test is lit where the point, less the constant bias, is no deeper than the map;
+// filters average tests, never depths (book §8.4.2). The taps come from shadow_taps.wgsl (a
+// depth map through the comparison sampler) or shadow_taps_packed.wgsl (the book's RGBA8 digits).
+
+#import shadow_taps.wgsl
+
+struct SunShadow {
+    // World space to map coordinates (s, t, depth) of each layer: the cascades, then the car's.
+    to_map: array<mat4x4<f32>, 5>,
+    // Per layer: x metres a texel covers, y metres from depth 0 to depth 1.
+    layer_scale: array<vec4<f32>, 5>,
+    // x the cascades, y the car's layer (−1 without it), z the constant bias (depth units), w the
+    // normal offset (texels).
+    params: vec4<f32>,
+    // x texels a side, y the widest penumbra (texels), z the sun disc's penumbra per metre of
+    // gap (2 tan of its half angle), w texels a filter reaches past its centre.
+    map: vec4<f32>,
+};
+
+@group(3) @binding(2) var<uniform> sun_shadow: SunShadow;
+
+// `settings::ShadowFilter::index`.
+override SHADOW_FILTER: u32 = 0u;
+const FILTER_SINGLE: u32 = 0u;
+const FILTER_BOOK4: u32 = 1u;
+const FILTER_HW2X2: u32 = 2u;
+const FILTER_PCF3: u32 = 3u;
+const FILTER_PCF5: u32 = 4u;
+const FILTER_POISSON: u32 = 5u;
+const FILTER_PCSS: u32 = 6u;
+
+// A Poisson disc of 16 points in the unit circle.
+const POISSON: array<vec2<f32>, 16> = array<vec2<f32>, 16>(
+    vec2<f32>(-0.94201624, -0.39906216), vec2<f32>(0.94558609, -0.76890725),
+    vec2<f32>(-0.09418410, -0.92938870), vec2<f32>(0.34495938, 0.29387760),
+    vec2<f32>(-0.91588581, 0.45771432), vec2<f32>(-0.81544232, -0.87912464),
+    vec2<f32>(-0.38277543, 0.27676845), vec2<f32>(0.97484398, 0.75648379),
+    vec2<f32>(0.44323325, -0.97511554), vec2<f32>(0.53742981, -0.47373420),
+    vec2<f32>(-0.26496911, -0.41893023), vec2<f32>(0.79197514, 0.19090188),
+    vec2<f32>(-0.24188840, 0.99706507), vec2<f32>(-0.81409955, 0.91437590),
+    vec2<f32>(0.19984126, 0.78641367), vec2<f32>(0.14383161, -0.14100790),
+);
+
+// One test at the texel under uv: the bilinear tap at that texel's centre weighs it alone.
+fn point_test(uv: vec2<f32>, layer: i32, reference: f32) -> f32 {
+    let size = sun_shadow.map.x;
+    return shadow_tap((floor(uv * size) + 0.5) / size, layer, reference);
+}
+
+// (2h + 1)² bilinear taps a texel apart.
+fn grid_pcf(uv: vec2<f32>, layer: i32, reference: f32, half: i32) -> f32 {
+    let texel = 1.0 / sun_shadow.map.x;
+    var sum = 0.0;
+    for (var y = -half; y <= half; y++) {
+        for (var x = -half; x <= half; x++) {
+            sum += shadow_tap(uv + vec2<f32>(f32(x), f32(y)) * texel, layer, reference);
+        }
+    }
+    let side = f32(2 * half + 1);
+    return sum / (side * side);
+}
+
+// The disc turned by interleaved gradient noise (Jimenez) of the map texel: per texel of the
+// map, not of the screen, so a still shadow stays still while the camera moves.
+fn disc_turn(uv: vec2<f32>) -> mat2x2<f32> {
+    let texel = floor(uv * sun_shadow.map.x);
+    let angle = 6.2831853 * fract(52.9829189 * fract(dot(texel, vec2<f32>(0.06711056, 0.00583715))));
+    let c = cos(angle);
+    let s = sin(angle);
+    return mat2x2<f32>(c, s, -s, c);
+}
+
+// 16 bilinear taps over a disc of `radius` (map coordinates).
+fn disc_pcf(uv: vec2<f32>, layer: i32, reference: f32, radius: f32) -> f32 {
+    let turn = disc_turn(uv);
+    var taps = POISSON;
+    var sum = 0.0;
+    for (var i = 0; i < 16; i++) {
+        sum += shadow_tap(uv + turn * taps[i] * radius, layer, reference);
+    }
+    return sum / 16.0;
+}
+
+// Percentage-closer soft shadows (Fernando): the mean depth of the blockers found over the
+// widest penumbra sets the penumbra the sun's disc casts across the gap to the receiver.
+fn soft_pcf(uv: vec2<f32>, layer: i32, reference: f32) -> f32 {
+    let texel = 1.0 / sun_shadow.map.x;
+    let turn = disc_turn(uv);
+    var taps = POISSON;
+    var blockers = 0.0;
+    var blocker_depth = 0.0;
+    for (var i = 0; i < 16; i++) {
+        let depth = shadow_depth(uv + turn * taps[i] * (sun_shadow.map.y * texel), layer);
+        if depth < reference {
+            blockers += 1.0;
+            blocker_depth += depth;
+        }
+    }
+    if blockers == 0.0 {
+        return 1.0;
+    }
+    let scale = sun_shadow.layer_scale[layer];
+    let gap = (reference - blocker_depth / blockers) * scale.y;
+    let radius = clamp(0.5 * gap * sun_shadow.map.z / scale.x, 1.0, sun_shadow.map.y);
+    return disc_pcf(uv, layer, reference, radius * texel);
+}
+
+fn filtered(uv: vec2<f32>, layer: i32, reference: f32) -> f32 {
+    if SHADOW_FILTER == FILTER_SINGLE {
+        return point_test(uv, layer, reference);
+    }
+    if SHADOW_FILTER == FILTER_BOOK4 {
+        let h = 0.5 / sun_shadow.map.x;
+        return 0.25 * (point_test(uv + vec2<f32>(-h, -h), layer, reference)
+            + point_test(uv + vec2<f32>(h, -h), layer, reference)
+            + point_test(uv + vec2<f32>(-h, h), layer, reference)
+            + point_test(uv + vec2<f32>(h, h), layer, reference));
+    }
+    if SHADOW_FILTER == FILTER_HW2X2 {
+        return shadow_tap(uv, layer, reference);
+    }
+    if SHADOW_FILTER == FILTER_PCF3 {
+        return grid_pcf(uv, layer, reference, 1);
+    }
+    if SHADOW_FILTER == FILTER_PCF5 {
+        return grid_pcf(uv, layer, reference, 2);
+    }
+    if SHADOW_FILTER == FILTER_POISSON {
+        return disc_pcf(uv, layer, reference, 2.0 / sun_shadow.map.x);
+    }
+    return soft_pcf(uv, layer, reference);
+}
+
+// Whether every texel the filter reads around p lies inside the layer's map.
+fn layer_holds(p: vec3<f32>, layer: i32) -> bool {
+    let st = (sun_shadow.to_map[layer] * vec4<f32>(p, 1.0)).xy;
+    let margin = sun_shadow.map.w / sun_shadow.map.x;
+    return all(st > vec2<f32>(margin)) && all(st < vec2<f32>(1.0 - margin));
+}
+
+// The layer's filtered test at p moved along its normal n (the normal offset, in the layer's
+// texels), its depth less the constant bias.
+fn layer_visibility(p: vec3<f32>, n: vec3<f32>, layer: i32) -> f32 {
+    let moved = p + n * (sun_shadow.params.w * sun_shadow.layer_scale[layer].x);
+    let m = (sun_shadow.to_map[layer] * vec4<f32>(moved, 1.0)).xyz;
+    return filtered(m.xy, layer, clamp(m.z - sun_shadow.params.z, 0.0, 1.0));
+}
+
+// Every tap runs outside branches: lavapipe (Mesa 25) crashes on a depth comparison inside a
+// branch on a uniform value, and llvmpipe runs both sides of a branch anyway.
+fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
+    // The first cascade that holds p.
+    var layer = -1;
+    for (var k = i32(sun_shadow.params.x) - 1; k >= 0; k--) {
+        layer = select(layer, k, layer_holds(p, k));
+    }
+    let cascade = select(1.0, layer_visibility(p, n, max(layer, 0)), layer >= 0);
+    let car = i32(sun_shadow.params.y);
+    let on_car = car >= 0 && layer_holds(p, max(car, 0));
+    return cascade * select(1.0, layer_visibility(p, n, max(car, 0)), on_car);
+}
