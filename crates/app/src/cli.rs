@@ -9,8 +9,8 @@ use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Args, CommandFactory, Parser, ValueEnum};
 use nvmc_core::settings::{
     ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, CubeContent, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE,
-    MirrorSettings, ReflectionCube, Reflections, ShadowBias, ShadowFilter, ShadowFormat, ShadowMode,
-    Shadows, SkySource, Texturing,
+    MirrorSettings, ReflectionCube, Reflections, ShadowBias, ShadowFilter, ShadowFormat, ShadowMode, Shadows,
+    SkySource, Texturing,
 };
 use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
 use nvmc_scene::camera::CameraKind;
@@ -695,9 +695,11 @@ value_enum_by_name!(ShadowFormatArg, ShadowFormat);
 
 /// `C,S,N`: three finite numbers, none negative.
 fn parse_shadow_bias(text: &str) -> Result<ShadowBias, String> {
-    let numbers: Vec<f32> = text.split(',').map(|part| part.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| {
-        format!("expected three numbers C,S,N (constant, slope, normal), got {text:?}")
-    })?;
+    let numbers: Vec<f32> = text
+        .split(',')
+        .map(|part| part.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("expected three numbers C,S,N (constant, slope, normal), got {text:?}"))?;
     match numbers[..] {
         [constant, slope, normal] if numbers.iter().all(|x| x.is_finite() && *x >= 0.0) => {
             Ok(ShadowBias { constant, slope, normal })
@@ -963,6 +965,15 @@ mod tests {
         assert!(!lighting("render --look book-6.3 --mirror-size 64").mirror.on, "off in the book's");
         assert!(lighting("render --look book-6.3 --mirror on").mirror.on);
         assert!(!lighting("render --mirror off").mirror.on);
+        // Shadows: maps in the full look, off in the book's; a mode brings its own defaults and
+        // the knobs given override them.
+        assert_eq!(lighting("render").shadows, Shadows::maps());
+        assert_eq!(lighting("render --look book-6.3 --time-of-day 12:00").shadows.mode, ShadowMode::Off);
+        let book = lighting("render --shadows book --shadow-filter book4").shadows;
+        assert_eq!((book.size, book.bias.constant, book.filter), (4096, 0.007, ShadowFilter::Book4));
+        let maps = lighting("render --look book-6.3 --shadows maps --cascades 2 --shadow-size 1024 --shadow-bias 0.001,2,0.5 --shadow-format rgba8").shadows;
+        assert_eq!((maps.cascades, maps.size, maps.format), (2, 1024, ShadowFormat::Rgba8));
+        assert_eq!(maps.bias, ShadowBias { constant: 0.001, slope: 2.0, normal: 0.5 });
         assert!(lighting("render --headlight-pattern on").headlight_pattern);
         assert!(!lighting("render").headlight_pattern);
         for (line, flag) in [
@@ -978,6 +989,14 @@ mod tests {
             ("render --mirror-interval 0", "--mirror-interval"),
             ("render --mirror-msaa 2", "--mirror-msaa"),
             ("render --mirror sometimes", "--mirror"),
+            ("render --shadows soft", "--shadows"),
+            ("render --shadow-size 128", "--shadow-size"),
+            ("render --cascades 5", "--cascades"),
+            ("render --shadow-bias 0.1,2", "--shadow-bias"),
+            ("render --shadow-bias 0.1,-2,1", "--shadow-bias"),
+            ("render --shadow-bias 0.1,nan,1", "--shadow-bias"),
+            ("render --shadow-filter pcf7", "--shadow-filter"),
+            ("render --shadow-format rgba16", "--shadow-format"),
         ] {
             let Err(UsageError(message)) = parse(args(line)) else { panic!("{line} parsed") };
             assert!(message.contains(flag), "{line}: {message}");

@@ -154,9 +154,10 @@ fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
     // texture, mirrored lit draws, and the glass drawn masked by the cabin.
     for needle in [
         "mirror: the rear-view mirror, 256² texels, 1 sample(s), rendered this frame",
-        "view 1 \"mirror\"",
+        // Its view follows the sun's shadow views.
+        "\"mirror\": eye at",
         "\"mirror\": 256x256 Rgba16Float, kept across frames",
-        "pass \"mirror\" (view 1 \"mirror\")",
+        "pass \"mirror\" (view ",
         ", mirrored)",
         "Mirror(tone-mapped aces, masked) glass showing texture",
     ] {
@@ -169,7 +170,8 @@ fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
 
     // Views, textures with their bytes, and passes with what each writes and reads: at four
     // samples the lit pass resolves into an HDR texture that the tone-mapping pass reads.
-    let kept = text(&render_ok("explain-msaa", &["--msaa", "4", "--mirror", "off", "--explain"]).stdout);
+    let kept =
+        text(&render_ok("explain-msaa", &["--msaa", "4", "--mirror", "off", "--shadows", "off", "--explain"]).stdout);
     for needle in [
         "view 0 \"main\"",
         "texture 0 \"sky cube\": 128x128 Rgba16Float, kept across frames, 6 mip(s), 6 layer(s)",
@@ -191,6 +193,25 @@ fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
     }
     let fused = text(&render_ok("explain-fused", &["--explain"]).stdout);
     assert!(!fused.contains("tonemap") && fused.contains("tone-mapped"), "one pass tone-maps at one sample: {fused}");
+    // The full look's sun shadows (book chapter 8): the cascades and the car's map rendered into
+    // the layers of one kept texture before the lit pass, which reads it.
+    for needle in [
+        "shadows: maps, 3 cascade(s) and the car's map, 2048² depth32, filter pcf3",
+        "\"sun shadow\": 2048x2048 Depth32Float, kept across frames, 1 mip(s), 4 layer(s)",
+        "pass \"sun cascade 0\" (view 1 \"sun cascade 0\")",
+        "writes depth layer 3 level 0 of texture 0 \"sun shadow\" (clear, store)",
+        "ShadowCaster(depth, slope bias 1.5) CarBody",
+        "reads texture 0 \"sun shadow\"",
+        "sun shadow pcf3",
+    ] {
+        assert!(fused.contains(needle), "missing {needle:?} in: {fused}");
+    }
+    let book =
+        text(&render_ok("explain-book-shadow", &["--shadows", "book", "--shadow-format", "rgba8", "--explain"]).stdout);
+    for needle in ["\"sun shadow\": 4096x4096 Rgba8Unorm", "ShadowCaster(RGBA8 digits", "sun shadow RGBA8 single × 0.6"]
+    {
+        assert!(book.contains(needle), "missing {needle:?} in: {book}");
+    }
 }
 
 #[test]

@@ -416,7 +416,8 @@ impl LitVariant {
                 ] {
                     for output in [LitOutput::Hdr, LitOutput::Display(ToneMapper::Aces)] {
                         let variant = LitVariant::new(model, sun, AreaMode::Book, false, output).with_texture(texture);
-                        let shadowed = variant.with_shadow(ShadowLookup::Depth { filter: ShadowFilter::Pcf3, book: false });
+                        let shadowed =
+                            variant.with_shadow(ShadowLookup::Depth { filter: ShadowFilter::Pcf3, book: false });
                         variants.extend([
                             variant,
                             variant.with_sky_ambient(true),

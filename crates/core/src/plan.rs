@@ -17,8 +17,8 @@ use nvmc_scene::world::Part;
 
 use crate::lit_variant::{self, LightCode, LitOutput, LitTexture, LitVariant};
 use crate::settings::{CubeContent, Lighting, MAX_CASCADES, ShadowFormat, Shadows, SkySource, Texturing, ToneMapper};
-use nvmc_scene::shadow::LightCamera;
 use nvmc_scene::mirror::Mirror;
+use nvmc_scene::shadow::LightCamera;
 use nvmc_scene::sky::{Sky, SkyIrradiance};
 
 /// The faces of a cube map in wgpu's layer order.
@@ -141,8 +141,10 @@ impl fmt::Display for PipelineId {
                 let masked = if v.headlight_pattern { format!(", headlight pattern{masked}") } else { masked };
                 let masked = match v.shadow {
                     lit_variant::ShadowLookup::None => masked,
-                    lit_variant::ShadowLookup::Depth { filter, book } | lit_variant::ShadowLookup::Packed { filter, book } => {
-                        let packed = if matches!(v.shadow, lit_variant::ShadowLookup::Packed { .. }) { " RGBA8" } else { "" };
+                    lit_variant::ShadowLookup::Depth { filter, book }
+                    | lit_variant::ShadowLookup::Packed { filter, book } => {
+                        let packed =
+                            if matches!(v.shadow, lit_variant::ShadowLookup::Packed { .. }) { " RGBA8" } else { "" };
                         let book = if book { " × 0.6" } else { "" };
                         format!(", sun shadow{packed} {}{book}{masked}", filter.name())
                     }
@@ -792,9 +794,7 @@ impl FramePlan {
                         | PipelineId::Lit(_)
                         | PipelineId::ShadowCaster { .. },
                     mesh,
-                } => {
-                    Some(self.mesh(mesh).triangles as u64)
-                }
+                } => Some(self.mesh(mesh).triangles as u64),
                 _ => None,
             })
             .sum()

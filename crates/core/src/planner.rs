@@ -11,17 +11,17 @@ use nvmc_scene::world::Part;
 
 use crate::lit_variant::{self, LitOutput, LitTexture, LitVariant, ShadowLookup};
 use crate::plan::{
-    ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, Kept, LightingPlan, MeshSummary,
-    MirrorPlan, OutputPlan, PassPlan, PipelineId, Placement, ReflectionPlan, ShadowPlan, SkyPlan, Target, TextureDesc,
-    TextureId, TexturePlan, TextureSize, View, ViewId, ViewPlan,
+    ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, Kept, LightingPlan, MeshSummary, MirrorPlan,
+    OutputPlan, PassPlan, PipelineId, Placement, ReflectionPlan, ShadowPlan, SkyPlan, Target, TextureDesc, TextureId,
+    TexturePlan, TextureSize, View, ViewId, ViewPlan,
 };
 use crate::settings::{
     AmbientSource, CubeContent, DepthPrecision, Lighting, MirrorSettings, ReflectionCube, Reflections, RenderSettings,
     ShadowFormat, ShadowMode, Shadows, SkySource,
 };
+use nvmc_scene::mirror::Mirror;
 use nvmc_scene::race::Aabb;
 use nvmc_scene::shadow;
-use nvmc_scene::mirror::Mirror;
 
 use nvmc_scene::material::ShadingModel;
 
@@ -189,8 +189,8 @@ const CASCADE_LAMBDA: f32 = 0.75;
 /// How far the view may move inside a cascade before it is fitted again: a fifth of its sphere's
 /// radius each side.
 const CASCADE_MARGIN: f32 = 0.2;
-/// Shadows end this far along the view, or at the casters' diagonal if that is nearer: a fixed
-/// distance, so the cascades' sizes stay the same while the camera moves.
+/// Shadows end this far along the view, or at its far plane if that is nearer: a fixed distance,
+/// so the cascades' sizes stay the same while the camera moves.
 const MAX_SHADOW_DISTANCE: f32 = 300.0;
 
 /// The meshes that cast the sun's shadow: everything but the ground and the road, which only
@@ -201,9 +201,9 @@ fn casts_shadow(mesh: &MeshSummary) -> bool {
 
 /// The world-space box of `meshes` seen with the car at `car_frame`.
 fn world_bounds<'a>(meshes: impl Iterator<Item = &'a MeshSummary>, car_frame: glam::Mat4) -> Option<Aabb> {
-    meshes.filter_map(|m| m.bounds.map(|b| if m.placement == Placement::Car { b.transformed(car_frame) } else { b })).reduce(
-        |a, b| Aabb { min: a.min.min(b.min), max: a.max.max(b.max) },
-    )
+    meshes
+        .filter_map(|m| m.bounds.map(|b| if m.placement == Placement::Car { b.transformed(car_frame) } else { b }))
+        .reduce(|a, b| Aabb { min: a.min.min(b.min), max: a.max.max(b.max) })
 }
 
 /// What a frame's sun shadow is before its passes exist: the plan's `ShadowPlan` and how lit
@@ -249,18 +249,25 @@ fn plan_sun_shadow(
     let Some(casters) = world_bounds(statics, view.car_frame) else {
         // Only the car casts: its map alone.
         let car = shadow::fit_around(sun, &car?, size, filter.reach_texels() + 1.0);
-        let plan = ShadowPlan { shadows: Shadows { cascades: 0, ..shadows }, sun, layers: vec![car], car: true, rendered: vec![0] };
+        let plan = ShadowPlan {
+            shadows: Shadows { cascades: 0, ..shadows },
+            sun,
+            layers: vec![car],
+            car: true,
+            rendered: vec![0],
+        };
         return Some(ShadowSetup { plan, lookup });
     };
     let count = shadows.cascades;
     let layers = count + car.is_some() as u32;
-    let kept = kept.sun_shadow.filter(|k| k.sun == sun && k.size == size && k.format == shadows.format && k.layers == layers);
+    let kept =
+        kept.sun_shadow.filter(|k| k.sun == sun && k.size == size && k.format == shadows.format && k.layers == layers);
     let corners = shadow::frustum_corners(view.view_proj, settings.reversed_z);
     let centroid = |range: std::ops::Range<usize>| corners[range].iter().copied().sum::<Vec3>() / 4.0;
     let (near_centre, far_centre) = (centroid(0..4), centroid(4..8));
     let forward = (far_centre - near_centre).normalize_or(Vec3::NEG_Z);
     let (near, far) = ((near_centre - view.eye).dot(forward), (far_centre - view.eye).dot(forward));
-    let reach = far.min(casters.size().length()).min(MAX_SHADOW_DISTANCE).max(near * 1.01 + 1e-3);
+    let reach = far.min(MAX_SHADOW_DISTANCE).max(near * 1.01 + 1e-3);
     let splits = shadow::cascade_splits(near, reach, count, CASCADE_LAMBDA);
     let mut cameras = Vec::new();
     let mut rendered = Vec::new();
@@ -312,7 +319,8 @@ fn shadow_passes(
             } else {
                 CASCADE_PASSES[layer as usize]
             };
-            let light = View { view_proj: plan.layers[layer as usize].view_proj, car_frame: view.car_frame, eye: view.eye };
+            let light =
+                View { view_proj: plan.layers[layer as usize].view_proj, car_frame: view.car_frame, eye: view.eye };
             let id = builder.view(name, light);
             let draws = scene
                 .iter()
@@ -669,7 +677,12 @@ impl FramePlan {
                         name: REFLECTION_PASS,
                         view: Some(id),
                         color: Some(ColorAttachment { target, resolve: None, clear: Some(opaque(sky)), store: true }),
-                        depth: Some(DepthAttachment { texture: face_depth, layer: None, clear: Some(far), store: false }),
+                        depth: Some(DepthAttachment {
+                            texture: face_depth,
+                            layer: None,
+                            clear: Some(far),
+                            store: false,
+                        }),
                         reads: face_reads,
                         draws: face_draws,
                     });
@@ -689,8 +702,15 @@ impl FramePlan {
             let renders = fresh.is_none_or(|k| k.age + 1 >= interval);
             let fixed = TextureSize::Fixed { width: size, height: size };
             let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
-            let image =
-                TextureDesc { size: fixed, format: HDR_FORMAT, mip_levels: 1, layers: 1, array: false, samples: 1, usage };
+            let image = TextureDesc {
+                size: fixed,
+                format: HDR_FORMAT,
+                mip_levels: 1,
+                layers: 1,
+                array: false,
+                samples: 1,
+                usage,
+            };
             let texture = builder.kept_texture("mirror", image);
             let texcoords = match fresh {
                 Some(k) if !renders => k.texcoords,
@@ -798,8 +818,10 @@ impl FramePlan {
         };
         if let Some(texture) = shadow_texture {
             for pass in &mut passes {
-                let shadowed =
-                    pass.draws.iter().any(|d| matches!(d.pipeline(), PipelineId::Lit(v) if v.shadow != ShadowLookup::None));
+                let shadowed = pass
+                    .draws
+                    .iter()
+                    .any(|d| matches!(d.pipeline(), PipelineId::Lit(v) if v.shadow != ShadowLookup::None));
                 if shadowed && !pass.reads.contains(&texture) {
                     pass.reads.push(texture);
                 }
@@ -1604,7 +1626,8 @@ mod tests {
 
     /// A street of buildings and the car, under the sun, seen by a chase-like camera.
     fn shadow_scene() -> Vec<MeshSummary> {
-        let mut meshes = vec![summary(0, Part::Ground, Placement::World, 2), summary(1, Part::Road, Placement::World, 160)];
+        let mut meshes =
+            vec![summary(0, Part::Ground, Placement::World, 2), summary(1, Part::Road, Placement::World, 160)];
         for i in 0..8 {
             let mut building = summary(2 + i, Part::Buildings, Placement::World, 12);
             let at = Vec3::new(if i % 2 == 0 { -12.0 } else { 12.0 }, 5.0, -30.0 * i as f32);
@@ -1618,9 +1641,14 @@ mod tests {
     fn chase_view(eye: Vec3) -> View {
         let projection = glam::camera::rh::proj::directx::perspective(45f32.to_radians(), 16.0 / 9.0, 0.1, 300.0);
         // Reversed Z, as `RenderSettings::default`.
-        let reverse = Mat4::from_cols_array(&[1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 1.0]);
+        let reverse =
+            Mat4::from_cols_array(&[1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 1.0]);
         let look = glam::camera::rh::view::look_to_mat4(eye, Vec3::new(0.0, -0.2, -1.0), Vec3::Y);
-        View { view_proj: reverse * projection * look, car_frame: Mat4::from_translation(eye - Vec3::new(0.0, 1.5, -4.0)), eye }
+        View {
+            view_proj: reverse * projection * look,
+            car_frame: Mat4::from_translation(eye - Vec3::new(0.0, 1.5, -4.0)),
+            eye,
+        }
     }
 
     fn sun_lights(direction: Vec3) -> SceneLights {
@@ -1631,7 +1659,18 @@ mod tests {
     fn shadow_plan(shadows: crate::settings::Shadows, view: &View, lights: &SceneLights, kept: &Kept) -> FramePlan {
         let lighting = Lighting { shadows, ..Lighting::default() };
         let settings = RenderSettings::default();
-        FramePlan::lit(&shadow_scene(), CameraKind::Chase, view, &settings, &lighting, CAPS, FORMAT, lights.clone(), &[], kept)
+        FramePlan::lit(
+            &shadow_scene(),
+            CameraKind::Chase,
+            view,
+            &settings,
+            &lighting,
+            CAPS,
+            FORMAT,
+            lights.clone(),
+            &[],
+            kept,
+        )
     }
 
     fn after(plan: &FramePlan, kept: Kept) -> Kept {
@@ -1648,7 +1687,11 @@ mod tests {
         let sun = sun_lights(Vec3::new(0.4, 1.0, 0.6));
         let view = chase_view(Vec3::new(0.0, 1.5, 10.0));
         let first = shadow_plan(shadows, &view, &sun, &Kept::default());
-        assert_eq!(pass_names(&first)[..4], ["sun cascade 0", "sun cascade 1", "sun cascade 2", "car shadow"], "{first}");
+        assert_eq!(
+            pass_names(&first)[..4],
+            ["sun cascade 0", "sun cascade 1", "sun cascade 2", "car shadow"],
+            "{first}"
+        );
         let map = first.textures.iter().position(|t| t.name == SUN_SHADOW).expect("the maps");
         assert!(first.textures[map].kept && first.textures[map].desc.layers == 4 && first.textures[map].desc.array);
         let lit = first.passes.iter().find(|p| p.name == "lit").unwrap();
@@ -1662,7 +1705,11 @@ mod tests {
         let car_pass = first.passes.iter().find(|p| p.name == CAR_SHADOW_PASS).unwrap();
         assert!(car_pass.draws.iter().all(|d| matches!(d, Draw::Mesh { mesh, .. } if mesh.0 == 20)));
         for pass in first.passes.iter().filter(|p| p.name.starts_with("sun cascade")) {
-            assert!(pass.draws.iter().all(|d| matches!(d, Draw::Mesh { mesh, .. } if (2..10).contains(&mesh.0))), "{}", pass.name);
+            assert!(
+                pass.draws.iter().all(|d| matches!(d, Draw::Mesh { mesh, .. } if (2..10).contains(&mesh.0))),
+                "{}",
+                pass.name
+            );
         }
         let kept = after(&first, Kept::default());
         let still = shadow_plan(shadows, &view, &sun, &kept);
@@ -1692,7 +1739,14 @@ mod tests {
         for plan in [&first, &second] {
             assert_eq!(pass_names(plan)[0], SUN_SHADOW);
             let pass = &plan.passes[0];
-            let casters: Vec<u32> = pass.draws.iter().filter_map(|d| match d { Draw::Mesh { mesh, .. } => Some(mesh.0), _ => None }).collect();
+            let casters: Vec<u32> = pass
+                .draws
+                .iter()
+                .filter_map(|d| match d {
+                    Draw::Mesh { mesh, .. } => Some(mesh.0),
+                    _ => None,
+                })
+                .collect();
             assert!(casters.contains(&20) && !casters.contains(&0) && !casters.contains(&1), "{casters:?}");
         }
         let map = first.textures.iter().find(|t| t.name == SUN_SHADOW).unwrap();

@@ -18,6 +18,7 @@ use nvmc_scene::material::Material;
 use nvmc_scene::world::{self, Drawable, Part};
 
 use crate::gpu::Gpu;
+use crate::lit_variant::ShadowLookup;
 use crate::lit_variant::{LitTexture, LitVariant};
 use crate::mesh_store::MeshStore;
 use crate::model_textures::ModelTextures;
@@ -30,11 +31,10 @@ use crate::passes::shared::UniformArena;
 use crate::passes::sky::{self, CubeImages, SkyPass};
 use crate::passes::tonemap::TonemapPass;
 use crate::plan::{
-    Draw, FramePlan, Kept, KeptMirror, KeptReflection, KeptSunShadow, MeshHandle, MeshSummary, PassFormat, PipelineId, Placement,
-    Target, VertexInput, View,
+    Draw, FramePlan, Kept, KeptMirror, KeptReflection, KeptSunShadow, MeshHandle, MeshSummary, PassFormat, PipelineId,
+    Placement, Target, VertexInput, View,
 };
 use crate::planner::Capabilities;
-use crate::lit_variant::ShadowLookup;
 use crate::settings::{Lighting, RenderSettings, SkySource, Texturing};
 use crate::surface_textures::{SamplerKey, SurfaceTextures};
 use crate::texture_pool::{PoolKey, TexturePool};
@@ -771,11 +771,8 @@ impl Renderer {
         }
         let pooled: Vec<usize> = (0..plan.textures.len()).filter(|&i| !plan.textures[i].kept).collect();
         let keys: Vec<PoolKey> = pooled.iter().map(|&i| PoolKey::new(&plan.textures[i].desc, frame)).collect();
-        let mut pooled_views = self
-            .pool
-            .assign(&keys, |index, key| make(plan.textures[pooled[index]].name, key))
-            .into_iter()
-            .cloned();
+        let mut pooled_views =
+            self.pool.assign(&keys, |index, key| make(plan.textures[pooled[index]].name, key)).into_iter().cloned();
         plan.textures
             .iter()
             .map(|t| match t.kept {

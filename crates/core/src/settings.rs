@@ -628,6 +628,9 @@ impl RenderSettings {
     }
 }
 
+/// Towards the sun of the book's chapter-8 clients, which light along (−2.4, −1, 0).
+pub const BOOK_8_SUN: Vec3 = Vec3::new(2.4, 1.0, 0.0);
+
 /// The feature set of one of the book's clients, or everything nvmc draws: what a frame looks
 /// like before other flags override parts of it. Each later chapter adds its client's look.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -644,13 +647,17 @@ pub enum Look {
     /// `Book7_0`, the skybox photographs of `--textures` (ours where they are missing), and the
     /// car reflecting a cube of six 512² faces rendered every frame.
     Book7_4,
+    /// The chapter-8 client (book §8.3): `Book7_4` with the sun's shadow of `Shadows::book`
+    /// (one 4096² map around the scene rendered every frame, bias 0.007, one tap, × 0.6) and the
+    /// sun where that client puts it, towards (2.4, 1, 0).
+    Book8_1,
     /// Everything nvmc draws: GGX under every light that is on, the exact area-light integral,
     /// the analytic sky and the car's mirrors.
     Full,
 }
 
 impl Look {
-    pub const ALL: [Look; 5] = [Look::Book4_1, Look::Book6_3, Look::Book7_0, Look::Book7_4, Look::Full];
+    pub const ALL: [Look; 6] = [Look::Book4_1, Look::Book6_3, Look::Book7_0, Look::Book7_4, Look::Book8_1, Look::Full];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -658,6 +665,7 @@ impl Look {
             Look::Book6_3 => "book-6.3",
             Look::Book7_0 => "book-7.0",
             Look::Book7_4 => "book-7.4",
+            Look::Book8_1 => "book-8.1",
             Look::Full => "full",
         }
     }
@@ -686,6 +694,11 @@ impl Look {
                 reflection_cube: ReflectionCube { size: 512, faces_per_frame: 6, ..ReflectionCube::default() },
                 ..lighting
             }),
+            Look::Book8_1 => Look::Book7_4.lighting().map(|lighting| {
+                let mut lighting = Lighting { shadows: Shadows::book(), ..lighting };
+                lighting.lights.fixed_sun = Some(BOOK_8_SUN);
+                lighting
+            }),
             Look::Full => Some(Lighting {
                 model: ShadingModel::Ggx,
                 area: AreaMode::Exact,
@@ -701,7 +714,7 @@ impl Look {
     pub fn texturing(self) -> Option<Texturing> {
         match self {
             Look::Book4_1 | Look::Book6_3 => None,
-            Look::Book7_0 | Look::Book7_4 => Some(Texturing {
+            Look::Book7_0 | Look::Book7_4 | Look::Book8_1 => Some(Texturing {
                 normal_maps: false,
                 book_surfaces_only: true,
                 untextured_model: Some(ShadingModel::Lambert),

@@ -226,10 +226,8 @@ pub mod tests {
         let lookup = wgsl::compose(SHADOW_LOOKUP.name).unwrap().validate().unwrap().0;
         let mut filters = u32_constants(&lookup, "FILTER_");
         filters.sort_by_key(|(_, value)| *value);
-        let expected: Vec<(String, u32)> = crate::settings::ShadowFilter::ALL
-            .iter()
-            .map(|f| (f.name().to_ascii_uppercase(), f.index()))
-            .collect();
+        let expected: Vec<(String, u32)> =
+            crate::settings::ShadowFilter::ALL.iter().map(|f| (f.name().to_ascii_uppercase(), f.index())).collect();
         assert_eq!(filters, expected, "shadow_lookup.wgsl's FILTER_* against ShadowFilter::index");
 
         let light_words = u32_constants(&lit, "LIGHT_WORDS");

@@ -111,6 +111,9 @@ pub struct LightSettings {
     /// The exponent f of (cos α)^f (book eq. 6.41).
     pub spot_falloff: f32,
     pub area_range: f32,
+    /// The sun stands here (towards it) with the sky of that sun, whatever the time of day:
+    /// the book's chapter-8 clients light from their own direction (book §8.3).
+    pub fixed_sun: Option<Vec3>,
 }
 
 impl Default for LightSettings {
@@ -138,6 +141,7 @@ impl Default for LightSettings {
             spot_falloff: 8.0,
             // The tunnels' lights hang 4 m up (peers.md); 12 m covers the walls and the road.
             area_range: 12.0,
+            fixed_sun: None,
         }
     }
 }
@@ -476,14 +480,23 @@ fn rect_light(light: &AreaLight, range: f32) -> Option<RectLight> {
 /// per street lamp while they are on (`lamps_on`), the car's headlights, a rectangle per area
 /// light.
 pub fn scene_lights(race: &Race, car_frame: Mat4, settings: &LightSettings) -> SceneLights {
-    let lamps = if lamps_on(&race.weather, settings) { race.lamps.as_slice() } else { &[] };
+    // A fixed sun is the race's noon sun moved there.
+    let (weather, settings) = match settings.fixed_sun {
+        Some(sun) => {
+            let weather = Weather { sun_direction: sun.normalize_or(Vec3::Y), ..race.weather };
+            (weather, LightSettings { time_of_day: TimeOfDay::NOON, ..*settings })
+        }
+        None => (race.weather, *settings),
+    };
+    let settings = &settings;
+    let lamps = if lamps_on(&weather, settings) { race.lamps.as_slice() } else { &[] };
     SceneLights {
-        sun: sun_at(&race.weather, settings.time_of_day),
-        ambient: sky_ambient(&race.weather, settings.time_of_day),
+        sun: sun_at(&weather, settings.time_of_day),
+        ambient: sky_ambient(&weather, settings.time_of_day),
         points: lamps.iter().map(|lamp| lamp_light(lamp, settings)).collect(),
         spots: headlights(car_frame, settings),
         rects: race.area_lights.iter().filter_map(|light| rect_light(light, settings.area_range)).collect(),
-        sky: Sky::at(&race.weather, settings.time_of_day),
+        sky: Sky::at(&weather, settings.time_of_day),
     }
 }
 

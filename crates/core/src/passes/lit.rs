@@ -14,9 +14,9 @@ use nvmc_scene::material::{Material, ShadingModel};
 use crate::gpu::Gpu;
 use crate::lit_variant::{LIGHT_WORDS, LitTexture, LitVariant, POINT_SPOT_WORDS, RECT_WORDS, ShadowLookup};
 use crate::passes::shadow;
-use crate::settings::ShadowFormat;
 use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec, UniformArena};
 use crate::plan::{LightingPlan, PassFormat, View};
+use crate::settings::ShadowFormat;
 use crate::surface_textures;
 
 /// lit_lights.wgsl's `Frame`.
@@ -282,18 +282,19 @@ impl LitPass {
             entries: &[shared::cube_texture_entry(0), shared::sampler_entry(1)],
         });
         let shadow_layouts = shadow::lookup_layouts(device);
-        let layout = |group_1: Option<&wgpu::BindGroupLayout>, reflects: bool, shadow: Option<&wgpu::BindGroupLayout>| {
-            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("lit"),
-                bind_group_layouts: &[
-                    Some(&bind_group_layout),
-                    group_1,
-                    reflects.then_some(&environment_layout),
-                    shadow,
-                ],
-                immediate_size: 0,
-            })
-        };
+        let layout =
+            |group_1: Option<&wgpu::BindGroupLayout>, reflects: bool, shadow: Option<&wgpu::BindGroupLayout>| {
+                device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some("lit"),
+                    bind_group_layouts: &[
+                        Some(&bind_group_layout),
+                        group_1,
+                        reflects.then_some(&environment_layout),
+                        shadow,
+                    ],
+                    immediate_size: 0,
+                })
+            };
         let groups_1 = [None, Some(&surface_layout), Some(&model_layout)];
         let groups_3 = [None, Some(&shadow_layouts[0]), Some(&shadow_layouts[1])];
         let layouts = groups_1

@@ -1,0 +1,263 @@
+//! The sun's shadows (book chapter 8) on the GPU: a box on a plane under the sun shadows the
+//! pixels a ray towards the sun says it does, with every filter and both depth formats; the
+//! book's RGBA8 digits shadow as the float map does; the extremes give finite, mixed frames.
+
+use glam::{Mat4, Vec2, Vec3};
+use nvmc_core::offscreen::{self, Image, OffscreenTarget};
+use nvmc_core::plan::View;
+use nvmc_core::race_view::{self, Shot};
+use nvmc_core::settings::{Look, ShadowFilter, ShadowFormat, ShadowMode, Shadows, ToneMapper};
+use nvmc_core::{Gpu, Lighting, RenderSettings, Renderer};
+use nvmc_scene::camera::{CameraKind, Projection};
+use nvmc_scene::lights::{SceneLights, Sun, TimeOfDay};
+use nvmc_scene::material::{Material, ShadingModel};
+use nvmc_scene::world::{Drawable, Part};
+use nvmc_tests::{Tolerance, assert_golden};
+
+const SIZE: u32 = 96;
+const EYE: Vec3 = Vec3::new(0.0, 7.0, 6.0);
+/// Where the camera looks: beside the box, where its shadow falls.
+const TARGET: Vec3 = Vec3::new(1.0, 0.0, 1.0);
+/// The box: 2 m a side, standing on the plane at the origin.
+const BOX_MIN: Vec3 = Vec3::new(-1.0, 0.0, -1.0);
+const BOX_MAX: Vec3 = Vec3::new(1.0, 2.0, 1.0);
+
+/// A one-sided square facing a × b.
+fn patch(part: Part, centre: Vec3, a: Vec3, b: Vec3, half: f32) -> Drawable {
+    let (a, b) = (a * half, b * half);
+    let mesh = nvmc_scene::mesh::Mesh {
+        positions: vec![centre - a - b, centre + a - b, centre + a + b, centre - a + b],
+        normals: vec![a.cross(b).normalize(); 4],
+        uvs: vec![Vec2::ZERO; 4],
+        indices: vec![0, 1, 2, 0, 2, 3],
+        uvs1: Vec::new(),
+        tangents: Vec::new(),
+    };
+    let mut drawable = Drawable::new(part, mesh);
+    let lambert = Material { model: Some(ShadingModel::Lambert), ..Material::from_pbr([0.6, 0.6, 0.6], 0.0, 1.0) };
+    (drawable.material, drawable.surface) = (lambert, None);
+    drawable
+}
+
+/// The plane (a receiver, as the road is) and the box's five visible faces (casters).
+fn scene() -> Vec<Drawable> {
+    let centre = (BOX_MIN + BOX_MAX) / 2.0;
+    let mut drawables = vec![patch(Part::Road, Vec3::ZERO, Vec3::X, -Vec3::Z, 20.0)];
+    for n in [Vec3::X, -Vec3::X, Vec3::Y, Vec3::Z, -Vec3::Z] {
+        let a = if n.y.abs() > 0.5 { Vec3::X } else { Vec3::Y };
+        drawables.push(patch(Part::Buildings, centre + n, a, n.cross(a), 1.0));
+    }
+    drawables
+}
+
+fn view() -> View {
+    let projection = Projection::Perspective { fov_y: 60f32.to_radians(), near: 0.1, far: 300.0 };
+    let look = glam::camera::rh::view::look_at_mat4(EYE, TARGET, Vec3::Y);
+    View { view_proj: projection.matrix(1.0, true) * look, car_frame: Mat4::IDENTITY, eye: EYE }
+}
+
+fn lights(towards_sun: Vec3) -> SceneLights {
+    let sun = Sun { direction: towards_sun.normalize(), color: Vec3::splat(1.0) };
+    SceneLights { sun: Some(sun), ambient: Vec3::splat(0.15), ..SceneLights::default() }
+}
+
+fn render(gpu: &Gpu, renderer: &mut Renderer, shadows: Shadows, towards_sun: Vec3) -> Image {
+    let lighting =
+        Lighting { model: ShadingModel::Lambert, tone_mapper: ToneMapper::Clamp, shadows, ..Lighting::default() };
+    let settings = RenderSettings {
+        width: SIZE,
+        height: SIZE,
+        edges: false,
+        lighting: Some(lighting),
+        ..RenderSettings::default()
+    };
+    let plan =
+        renderer.plan_lit(CameraKind::Chase, &view(), &settings, &lighting, offscreen::FORMAT, lights(towards_sun));
+    assert!(plan.lighting.as_ref().unwrap().shadow.is_some(), "{plan}");
+    OffscreenTarget::new(gpu, SIZE, SIZE).render(gpu, renderer, &plan).expect("render")
+}
+
+/// Where the ray from `origin` along `direction` enters the box, if it does (slabs).
+fn hits_box(origin: Vec3, direction: Vec3) -> Option<f32> {
+    let inverse = direction.recip();
+    let (a, b) = ((BOX_MIN - origin) * inverse, (BOX_MAX - origin) * inverse);
+    let (near, far) = (a.min(b).max_element(), a.max(b).min_element());
+    (far >= near.max(0.0)).then_some(near.max(0.0))
+}
+
+/// Per pixel of the plane that the camera sees: Some(shadowed), by a ray from its point to the
+/// sun; None where the camera sees the box or the point lies within `margin` metres of the
+/// shadow's edge (where filters differ by design).
+fn expected(towards_sun: Vec3, margin: f32) -> Vec<Option<bool>> {
+    let inverse = view().view_proj.inverse();
+    let sun = towards_sun.normalize();
+    (0..SIZE * SIZE)
+        .map(|i| {
+            let (x, y) = (i % SIZE, i / SIZE);
+            let ndc = Vec2::new((x as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0, 1.0 - (y as f32 + 0.5) / SIZE as f32 * 2.0);
+            let far = inverse.project_point3(ndc.extend(0.0));
+            let ray = (far - EYE).normalize();
+            let t = -EYE.y / ray.y;
+            if t <= 0.0 || hits_box(EYE, ray).is_some_and(|b| b < t) {
+                return None;
+            }
+            let point = EYE + ray * t;
+            let shadowed = |p: Vec3| hits_box(p + sun * 1e-3, sun).is_some();
+            let here = shadowed(point);
+            let across = [Vec3::X, -Vec3::X, Vec3::Z, -Vec3::Z].iter().any(|&d| shadowed(point + d * margin) != here);
+            (!across).then_some(here)
+        })
+        .collect()
+}
+
+/// The plane's pixels whose brightness disagrees with the ray test, over those compared.
+fn misclassified(image: &Image, expected: &[Option<bool>]) -> (usize, usize) {
+    let (mut wrong, mut compared) = (0, 0);
+    for (pixel, expected) in image.rgba.chunks_exact(4).zip(expected) {
+        let Some(shadowed) = expected else { continue };
+        // Lit: 0.6 × (0.15 + cos θ) through the sRGB curve, about 200; shadowed about 80.
+        let dark = pixel[1] < 140;
+        compared += 1;
+        wrong += (dark != *shadowed) as usize;
+    }
+    (wrong, compared)
+}
+
+#[test]
+fn a_box_shadows_the_plane_where_a_ray_to_the_sun_meets_it() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut renderer = Renderer::new(&gpu, &scene(), &[]);
+    // The shadow falls towards the camera.
+    let sun = Vec3::new(-0.4, 1.0, -0.6);
+    let truth = expected(sun, 0.15);
+    let shadowed = truth.iter().filter(|e| **e == Some(true)).count();
+    let compared = truth.iter().flatten().count();
+    // Enough shadow that a frame without any fails the 1 % below.
+    assert!(shadowed * 50 > compared, "the test's shadow covers {shadowed} of {compared} pixels");
+    for filter in ShadowFilter::ALL {
+        for format in [ShadowFormat::Depth32, ShadowFormat::Rgba8] {
+            let shadows = Shadows { filter, format, ..Shadows::maps() };
+            let image = render(&gpu, &mut renderer, shadows, sun);
+            let (wrong, compared) = misclassified(&image, &truth);
+            assert!(
+                wrong * 100 <= compared,
+                "{} {}: {wrong} of {compared} plane pixels disagree with the ray test",
+                filter.name(),
+                format.name()
+            );
+        }
+    }
+    gpu.check_errors().expect("no validation error");
+}
+
+/// The book's single map, bias and × 0.6: the shadow is there, shifted by its bias (a 0.007 of
+/// the scene's diagonal, here 40 cm) but mostly where the ray test puts it.
+#[test]
+fn the_book_map_shadows_with_its_bias() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut renderer = Renderer::new(&gpu, &scene(), &[]);
+    let sun = Vec3::new(-2.4, 1.0, -1.0);
+    let image = render(&gpu, &mut renderer, Shadows::book(), sun);
+    let (wrong, compared) = misclassified(&image, &expected(sun, 0.6));
+    assert!(wrong * 20 <= compared, "{wrong} of {compared} plane pixels disagree");
+    gpu.check_errors().expect("no validation error");
+}
+
+/// At the extremes (the sun at the zenith, 0.5° above the horizon; bias 0): every pixel finite
+/// and the frame neither all dark nor all lit.
+#[test]
+fn extreme_suns_and_no_bias_give_mixed_frames() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut renderer = Renderer::new(&gpu, &scene(), &[]);
+    let zero = nvmc_core::settings::ShadowBias { constant: 0.0, slope: 0.0, normal: 0.0 };
+    let low = Vec3::new(1.0, 0.5f32.to_radians().tan(), 0.3);
+    for (sun, shadows) in [
+        (Vec3::Y, Shadows::maps()),
+        (low, Shadows::maps()),
+        (Vec3::new(0.4, 1.0, 0.6), Shadows { bias: zero, ..Shadows::maps() }),
+        (low, Shadows::book()),
+    ] {
+        let image = render(&gpu, &mut renderer, shadows, sun);
+        let greens: Vec<u8> = image.rgba.chunks_exact(4).map(|p| p[1]).collect();
+        let (lo, hi) = (*greens.iter().min().unwrap(), *greens.iter().max().unwrap());
+        assert!(hi > 60 && lo < hi, "sun {sun}: greens from {lo} to {hi}");
+        assert!(greens.iter().any(|&g| g > 20), "sun {sun}: an all-dark frame");
+    }
+    gpu.check_errors().expect("no validation error");
+}
+
+const SHADOW_VIEW: Tolerance = Tolerance { mean: 0.02, visible_share: 0.003 };
+
+/// The default race from the chase camera: the book's map and our cascades in the full look at
+/// noon and at 17:30 (long shadows), and the book's chapter-8 client (`--look book-8.1`).
+#[test]
+fn goldens_of_the_book_map_and_the_cascades_at_noon_and_dusk() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let cases = [
+        ("shadows-maps-1200", Look::Full, ShadowMode::Maps, "12:00"),
+        ("shadows-maps-1730", Look::Full, ShadowMode::Maps, "17:30"),
+        ("shadows-book-1200", Look::Full, ShadowMode::Book, "12:00"),
+        ("shadows-book-1730", Look::Full, ShadowMode::Book, "17:30"),
+        ("shadows-book-8.1", Look::Book8_1, ShadowMode::Book, "12:00"),
+    ];
+    for (name, look, mode, time) in cases {
+        let mut settings = look.settings();
+        (settings.width, settings.height) = (480, 270);
+        let lighting = settings.lighting.as_mut().expect("lit");
+        lighting.shadows = Shadows { mode, ..Shadows::of(mode) };
+        lighting.lights.time_of_day = TimeOfDay::parse(time).unwrap();
+        let shot = Shot::new(&renderer, &race, CameraKind::Chase, 3.0, &settings);
+        assert!(shot.plan.lighting.as_ref().unwrap().shadow.is_some(), "{name}: {}", shot.plan);
+        let image = shot.render(&gpu, &mut renderer).expect("render");
+        assert_golden(name, &image, SHADOW_VIEW);
+    }
+    gpu.check_errors().expect("no validation error");
+}
+
+/// Static shadows hold still while the camera moves: a cascade fitted where the camera was
+/// (kept while the view stays inside its margin) lies a whole number of texels from one fitted
+/// where the camera is, so both shadow the same pixels of the same view alike.
+#[test]
+fn static_shadows_do_not_shimmer_while_the_camera_moves() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let sun = Vec3::new(0.4, 1.0, 0.6);
+    let shadows = Shadows { filter: ShadowFilter::Hw2x2, ..Shadows::maps() };
+    let lighting =
+        Lighting { model: ShadingModel::Lambert, tone_mapper: ToneMapper::Clamp, shadows, ..Lighting::default() };
+    let settings = RenderSettings {
+        width: SIZE,
+        height: SIZE,
+        edges: false,
+        lighting: Some(lighting),
+        ..RenderSettings::default()
+    };
+    let view_from = |eye: Vec3| {
+        let projection = Projection::Perspective { fov_y: 60f32.to_radians(), near: 0.1, far: 300.0 };
+        let look = glam::camera::rh::view::look_at_mat4(eye, eye + TARGET - EYE, Vec3::Y);
+        View { view_proj: projection.matrix(1.0, true) * look, car_frame: Mat4::IDENTITY, eye }
+    };
+    let shoot = |renderer: &mut Renderer, eye: Vec3| {
+        let plan =
+            renderer.plan_lit(CameraKind::Chase, &view_from(eye), &settings, &lighting, offscreen::FORMAT, lights(sun));
+        let image = OffscreenTarget::new(&gpu, SIZE, SIZE).render(&gpu, renderer, &plan).expect("render");
+        (plan, image)
+    };
+    let mut moved = Renderer::new(&gpu, &scene(), &[]);
+    let (before, _) = shoot(&mut moved, EYE + Vec3::new(1.3, 0.0, -0.9));
+    let (kept_plan, kept) = shoot(&mut moved, EYE);
+    let mut fresh = Renderer::new(&gpu, &scene(), &[]);
+    let (fresh_plan, fitted) = shoot(&mut fresh, EYE);
+    let cascade = |plan: &nvmc_core::FramePlan| plan.lighting.as_ref().unwrap().shadow.as_ref().unwrap().layers[0];
+    assert!(kept_plan.passes.iter().all(|p| !p.name.starts_with("sun cascade")), "{kept_plan}");
+    assert_eq!(cascade(&kept_plan), cascade(&before), "the cascade fitted before the move is kept");
+    let (a, b) = (cascade(&kept_plan), cascade(&fresh_plan));
+    assert!(a.centre != b.centre, "the two fits must lie apart for the test to mean anything");
+    let texels = (a.centre - b.centre) / a.texel;
+    assert!((texels - texels.round()).abs().max_element() < 1e-2, "{texels} texels apart");
+    let differ =
+        kept.rgba.chunks_exact(4).zip(fitted.rgba.chunks_exact(4)).filter(|(p, q)| p[1].abs_diff(q[1]) > 4).count();
+    assert!(differ * 1000 <= (SIZE * SIZE) as usize, "{differ} pixels differ between the two fits");
+    gpu.check_errors().expect("no validation error");
+}
