@@ -49,17 +49,20 @@ fn point_test(uv: vec2<f32>, layer: i32, reference: f32) -> f32 {
     return shadow_tap((floor(uv * size) + 0.5) / size, layer, reference);
 }
 
-// (2h + 1)² bilinear taps a texel apart.
-fn grid_pcf(uv: vec2<f32>, layer: i32, reference: f32, half: i32) -> f32 {
+// `side` × `side` bilinear taps `spacing` texels apart, centred on uv: each tap weighs the 2 × 2
+// texels around it, so 2 × 2 taps half a texel off the centre cover the 3 × 3 texels around the
+// point (tent-weighted) and 3 × 3 taps 1.5 texels apart its 5 × 5.
+fn grid_pcf(uv: vec2<f32>, layer: i32, reference: f32, side: i32, spacing: f32) -> f32 {
     let texel = 1.0 / sun_shadow.map.x;
+    let first = -0.5 * f32(side - 1) * spacing;
     var sum = 0.0;
-    for (var y = -half; y <= half; y++) {
-        for (var x = -half; x <= half; x++) {
-            sum += shadow_tap(uv + vec2<f32>(f32(x), f32(y)) * texel, layer, reference);
+    for (var y = 0; y < side; y++) {
+        for (var x = 0; x < side; x++) {
+            let offset = vec2<f32>(first + f32(x) * spacing, first + f32(y) * spacing);
+            sum += shadow_tap(uv + offset * texel, layer, reference);
         }
     }
-    let side = f32(2 * half + 1);
-    return sum / (side * side);
+    return sum / f32(side * side);
 }
 
 // The disc turned by interleaved gradient noise (Jimenez) of the map texel: per texel of the
@@ -122,10 +125,10 @@ fn filtered(uv: vec2<f32>, layer: i32, reference: f32) -> f32 {
         return shadow_tap(uv, layer, reference);
     }
     if SHADOW_FILTER == FILTER_PCF3 {
-        return grid_pcf(uv, layer, reference, 1);
+        return grid_pcf(uv, layer, reference, 2, 1.0);
     }
     if SHADOW_FILTER == FILTER_PCF5 {
-        return grid_pcf(uv, layer, reference, 2);
+        return grid_pcf(uv, layer, reference, 3, 1.5);
     }
     if SHADOW_FILTER == FILTER_POISSON {
         return disc_pcf(uv, layer, reference, 2.0 / sun_shadow.map.x);

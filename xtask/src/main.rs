@@ -15,7 +15,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nvmc_core::offscreen::OffscreenTarget;
 use nvmc_core::plan::FramePlan;
 use nvmc_core::race_view::{self, Shot};
-use nvmc_core::settings::{AmbientSource, Look, MirrorSettings, Reflections, SkySource, Texturing};
+use nvmc_core::settings::{
+    AmbientSource, Look, MirrorSettings, Reflections, ShadowFilter, ShadowFormat, ShadowMode, Shadows, SkySource,
+    Texturing,
+};
 use nvmc_core::timing::FrameTimer;
 use nvmc_core::{AreaMode, Gpu, Lighting, RenderSettings, Renderer};
 use nvmc_scene::Race;
@@ -165,6 +168,16 @@ const GOALS: &[Goal] = &[
         description: "dynamic reflections, one face a frame, within 1.3x the frame without reflections",
         case: "book-chapter4/chase/full/reflections-dynamic",
         limit: Limit::TimesCase(1.3, "book-chapter4/chase/full"),
+    },
+    Goal {
+        description: "the chapter-8/1 client's frame (a 4096² sun map and six 512² faces a frame), at most 45 ms (book client: 132 ms)",
+        case: "book-chapter4/chase/book-8.1",
+        limit: Limit::Milliseconds(45.0),
+    },
+    Goal {
+        description: "our default sun shadows within 1.4x the frame without shadows",
+        case: "book-chapter4/chase/full",
+        limit: Limit::TimesCase(1.4, "book-chapter4/chase/full/shadows-off"),
     },
     Goal {
         description: "the rear-view mirror at 256², within 1.25x the driver's view without it",
@@ -325,6 +338,28 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             let case = chase(&format!("book-chapter4/driver/full/{name}"), "book-chapter4", false, lighting);
             cases.push(textured(Case { camera: CameraKind::Driver, ..case }, Look::Full.texturing()));
         }
+        // The sun's shadows (book chapter 8): the full frame without them, and each knob's cost.
+        let shadowing = |shadows: Shadows| at_dusk(Look::Full).map(|l| Lighting { shadows, ..l });
+        let maps = Shadows::maps();
+        for (name, shadows) in [
+            ("shadows-off", Shadows::of(ShadowMode::Off)),
+            ("shadows-book", Shadows::book()),
+            ("shadows-1024", Shadows { size: 1024, ..maps }),
+            ("shadows-4096", Shadows { size: 4096, ..maps }),
+            ("shadows-1-cascade", Shadows { cascades: 1, ..maps }),
+            ("shadows-4-cascades", Shadows { cascades: 4, ..maps }),
+            ("shadows-hw2x2", Shadows { filter: ShadowFilter::Hw2x2, ..maps }),
+            ("shadows-pcf5", Shadows { filter: ShadowFilter::Pcf5, ..maps }),
+            ("shadows-poisson", Shadows { filter: ShadowFilter::Poisson, ..maps }),
+            ("shadows-pcss", Shadows { filter: ShadowFilter::Pcss, ..maps }),
+            ("shadows-rgba8", Shadows { format: ShadowFormat::Rgba8, ..maps }),
+        ] {
+            let case = chase(&format!("book-chapter4/chase/full/{name}"), "book-chapter4", false, shadowing(shadows));
+            cases.push(textured(case, Look::Full.texturing()));
+        }
+        // The book's chapter-8/1 client: the chapter-7/4 frame with a 4096² sun map every frame.
+        let book_8_1 = chase("book-chapter4/chase/book-8.1", "book-chapter4", false, Look::Book8_1.lighting());
+        cases.push(textured(book_8_1, Look::Book8_1.texturing()));
         // The book's chapter-7/4 client: textures, the skybox, a cube of six 512² faces every frame.
         let book_7_4 = chase("book-chapter4/chase/book-7.4", "book-chapter4", false, Look::Book7_4.lighting());
         cases.push(textured(book_7_4, Look::Book7_4.texturing()));
@@ -405,13 +440,17 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         // A round robin renders other faces each frame, and a mirror or cube with an interval
         // renders only some frames: each frame is planned anew from what is kept.
         let replans = case.bake_every_frame
-            || shot.plan.lighting.as_ref().is_some_and(|l| l.reflection.is_some() || l.mirror.is_some());
+            || shot
+                .plan
+                .lighting
+                .as_ref()
+                .is_some_and(|l| l.reflection.is_some() || l.mirror.is_some() || l.shadow.is_some());
         let floor_plan =
             FramePlan::depth_only(&renderer.scene(), case.camera, &shot.view, &settings, renderer.capabilities());
         // Floor and frame alternate frame by frame, so drifting machine load (large on a shared
         // 2-core VM) hits both alike and their ratio stays meaningful.
         let (mut floor, mut frames, mut walls) = (Vec::new(), Vec::new(), Vec::new());
-        let mut passes: Vec<(&'static str, Vec<f64>)> = shot.plan.passes.iter().map(|p| (p.name, Vec::new())).collect();
+        let mut passes: Vec<(&'static str, Vec<f64>)> = Vec::new();
         for frame in 0..WARM_UP_FRAMES + FRAMES {
             let floor_time = timer.time_frame(&gpu, renderer, &floor_plan, None).map_err(|e| e.to_string())?;
             if replans {
@@ -426,8 +465,20 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
                 floor.push(floor_time.gpu_ms);
                 frames.push(frame_time.gpu_ms);
                 walls.push(frame_time.wall_ms);
-                for ((_, times), (_, ms)) in passes.iter_mut().zip(&frame_time.passes) {
-                    times.push(*ms);
+                // By name: a replanned frame may leave out passes (kept shadow cascades) or repeat
+                // one (cube faces), whose times add up.
+                let mut by_name: Vec<(&'static str, f64)> = Vec::new();
+                for &(name, ms) in &frame_time.passes {
+                    match by_name.iter_mut().find(|(n, _)| *n == name) {
+                        Some((_, sum)) => *sum += ms,
+                        None => by_name.push((name, ms)),
+                    }
+                }
+                for (name, ms) in by_name {
+                    match passes.iter_mut().find(|(n, _)| *n == name) {
+                        Some((_, times)) => times.push(ms),
+                        None => passes.push((name, vec![ms])),
+                    }
                 }
             }
         }

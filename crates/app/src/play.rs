@@ -12,7 +12,8 @@ use nvmc_core::race_view;
 use nvmc_core::renderer::MaterialGroup;
 use nvmc_core::settings::{
     ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, CUBE_SIZE_RANGE, CubeContent, EXPOSURE_RANGE, Filter,
-    MAX_CUBE_INTERVAL, MAX_MIRROR_INTERVAL, MIRROR_SIZE_RANGE, Reflections, SkySource, Texturing,
+    MAX_CASCADES, MAX_CUBE_INTERVAL, MAX_MIRROR_INTERVAL, MIRROR_SIZE_RANGE, Reflections, SHADOW_SIZE_RANGE,
+    ShadowFilter, ShadowFormat, ShadowMode, Shadows, SkySource, Texturing,
 };
 use nvmc_core::timing::{LaggedTimer, PassTimes};
 use nvmc_core::{AreaMode, DepthPrecision, Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
@@ -682,7 +683,11 @@ impl App {
             .default_pos(panel_slot(8))
             .default_open(false)
             .show(ctx, |ui| mirror_panel(ui, self.lit, &mut self.lighting, plan, level_images));
-        egui::Window::new("Log").default_pos(panel_slot(9)).default_open(false).show(ctx, |ui| {
+        egui::Window::new("Shadows")
+            .default_pos(panel_slot(9))
+            .default_open(false)
+            .show(ctx, |ui| shadows_panel(ui, self.lit, &mut self.lighting, plan));
+        egui::Window::new("Log").default_pos(panel_slot(10)).default_open(false).show(ctx, |ui| {
             egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
                 for line in &self.log {
                     ui.monospace(line);
@@ -847,6 +852,58 @@ fn mirror_panel(
         ui.label(format!("{which}, {}², {when}", shown.size));
         if let Some(image) = level_images.get(MIRROR_IMAGE).and_then(|images| images.first()) {
             ui.image((image.0, egui::vec2(192.0, 192.0)));
+        }
+    });
+}
+
+/// Book chapter 8: the sun's shadow technique and its knobs, and what this frame's plan renders.
+fn shadows_panel(ui: &mut egui::Ui, lit: bool, lighting: &mut Lighting, plan: &nvmc_core::FramePlan) {
+    if !lit {
+        ui.label("shadows fall on lit frames (Lighting panel)");
+    }
+    ui.add_enabled_ui(lit, |ui| {
+        let s = &mut lighting.shadows;
+        ui.horizontal(|ui| {
+            for mode in ShadowMode::ALL {
+                // A mode brings its own defaults, as --shadows does.
+                if ui.radio(s.mode == mode, mode.name()).clicked() && s.mode != mode {
+                    *s = Shadows::of(mode);
+                }
+            }
+        });
+        ui.add(egui::Slider::new(&mut s.size, SHADOW_SIZE_RANGE).logarithmic(true).text("texels a side"));
+        ui.add_enabled(
+            s.mode == ShadowMode::Maps,
+            egui::Slider::new(&mut s.cascades, 1..=MAX_CASCADES).text("cascades"),
+        );
+        ui.add(egui::Slider::new(&mut s.bias.constant, 0.0..=0.02).logarithmic(true).text("constant bias (depth)"));
+        ui.add(egui::Slider::new(&mut s.bias.slope, 0.0..=8.0).text("slope-scaled bias"));
+        ui.add(egui::Slider::new(&mut s.bias.normal, 0.0..=4.0).text("normal offset (texels)"));
+        ui.horizontal_wrapped(|ui| {
+            ui.label("filter");
+            for filter in ShadowFilter::ALL {
+                ui.radio_value(&mut s.filter, filter, filter.name());
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.label("depth stored as");
+            ui.radio_value(&mut s.format, ShadowFormat::Depth32, "Depth32Float");
+            ui.radio_value(&mut s.format, ShadowFormat::Rgba8, "RGBA8 digits (book §8.3.1)");
+        });
+        let Some(shadow) = plan.lighting.as_ref().and_then(|l| l.shadow.as_ref()) else {
+            ui.label("no sun shadow this frame (the sun is down, or shadows are off)");
+            return;
+        };
+        for (k, camera) in shadow.layers.iter().enumerate() {
+            let what =
+                if shadow.car && k + 1 == shadow.layers.len() { "the car".to_owned() } else { format!("cascade {k}") };
+            let when = if shadow.rendered.contains(&(k as u32)) { "rendered this frame" } else { "kept" };
+            ui.label(format!(
+                "{what}: {:.0} m across, {:.1} cm a texel, {:.0} m of depth, {when}",
+                2.0 * camera.half_side,
+                100.0 * camera.texel,
+                camera.depth_range
+            ));
         }
     });
 }

@@ -300,7 +300,8 @@ pub enum ShadowFilter {
     Book4,
     /// The comparison sampler's bilinear 2×2 (one tap).
     Hw2x2,
-    /// 3 × 3 and 5 × 5 bilinear taps a texel apart.
+    /// The 3 × 3 texels around the point in 2 × 2 bilinear taps, and its 5 × 5 in 3 × 3 taps
+    /// (tent-weighted).
     Pcf3,
     Pcf5,
     /// 16 bilinear taps on a Poisson disc of 2 texels, turned per texel to trade banding for noise.
