@@ -143,12 +143,17 @@ fn layer_holds(p: vec3<f32>, layer: i32) -> bool {
     return all(st > vec2<f32>(margin)) && all(st < vec2<f32>(1.0 - margin));
 }
 
-// The layer's filtered test at p moved along its normal n (the normal offset, in the layer's
-// texels), its depth less the constant bias.
-fn layer_visibility(p: vec3<f32>, n: vec3<f32>, layer: i32) -> f32 {
+// p moved along its normal n (the normal offset, in the layer's texels) in the layer's map
+// coordinates, its depth less the constant bias.
+fn layer_point(p: vec3<f32>, n: vec3<f32>, layer: i32) -> vec3<f32> {
     let moved = p + n * (sun_shadow.params.w * sun_shadow.layer_scale[layer].x);
     let m = (sun_shadow.to_map[layer] * vec4<f32>(moved, 1.0)).xyz;
-    return filtered(m.xy, layer, clamp(m.z - sun_shadow.params.z, 0.0, 1.0));
+    return vec3<f32>(m.xy, clamp(m.z - sun_shadow.params.z, 0.0, 1.0));
+}
+
+fn layer_visibility(p: vec3<f32>, n: vec3<f32>, layer: i32) -> f32 {
+    let m = layer_point(p, n, layer);
+    return filtered(m.xy, layer, m.z);
 }
 
 // Every tap runs outside branches: lavapipe (Mesa 25) crashes on a depth comparison inside a
@@ -160,7 +165,10 @@ fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
         layer = select(layer, k, layer_holds(p, k));
     }
     let cascade = select(1.0, layer_visibility(p, n, max(layer, 0)), layer >= 0);
+    // The car's map spends its texels on the car alone (millimetres each): one bilinear tap is
+    // as soft as the cascades' filters, at a quarter of the 3 × 3's cost.
     let car = i32(sun_shadow.params.y);
     let on_car = car >= 0 && layer_holds(p, max(car, 0));
-    return cascade * select(1.0, layer_visibility(p, n, max(car, 0)), on_car);
+    let m = layer_point(p, n, max(car, 0));
+    return cascade * select(1.0, shadow_tap(m.xy, max(car, 0), m.z), on_car);
 }

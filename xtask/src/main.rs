@@ -58,6 +58,9 @@ struct Case {
     /// Bake the analytic sky's cube in every frame, as if the sun moved each time (otherwise
     /// the first frame bakes it and the timed ones only read it).
     bake_every_frame: bool,
+    /// The same frame with this lighting instead, timed frame by frame alongside the case's, as
+    /// the floor is: the knob's cost as a ratio free of the machine's drift between cases.
+    baseline: Option<Lighting>,
 }
 
 /// Dusk: the sun is still up and the lamps and headlights are on, so a frame has every kind of
@@ -97,6 +100,8 @@ struct Measured {
     wall_median: f64,
     /// Each pass's median GPU time, by name.
     passes: Vec<(&'static str, f64)>,
+    /// The median of the case's `baseline` frames.
+    baseline_median: Option<f64>,
 }
 
 /// A goal from the project's issue: a case's median against a limit.
@@ -111,6 +116,8 @@ enum Limit {
     Milliseconds(f64),
     /// Within this factor of another case's median.
     TimesCase(f64, &'static str),
+    /// Within this factor of the case's own baseline, timed alongside it.
+    TimesBaseline(f64),
 }
 
 const GOALS: &[Goal] = &[
@@ -177,7 +184,7 @@ const GOALS: &[Goal] = &[
     Goal {
         description: "our default sun shadows within 1.4x the frame without shadows",
         case: "book-chapter4/chase/full",
-        limit: Limit::TimesCase(1.4, "book-chapter4/chase/full/shadows-off"),
+        limit: Limit::TimesBaseline(1.4),
     },
     Goal {
         description: "the rear-view mirror at 256², within 1.25x the driver's view without it",
@@ -249,6 +256,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
                 texturing,
                 time: TIME,
                 bake_every_frame: false,
+                baseline: None,
             });
         }
     }
@@ -262,6 +270,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         texturing: None,
         time: TIME,
         bake_every_frame: false,
+        baseline: None,
     };
     let textured = |case: Case, texturing: Option<Texturing>| Case { texturing, ..case };
     cases.push(chase("default/chase/msaa1/no-edges", "default", false, None));
@@ -296,7 +305,9 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         cases.push(chase("book-chapter4/chase/phong/exact-area", "book-chapter4", false, exact));
         // Everything nvmc draws, as `nvmc play` starts: the frame-time lap's look.
         let full = chase("book-chapter4/chase/full", "book-chapter4", false, at_dusk(Look::Full));
-        cases.push(textured(full, Look::Full.texturing()));
+        // Its baseline: the same frame without the sun's shadows (book chapter 8).
+        let no_shadows = at_dusk(Look::Full).map(|l| Lighting { shadows: Shadows::of(ShadowMode::Off), ..l });
+        cases.push(Case { baseline: no_shadows, ..textured(full, Look::Full.texturing()) });
         // The sky (book §7.7.3): the full frame without it, with the sky's ambient light, and
         // baking its cube every frame.
         let with = |sky, ambient| at_dusk(Look::Full).map(|l| Lighting { sky, ambient, ..l });
@@ -355,7 +366,8 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             ("shadows-rgba8", Shadows { format: ShadowFormat::Rgba8, ..maps }),
         ] {
             let case = chase(&format!("book-chapter4/chase/full/{name}"), "book-chapter4", false, shadowing(shadows));
-            cases.push(textured(case, Look::Full.texturing()));
+            let baseline = shadowing(Shadows::of(ShadowMode::Off)).filter(|_| shadows.mode != ShadowMode::Off);
+            cases.push(Case { baseline, ..textured(case, Look::Full.texturing()) });
         }
         // The book's chapter-8/1 client: the chapter-7/4 frame with a 4096² sun map every frame.
         let book_8_1 = chase("book-chapter4/chase/book-8.1", "book-chapter4", false, Look::Book8_1.lighting());
@@ -449,10 +461,18 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             FramePlan::depth_only(&renderer.scene(), case.camera, &shot.view, &settings, renderer.capabilities());
         // Floor and frame alternate frame by frame, so drifting machine load (large on a shared
         // 2-core VM) hits both alike and their ratio stays meaningful.
-        let (mut floor, mut frames, mut walls) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut floor, mut frames, mut walls, mut baselines) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let baseline_settings = case.baseline.map(|lighting| RenderSettings { lighting: Some(lighting), ..settings });
         let mut passes: Vec<(&'static str, Vec<f64>)> = Vec::new();
         for frame in 0..WARM_UP_FRAMES + FRAMES {
             let floor_time = timer.time_frame(&gpu, renderer, &floor_plan, None).map_err(|e| e.to_string())?;
+            if let Some(baseline) = &baseline_settings {
+                let plan = Shot::new(renderer, race, case.camera, case.time, baseline).plan;
+                let time = timer.time_frame(&gpu, renderer, &plan, Some(target.view())).map_err(|e| e.to_string())?;
+                if frame >= WARM_UP_FRAMES {
+                    baselines.push(time.gpu_ms);
+                }
+            }
             if replans {
                 if case.bake_every_frame {
                     renderer.forget_baked_sky();
@@ -488,6 +508,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             p95: percentile(&frames, 0.95),
             floor_median: percentile(&floor, 0.5),
             wall_median: percentile(&walls, 0.5),
+            baseline_median: (!baselines.is_empty()).then(|| percentile(&baselines, 0.5)),
             passes: passes
                 .into_iter()
                 .filter(|(_, times)| !times.is_empty())
@@ -556,19 +577,21 @@ fn report(
     slowest: &[(String, String, f64)],
 ) -> Result<(), String> {
     println!(
-        "{:<36} {:>10} {:>10} {:>10} {:>8} {:>10}  per pass (ms)",
-        "case", "median ms", "p95 ms", "floor ms", "ratio", "wall ms"
+        "{:<36} {:>10} {:>10} {:>10} {:>8} {:>10} {:>9}  per pass (ms)",
+        "case", "median ms", "p95 ms", "floor ms", "ratio", "wall ms", "vs base"
     );
     for r in results {
         let passes: Vec<String> = r.passes.iter().map(|(name, ms)| format!("{name} {ms:.2}")).collect();
+        let base = r.baseline_median.map_or(String::new(), |b| format!("{:.2}x", r.median / b));
         println!(
-            "{:<36} {:>10.2} {:>10.2} {:>10.2} {:>7.2}x {:>10.2}  {}",
+            "{:<36} {:>10.2} {:>10.2} {:>10.2} {:>7.2}x {:>10.2} {:>9}  {}",
             r.case.name,
             r.median,
             r.p95,
             r.floor_median,
             r.median / r.floor_median,
             r.wall_median,
+            base,
             passes.join(", ")
         );
     }
@@ -587,6 +610,10 @@ fn report(
                 let Some(base) = results.iter().find(|b| b.case.name == other) else { continue };
                 (r.median <= k * base.median, format!("{:.2}x {other}", r.median / base.median))
             }
+            Limit::TimesBaseline(k) => {
+                let Some(base) = r.baseline_median else { continue };
+                (r.median <= k * base, format!("{:.2}x its baseline, {base:.2} ms", r.median / base))
+            }
         };
         println!("goal {}: {} ({measured})", goal.description, if met { "met" } else { "NOT met" });
         goals
@@ -604,6 +631,7 @@ fn report(
             "floor_ms_median": r.floor_median,
             "ratio_to_floor": r.median / r.floor_median,
             "wall_ms_median": r.wall_median,
+            "baseline_ms_median": r.baseline_median,
             "passes": r.passes.iter().map(|(name, ms)| serde_json::json!({ "pass": name, "ms_median": ms })).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "goals": goals,
