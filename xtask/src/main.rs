@@ -183,7 +183,7 @@ const GOALS: &[Goal] = &[
     },
     Goal {
         description: "our default sun shadows within 1.4x the frame without shadows",
-        case: "book-chapter4/chase/full",
+        case: "book-chapter4/chase/full/shadows-maps",
         limit: Limit::TimesBaseline(1.4),
     },
     Goal {
@@ -305,9 +305,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         cases.push(chase("book-chapter4/chase/phong/exact-area", "book-chapter4", false, exact));
         // Everything nvmc draws, as `nvmc play` starts: the frame-time lap's look.
         let full = chase("book-chapter4/chase/full", "book-chapter4", false, at_dusk(Look::Full));
-        // Its baseline: the same frame without the sun's shadows (book chapter 8).
-        let no_shadows = at_dusk(Look::Full).map(|l| Lighting { shadows: Shadows::of(ShadowMode::Off), ..l });
-        cases.push(Case { baseline: no_shadows, ..textured(full, Look::Full.texturing()) });
+        cases.push(textured(full, Look::Full.texturing()));
         // The sky (book §7.7.3): the full frame without it, with the sky's ambient light, and
         // baking its cube every frame.
         let with = |sky, ambient| at_dusk(Look::Full).map(|l| Lighting { sky, ambient, ..l });
@@ -354,6 +352,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         let maps = Shadows::maps();
         for (name, shadows) in [
             ("shadows-off", Shadows::of(ShadowMode::Off)),
+            ("shadows-maps", maps),
             ("shadows-book", Shadows::book()),
             ("shadows-1024", Shadows { size: 1024, ..maps }),
             ("shadows-4096", Shadows { size: 4096, ..maps }),
