@@ -261,3 +261,83 @@ fn static_shadows_do_not_shimmer_while_the_camera_moves() {
     assert!(differ * 1000 <= (SIZE * SIZE) as usize, "{differ} pixels differ between the two fits");
     gpu.check_errors().expect("no validation error");
 }
+
+/// A full-screen pass writing `pack_depth` of depth i / 65536 at pixel i of a 256² target, and
+/// 1 at the last pixel.
+const PACK_TEST: &str = "\
+#import fullscreen.wgsl
+#import shadow_packing.wgsl
+
+@fragment
+fn fs_pack(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
+    let i = u32(pixel.y) * 256u + u32(pixel.x);
+    return pack_depth(select(f32(i) / 65536.0, 1.0, i == 65535u));
+}
+";
+
+/// Book §8.3.1's depth digits, base 255 (the erratum fixed), packed on the GPU into an RGBA8
+/// target across [0, 1] including 1: each reads back (`shadow::unpack_depth`) within f32
+/// precision of its depth and in order; 1 is (1, 1, 1, 1).
+#[test]
+fn rgba8_depth_digits_round_trip_on_the_gpu() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let source = nvmc_core::wgsl::compose_with("pack_test.wgsl", &[("pack_test.wgsl", PACK_TEST)]).expect("composes");
+    let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("pack test"),
+        source: wgpu::ShaderSource::Wgsl(source.text().into()),
+    });
+    let pipeline = gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("pack test"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_fullscreen"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_pack"),
+            compilation_options: Default::default(),
+            targets: &[Some(offscreen::FORMAT.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let target = OffscreenTarget::new(&gpu, 256, 256);
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("pack test"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target.view(),
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.draw(0..3, 0..1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    let image = target.read(&gpu).expect("read back");
+    let (mut worst, mut previous) = (0f64, -1f64);
+    for (i, texel) in image.rgba.chunks_exact(4).enumerate() {
+        let depth = if i == 65535 { 1.0 } else { i as f64 / 65536.0 };
+        let read = nvmc_scene::shadow::unpack_depth([0, 1, 2, 3].map(|c| texel[c] as f64 / 255.0));
+        worst = worst.max((read - depth).abs());
+        assert!(read >= previous, "depth {depth} reads {read}, less than the depth before it ({previous})");
+        previous = read;
+    }
+    assert_eq!(&image.rgba[4 * 65535..], &[255, 255, 255, 255], "1 packs to (1, 1, 1, 1)");
+    assert_eq!(&image.rgba[..4], &[0, 0, 0, 0]);
+    assert!(worst < 2e-7, "worst round-trip error {worst}");
+    gpu.check_errors().expect("no validation error");
+}
