@@ -4,7 +4,7 @@
 
 use glam::{Mat4, Vec2, Vec3};
 use nvmc_core::offscreen::{self, Image, OffscreenTarget};
-use nvmc_core::plan::View;
+use nvmc_core::plan::{FramePlan, View};
 use nvmc_core::race_view::{self, Shot};
 use nvmc_core::settings::{Look, ShadowFilter, ShadowFormat, ShadowMode, Shadows, ToneMapper};
 use nvmc_core::{Gpu, Lighting, RenderSettings, Renderer};
@@ -50,10 +50,15 @@ fn scene() -> Vec<Drawable> {
     drawables
 }
 
-fn view() -> View {
+/// The camera at `eye`, looking the way it looks from `EYE` at `TARGET`.
+fn view_from(eye: Vec3) -> View {
     let projection = Projection::Perspective { fov_y: 60f32.to_radians(), near: 0.1, far: 300.0 };
-    let look = glam::camera::rh::view::look_at_mat4(EYE, TARGET, Vec3::Y);
-    View { view_proj: projection.matrix(1.0, true) * look, car_frame: Mat4::IDENTITY, eye: EYE }
+    let look = glam::camera::rh::view::look_at_mat4(eye, eye + TARGET - EYE, Vec3::Y);
+    View { view_proj: projection.matrix(1.0, true) * look, car_frame: Mat4::IDENTITY, eye }
+}
+
+fn view() -> View {
+    view_from(EYE)
 }
 
 fn lights(towards_sun: Vec3) -> SceneLights {
@@ -61,7 +66,14 @@ fn lights(towards_sun: Vec3) -> SceneLights {
     SceneLights { sun: Some(sun), ambient: Vec3::splat(0.15), ..SceneLights::default() }
 }
 
-fn render(gpu: &Gpu, renderer: &mut Renderer, shadows: Shadows, towards_sun: Vec3) -> Image {
+/// The plane and box lit by Lambert, clamped, shadowed so; the frame seen from `eye`.
+fn render_from(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    shadows: Shadows,
+    towards_sun: Vec3,
+    eye: Vec3,
+) -> (FramePlan, Image) {
     let lighting =
         Lighting { model: ShadingModel::Lambert, tone_mapper: ToneMapper::Clamp, shadows, ..Lighting::default() };
     let settings = RenderSettings {
@@ -71,10 +83,16 @@ fn render(gpu: &Gpu, renderer: &mut Renderer, shadows: Shadows, towards_sun: Vec
         lighting: Some(lighting),
         ..RenderSettings::default()
     };
+    let view = view_from(eye);
     let plan =
-        renderer.plan_lit(CameraKind::Chase, &view(), &settings, &lighting, offscreen::FORMAT, lights(towards_sun));
+        renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights(towards_sun));
     assert!(plan.lighting.as_ref().unwrap().shadow.is_some(), "{plan}");
-    OffscreenTarget::new(gpu, SIZE, SIZE).render(gpu, renderer, &plan).expect("render")
+    let image = OffscreenTarget::new(gpu, SIZE, SIZE).render(gpu, renderer, &plan).expect("render");
+    (plan, image)
+}
+
+fn render(gpu: &Gpu, renderer: &mut Renderer, shadows: Shadows, towards_sun: Vec3) -> Image {
+    render_from(gpu, renderer, shadows, towards_sun, EYE).1
 }
 
 /// Where the ray from `origin` along `direction` enters the box, if it does (slabs).
@@ -224,32 +242,13 @@ fn static_shadows_do_not_shimmer_while_the_camera_moves() {
     let gpu = Gpu::headless().expect("a GPU");
     let sun = Vec3::new(0.4, 1.0, 0.6);
     let shadows = Shadows { filter: ShadowFilter::Hw2x2, ..Shadows::maps() };
-    let lighting =
-        Lighting { model: ShadingModel::Lambert, tone_mapper: ToneMapper::Clamp, shadows, ..Lighting::default() };
-    let settings = RenderSettings {
-        width: SIZE,
-        height: SIZE,
-        edges: false,
-        lighting: Some(lighting),
-        ..RenderSettings::default()
-    };
-    let view_from = |eye: Vec3| {
-        let projection = Projection::Perspective { fov_y: 60f32.to_radians(), near: 0.1, far: 300.0 };
-        let look = glam::camera::rh::view::look_at_mat4(eye, eye + TARGET - EYE, Vec3::Y);
-        View { view_proj: projection.matrix(1.0, true) * look, car_frame: Mat4::IDENTITY, eye }
-    };
-    let shoot = |renderer: &mut Renderer, eye: Vec3| {
-        let plan =
-            renderer.plan_lit(CameraKind::Chase, &view_from(eye), &settings, &lighting, offscreen::FORMAT, lights(sun));
-        let image = OffscreenTarget::new(&gpu, SIZE, SIZE).render(&gpu, renderer, &plan).expect("render");
-        (plan, image)
-    };
+    let shoot = |renderer: &mut Renderer, eye: Vec3| render_from(&gpu, renderer, shadows, sun, eye);
     let mut moved = Renderer::new(&gpu, &scene(), &[]);
     let (before, _) = shoot(&mut moved, EYE + Vec3::new(1.3, 0.0, -0.9));
     let (kept_plan, kept) = shoot(&mut moved, EYE);
     let mut fresh = Renderer::new(&gpu, &scene(), &[]);
     let (fresh_plan, fitted) = shoot(&mut fresh, EYE);
-    let cascade = |plan: &nvmc_core::FramePlan| plan.lighting.as_ref().unwrap().shadow.as_ref().unwrap().layers[0];
+    let cascade = |plan: &FramePlan| plan.lighting.as_ref().unwrap().shadow.as_ref().unwrap().layers[0];
     assert!(kept_plan.passes.iter().all(|p| !p.name.starts_with("sun cascade")), "{kept_plan}");
     assert_eq!(cascade(&kept_plan), cascade(&before), "the cascade fitted before the move is kept");
     let (a, b) = (cascade(&kept_plan), cascade(&fresh_plan));

@@ -139,10 +139,9 @@ impl fmt::Display for PipelineId {
                 let masked = if v.reflects { format!(", reflecting{masked}") } else { masked };
                 let masked = if v.mirrored { format!("{masked}, mirrored") } else { masked };
                 let masked = if v.headlight_pattern { format!(", headlight pattern{masked}") } else { masked };
-                let masked = match v.shadow {
-                    lit_variant::ShadowLookup::None => masked,
-                    lit_variant::ShadowLookup::Depth { filter, book }
-                    | lit_variant::ShadowLookup::Packed { filter, book } => {
+                let masked = match v.shadow.filter_and_book() {
+                    None => masked,
+                    Some((filter, book)) => {
                         let packed =
                             if matches!(v.shadow, lit_variant::ShadowLookup::Packed { .. }) { " RGBA8" } else { "" };
                         let book = if book { " × 0.6" } else { "" };
@@ -579,12 +578,18 @@ impl KeptSunShadow {
         }
         let layers = plan.layers.len() as u32;
         let (sun, size, format) = (plan.sun, plan.shadows.size, plan.shadows.format);
-        let same = |k: &KeptSunShadow| k.sun == sun && k.size == size && k.format == format && k.layers == layers;
-        let mut cascades = previous.filter(same).map_or([None; MAX_CASCADES as usize], |k| k.cascades);
+        let previous = previous.filter(|k| k.holds(sun, &plan.shadows, layers));
+        let mut cascades = previous.map_or([None; MAX_CASCADES as usize], |k| k.cascades);
         for &layer in plan.rendered.iter().filter(|&&l| (l as usize) < plan.cascades().len()) {
             cascades[layer as usize] = Some(plan.layers[layer as usize]);
         }
         Some(KeptSunShadow { sun, size, format, layers, cascades })
+    }
+
+    /// Whether its cascades hold the static world under the sun at `sun` for a texture of
+    /// `layers` layers made by `shadows`.
+    pub fn holds(&self, sun: Vec3, shadows: &Shadows, layers: u32) -> bool {
+        self.sun == sun && self.size == shadows.size && self.format == shadows.format && self.layers == layers
     }
 }
 

@@ -180,7 +180,7 @@ pub fn cube_face_view(probe: Vec3, face: u32, car_frame: glam::Mat4, reversed_z:
 const RENDER_ATTACHMENT_ONLY: wgpu::TextureUsages = wgpu::TextureUsages::RENDER_ATTACHMENT;
 
 /// The sun's shadow texture, its passes and views: the book's one map, each cascade, the car's.
-const SUN_SHADOW: &str = "sun shadow";
+pub const SUN_SHADOW: &str = "sun shadow";
 const SUN_SHADOW_DEPTH: &str = "sun shadow depth";
 const CASCADE_PASSES: [&str; 4] = ["sun cascade 0", "sun cascade 1", "sun cascade 2", "sun cascade 3"];
 const CAR_SHADOW_PASS: &str = "car shadow";
@@ -260,8 +260,7 @@ fn plan_sun_shadow(
     };
     let count = shadows.cascades;
     let layers = count + car.is_some() as u32;
-    let kept =
-        kept.sun_shadow.filter(|k| k.sun == sun && k.size == size && k.format == shadows.format && k.layers == layers);
+    let kept = kept.sun_shadow.filter(|k| k.holds(sun, &shadows, layers));
     let corners = shadow::frustum_corners(view.view_proj, settings.reversed_z);
     let centroid = |range: std::ops::Range<usize>| corners[range].iter().copied().sum::<Vec3>() / 4.0;
     let (near_centre, far_centre) = (centroid(0..4), centroid(4..8));
@@ -1639,13 +1638,12 @@ mod tests {
     }
 
     fn chase_view(eye: Vec3) -> View {
-        let projection = glam::camera::rh::proj::directx::perspective(45f32.to_radians(), 16.0 / 9.0, 0.1, 300.0);
-        // Reversed Z, as `RenderSettings::default`.
-        let reverse =
-            Mat4::from_cols_array(&[1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 1.0]);
+        let projection =
+            nvmc_scene::camera::Projection::Perspective { fov_y: 45f32.to_radians(), near: 0.1, far: 300.0 };
         let look = glam::camera::rh::view::look_to_mat4(eye, Vec3::new(0.0, -0.2, -1.0), Vec3::Y);
         View {
-            view_proj: reverse * projection * look,
+            // Reversed Z, as `RenderSettings::default`.
+            view_proj: projection.matrix(16.0 / 9.0, true) * look,
             car_frame: Mat4::from_translation(eye - Vec3::new(0.0, 1.5, -4.0)),
             eye,
         }
@@ -1722,6 +1720,14 @@ mod tests {
         assert!(pass_names(&far).contains(&"sun cascade 0"), "{far}");
         let moved = shadow_plan(shadows, &view, &sun_lights(Vec3::new(0.5, 1.0, 0.6)), &kept);
         assert_eq!(pass_names(&moved)[..4], ["sun cascade 0", "sun cascade 1", "sun cascade 2", "car shadow"]);
+        // Another map size or cascade count is another texture: every layer is rendered.
+        for other in
+            [crate::settings::Shadows { size: 1024, ..shadows }, crate::settings::Shadows { cascades: 2, ..shadows }]
+        {
+            let resized = shadow_plan(other, &view, &sun, &kept);
+            let rendered = &resized.lighting.as_ref().unwrap().shadow.as_ref().unwrap().rendered;
+            assert_eq!(rendered.len() as u32, other.cascades + 1, "{resized}");
+        }
         let night = shadow_plan(shadows, &view, &SceneLights { sun: None, ..SceneLights::default() }, &kept);
         assert!(night.lighting.as_ref().unwrap().shadow.is_none());
         assert!(!night.textures.iter().any(|t| t.name == SUN_SHADOW), "{night}");

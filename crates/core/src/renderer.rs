@@ -960,7 +960,11 @@ impl Renderer {
             self.chosen.iter().flatten().any(|id| matches!(id, PipelineId::Lit(v) if v.shadow != ShadowLookup::None));
         let lookup_group = match (&mut self.lit, plan.lighting.as_ref().and_then(|l| l.shadow.as_ref())) {
             (Some(lit), Some(shadow)) if shadowed => {
-                let index = plan.textures.iter().position(|t| t.name == "sun shadow").expect("planned with its maps");
+                let index = plan
+                    .textures
+                    .iter()
+                    .position(|t| t.name == crate::planner::SUN_SHADOW)
+                    .expect("planned with its maps");
                 Some(lit.shadow_group(device, shadow.shadows.format, &textures[index].view, arena).clone())
             }
             _ => None,
@@ -1066,7 +1070,7 @@ impl Renderer {
                     }
                     (Draw::Mesh { mesh, .. }, Binding::Shadow(offsets)) => {
                         pass.set_bind_group(0, caster_group.as_ref(), &offsets);
-                        self.store.draw(&mut pass, mesh, VertexInput::Positions);
+                        self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
                     }
                     (Draw::Tonemap(_), Binding::Tonemap(offset)) => {
                         pass.set_bind_group(0, tonemap_group, &[offset]);

@@ -733,3 +733,28 @@ impl Look {
         RenderSettings { edges: lighting.is_none(), lighting, texturing: self.texturing(), ..RenderSettings::default() }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Shadow settings come back within range: sizes a power of two in 256–8192, 1–4 cascades
+    /// (one for the book's map), biases finite and not negative.
+    #[test]
+    fn shadow_settings_are_clamped_into_range() {
+        let wild = Shadows {
+            size: 3000,
+            cascades: 9,
+            bias: ShadowBias { constant: f32::NAN, slope: -2.0, normal: f32::INFINITY },
+            ..Shadows::maps()
+        };
+        let c = wild.clamped();
+        assert_eq!((c.size, c.cascades), (4096, MAX_CASCADES));
+        assert_eq!(c.bias, ShadowBias { constant: 0.0, slope: 0.0, normal: 0.0 });
+        assert_eq!(Shadows { size: 1, cascades: 0, ..Shadows::maps() }.clamped().size, 256);
+        assert_eq!(Shadows { size: 1 << 20, ..Shadows::maps() }.clamped().size, 8192);
+        assert_eq!(Shadows { cascades: 0, ..Shadows::maps() }.clamped().cascades, 1);
+        assert_eq!(Shadows { cascades: 3, ..Shadows::book() }.clamped().cascades, 1, "the book's one map");
+        assert_eq!(Shadows::maps().clamped(), Shadows::maps(), "the defaults are in range");
+    }
+}

@@ -1243,4 +1243,25 @@ mod tests {
         let border: Vec<u8> = (0..64).flat_map(|i| [image.rgba[4 * i], image.rgba[4 * (64 * i)]]).collect();
         assert!(border.iter().all(|&v| v == 0), "the cone's edge is dark");
     }
+
+    /// A fixed sun (the book's chapter-8 clients) stands where it is told at every time of day,
+    /// with the sky, ambient light and lamps of that sun at noon.
+    #[test]
+    fn a_fixed_sun_ignores_the_time_of_day() {
+        let race = default_race();
+        let fixed = Vec3::new(2.4, 1.0, 0.0);
+        let noon =
+            scene_lights(&race, Mat4::IDENTITY, &LightSettings { fixed_sun: Some(fixed), ..LightSettings::default() });
+        assert!(noon.sun.unwrap().direction.distance(fixed.normalize()) < 1e-6);
+        for time in ["00:00", "06:00", "17:30", "23:00"] {
+            let settings = LightSettings { fixed_sun: Some(fixed), time_of_day: at(time), ..LightSettings::default() };
+            assert_eq!(scene_lights(&race, Mat4::IDENTITY, &settings), noon, "{time}");
+        }
+        let night = scene_lights(
+            &race,
+            Mat4::IDENTITY,
+            &LightSettings { time_of_day: at("23:00"), ..LightSettings::default() },
+        );
+        assert!(night.sun.is_none(), "without it the night has no sun");
+    }
 }

@@ -4,7 +4,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::Mat4;
 
-use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec, UniformArena};
+use crate::passes::shared::{self, DepthUse, PipelineSpec, UniformArena, ViewDrawGroup};
 use crate::plan::{PassFormat, PipelineId, View};
 use crate::{shaders, wgsl};
 
@@ -28,20 +28,12 @@ const POSITION: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float
 
 /// The flat pass's layouts: made the first time a plan draws flat or depth-only.
 pub struct FlatPass {
-    bind_group_layout: wgpu::BindGroupLayout,
-    layout: wgpu::PipelineLayout,
-    group: CachedBindGroup<wgpu::Buffer>,
+    group: ViewDrawGroup<FrameUniforms, ObjectUniforms>,
 }
 
 impl FlatPass {
     pub fn new(device: &wgpu::Device) -> FlatPass {
-        let stages = wgpu::ShaderStages::VERTEX_FRAGMENT;
-        let (bind_group_layout, layout) = shared::layouts(
-            device,
-            "flat",
-            &[shared::uniform_entry(0, stages, true), shared::uniform_entry(1, stages, true)],
-        );
-        FlatPass { bind_group_layout, layout, group: CachedBindGroup::default() }
+        FlatPass { group: ViewDrawGroup::new(device, "flat", wgpu::ShaderStages::VERTEX_FRAGMENT) }
     }
 
     /// Builds one of the flat pass's pipelines for a pass of `format`.
@@ -74,7 +66,7 @@ impl FlatPass {
             device,
             &PipelineSpec {
                 label: &label,
-                layout: &self.layout,
+                layout: &self.group.layout,
                 module: &module,
                 constants: &[],
                 vertex_entry,
@@ -115,16 +107,6 @@ impl FlatPass {
 
     /// The frame's bind group, after the arena is uploaded.
     pub fn bind_group(&mut self, device: &wgpu::Device, arena: &UniformArena) -> &wgpu::BindGroup {
-        let layout = &self.bind_group_layout;
-        self.group.get(arena.buffer().clone(), || {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("flat"),
-                layout,
-                entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: arena.binding::<FrameUniforms>() },
-                    wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<ObjectUniforms>() },
-                ],
-            })
-        })
+        self.group.bind_group(device, arena)
     }
 }

@@ -517,21 +517,21 @@ pub fn warm_up(
     let group = &bind_group(device, &pipeline.get_bind_group_layout(0), &arena, &draw_lights, &pattern);
     // A textured variant's group 1: one texel for each map.
     let model = matches!(variant.texture, LitTexture::Model { .. });
+    // A sampled texture of one texel a layer.
+    let one_texel = |format, layers| {
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("warm-up texel"),
+            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: layers },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        })
+    };
     let stand_in = (textured && surfaces.is_empty()).then(|| {
-        let texel = |format| {
-            device
-                .create_texture(&wgpu::TextureDescriptor {
-                    label: Some("warm-up texel"),
-                    size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                })
-                .create_view(&Default::default())
-        };
+        let texel = |format| one_texel(format, 1).create_view(&Default::default());
         let sampler = device.create_sampler(&Default::default());
         let (albedo, normal) = (texel(wgpu::TextureFormat::Rgba8UnormSrgb), texel(wgpu::TextureFormat::Rgba8Unorm));
         let layout = &pipeline.get_bind_group_layout(1);
@@ -544,17 +544,7 @@ pub fn warm_up(
     });
     // A reflecting variant's group 2: a one-texel cube.
     let environment = variant.reflects.then(|| {
-        let cube = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("warm-up cube"),
-            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 6 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: crate::plan::HDR_FORMAT,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
-        let view = cube.create_view(&crate::passes::sky::cube_view());
+        let view = one_texel(crate::plan::HDR_FORMAT, 6).create_view(&crate::passes::sky::cube_view());
         let sampler = device.create_sampler(&Default::default());
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("warm-up environment"),
@@ -576,17 +566,7 @@ pub fn warm_up(
             ShadowFormat::Depth32 => wgpu::TextureFormat::Depth32Float,
             ShadowFormat::Rgba8 => crate::plan::PACKED_SHADOW_FORMAT,
         };
-        let map = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("warm-up shadow map"),
-            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: texel,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
-        let view = map.create_view(&shadow::array_view());
+        let view = one_texel(texel, 1).create_view(&shadow::array_view());
         let sampler = shadow::comparison_sampler(device);
         shadow::lookup_group(device, &pipeline.get_bind_group_layout(3), format, &view, &sampler, &arena)
     });

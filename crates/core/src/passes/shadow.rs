@@ -5,7 +5,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::Mat4;
 
-use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec, UniformArena};
+use crate::passes::shared::{self, DepthUse, PipelineSpec, UniformArena, ViewDrawGroup};
 use crate::plan::{PassFormat, PipelineId, ShadowPlan};
 use crate::settings::{MAX_CASCADES, MAX_PENUMBRA_TEXELS, ShadowFormat};
 use crate::{shaders, wgsl};
@@ -131,20 +131,12 @@ pub fn lookup_group(
 
 /// The shadow pass's layout and bind group over the frame's uniform arena.
 pub struct ShadowPass {
-    bind_group_layout: wgpu::BindGroupLayout,
-    layout: wgpu::PipelineLayout,
-    group: CachedBindGroup<wgpu::Buffer>,
+    group: ViewDrawGroup<CasterViewBlock, CasterBlock>,
 }
 
 impl ShadowPass {
     pub fn new(device: &wgpu::Device) -> ShadowPass {
-        let stages = wgpu::ShaderStages::VERTEX;
-        let (bind_group_layout, layout) = shared::layouts(
-            device,
-            "shadow",
-            &[shared::uniform_entry(0, stages, true), shared::uniform_entry(1, stages, true)],
-        );
-        ShadowPass { bind_group_layout, layout, group: CachedBindGroup::default() }
+        ShadowPass { group: ViewDrawGroup::new(device, "shadow", wgpu::ShaderStages::VERTEX) }
     }
 
     /// A caster pipeline: both faces (meshes need not be closed), the standard depth test of
@@ -162,7 +154,7 @@ impl ShadowPass {
             device,
             &PipelineSpec {
                 label: &label,
-                layout: &self.layout,
+                layout: &self.group.layout,
                 module: &module,
                 constants: if packed { &constants } else { &[] },
                 vertex_entry: "vs_caster",
@@ -195,16 +187,6 @@ impl ShadowPass {
     }
 
     pub fn bind_group(&mut self, device: &wgpu::Device, arena: &UniformArena) -> &wgpu::BindGroup {
-        let layout = &self.bind_group_layout;
-        self.group.get(arena.buffer().clone(), || {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("shadow"),
-                layout,
-                entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: arena.binding::<CasterViewBlock>() },
-                    wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<CasterBlock>() },
-                ],
-            })
-        })
+        self.group.bind_group(device, arena)
     }
 }

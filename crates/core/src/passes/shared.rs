@@ -239,6 +239,45 @@ impl<K: PartialEq> CachedBindGroup<K> {
     }
 }
 
+/// Group 0 of a pass that binds one per-view block `V` and one per-draw block `D` of the frame's
+/// arena at dynamic offsets (bindings 0 and 1), and the pipeline layout holding only it.
+pub struct ViewDrawGroup<V, D> {
+    bind_group_layout: wgpu::BindGroupLayout,
+    pub layout: wgpu::PipelineLayout,
+    label: &'static str,
+    group: CachedBindGroup<wgpu::Buffer>,
+    blocks: std::marker::PhantomData<(V, D)>,
+}
+
+impl<V, D> ViewDrawGroup<V, D> {
+    pub fn new(device: &wgpu::Device, label: &'static str, stages: wgpu::ShaderStages) -> ViewDrawGroup<V, D> {
+        let entries = [uniform_entry(0, stages, true), uniform_entry(1, stages, true)];
+        let (bind_group_layout, layout) = layouts(device, label, &entries);
+        ViewDrawGroup {
+            bind_group_layout,
+            layout,
+            label,
+            group: CachedBindGroup::default(),
+            blocks: std::marker::PhantomData,
+        }
+    }
+
+    /// The frame's bind group, after the arena is uploaded.
+    pub fn bind_group(&mut self, device: &wgpu::Device, arena: &UniformArena) -> &wgpu::BindGroup {
+        let (layout, label) = (&self.bind_group_layout, self.label);
+        self.group.get(arena.buffer().clone(), || {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(label),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: arena.binding::<V>() },
+                    wgpu::BindGroupEntry { binding: 1, resource: arena.binding::<D>() },
+                ],
+            })
+        })
+    }
+}
+
 /// Uniform slots are addressed with dynamic offsets, which must be 256-byte aligned.
 pub const UNIFORM_ALIGNMENT: usize = 256;
 
