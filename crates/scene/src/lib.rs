@@ -14,6 +14,7 @@ pub mod model;
 pub mod normals;
 pub mod race;
 pub mod shadow;
+pub mod shadow_volume;
 pub mod sim;
 pub mod sky;
 pub mod surface;
