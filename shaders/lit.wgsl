@@ -89,7 +89,7 @@ struct Vertex {
 };
 
 struct Varyings {
-    @builtin(position) clip: vec4<f32>,
+    @invariant @builtin(position) clip: vec4<f32>,
     @location(0) world_position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     // Per-draw values as flat varyings: on llvmpipe a uniform read per fragment is not hoisted.
@@ -149,7 +149,7 @@ fn fs_lit_display(in: Varyings) -> @location(0) vec4<f32> {
 }
 
 struct GouraudVaryings {
-    @builtin(position) clip: vec4<f32>,
+    @invariant @builtin(position) clip: vec4<f32>,
     // rgb and the exposure, which is the same at every vertex.
     @location(0) color: vec4<f32>,
 };
@@ -185,7 +185,7 @@ struct FacetedVertex {
 };
 
 struct FacetedVaryings {
-    @builtin(position) clip: vec4<f32>,
+    @invariant @builtin(position) clip: vec4<f32>,
     // rgb and the exposure; flat: the first corner's, which every corner computes alike.
     @location(0) @interpolate(flat) color: vec4<f32>,
 };
@@ -240,7 +240,7 @@ struct TexturedVertex {
 };
 
 struct TexturedVaryings {
-    @builtin(position) clip: vec4<f32>,
+    @invariant @builtin(position) clip: vec4<f32>,
     @location(0) world_position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) @interpolate(flat) material0: vec4<f32>,
@@ -380,7 +380,7 @@ struct ModelVertex {
 };
 
 struct ModelVaryings {
-    @builtin(position) clip: vec4<f32>,
+    @invariant @builtin(position) clip: vec4<f32>,
     @location(0) world_position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) @interpolate(flat) material0: vec4<f32>,

@@ -30,7 +30,8 @@ pub struct Gpu {
 /// Features we use when the adapter has them and never require.
 const OPTIONAL_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY
     .union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS)
-    .union(wgpu::Features::DEPTH32FLOAT_STENCIL8);
+    .union(wgpu::Features::DEPTH32FLOAT_STENCIL8)
+    .union(wgpu::Features::DEPTH_CLIP_CONTROL);
 
 /// Keeps Mesa's device-select Vulkan layer from reaching for the window system: call it before
 /// `Gpu::headless` in a program that opens no window.

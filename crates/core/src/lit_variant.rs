@@ -108,6 +108,9 @@ pub enum ShadowLookup {
     Depth { filter: ShadowFilter, book: bool },
     /// The book's RGBA8 digits, read with `textureLoad` (group 3).
     Packed { filter: ShadowFilter, book: bool },
+    /// Shadow volumes in the stencil (book §8.5): drawn where the count is 0 with the sun, and
+    /// with `sun_blocked` where it is not, without the sun (`SUN_BLOCKED`'s visibility).
+    Stencil { sun_blocked: bool },
 }
 
 impl ShadowLookup {
@@ -115,9 +118,14 @@ impl ShadowLookup {
     /// rather than the sun's direct light alone.
     pub fn filter_and_book(self) -> Option<(ShadowFilter, bool)> {
         match self {
-            ShadowLookup::None => None,
+            ShadowLookup::None | ShadowLookup::Stencil { .. } => None,
             ShadowLookup::Depth { filter, book } | ShadowLookup::Packed { filter, book } => Some((filter, book)),
         }
+    }
+
+    /// Whether it reads the sun's maps (group 3).
+    pub fn reads_maps(self) -> bool {
+        self.filter_and_book().is_some()
     }
 }
 
@@ -154,6 +162,13 @@ pub const NO_REFLECTIONS: &str = "\
 
 fn reflected_light(n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
     return vec3<f32>(0.0);
+}
+";
+
+/// sun_shadow.wgsl for the draws a shadow volume covers: the sun reaches none of them.
+pub const SUN_BLOCKED: &str = "\
+fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
+    return 0.0;
 }
 ";
 
@@ -263,7 +278,8 @@ impl LitVariant {
             sources.push((shaders::SPOT_CONE.name, shaders::HEADLIGHT_PATTERN.text));
         }
         match self.shadow {
-            ShadowLookup::None => {}
+            ShadowLookup::None | ShadowLookup::Stencil { sun_blocked: false } => {}
+            ShadowLookup::Stencil { sun_blocked: true } => sources.push((shaders::SUN_SHADOW.name, SUN_BLOCKED)),
             ShadowLookup::Depth { .. } => sources.push((shaders::SUN_SHADOW.name, shaders::SHADOW_LOOKUP.text)),
             ShadowLookup::Packed { .. } => sources.extend([
                 (shaders::SUN_SHADOW.name, shaders::SHADOW_LOOKUP.text),

@@ -39,6 +39,8 @@ struct StoredMesh {
     faceted: Option<Geometry>,
     /// The model's own vertices for its maps.
     model: Option<Geometry>,
+    /// Its shadow volume's geometry, and whether the mesh was closed.
+    volume: Option<(Geometry, bool)>,
 }
 
 #[derive(Default)]
@@ -103,6 +105,7 @@ impl MeshStore {
             textured: None,
             faceted: None,
             model: None,
+            volume: None,
         });
         summary
     }
@@ -178,6 +181,14 @@ impl MeshStore {
                 textured.streams.push(vertex_stream(device, "tangents", &nvmc_scene::normals::tangents(&smooth)));
                 stored.textured = Some((crease_degrees, textured));
             }
+            VertexInput::Volume if stored.volume.is_none() => {
+                let volume = nvmc_scene::shadow_volume::VolumeMesh::of(mesh);
+                let streams = vec![
+                    vertex_stream(device, "volume positions", &volume.positions),
+                    vertex_stream(device, "volume faces", &volume.faces),
+                ];
+                stored.volume = Some((geometry(device, "volume triangles", streams, &volume.indices), volume.closed));
+            }
             VertexInput::Model if stored.model.is_none() => {
                 // A mesh without a normal map has no tangents, and one with a single uv set
                 // reads the first set for both: the streams are there either way.
@@ -208,7 +219,13 @@ impl MeshStore {
             VertexInput::Textured => stored.textured.as_ref().map(|(_, g)| g),
             VertexInput::Faceted => stored.faceted.as_ref(),
             VertexInput::Model => stored.model.as_ref(),
+            VertexInput::Volume => stored.volume.as_ref().map(|(g, _)| g),
         }
+    }
+
+    /// Whether the mesh is closed, once its shadow volume is made; None before.
+    pub fn closed(&self, handle: MeshHandle) -> Option<bool> {
+        self.get(handle).volume.as_ref().map(|&(_, closed)| closed)
     }
 
     /// Binds the mesh's vertex and index buffers for `input` and draws it once.
@@ -232,7 +249,9 @@ impl MeshStore {
     pub fn buffers(&self) -> usize {
         let mut buffers: Vec<&wgpu::Buffer> = Vec::new();
         for stored in &self.meshes {
-            let geometries = [&stored.triangles, &stored.edges, &stored.faceted, &stored.model].into_iter().flatten();
+            let volume = stored.volume.as_ref().map(|(g, _)| g);
+            let geometries =
+                [&stored.triangles, &stored.edges, &stored.faceted, &stored.model].into_iter().flatten().chain(volume);
             let smoothed = [&stored.shaded, &stored.textured].into_iter().flatten().map(|(_, g)| g);
             let positions = stored.positions.iter();
             let all = geometries.chain(smoothed).flat_map(|g| g.streams.iter().chain([&g.indices]));

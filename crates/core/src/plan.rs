@@ -74,6 +74,11 @@ pub enum PipelineId {
     /// written as RGBA8 digits; both faces, pushed back by `slope_bias` (an f32's bits) times
     /// its depth slope.
     ShadowCaster { packed: bool, slope_bias: u32 },
+    /// The depth of the main view's draws the sun lights, which its shadow volumes are counted
+    /// against (book §8.5).
+    VolumeDepth,
+    /// A caster's shadow volume counted into the stencil where it fails the depth test.
+    VolumeStencil,
 }
 
 /// The vertex data a pipeline reads from the mesh store.
@@ -93,15 +98,20 @@ pub enum VertexInput {
     Model,
     /// Every face on its own corners with its normal and centroid: flat shading (book §6.8).
     Faceted,
+    /// The mesh's shadow-volume geometry (`nvmc_scene::shadow_volume::VolumeMesh`): positions,
+    /// face normals with roles, and its triangle list.
+    Volume,
 }
 
 impl PipelineId {
     /// What the pipeline reads from the mesh store; None for screen-space draws.
     pub fn vertex_input(&self) -> Option<VertexInput> {
         match self {
-            PipelineId::Fill { .. } | PipelineId::DepthOnly | PipelineId::ShadowCaster { .. } => {
-                Some(VertexInput::Positions)
-            }
+            PipelineId::Fill { .. }
+            | PipelineId::DepthOnly
+            | PipelineId::ShadowCaster { .. }
+            | PipelineId::VolumeDepth => Some(VertexInput::Positions),
+            PipelineId::VolumeStencil => Some(VertexInput::Volume),
             PipelineId::Edges { .. } => Some(VertexInput::Edges),
             PipelineId::Lit(v) if matches!(v.texture, LitTexture::Model { .. }) => Some(VertexInput::Model),
             PipelineId::Lit(v) if v.texture != LitTexture::None => Some(VertexInput::Textured),
@@ -140,6 +150,12 @@ impl fmt::Display for PipelineId {
                 let masked = if v.mirrored { format!("{masked}, mirrored") } else { masked };
                 let masked = if v.headlight_pattern { format!(", headlight pattern{masked}") } else { masked };
                 let masked = match v.shadow.filter_and_book() {
+                    None if v.shadow == lit_variant::ShadowLookup::Stencil { sun_blocked: true } => {
+                        format!(", where shadow volumes block the sun{masked}")
+                    }
+                    None if v.shadow == lit_variant::ShadowLookup::Stencil { sun_blocked: false } => {
+                        format!(", where no shadow volume is{masked}")
+                    }
                     None => masked,
                     Some((filter, book)) => {
                         let packed =
@@ -797,7 +813,8 @@ impl FramePlan {
                         PipelineId::Fill { .. }
                         | PipelineId::DepthOnly
                         | PipelineId::Lit(_)
-                        | PipelineId::ShadowCaster { .. },
+                        | PipelineId::ShadowCaster { .. }
+                        | PipelineId::VolumeDepth,
                     mesh,
                 } => Some(self.mesh(mesh).triangles as u64),
                 _ => None,
@@ -924,7 +941,12 @@ impl fmt::Display for FramePlan {
                 let d = sky.sky.sun_direction;
                 writeln!(f, "  sky: {}, sun towards ({:.3}, {:.3}, {:.3}){bake}", sky.source.name(), d.x, d.y, d.z)?;
             }
-            if let Some(s) = &lighting.shadow {
+            if lighting.shadow.as_ref().is_some_and(|s| s.shadows.mode == crate::settings::ShadowMode::Volumes) {
+                writeln!(
+                    f,
+                    "  shadows: volumes, counted depth-fail in the main view's stencil (reflections and mirrors unshadowed)"
+                )?;
+            } else if let Some(s) = &lighting.shadow {
                 let b = s.shadows.bias;
                 let rendered: Vec<String> = s.rendered.iter().map(|l| l.to_string()).collect();
                 writeln!(
@@ -969,7 +991,7 @@ impl fmt::Display for FramePlan {
                 TextureSize::Frame => format!("{w}x{h} (frame-sized)"),
                 TextureSize::Fixed { .. } => format!("{w}x{h}"),
             };
-            let stencil = if d.format.has_stencil_aspect() { ", stencil for the cockpit" } else { "" };
+            let stencil = if d.format.has_stencil_aspect() { ", with stencil" } else { "" };
             let stencil = if t.kept { format!("{stencil}, kept across frames") } else { stencil.to_owned() };
             writeln!(
                 f,

@@ -29,6 +29,9 @@ use nvmc_scene::material::ShadingModel;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Capabilities {
     pub depth32_stencil8: bool,
+    /// Depth clamped rather than clipped (wgpu's `DEPTH_CLIP_CONTROL`): shadow volumes reach
+    /// infinity past the far plane.
+    pub unclipped_depth: bool,
 }
 
 /// The sky colour of the chapters 2–5 clients (display values).
@@ -184,6 +187,9 @@ pub const SUN_SHADOW: &str = "sun shadow";
 const SUN_SHADOW_DEPTH: &str = "sun shadow depth";
 const CASCADE_PASSES: [&str; 4] = ["sun cascade 0", "sun cascade 1", "sun cascade 2", "sun cascade 3"];
 const CAR_SHADOW_PASS: &str = "car shadow";
+/// Shadow volumes' passes (book §8.5): the depth they are counted against, then the count.
+pub const SUN_VOLUME_DEPTH_PASS: &str = "sun volume depth";
+pub const SUN_VOLUMES_PASS: &str = "sun volumes";
 /// The cascades' split between uniform (0) and logarithmic (1) splits.
 const CASCADE_LAMBDA: f32 = 0.75;
 /// How far the view may move inside a cascade before it is fitted again: a fifth of its sphere's
@@ -224,11 +230,18 @@ fn plan_sun_shadow(
     shadows: &Shadows,
     lights: &SceneLights,
     kept: &Kept,
+    caps: Capabilities,
 ) -> Option<ShadowSetup> {
     let shadows = shadows.clamped();
     let sun = lights.sun?.direction;
     let book = match shadows.mode {
         ShadowMode::Off => return None,
+        // Without depth clamping the walls' ends at infinity would be clipped.
+        ShadowMode::Volumes if !caps.unclipped_depth => return None,
+        ShadowMode::Volumes => {
+            let plan = ShadowPlan { shadows, sun, layers: Vec::new(), car: false, rendered: Vec::new() };
+            return Some(ShadowSetup { plan, lookup: ShadowLookup::Stencil { sun_blocked: false } });
+        }
         ShadowMode::Book => true,
         ShadowMode::Maps => false,
     };
@@ -514,7 +527,7 @@ impl FramePlan {
         let sky_ambient = (lighting.ambient == AmbientSource::Sky).then(|| lights.sky.params().irradiance());
         // The car reflects the environment (book §7.7.4) where it is shaded per fragment.
         let reflects = lighting.reflections != Reflections::Off;
-        let shadow_setup = plan_sun_shadow(scene, view, settings, &lighting.shadows, &lights, kept);
+        let shadow_setup = plan_sun_shadow(scene, view, settings, &lighting.shadows, &lights, kept, caps);
         let shadow_lookup = shadow_setup.as_ref().map(|s| s.lookup);
         // The book's look darkens every draw; ours takes the sun's light from draws it reaches.
         let book_shadow = shadow_lookup.and_then(ShadowLookup::filter_and_book).is_some_and(|(_, book)| book);
@@ -553,49 +566,63 @@ impl FramePlan {
                     .with_mirrored(mirrored)
                     .with_headlight_pattern(lighting.headlight_pattern);
                 let shadowed = book_shadow || (counts.sun && model != ShadingModel::Unlit);
-                let variant = variant.with_shadow(shadow_lookup.filter(|_| shadowed).unwrap_or_default());
+                // Shadow volumes are counted in the main view's stencil only.
+                let lookup = shadow_lookup.filter(|l| !(mirrored && matches!(l, ShadowLookup::Stencil { .. })));
+                let variant = variant.with_shadow(lookup.filter(|_| shadowed).unwrap_or_default());
                 reaching.insert(mesh.handle, list);
                 Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle }
             };
+        // Under shadow volumes each draw the sun lights is drawn twice over its depth (book
+        // §8.5): with the sun where no volume is, without it where one is.
+        let mut volume_depth = Vec::new();
         for mesh in visible_front_to_back(scene, cockpit, view) {
-            draws.push(lit_draw(mesh, view, output, cockpit, false, false));
+            let draw = lit_draw(mesh, view, output, cockpit, false, false);
+            draws.push(draw);
+            if let Draw::Mesh { pipeline: PipelineId::Lit(v), mesh } = draw
+                && let ShadowLookup::Stencil { .. } = v.shadow
+            {
+                volume_depth.push(Draw::Mesh { pipeline: PipelineId::VolumeDepth, mesh });
+                let blocked = v.with_shadow(ShadowLookup::Stencil { sun_blocked: true });
+                draws.push(Draw::Mesh { pipeline: PipelineId::Lit(blocked), mesh });
+            }
         }
         let sky = sky_color(&lights);
         let mut builder = Builder::new(camera, settings, output_format, view);
         let mut passes = Vec::new();
         // Book chapter 8: the sun's maps before every pass that looks them up.
-        let shadow_texture = shadow_setup.as_ref().map(|setup| {
-            let plan = &setup.plan;
-            let (format, packed) = match plan.shadows.format {
-                ShadowFormat::Depth32 => (wgpu::TextureFormat::Depth32Float, false),
-                ShadowFormat::Rgba8 => (crate::plan::PACKED_SHADOW_FORMAT, true),
-            };
-            let size = plan.shadows.size;
-            let desc = TextureDesc {
-                size: TextureSize::Fixed { width: size, height: size },
-                format,
-                mip_levels: 1,
-                layers: plan.layers.len() as u32,
-                array: true,
-                samples: 1,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            };
-            // The book's map is drawn anew every frame; cascades are kept between their fits.
-            let texture = match plan.shadows.mode {
-                ShadowMode::Book => builder.texture(SUN_SHADOW, desc),
-                _ => builder.kept_texture(SUN_SHADOW, desc),
-            };
-            let depth_desc = TextureDesc {
-                format: wgpu::TextureFormat::Depth32Float,
-                layers: 1,
-                array: false,
-                usage: RENDER_ATTACHMENT_ONLY,
-                ..desc
-            };
-            let depth = packed.then(|| builder.texture(SUN_SHADOW_DEPTH, depth_desc));
-            passes.extend(shadow_passes(&mut builder, scene, view, plan, texture, depth));
-            texture
-        });
+        let shadow_texture =
+            shadow_setup.as_ref().filter(|s| s.plan.shadows.mode != ShadowMode::Volumes).map(|setup| {
+                let plan = &setup.plan;
+                let (format, packed) = match plan.shadows.format {
+                    ShadowFormat::Depth32 => (wgpu::TextureFormat::Depth32Float, false),
+                    ShadowFormat::Rgba8 => (crate::plan::PACKED_SHADOW_FORMAT, true),
+                };
+                let size = plan.shadows.size;
+                let desc = TextureDesc {
+                    size: TextureSize::Fixed { width: size, height: size },
+                    format,
+                    mip_levels: 1,
+                    layers: plan.layers.len() as u32,
+                    array: true,
+                    samples: 1,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                };
+                // The book's map is drawn anew every frame; cascades are kept between their fits.
+                let texture = match plan.shadows.mode {
+                    ShadowMode::Book => builder.texture(SUN_SHADOW, desc),
+                    _ => builder.kept_texture(SUN_SHADOW, desc),
+                };
+                let depth_desc = TextureDesc {
+                    format: wgpu::TextureFormat::Depth32Float,
+                    layers: 1,
+                    array: false,
+                    usage: RENDER_ATTACHMENT_ONLY,
+                    ..desc
+                };
+                let depth = packed.then(|| builder.texture(SUN_SHADOW_DEPTH, depth_desc));
+                passes.extend(shadow_passes(&mut builder, scene, view, plan, texture, depth));
+                texture
+            });
         // The cube the sky is drawn from and static reflections show: the photographs where they
         // are drawn, otherwise the analytic sky, even when only the reflections show it.
         let source = match (lighting.sky, lighting.reflections) {
@@ -772,7 +799,37 @@ impl FramePlan {
             reads.push(texture);
             mirror_plan = Some(MirrorPlan { mirror, size, samples: msaa, renders, texcoords });
         }
-        let depth = Some(builder.depth(cockpit, caps, false));
+        let volumes = !volume_depth.is_empty();
+        let depth = builder.depth(cockpit || volumes, caps, false);
+        if volumes {
+            // Every caster's volume, wherever it is: one outside the view can shadow what is in it.
+            let casters = scene
+                .iter()
+                .filter(|m| casts_shadow(m))
+                .map(|m| Draw::Mesh { pipeline: PipelineId::VolumeStencil, mesh: m.handle })
+                .collect();
+            let stored = DepthAttachment { store: true, ..depth };
+            let loaded = DepthAttachment { clear: None, ..stored };
+            passes.extend([
+                PassPlan {
+                    name: SUN_VOLUME_DEPTH_PASS,
+                    view: Some(MAIN_VIEW),
+                    color: None,
+                    depth: Some(stored),
+                    reads: Vec::new(),
+                    draws: volume_depth,
+                },
+                PassPlan {
+                    name: SUN_VOLUMES_PASS,
+                    view: Some(MAIN_VIEW),
+                    color: None,
+                    depth: Some(loaded),
+                    reads: Vec::new(),
+                    draws: casters,
+                },
+            ]);
+        }
+        let depth = Some(if volumes { DepthAttachment { clear: None, ..depth } } else { depth });
         if fused {
             if cockpit {
                 draws.push(Draw::Windshield);
@@ -817,10 +874,8 @@ impl FramePlan {
         };
         if let Some(texture) = shadow_texture {
             for pass in &mut passes {
-                let shadowed = pass
-                    .draws
-                    .iter()
-                    .any(|d| matches!(d.pipeline(), PipelineId::Lit(v) if v.shadow != ShadowLookup::None));
+                let shadowed =
+                    pass.draws.iter().any(|d| matches!(d.pipeline(), PipelineId::Lit(v) if v.shadow.reads_maps()));
                 if shadowed && !pass.reads.contains(&texture) {
                     pass.reads.push(texture);
                 }
@@ -918,7 +973,7 @@ mod tests {
     use crate::plan::{KeptReflection, KeptSunShadow, MeshHandle};
     use nvmc_scene::sky::Sky;
 
-    const CAPS: Capabilities = Capabilities { depth32_stencil8: true };
+    const CAPS: Capabilities = Capabilities { depth32_stencil8: true, unclipped_depth: true };
     const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 
     fn scene() -> Vec<MeshSummary> {
@@ -999,7 +1054,7 @@ mod tests {
             CameraKind::Driver,
             &everything(),
             &RenderSettings::default(),
-            Capabilities { depth32_stencil8: false },
+            Capabilities { depth32_stencil8: false, ..CAPS },
             FORMAT,
         );
         assert_eq!(fallback.depth_format(), Some(wgpu::TextureFormat::Depth24PlusStencil8));

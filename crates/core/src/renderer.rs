@@ -18,7 +18,6 @@ use nvmc_scene::material::Material;
 use nvmc_scene::world::{self, Drawable, Part};
 
 use crate::gpu::Gpu;
-use crate::lit_variant::ShadowLookup;
 use crate::lit_variant::{LitTexture, LitVariant};
 use crate::mesh_store::MeshStore;
 use crate::model_textures::ModelTextures;
@@ -27,6 +26,7 @@ use crate::passes::flat::FlatPass;
 use crate::passes::lit::{DrawMaps, LitLayouts, LitPass};
 use crate::passes::mirror::MirrorPass;
 use crate::passes::shadow::{ShadowPass, SunShadowBlock};
+use crate::passes::shadow_volume::ShadowVolumePass;
 use crate::passes::shared::UniformArena;
 use crate::passes::sky::{self, CubeImages, SkyPass};
 use crate::passes::tonemap::TonemapPass;
@@ -106,6 +106,8 @@ enum Binding {
     Mirror(u32),
     /// A shadow caster's light camera and model blocks.
     Shadow([u32; 2]),
+    /// A shadow volume's or its depth draw's view and model blocks.
+    Volume([u32; 2]),
 }
 
 /// A texture of the frame: the view passes sample (a cube for six layers) and, for a layered
@@ -145,6 +147,7 @@ pub struct Renderer {
     sky: Option<SkyPass>,
     mirror: Option<MirrorPass>,
     shadow: Option<ShadowPass>,
+    volumes: Option<ShadowVolumePass>,
     /// The car's mirrors (`mirror::car_mirrors` unless `set_mirrors` gives others).
     mirrors: Vec<Mirror>,
     /// Kept textures, by name; never freed while the renderer lives.
@@ -196,12 +199,16 @@ impl Renderer {
             sky: None,
             mirror: None,
             shadow: None,
+            volumes: None,
             mirrors: nvmc_scene::mirror::car_mirrors().to_vec(),
             kept: HashMap::new(),
             kept_contents: Kept::default(),
             surface_textures: None,
             model_textures: ModelTextures::default(),
-            caps: Capabilities { depth32_stencil8: gpu.has(wgpu::Features::DEPTH32FLOAT_STENCIL8) },
+            caps: Capabilities {
+                depth32_stencil8: gpu.has(wgpu::Features::DEPTH32FLOAT_STENCIL8),
+                unclipped_depth: gpu.has(wgpu::Features::DEPTH_CLIP_CONTROL),
+            },
         }
     }
 
@@ -458,6 +465,9 @@ impl Renderer {
             PipelineId::ShadowCaster { .. } => {
                 self.shadow.get_or_insert_with(|| ShadowPass::new(device));
             }
+            PipelineId::VolumeDepth | PipelineId::VolumeStencil => {
+                self.volumes.get_or_insert_with(|| ShadowVolumePass::new(device));
+            }
         }
     }
 
@@ -641,6 +651,9 @@ impl Renderer {
             PipelineId::ShadowCaster { .. } => {
                 self.shadow.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
             }
+            PipelineId::VolumeDepth | PipelineId::VolumeStencil => {
+                self.volumes.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
+            }
             _ => self.cockpit.as_ref().expect("made before its pipelines").pipeline(device, id, &format),
         };
         self.note_compile(id, started.elapsed());
@@ -798,7 +811,7 @@ impl Renderer {
         let mut bindings = Vec::with_capacity(plan.passes.len());
         for pass in &plan.passes {
             let view = pass.view.map(|v| *plan.view(v));
-            let (mut flat_view, mut lit_view, mut caster_view) = (None, None, None);
+            let (mut flat_view, mut lit_view, mut caster_view, mut volume_view) = (None, None, None, None);
             let mut pass_bindings = Vec::with_capacity(pass.draws.len());
             for draw in &pass.draws {
                 let binding = match *draw {
@@ -807,6 +820,14 @@ impl Renderer {
                         let frame = *caster_view.get_or_insert_with(|| ShadowPass::push_view(arena, view.view_proj));
                         let model = view.model(self.store.summary(mesh).placement);
                         Binding::Shadow([frame, ShadowPass::push_draw(arena, model)])
+                    }
+                    Draw::Mesh { pipeline: PipelineId::VolumeDepth | PipelineId::VolumeStencil, mesh } => {
+                        let view = view.expect("volumes are seen from the main view");
+                        let sun = plan.lighting.as_ref().and_then(|l| l.shadow.as_ref()).expect("volumes of a sun").sun;
+                        let frame =
+                            *volume_view.get_or_insert_with(|| ShadowVolumePass::push_view(arena, view.view_proj, sun));
+                        let model = view.model(self.store.summary(mesh).placement);
+                        Binding::Volume([frame, ShadowPass::push_draw(arena, model)])
                     }
                     Draw::Mesh { pipeline: PipelineId::Lit(_), mesh } => {
                         let view = view.expect("mesh draws have a view");
@@ -951,13 +972,18 @@ impl Renderer {
             }
             _ => None,
         };
+        let volume_group = match &mut self.volumes {
+            Some(volumes) if uses(|b| matches!(b, Binding::Volume(_))) => {
+                Some(volumes.bind_group(device, arena).clone())
+            }
+            _ => None,
+        };
         let caster_group = match &mut self.shadow {
             Some(shadow) if uses(|b| matches!(b, Binding::Shadow(_))) => Some(shadow.bind_group(device, arena).clone()),
             _ => None,
         };
         // The sun's maps that shadowed draws look up.
-        let shadowed =
-            self.chosen.iter().flatten().any(|id| matches!(id, PipelineId::Lit(v) if v.shadow != ShadowLookup::None));
+        let shadowed = self.chosen.iter().flatten().any(|id| matches!(id, PipelineId::Lit(v) if v.shadow.reads_maps()));
         let lookup_group = match (&mut self.lit, plan.lighting.as_ref().and_then(|l| l.shadow.as_ref())) {
             (Some(lit), Some(shadow)) if shadowed => {
                 let index = plan
@@ -1062,7 +1088,7 @@ impl Renderer {
                         if matches!(chosen, PipelineId::Lit(v) if v.reflects) {
                             pass.set_bind_group(2, environment_group.as_ref(), &[]);
                         }
-                        if matches!(chosen, PipelineId::Lit(v) if v.shadow != ShadowLookup::None) {
+                        if matches!(chosen, PipelineId::Lit(v) if v.shadow.reads_maps()) {
                             let offset = sun_shadow_block.expect("staged with the plan's shadow");
                             pass.set_bind_group(3, lookup_group.as_ref(), &[offset]);
                         }
@@ -1070,6 +1096,10 @@ impl Renderer {
                     }
                     (Draw::Mesh { mesh, .. }, Binding::Shadow(offsets)) => {
                         pass.set_bind_group(0, caster_group.as_ref(), &offsets);
+                        self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
+                    }
+                    (Draw::Mesh { mesh, .. }, Binding::Volume(offsets)) => {
+                        pass.set_bind_group(0, volume_group.as_ref(), &offsets);
                         self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
                     }
                     (Draw::Tonemap(_), Binding::Tonemap(offset)) => {

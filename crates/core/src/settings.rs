@@ -276,16 +276,21 @@ pub enum ShadowMode {
     /// the view leaves a cascade, and a map around the car every frame; a shadow takes away the
     /// sun's direct light only.
     Maps,
+    /// Shadow volumes (book §8.5) counted in the stencil (depth-fail): exact hard shadows of the
+    /// main view, the reference the maps are scored against. Reflections and mirrors are not
+    /// shadowed. Needs depth clamping (`Capabilities::unclipped_depth`).
+    Volumes,
 }
 
 impl ShadowMode {
-    pub const ALL: [ShadowMode; 3] = [ShadowMode::Off, ShadowMode::Book, ShadowMode::Maps];
+    pub const ALL: [ShadowMode; 4] = [ShadowMode::Off, ShadowMode::Book, ShadowMode::Maps, ShadowMode::Volumes];
 
     pub fn name(self) -> &'static str {
         match self {
             ShadowMode::Off => "off",
             ShadowMode::Book => "book",
             ShadowMode::Maps => "maps",
+            ShadowMode::Volumes => "volumes",
         }
     }
 }
@@ -432,7 +437,7 @@ impl Shadows {
     /// The settings of `mode`, its own defaults.
     pub fn of(mode: ShadowMode) -> Shadows {
         match mode {
-            ShadowMode::Off => Shadows { mode, ..Shadows::maps() },
+            ShadowMode::Off | ShadowMode::Volumes => Shadows { mode, ..Shadows::maps() },
             ShadowMode::Book => Shadows::book(),
             ShadowMode::Maps => Shadows::maps(),
         }

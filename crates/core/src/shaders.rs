@@ -76,6 +76,8 @@ pub const SHADOW_TAPS_PACKED: ShaderFile = shader_file!("shadow_taps_packed.wgsl
 pub const SHADOW_PACKING: ShaderFile = shader_file!("shadow_packing.wgsl", []);
 /// The shadow pass: casters from the sun's light camera.
 pub const SHADOW: ShaderFile = shader_file!("shadow.wgsl", ["vs_caster", "fs_packed"]);
+/// The sun's shadow volumes and the depth they are counted against (book §8.5).
+pub const SHADOW_VOLUME: ShaderFile = shader_file!("shadow_volume.wgsl", ["vs_volume", "vs_depth"]);
 /// The car's mirror drawn in the main view (book §7.6).
 pub const MIRROR: ShaderFile = shader_file!("mirror.wgsl", ["vs_mirror", "fs_mirror", "fs_mirror_display"]);
 
@@ -103,6 +105,7 @@ pub const ALL: &[ShaderFile] = &[
     SHADOW_TAPS_PACKED,
     SHADOW_PACKING,
     SHADOW,
+    SHADOW_VOLUME,
 ];
 
 /// The file `#import name` names.
@@ -323,6 +326,12 @@ pub mod tests {
             ),
             (&module_of(&SHADOW), "CasterView", rust_layout!(shadow::CasterViewBlock { view_proj })),
             (&module_of(&SHADOW), "Caster", rust_layout!(shadow::CasterBlock { model })),
+            (
+                &module_of(&SHADOW_VOLUME),
+                "VolumeView",
+                rust_layout!(shadow_volume::VolumeViewBlock { view_proj, towards_sun }),
+            ),
+            (&module_of(&SHADOW_VOLUME), "Caster", rust_layout!(shadow::CasterBlock { model })),
         ];
         for (module, name, (rust_size, rust_offsets)) in cases {
             let (wgsl_size, wgsl_offsets) = wgsl_layout(module, name);

@@ -32,8 +32,9 @@ fn stencil(compare: wgpu::CompareFunction, op: wgpu::StencilOperation, write_mas
     wgpu::StencilState { front: face, back: face, read_mask: 0xff, write_mask }
 }
 
-/// The stencil reference each cockpit pipeline is drawn with.
-pub const CABIN_STENCIL: u32 = 1;
+/// The stencil reference each cockpit pipeline is drawn with: the top bit, so that shadow
+/// volumes can count in the bits below it (`shadow_volume::COUNT_BITS`).
+pub const CABIN_STENCIL: u32 = 0x80;
 
 impl CockpitPass {
     pub fn new(device: &wgpu::Device) -> Self {

@@ -173,7 +173,7 @@ pub struct LitLayouts {
 /// Which group 3 a shadow lookup reads: none, a depth map or an RGBA8 one.
 fn shadow_group_index(shadow: ShadowLookup) -> usize {
     match shadow {
-        ShadowLookup::None => 0,
+        ShadowLookup::None | ShadowLookup::Stencil { .. } => 0,
         ShadowLookup::Depth { .. } => 1,
         ShadowLookup::Packed { .. } => 2,
     }
@@ -557,7 +557,7 @@ pub fn warm_up(
     });
     // A shadowed variant's group 3: a one-texel map of its format.
     let shadow_format = match variant.shadow {
-        ShadowLookup::None => None,
+        ShadowLookup::None | ShadowLookup::Stencil { .. } => None,
         ShadowLookup::Depth { .. } => Some(ShadowFormat::Depth32),
         ShadowLookup::Packed { .. } => Some(ShadowFormat::Rgba8),
     };
@@ -659,7 +659,20 @@ pub fn build_pipeline(
     let module = shared::shader_module(device, "lit.wgsl", &variant.source());
     let constants = variant.constants();
     let (vertex_entry, fragment_entry) = variant.entry_points();
-    let stencil = if variant.masked { crate::passes::cockpit::scene_stencil() } else { wgpu::StencilState::default() };
+    let stencil = match variant.shadow {
+        ShadowLookup::Stencil { sun_blocked } => crate::passes::shadow_volume::lit_stencil(sun_blocked),
+        _ if variant.masked => crate::passes::cockpit::scene_stencil(),
+        _ => wgpu::StencilState::default(),
+    };
+    // Over the depth the shadow volumes were counted against, which it meets to the bit.
+    let depth = match variant.shadow {
+        ShadowLookup::Stencil { .. } => DepthUse {
+            write: false,
+            compare: shared::depth_compare(format.reversed_z, true),
+            ..DepthUse::opaque(format, stencil)
+        },
+        _ => DepthUse::opaque(format, stencil),
+    };
     let label = format!("{variant:?}");
     let stream = |location: &'static [wgpu::VertexAttribute], array_stride| {
         Some(wgpu::VertexBufferLayout { array_stride, step_mode: wgpu::VertexStepMode::Vertex, attributes: location })
@@ -690,7 +703,7 @@ pub fn build_pipeline(
                 cull_mode: Some(wgpu::Face::Back),
                 ..Default::default()
             },
-            depth: DepthUse::opaque(format, stencil),
+            depth,
             blend: None,
             write_mask: wgpu::ColorWrites::ALL,
         },
