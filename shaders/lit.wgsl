@@ -19,6 +19,42 @@ override SKY_AMBIENT: bool = false;
 // rather than the sun's direct light alone.
 override BOOK_SHADOW: bool = false;
 const BOOK_SHADOW_FACTOR: f32 = 0.6;
+// Set per pipeline (`ShadowView`): 0 the colour; 1 the sun's visibility (red) where the surface
+// faces the sun (green), not tone-mapped, for the shadows' error measure; 2 the colour tinted by
+// the map that shadows the point (the Shadows panel's cascade colours). Per-fragment models only.
+override SHADOW_VIEW: u32 = 0u;
+// What the fragment's sun term saw: the sun's visibility, and 1 where the surface faces the sun.
+var<private> seen_sun: vec2<f32> = vec2<f32>(1.0, 0.0);
+
+fn shown_linear(color: vec3<f32>) -> vec4<f32> {
+    if SHADOW_VIEW == 1u {
+        return vec4<f32>(seen_sun, 0.0, 1.0);
+    }
+    return vec4<f32>(color * layer_tint(), 1.0);
+}
+
+fn shown_display(color: vec3<f32>, exposure: f32) -> vec4<f32> {
+    if SHADOW_VIEW == 1u {
+        return vec4<f32>(seen_sun, 0.0, 1.0);
+    }
+    return display_color(color * layer_tint(), exposure);
+}
+
+// Cascades 0–3 red, green, blue and yellow, the car's map magenta; white where no map holds
+// the point or the view is another.
+fn layer_tint() -> vec3<f32> {
+    if SHADOW_VIEW != 2u || seen_layer < 0 {
+        return vec3<f32>(1.0);
+    }
+    var tints = array<vec3<f32>, 5>(
+        vec3<f32>(1.0, 0.45, 0.45),
+        vec3<f32>(0.45, 1.0, 0.45),
+        vec3<f32>(0.5, 0.6, 1.0),
+        vec3<f32>(1.0, 1.0, 0.4),
+        vec3<f32>(1.0, 0.4, 1.0),
+    );
+    return tints[min(seen_layer, 4)];
+}
 
 // The share of the sun's direct light that reaches p: a shadowed point keeps its ambient term
 // and the other lights (book §8.1); under the book's look all of it (see `book_shadowed`).
@@ -26,12 +62,16 @@ fn sun_share(p: vec3<f32>, n: vec3<f32>) -> f32 {
     if BOOK_SHADOW {
         return 1.0;
     }
-    return sun_visibility(p, n);
+    let visibility = sun_visibility(p, n);
+    seen_sun.x = visibility;
+    return visibility;
 }
 
 fn book_shadowed(color: vec3<f32>, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     if BOOK_SHADOW {
-        return color * mix(BOOK_SHADOW_FACTOR, 1.0, sun_visibility(p, n));
+        let visibility = sun_visibility(p, n);
+        seen_sun.x = visibility;
+        return color * mix(BOOK_SHADOW_FACTOR, 1.0, visibility);
     }
     return color;
 }
@@ -77,6 +117,7 @@ fn shade_over(ambient: vec3<f32>, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: M
     var color = ambient;
     if HAS_SUN {
         color += reflect_model(n, frame.sun_direction.xyz, v, m) * (frame.sun_color.rgb * sun_share(p, n));
+        seen_sun.y = select(0.0, 1.0, dot(n, frame.sun_direction.xyz) > 0.0);
     }
     color += draw_lights_sum(p, n, v, m, first_word);
     color += reflected_light(n, v, m);
@@ -139,13 +180,13 @@ fn lit_unshadowed(in: Varyings) -> vec3<f32> {
 
 @fragment
 fn fs_lit(in: Varyings) -> @location(0) vec4<f32> {
-    return vec4<f32>(lit_color(in), 1.0);
+    return shown_linear(lit_color(in));
 }
 
 // The same, tone-mapped and display-encoded: for frames where nothing else reads the HDR image.
 @fragment
 fn fs_lit_display(in: Varyings) -> @location(0) vec4<f32> {
-    return display_color(lit_color(in), in.ambient_exposure.w);
+    return shown_display(lit_color(in), in.ambient_exposure.w);
 }
 
 struct GouraudVaryings {
@@ -320,12 +361,12 @@ fn textured_unshadowed(in: TexturedVaryings) -> vec3<f32> {
 
 @fragment
 fn fs_textured(in: TexturedVaryings) -> @location(0) vec4<f32> {
-    return vec4<f32>(textured_color(in), 1.0);
+    return shown_linear(textured_color(in));
 }
 
 @fragment
 fn fs_textured_display(in: TexturedVaryings) -> @location(0) vec4<f32> {
-    return display_color(textured_color(in), in.ambient_exposure.w);
+    return shown_display(textured_color(in), in.ambient_exposure.w);
 }
 
 // glTF models' materials (glTF 2.0 §3.9): each map scales its factor per fragment, from one of
@@ -465,10 +506,10 @@ fn model_unshadowed(in: ModelVaryings) -> vec3<f32> {
 
 @fragment
 fn fs_model(in: ModelVaryings) -> @location(0) vec4<f32> {
-    return vec4<f32>(model_color(in), 1.0);
+    return shown_linear(model_color(in));
 }
 
 @fragment
 fn fs_model_display(in: ModelVaryings) -> @location(0) vec4<f32> {
-    return display_color(model_color(in), in.ambient_exposure.w);
+    return shown_display(model_color(in), in.ambient_exposure.w);
 }

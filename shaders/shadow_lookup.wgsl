@@ -23,6 +23,10 @@ struct SunShadow {
 
 // `settings::ShadowFilter::index`.
 override SHADOW_FILTER: u32 = 0u;
+
+// The map layer that shadows the fragment (the cascade colours' view): a cascade, 4 for the
+// car's map, −1 for none.
+var<private> seen_layer: i32 = -1;
 const FILTER_SINGLE: u32 = 0u;
 const FILTER_BOOK4: u32 = 1u;
 const FILTER_HW2X2: u32 = 2u;
@@ -170,5 +174,6 @@ fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
     let car = i32(sun_shadow.params.y);
     let on_car = car >= 0 && layer_holds(p, max(car, 0));
     let m = layer_point(p, n, max(car, 0));
+    seen_layer = select(layer, 4, on_car);
     return cascade * select(1.0, shadow_tap(m.xy, max(car, 0), m.z), on_car);
 }

@@ -121,3 +121,41 @@ pub fn assert_golden(name: &str, actual: &Image, tolerance: Tolerance) {
         );
     }
 }
+
+/// How a shadow technique's `--shadow-view visibility` frame disagrees with the shadow volumes'
+/// (book §8.5): fractions of the pixels that face the sun in the volumes' frame (green above
+/// half, and no blue, which the sky and unlit draws have), each shadowed where its visibility
+/// (red) is below half.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowErrors {
+    /// Pixels facing the sun, of all.
+    pub facing: f32,
+    /// Shadowed by the volumes.
+    pub shadowed: f32,
+    /// Shadowed here, lit by the volumes: acne, and shadows grown by filtering or bias.
+    pub false_shadow: f32,
+    /// Lit here, shadowed by the volumes: peter-panning and light leaking at contacts.
+    pub false_light: f32,
+}
+
+pub fn shadow_errors(volumes: &Image, test: &Image) -> ShadowErrors {
+    assert_eq!((volumes.width, volumes.height), (test.width, test.height), "image sizes differ");
+    let (mut facing, mut shadowed, mut false_shadow, mut false_light) = (0usize, 0usize, 0usize, 0usize);
+    for (reference, pixel) in volumes.rgba.chunks_exact(4).zip(test.rgba.chunks_exact(4)) {
+        if reference[1] < 128 || reference[2] != 0 {
+            continue;
+        }
+        let (truth, here) = (reference[0] < 128, pixel[0] < 128);
+        facing += 1;
+        shadowed += truth as usize;
+        false_shadow += (here && !truth) as usize;
+        false_light += (!here && truth) as usize;
+    }
+    let of_facing = |n: usize| n as f32 / facing.max(1) as f32;
+    ShadowErrors {
+        facing: facing as f32 / (volumes.rgba.len() / 4).max(1) as f32,
+        shadowed: of_facing(shadowed),
+        false_shadow: of_facing(false_shadow),
+        false_light: of_facing(false_light),
+    }
+}

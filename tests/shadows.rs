@@ -6,13 +6,13 @@ use glam::{Mat4, Vec2, Vec3};
 use nvmc_core::offscreen::{self, Image, OffscreenTarget};
 use nvmc_core::plan::{FramePlan, View};
 use nvmc_core::race_view::{self, Shot};
-use nvmc_core::settings::{Look, ShadowFilter, ShadowFormat, ShadowMode, Shadows, ToneMapper};
+use nvmc_core::settings::{Look, ShadowFilter, ShadowFormat, ShadowMode, ShadowView, Shadows, ToneMapper};
 use nvmc_core::{Gpu, Lighting, RenderSettings, Renderer};
 use nvmc_scene::camera::{CameraKind, Projection};
 use nvmc_scene::lights::{SceneLights, Sun, TimeOfDay};
 use nvmc_scene::material::{Material, ShadingModel};
 use nvmc_scene::world::{Drawable, Part};
-use nvmc_tests::{Tolerance, assert_golden};
+use nvmc_tests::{Tolerance, assert_golden, shadow_errors};
 
 const SIZE: u32 = 96;
 const EYE: Vec3 = Vec3::new(0.0, 7.0, 6.0);
@@ -168,6 +168,24 @@ fn a_box_shadows_the_plane_where_a_ray_to_the_sun_meets_it() {
     gpu.check_errors().expect("no validation error");
 }
 
+/// Shadow volumes (book §8.5) are exact: away from a pixel's width of the shadow's edge, every
+/// plane pixel is as the ray test says, with the sun high, low and to the side. The box's
+/// faces are open squares, so each of its triangles casts its own prism.
+#[test]
+fn shadow_volumes_shadow_what_the_ray_test_does() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut renderer = Renderer::new(&gpu, &scene(), &[]);
+    for sun in [Vec3::new(-0.4, 1.0, -0.6), Vec3::new(0.5, 0.4, 0.3), Vec3::new(0.9, 1.0, -0.5)] {
+        let truth = expected(sun, 0.04);
+        let image = render(&gpu, &mut renderer, Shadows::of(ShadowMode::Volumes), sun);
+        let (wrong, compared) = misclassified(&image, &truth);
+        let shadowed = truth.iter().filter(|e| **e == Some(true)).count();
+        assert!(shadowed * 50 > compared, "sun {sun}: {shadowed} of {compared} pixels shadowed");
+        assert!(wrong * 1000 <= compared, "sun {sun}: {wrong} of {compared} plane pixels disagree with the ray test");
+    }
+    gpu.check_errors().expect("no validation error");
+}
+
 /// The book's single map, bias and × 0.6: the shadow is there, shifted by its bias (a 0.007 of
 /// the scene's diagonal, here 40 cm) but mostly where the ray test puts it.
 #[test]
@@ -194,6 +212,8 @@ fn extreme_suns_and_no_bias_give_mixed_frames() {
         (low, Shadows::maps()),
         (Vec3::new(0.4, 1.0, 0.6), Shadows { bias: zero, ..Shadows::maps() }),
         (low, Shadows::book()),
+        (Vec3::Y, Shadows::of(ShadowMode::Volumes)),
+        (low, Shadows::of(ShadowMode::Volumes)),
     ] {
         let image = render(&gpu, &mut renderer, shadows, sun);
         let greens: Vec<u8> = image.rgba.chunks_exact(4).map(|p| p[1]).collect();
@@ -219,6 +239,8 @@ fn goldens_of_the_book_map_and_the_cascades_at_noon_and_dusk() {
         ("shadows-book-1200", Look::Full, ShadowMode::Book, "12:00"),
         ("shadows-book-1730", Look::Full, ShadowMode::Book, "17:30"),
         ("shadows-book-8.1", Look::Book8_1, ShadowMode::Book, "12:00"),
+        ("shadows-volumes-1200", Look::Full, ShadowMode::Volumes, "12:00"),
+        ("shadows-volumes-1730", Look::Full, ShadowMode::Volumes, "17:30"),
     ];
     for (name, look, mode, time) in cases {
         let mut settings = look.settings();
@@ -230,6 +252,37 @@ fn goldens_of_the_book_map_and_the_cascades_at_noon_and_dusk() {
         assert!(shot.plan.lighting.as_ref().unwrap().shadow.is_some(), "{name}: {}", shot.plan);
         let image = shot.render(&gpu, &mut renderer).expect("render");
         assert_golden(name, &image, SHADOW_VIEW);
+    }
+    gpu.check_errors().expect("no validation error");
+}
+
+/// Our default shadows against the exact ones of shadow volumes, on the default race from the
+/// chase camera at noon and at 17:30: of the pixels that face the sun, at most 0.2 % shadowed
+/// that the volumes light (acne) and 0.4 % lit that they shadow (peter-panning); without bias
+/// the same measure finds acne on a tenth of them.
+#[test]
+fn the_default_maps_agree_with_the_shadow_volumes() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let mut visibility = |shadows: Shadows, time: &str| {
+        let mut settings = Look::Full.settings();
+        (settings.width, settings.height) = (480, 270);
+        let lighting = settings.lighting.as_mut().expect("lit");
+        lighting.shadows = Shadows { view: ShadowView::Visibility, ..shadows };
+        lighting.lights.time_of_day = TimeOfDay::parse(time).unwrap();
+        Shot::new(&renderer, &race, CameraKind::Chase, 3.0, &settings).render(&gpu, &mut renderer).expect("render")
+    };
+    for time in ["12:00", "17:30"] {
+        let volumes = visibility(Shadows::of(ShadowMode::Volumes), time);
+        let errors = shadow_errors(&volumes, &visibility(Shadows::maps(), time));
+        assert!(errors.facing > 0.3 && errors.shadowed > 0.003, "{time}: {errors:?}");
+        assert!(errors.false_shadow <= 0.002 && errors.false_light <= 0.004, "{time}: {errors:?}");
+        if time == "12:00" {
+            let zero = nvmc_core::settings::ShadowBias { constant: 0.0, slope: 0.0, normal: 0.0 };
+            let unbiased = shadow_errors(&volumes, &visibility(Shadows { bias: zero, ..Shadows::maps() }, time));
+            assert!(unbiased.false_shadow > 0.05, "no bias: {unbiased:?}");
+        }
     }
     gpu.check_errors().expect("no validation error");
 }

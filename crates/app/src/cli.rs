@@ -9,8 +9,8 @@ use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Args, CommandFactory, Parser, ValueEnum};
 use nvmc_core::settings::{
     ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, CubeContent, EXPOSURE_RANGE, Filter, Look, MIP_BIAS_RANGE,
-    MirrorSettings, ReflectionCube, Reflections, ShadowBias, ShadowFilter, ShadowFormat, ShadowMode, Shadows,
-    SkySource, Texturing,
+    MirrorSettings, ReflectionCube, Reflections, ShadowBias, ShadowFilter, ShadowFormat, ShadowMode, ShadowView,
+    Shadows, SkySource, Texturing,
 };
 use nvmc_core::{AreaMode, DepthPrecision, Lighting, RenderSettings, ToneMapper};
 use nvmc_scene::camera::CameraKind;
@@ -337,6 +337,10 @@ struct LightingFlags {
     /// How shadow depths are stored: a float depth texture, or the book's RGBA8 digits [default: depth32]
     #[arg(long, value_enum)]
     shadow_format: Option<ShadowFormatArg>,
+    /// What lit surfaces show of the sun's shadow: their colour, the sun's visibility (red) where
+    /// they face the sun (green), or their colour tinted by the map that shadows them [default: shaded]
+    #[arg(long, value_enum)]
+    shadow_view: Option<ShadowViewArg>,
 }
 
 impl LightingFlags {
@@ -367,6 +371,7 @@ impl LightingFlags {
             shadow_bias,
             shadow_filter,
             shadow_format,
+            shadow_view,
         } = self;
         [
             ("--shading", shading.is_some()),
@@ -393,6 +398,7 @@ impl LightingFlags {
             ("--shadow-bias", shadow_bias.is_some()),
             ("--shadow-filter", shadow_filter.is_some()),
             ("--shadow-format", shadow_format.is_some()),
+            ("--shadow-view", shadow_view.is_some()),
         ]
         .into_iter()
         .filter_map(|(name, given)| given.then_some(name))
@@ -427,6 +433,7 @@ impl LightingFlags {
             shadow_bias,
             shadow_filter,
             shadow_format,
+            shadow_view,
         } = self;
         if self.given().is_empty() {
             return look.lighting();
@@ -463,6 +470,7 @@ impl LightingFlags {
                         bias: shadow_bias.unwrap_or(base.bias),
                         filter: shadow_filter.map_or(base.filter, |f| f.0),
                         format: shadow_format.map_or(base.format, |f| f.0),
+                        view: shadow_view.map_or(base.view, |v| v.0),
                         ..base
                     }
                 },
@@ -692,6 +700,7 @@ value_enum_by_name!(CubeContentArg, CubeContent);
 value_enum_by_name!(ShadowsArg, ShadowMode);
 value_enum_by_name!(ShadowFilterArg, ShadowFilter);
 value_enum_by_name!(ShadowFormatArg, ShadowFormat);
+value_enum_by_name!(ShadowViewArg, ShadowView);
 
 /// `C,S,N`: three finite numbers, none negative.
 fn parse_shadow_bias(text: &str) -> Result<ShadowBias, String> {

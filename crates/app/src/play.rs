@@ -13,7 +13,7 @@ use nvmc_core::renderer::MaterialGroup;
 use nvmc_core::settings::{
     ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, CUBE_SIZE_RANGE, CubeContent, EXPOSURE_RANGE, Filter,
     MAX_CASCADES, MAX_CUBE_INTERVAL, MAX_MIRROR_INTERVAL, MIRROR_SIZE_RANGE, Reflections, SHADOW_SIZE_RANGE,
-    ShadowFilter, ShadowFormat, ShadowMode, Shadows, SkySource, Texturing,
+    ShadowFilter, ShadowFormat, ShadowMode, ShadowView, Shadows, SkySource, Texturing,
 };
 use nvmc_core::timing::{LaggedTimer, PassTimes};
 use nvmc_core::{AreaMode, DepthPrecision, Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
@@ -889,6 +889,12 @@ fn shadows_panel(ui: &mut egui::Ui, lit: bool, lighting: &mut Lighting, plan: &n
             ui.label("depth stored as");
             ui.radio_value(&mut s.format, ShadowFormat::Depth32, "Depth32Float");
             ui.radio_value(&mut s.format, ShadowFormat::Rgba8, "RGBA8 digits (book §8.3.1)");
+        });
+        ui.horizontal(|ui| {
+            ui.label("show");
+            for view in ShadowView::ALL {
+                ui.radio_value(&mut s.view, view, view.name());
+            }
         });
         let Some(shadow) = plan.lighting.as_ref().and_then(|l| l.shadow.as_ref()) else {
             ui.label("no sun shadow this frame (the sun is down, or shadows are off)");

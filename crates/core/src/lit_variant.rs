@@ -6,7 +6,7 @@ use nvmc_scene::lights::{LightCounts, LightKinds};
 use nvmc_scene::material::ShadingModel;
 use nvmc_scene::surface::NormalSpace;
 
-use crate::settings::{AreaMode, ShadowFilter, ToneMapper};
+use crate::settings::{AreaMode, ShadowFilter, ShadowView, ToneMapper};
 use crate::{shaders, wgsl};
 
 /// How a variant evaluates the lights of one kind.
@@ -154,6 +154,8 @@ pub struct LitVariant {
     /// only with spots.
     pub headlight_pattern: bool,
     pub shadow: ShadowLookup,
+    /// What the fragment shows of the shadow; `Shaded` without one.
+    pub shadow_view: ShadowView,
 }
 
 /// reflections.wgsl for a variant that reflects nothing.
@@ -167,6 +169,8 @@ fn reflected_light(n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
 
 /// sun_shadow.wgsl for the draws a shadow volume covers: the sun reaches none of them.
 pub const SUN_BLOCKED: &str = "\
+var<private> seen_layer: i32 = -1;
+
 fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
     return 0.0;
 }
@@ -209,12 +213,19 @@ impl LitVariant {
             mirrored: false,
             headlight_pattern: false,
             shadow: ShadowLookup::None,
+            shadow_view: ShadowView::Shaded,
         }
     }
 
     /// The same variant looking up the sun's shadow so.
     pub fn with_shadow(self, shadow: ShadowLookup) -> LitVariant {
         LitVariant { shadow, ..self }
+    }
+
+    /// The same variant showing its shadow so (only with a shadow, and a model lit per fragment).
+    pub fn with_shadow_view(self, view: ShadowView) -> LitVariant {
+        let shown = self.shadow != ShadowLookup::None && LitVariant::can_texture(self.model);
+        LitVariant { shadow_view: if shown { view } else { ShadowView::Shaded }, ..self }
     }
 
     /// The same variant projecting the headlights' pattern or not (never without spots, where
@@ -308,6 +319,7 @@ impl LitVariant {
             ("NORMAL_MAP", self.texture.normal_map_index() as f64),
             ("SKY_AMBIENT", if self.sky_ambient { 1.0 } else { 0.0 }),
             ("BOOK_SHADOW", if self.shadow.filter_and_book().is_some_and(|(_, book)| book) { 1.0 } else { 0.0 }),
+            ("SHADOW_VIEW", self.shadow_view.index() as f64),
         ];
         // Declared by the shadow lookups only.
         if let Some((filter, _)) = self.shadow.filter_and_book() {
@@ -421,6 +433,13 @@ impl LitVariant {
             variants.push(sun_variant.with_shadow(ShadowLookup::Depth { filter: ShadowFilter::Single, book: true }));
             variants.push(sun_variant.with_shadow(ShadowLookup::Packed { filter: ShadowFilter::Book4, book: true }));
             variants.push(sun_variant.with_shadow(ShadowLookup::Packed { filter: ShadowFilter::Pcss, book: false }));
+            // Shadow volumes' two draws, and the debug views over a map and over the volumes.
+            for sun_blocked in [false, true] {
+                let volumes = sun_variant.with_shadow(ShadowLookup::Stencil { sun_blocked });
+                variants.extend([volumes, volumes.with_shadow_view(ShadowView::Visibility)]);
+            }
+            let pcf = sun_variant.with_shadow(ShadowLookup::Depth { filter: ShadowFilter::Pcf3, book: false });
+            variants.extend([ShadowView::Visibility, ShadowView::Cascades].map(|view| pcf.with_shadow_view(view)));
             if LitVariant::can_texture(model) {
                 let sun = LightCounts { sun: true, spots: 2, ..Default::default() };
                 for texture in [
@@ -439,6 +458,7 @@ impl LitVariant {
                             variant.with_sky_ambient(true),
                             variant.with_reflections(true),
                             shadowed,
+                            shadowed.with_shadow_view(ShadowView::Visibility),
                         ]);
                     }
                 }
@@ -479,9 +499,10 @@ mod tests {
         let variants = LitVariant::all();
         // Per model: 16 light mixes (3 area modes where a rectangle is), the longest, the crowd,
         // the fused tone maps, the sky's ambient × 2 outputs, 7 shadow filters and 3 other
-        // lookups; per-fragment models also 3 surface textures and 2 model maps, × 2 outputs,
-        // × plain, with the sky's ambient, reflecting, shadowed.
-        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3 + 2 + 10) + 8 * 10 * 4);
+        // lookups, the volumes' 2 draws × 2 views and 2 debug views of a map; per-fragment models
+        // also 3 surface textures and 2 model maps, × 2 outputs, × plain, with the sky's ambient,
+        // reflecting, shadowed, showing the visibility.
+        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3 + 2 + 10 + 4 + 2) + 8 * 10 * 5);
         for variant in variants {
             let (vertex, fragment) = variant.entry_points();
             shaders::tests::validate_with(&variant.source(), &variant.constants(), &[vertex, fragment]);

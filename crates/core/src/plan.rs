@@ -164,6 +164,10 @@ impl fmt::Display for PipelineId {
                         format!(", sun shadow{packed} {}{book}{masked}", filter.name())
                     }
                 };
+                let masked = match v.shadow_view {
+                    crate::settings::ShadowView::Shaded => masked,
+                    view => format!("{masked}, showing {}", view.name()),
+                };
                 let texture = match v.texture {
                     LitTexture::None => "",
                     LitTexture::Albedo => ", textured",

@@ -568,7 +568,9 @@ impl FramePlan {
                 let shadowed = book_shadow || (counts.sun && model != ShadingModel::Unlit);
                 // Shadow volumes are counted in the main view's stencil only.
                 let lookup = shadow_lookup.filter(|l| !(mirrored && matches!(l, ShadowLookup::Stencil { .. })));
-                let variant = variant.with_shadow(lookup.filter(|_| shadowed).unwrap_or_default());
+                let variant = variant
+                    .with_shadow(lookup.filter(|_| shadowed).unwrap_or_default())
+                    .with_shadow_view(lighting.shadows.view);
                 reaching.insert(mesh.handle, list);
                 Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle }
             };
@@ -1821,5 +1823,95 @@ mod tests {
         let pass = &packed.passes[0];
         assert!(pass.color.is_some() && pass.depth.is_some_and(|d| d.layer.is_none()), "{packed}");
         assert!(pass.draws.iter().all(|d| d.pipeline() == PipelineId::ShadowCaster { packed: true, slope_bias: 0 }));
+    }
+
+    /// Shadow volumes (book §8.5): the depth of the draws the sun lights, then every caster's
+    /// volume (the car's too, in view or not) into the same depth-stencil texture, then each of
+    /// those draws twice over it; no map, and reflections and mirrors unshadowed. Without depth
+    /// clamping, or at night, there are none.
+    #[test]
+    fn shadow_volumes_count_before_the_lit_pass_draws_twice() {
+        let shadows = crate::settings::Shadows::of(ShadowMode::Volumes);
+        let sun = sun_lights(Vec3::new(0.4, 1.0, 0.6));
+        let view = chase_view(Vec3::new(0.0, 1.5, 10.0));
+        let plan = shadow_plan(shadows, &view, &sun, &Kept::default());
+        let names = pass_names(&plan);
+        let at = names.iter().position(|&n| n == SUN_VOLUME_DEPTH_PASS).expect("the depth pass");
+        assert_eq!(names[at..at + 3], [SUN_VOLUME_DEPTH_PASS, SUN_VOLUMES_PASS, "lit"], "{plan}");
+        assert!(!plan.textures.iter().any(|t| t.name == SUN_SHADOW), "{plan}");
+        let [depth, volumes, lit] = [at, at + 1, at + 2].map(|i| &plan.passes[i]);
+        let attachment = |p: &PassPlan| p.depth.expect("a depth attachment");
+        assert!(plan.texture(attachment(depth).texture).desc.format.has_stencil_aspect());
+        assert!(attachment(depth).clear.is_some() && attachment(depth).store);
+        assert!(attachment(volumes).clear.is_none() && attachment(volumes).store);
+        assert!(attachment(lit).clear.is_none());
+        assert_eq!(attachment(depth).texture, attachment(lit).texture);
+        // Every caster, and nothing that only receives.
+        let meshes = |p: &PassPlan| -> Vec<u32> {
+            p.draws.iter().filter_map(|d| if let Draw::Mesh { mesh, .. } = d { Some(mesh.0) } else { None }).collect()
+        };
+        let mut casters = meshes(volumes);
+        casters.sort();
+        assert_eq!(casters, [2, 3, 4, 5, 6, 7, 8, 9, 20]);
+        assert!(volumes.draws.iter().all(|d| d.pipeline() == PipelineId::VolumeStencil));
+        // Each sun-lit draw of the lit pass twice, after its depth.
+        for mesh in meshes(depth) {
+            let lookups: Vec<ShadowLookup> = lit
+                .draws
+                .iter()
+                .filter_map(|d| match d {
+                    Draw::Mesh { pipeline: PipelineId::Lit(v), mesh: m } if m.0 == mesh => Some(v.shadow),
+                    _ => None,
+                })
+                .collect();
+            assert_eq!(
+                lookups,
+                [ShadowLookup::Stencil { sun_blocked: false }, ShadowLookup::Stencil { sun_blocked: true }],
+                "mesh {mesh}"
+            );
+        }
+        assert!(meshes(depth).contains(&0), "the ground receives: {plan}");
+        // Reflections see no volumes.
+        let lighting = Lighting { shadows, reflections: Reflections::Dynamic, ..Lighting::default() };
+        let settings = RenderSettings::default();
+        let scene = shadow_scene();
+        let reflecting = FramePlan::lit(
+            &scene,
+            CameraKind::Chase,
+            &view,
+            &settings,
+            &lighting,
+            CAPS,
+            FORMAT,
+            sun.clone(),
+            &[],
+            &Kept::default(),
+        );
+        for pass in reflecting.passes.iter().filter(|p| p.name == REFLECTION_PASS) {
+            assert!(
+                pass.draws
+                    .iter()
+                    .all(|d| !matches!(d.pipeline(), PipelineId::Lit(v) if v.shadow != ShadowLookup::None))
+            );
+        }
+        let unclamped = Capabilities { unclipped_depth: false, ..CAPS };
+        let lighting = Lighting { shadows, ..Lighting::default() };
+        let without = FramePlan::lit(
+            &scene,
+            CameraKind::Chase,
+            &view,
+            &settings,
+            &lighting,
+            unclamped,
+            FORMAT,
+            sun,
+            &[],
+            &Kept::default(),
+        );
+        assert!(
+            without.lighting.as_ref().unwrap().shadow.is_none() && !pass_names(&without).contains(&SUN_VOLUMES_PASS)
+        );
+        let night = shadow_plan(shadows, &view, &SceneLights::default(), &Kept::default());
+        assert!(!pass_names(&night).contains(&SUN_VOLUMES_PASS), "{night}");
     }
 }

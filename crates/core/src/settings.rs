@@ -381,6 +381,36 @@ impl ShadowFormat {
     }
 }
 
+/// What lit fragments show of the sun's shadow: the Shadows panel's debug views.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ShadowView {
+    /// The shaded colour.
+    #[default]
+    Shaded,
+    /// The sun's visibility in red where the surface faces the sun (green), not tone-mapped: what
+    /// the shadows' error measure classifies.
+    Visibility,
+    /// The colour tinted by the map that shadows each point: a colour per cascade, the car's map.
+    Cascades,
+}
+
+impl ShadowView {
+    pub const ALL: [ShadowView; 3] = [ShadowView::Shaded, ShadowView::Visibility, ShadowView::Cascades];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadowView::Shaded => "shaded",
+            ShadowView::Visibility => "visibility",
+            ShadowView::Cascades => "cascades",
+        }
+    }
+
+    /// lit.wgsl's `SHADOW_VIEW`.
+    pub fn index(self) -> u32 {
+        self as u32
+    }
+}
+
 /// What keeps a surface from shadowing itself (book §8.4.1: acne), each a knob.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadowBias {
@@ -404,6 +434,7 @@ pub struct Shadows {
     pub bias: ShadowBias,
     pub filter: ShadowFilter,
     pub format: ShadowFormat,
+    pub view: ShadowView,
 }
 
 pub const MAX_CASCADES: u32 = 4;
@@ -419,6 +450,7 @@ impl Shadows {
             bias: ShadowBias { constant: 0.007, slope: 0.0, normal: 0.0 },
             filter: ShadowFilter::Single,
             format: ShadowFormat::Depth32,
+            view: ShadowView::Shaded,
         }
     }
 
@@ -431,6 +463,7 @@ impl Shadows {
             bias: ShadowBias { constant: 0.0002, slope: 1.5, normal: 1.0 },
             filter: ShadowFilter::Pcf3,
             format: ShadowFormat::Depth32,
+            view: ShadowView::Shaded,
         }
     }
 

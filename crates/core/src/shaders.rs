@@ -263,7 +263,7 @@ pub mod tests {
     /// blocks are bound in whole 16-byte rows, so a Rust block may end in padding.
     #[test]
     fn uniform_blocks_have_the_layout_of_their_wgsl_structs() {
-        use crate::passes::{flat, lit, mirror, shadow, sky, tonemap};
+        use crate::passes::{flat, lit, mirror, shadow, shadow_volume, sky, tonemap};
         let module_of = |file: &ShaderFile| wgsl::compose(file.name).unwrap().validate().unwrap().0;
         let sky_module = module_of(&SKY);
         let (lit_module, flat_module, tonemap_module) = (module_of(&LIT), module_of(&FLAT), module_of(&TONEMAP));
