@@ -31,6 +31,7 @@ mod accuracy;
 mod car_model;
 mod filtering;
 mod render_to_texture;
+mod shadow_accuracy;
 mod textures;
 
 const WIDTH: u32 = 1280;
@@ -201,7 +202,8 @@ enum Task {
         /// Only the cases whose name contains it (or one of its `|`-separated parts); "accuracy" runs
         /// only the lighting accuracy table,
         /// "filtering" only the texture filtering table (and its plot, docs/bench/texture-filtering.svg),
-        /// "render-to-texture" only the mirror and cube tables (docs/bench/render-to-texture.svg)
+        /// "render-to-texture" only the mirror and cube tables (docs/bench/render-to-texture.svg),
+        /// "shadow-accuracy" only the shadow table against shadow volumes (docs/bench/shadows.svg)
         filter: Option<String>,
     },
     /// Regenerates assets/car.glb, our own car model
@@ -363,6 +365,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             ("shadows-poisson", Shadows { filter: ShadowFilter::Poisson, ..maps }),
             ("shadows-pcss", Shadows { filter: ShadowFilter::Pcss, ..maps }),
             ("shadows-rgba8", Shadows { format: ShadowFormat::Rgba8, ..maps }),
+            ("shadows-volumes", Shadows::of(ShadowMode::Volumes)),
         ] {
             let case = chase(&format!("book-chapter4/chase/full/{name}"), "book-chapter4", false, shadowing(shadows));
             let baseline = shadowing(Shadows::of(ShadowMode::Off)).filter(|_| shadows.mode != ShadowMode::Off);
@@ -532,6 +535,11 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         Some(_) => Vec::new(),
     };
     render_to_texture::write_plot(&render_to_texture, &workspace_root().join("docs/bench/render-to-texture.svg"))?;
+    let shadow_accuracy = match filter {
+        None | Some("shadow-accuracy") => shadow_accuracy::measure(&gpu, &timer, renderer, race, &target)?,
+        Some(_) => Vec::new(),
+    };
+    shadow_accuracy::write_plot(&shadow_accuracy, &workspace_root().join("docs/bench/shadows.svg"))?;
     // The slowest pipeline to create, per race: what a frame would wait for without background
     // compiles, and what the unroll limit of the light calls bounds.
     let slowest: Vec<(String, String, f64)> = renderers
@@ -541,7 +549,8 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             Some((name.to_string(), pipeline.to_string(), took.as_secs_f64() * 1000.0))
         })
         .collect();
-    report(&gpu, &timer, &results, &accuracy, &filtering, &render_to_texture, &slowest)
+    let tables = Tables { accuracy, filtering, render_to_texture, shadow_accuracy };
+    report(&gpu, &timer, &results, &tables, &slowest)
 }
 
 /// The median GPU time of `frames` frames of `plan` drawn into `target`.
@@ -566,15 +575,22 @@ fn percentile(values: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
+/// The speed-against-accuracy tables of one run.
+struct Tables {
+    accuracy: Vec<accuracy::Row>,
+    filtering: Vec<filtering::Row>,
+    render_to_texture: Vec<render_to_texture::Row>,
+    shadow_accuracy: Vec<shadow_accuracy::Row>,
+}
+
 fn report(
     gpu: &Gpu,
     timer: &FrameTimer,
     results: &[Measured],
-    accuracy: &[accuracy::Row],
-    filtering: &[filtering::Row],
-    render_to_texture: &[render_to_texture::Row],
+    tables: &Tables,
     slowest: &[(String, String, f64)],
 ) -> Result<(), String> {
+    let Tables { accuracy, filtering, render_to_texture, shadow_accuracy } = tables;
     println!(
         "{:<36} {:>10} {:>10} {:>10} {:>8} {:>10} {:>9}  per pass (ms)",
         "case", "median ms", "p95 ms", "floor ms", "ratio", "wall ms", "vs base"
@@ -637,6 +653,7 @@ fn report(
         "speed_against_accuracy": accuracy::to_json(accuracy),
         "texture_filtering": filtering::to_json(filtering),
         "render_to_texture": render_to_texture::to_json(render_to_texture),
+        "shadow_accuracy": shadow_accuracy::to_json(shadow_accuracy),
         "slowest_pipelines": slowest.iter().map(|(race, pipeline, ms)| serde_json::json!({
             "race": race, "pipeline": pipeline, "ms": ms,
         })).collect::<Vec<_>>(),
@@ -644,6 +661,7 @@ fn report(
     accuracy::print(accuracy);
     filtering::print(filtering);
     render_to_texture::print(render_to_texture);
+    shadow_accuracy::print(shadow_accuracy);
     let path = workspace_root().join("target/bench.json");
     std::fs::create_dir_all(path.parent().expect("target/ has a parent")).map_err(|e| e.to_string())?;
     std::fs::write(&path, serde_json::to_string_pretty(&json).expect("JSON of plain values"))

@@ -51,6 +51,38 @@ pub fn say(text: &str) {
     let _ = writeln!(std::io::stdout(), "{text}");
 }
 
+/// What the settings ask of the GPU that it may lack: shadow volumes reach infinity through
+/// depth clamping.
+pub fn check_capabilities(settings: &nvmc_core::RenderSettings, renderer: &nvmc_core::Renderer) -> Result<(), Failure> {
+    let volumes = settings.lighting.is_some_and(|l| l.shadows.mode == nvmc_core::settings::ShadowMode::Volumes);
+    if volumes && !renderer.capabilities().unclipped_depth {
+        return Err(Failure::System(
+            "--shadows volumes: this GPU cannot clamp depth (wgpu's DEPTH_CLIP_CONTROL), which shadow volumes need"
+                .into(),
+        ));
+    }
+    Ok(())
+}
+
+/// One note on stderr naming the shadow casters that are not closed meshes (book §8.5): each of
+/// their triangles casts a prism of its own.
+pub fn note_open_casters(renderer: &nvmc_core::Renderer) {
+    let casters = renderer.shadow_volume_casters();
+    let mut open: Vec<String> =
+        casters.iter().filter(|(_, closed)| !closed).map(|(mesh, _)| format!("{:?}", mesh.part)).collect();
+    if open.is_empty() {
+        return;
+    }
+    let count = open.len();
+    open.sort();
+    open.dedup();
+    eprintln!(
+        "note: shadow volumes: {count} of {} casting meshes are not closed ({}); each of their triangles casts a prism of its own",
+        casters.len(),
+        open.join(", ")
+    );
+}
+
 /// The car named by `--car`: a bad model file is bad input.
 pub fn load_car(choice: &nvmc_scene::world::CarChoice) -> Result<Vec<nvmc_scene::world::Drawable>, Failure> {
     nvmc_scene::world::car_choice_drawables(choice).map_err(|e| Failure::Input(e.to_string()))

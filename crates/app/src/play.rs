@@ -897,7 +897,7 @@ fn shadows_panel(ui: &mut egui::Ui, lit: bool, lighting: &mut Lighting, plan: &n
             }
         });
         let Some(shadow) = plan.lighting.as_ref().and_then(|l| l.shadow.as_ref()) else {
-            ui.label("no sun shadow this frame (the sun is down, or shadows are off)");
+            ui.label("no sun shadow this frame (the sun is down, shadows are off, or volumes on a GPU that cannot clamp depth)");
             return;
         };
         for (k, camera) in shadow.layers.iter().enumerate() {

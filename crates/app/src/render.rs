@@ -19,12 +19,14 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     if let Some(set) = textures {
         renderer.set_textures(set);
     }
+    crate::check_capabilities(&settings, &renderer)?;
     let shot = Shot::new(&renderer, &race, args.camera, args.time, &settings);
     if args.explain {
         crate::say(&format!("race {:?}: car at {:.2?} after {} s", race.name, shot.car.state.position, args.time));
         crate::say(&shot.plan.to_string());
     }
     let image = shot.render(&gpu, &mut renderer).map_err(|e| Failure::System(e.to_string()))?;
+    crate::note_open_casters(&renderer);
     write_png(&args.out, &image, "--out")?;
     crate::say(&format!("wrote {}", args.out.display()));
     Ok(())

@@ -223,9 +223,9 @@ impl MeshStore {
         }
     }
 
-    /// Whether the mesh is closed, once its shadow volume is made; None before.
-    pub fn closed(&self, handle: MeshHandle) -> Option<bool> {
-        self.get(handle).volume.as_ref().map(|&(_, closed)| closed)
+    /// Each mesh whose shadow volume is made, and whether it is closed.
+    pub fn volumes(&self) -> Vec<(MeshSummary, bool)> {
+        self.meshes.iter().filter_map(|m| m.volume.as_ref().map(|&(_, closed)| (m.summary, closed))).collect()
     }
 
     /// Binds the mesh's vertex and index buffers for `input` and draws it once.

@@ -258,6 +258,12 @@ impl Renderer {
         &self.model_textures
     }
 
+    /// The casters whose shadow volumes are made, and whether each is a closed mesh (otherwise
+    /// its triangles cast a prism each).
+    pub fn shadow_volume_casters(&self) -> Vec<(MeshSummary, bool)> {
+        self.store.volumes()
+    }
+
     pub fn capabilities(&self) -> Capabilities {
         self.caps
     }
