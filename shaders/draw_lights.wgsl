@@ -10,11 +10,11 @@ fn draw_lights_sum(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, first_
     var word = first_word;
     for (var i = 0u; i < draw_light_counts.x; i++) {
         sum += point_light(point_spot_at(word), p, n, v, m);
-        word += 3u;
+        word += 4u;
     }
     for (var i = 0u; i < draw_light_counts.y; i++) {
         sum += spot_light(point_spot_at(word), p, n, v, m);
-        word += 3u;
+        word += 4u;
     }
     for (var i = 0u; i < draw_light_counts.z; i++) {
         sum += rect_light(rect_at(word), p, n, v, m);

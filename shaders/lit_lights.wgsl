@@ -5,6 +5,7 @@
 
 #import lighting.wgsl
 #import spot_cone.wgsl
+#import local_shadow.wgsl
 
 const MODEL_FLAT: u32 = 0u;
 const MODEL_GOURAUD: u32 = 1u;
@@ -72,7 +73,7 @@ struct Object {
     base_color_scale: vec4<f32>,
 };
 
-// A lamp (its direction is unused) or a headlight: 3 words of `draw_lights`.
+// A lamp (its direction is unused) or a headlight: 4 words of `draw_lights`.
 struct PointSpot {
     // xyz, 1 / range².
     position: vec4<f32>,
@@ -80,6 +81,9 @@ struct PointSpot {
     direction: vec4<f32>,
     // rgb, fall-off exponent (book eq. 6.41).
     color: vec4<f32>,
+    // Its shadow maps (`LocalShadowPlan::word`): x the first layer (−1 for none), y 1 for a
+    // lamp's cube of six, z the normal offset per metre from the light.
+    shadow: vec4<f32>,
 };
 
 // A tunnel's area light: 5 words of `draw_lights`.
@@ -105,7 +109,7 @@ struct Rect {
 var<private> draw_light_counts: vec4<u32>;
 
 fn point_spot_at(word: u32) -> PointSpot {
-    return PointSpot(draw_lights[word], draw_lights[word + 1u], draw_lights[word + 2u]);
+    return PointSpot(draw_lights[word], draw_lights[word + 1u], draw_lights[word + 2u], draw_lights[word + 3u]);
 }
 
 fn rect_at(word: u32) -> Rect {
@@ -155,16 +159,19 @@ fn incidence(light: PointSpot, p: vec3<f32>, n: vec3<f32>) -> Incidence {
 
 fn point_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
     let i = incidence(light, p, n);
-    return reflect_model(n, i.l, v, m) * light.color.rgb * i.attenuation;
+    let shadow = local_visibility(light.shadow, light.position.xyz, p, n);
+    return reflect_model(n, i.l, v, m) * light.color.rgb * (i.attenuation * shadow);
 }
 
 fn spot_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
     let i = incidence(light, p, n);
+    // Looked up before the cone's branch: lavapipe miscompiles a depth comparison in a branch.
+    let shadow = local_visibility(light.shadow, light.position.xyz, p, n);
     let cone = spot_cone(light.direction.xyz, light.direction.w, light.color.w, -i.l);
     if cone <= 0.0 {
         return vec3<f32>(0.0);
     }
-    return reflect_model(n, i.l, v, m) * light.color.rgb * (cone * i.attenuation);
+    return reflect_model(n, i.l, v, m) * light.color.rgb * (cone * i.attenuation * shadow);
 }
 
 // The book's approximation: the corners and long-edge midpoints of the rectangle as 6 point

@@ -11,6 +11,7 @@ use std::sync::OnceLock;
 use glam::Vec3;
 use nvmc_core::lit_variant::{LIGHT_WORDS, LitOutput, LitVariant, POINT_SPOT_WORDS, RECT_WORDS};
 use nvmc_core::passes::lit::{self, FrameUniforms, ObjectUniforms};
+use nvmc_core::plan::{LocalLight, LocalShadowPlan};
 use nvmc_core::{AreaMode, Gpu, shaders, wgsl};
 use nvmc_scene::lights::{LightCounts, RectLight, SpotLight};
 use nvmc_scene::material::ShadingModel;
@@ -532,7 +533,10 @@ fn lit_bindings(gpu: &Gpu, scene: &LitScene) -> LitBindings {
 
     let mut window = Vec::new();
     for light in &scene.point_spots {
-        window.extend_from_slice(bytemuck::bytes_of(&lit::spot_light(light)));
+        window.extend_from_slice(bytemuck::bytes_of(&lit::spot_light(
+            light,
+            LocalShadowPlan::word(None, LocalLight::Spot(0)),
+        )));
     }
     for light in &scene.rects {
         window.extend_from_slice(bytemuck::bytes_of(&lit::rect_light(light)));

@@ -176,8 +176,9 @@ fn every_lit_variant_is_a_pipeline_on_the_device() {
             LitOutput::Hdr => nvmc_core::plan::HDR_FORMAT,
             LitOutput::Display(_) => nvmc_core::offscreen::FORMAT,
         };
-        let depth =
-            if variant.masked { wgpu::TextureFormat::Depth24PlusStencil8 } else { wgpu::TextureFormat::Depth32Float };
+        // The cockpit's mask and the shadow volumes' counts live in the stencil.
+        let stencil = variant.masked || matches!(variant.shadow, nvmc_core::lit_variant::ShadowLookup::Stencil { .. });
+        let depth = if stencil { wgpu::TextureFormat::Depth24PlusStencil8 } else { wgpu::TextureFormat::Depth32Float };
         let format = PassFormat { color: Some(color), depth: Some(depth), samples: 1, reversed_z: true };
         let started = std::time::Instant::now();
         let _pipeline = pass.pipeline(&gpu.device, variant, &format);

@@ -244,6 +244,8 @@ fn goldens_of_the_book_map_and_the_cascades_at_noon_and_dusk() {
         ("shadows-book-8.1", Look::Book8_1, ShadowMode::Book, "12:00"),
         ("shadows-volumes-1200", Look::Full, ShadowMode::Volumes, "12:00"),
         ("shadows-volumes-1730", Look::Full, ShadowMode::Volumes, "17:30"),
+        // The headlights cast through their own maps at night.
+        ("shadows-headlights-2300", Look::Full, ShadowMode::Maps, "23:00"),
     ];
     for (name, look, mode, time) in cases {
         let mut settings = look.settings();
@@ -252,9 +254,94 @@ fn goldens_of_the_book_map_and_the_cascades_at_noon_and_dusk() {
         lighting.shadows = Shadows { mode, ..Shadows::of(mode) };
         lighting.lights.time_of_day = TimeOfDay::parse(time).unwrap();
         let shot = Shot::new(&renderer, &race, CameraKind::Chase, 3.0, &settings);
-        assert!(shot.plan.lighting.as_ref().unwrap().shadow.is_some(), "{name}: {}", shot.plan);
+        let lit = shot.plan.lighting.as_ref().unwrap();
+        assert!(lit.shadow.is_some() || lit.local_shadow.is_some(), "{name}: {}", shot.plan);
         let image = shot.render(&gpu, &mut renderer).expect("render");
         assert_golden(name, &image, SHADOW_VIEW);
+    }
+    gpu.check_errors().expect("no validation error");
+}
+
+/// The plane and box under one local light and the ambient term, seen from `EYE`.
+fn render_local(gpu: &Gpu, renderer: &mut Renderer, shadows: Shadows, lights: SceneLights) -> Image {
+    let lighting =
+        Lighting { model: ShadingModel::Lambert, tone_mapper: ToneMapper::Clamp, shadows, ..Lighting::default() };
+    let settings = RenderSettings {
+        width: SIZE,
+        height: SIZE,
+        edges: false,
+        lighting: Some(lighting),
+        ..RenderSettings::default()
+    };
+    let plan = renderer.plan_lit(CameraKind::Chase, &view(), &settings, &lighting, offscreen::FORMAT, lights);
+    OffscreenTarget::new(gpu, SIZE, SIZE).render(gpu, renderer, &plan).expect("render")
+}
+
+/// Per plane pixel the camera sees: Some(shadowed) by a ray from its point to the light at
+/// `light`; None where it sees the box or lies within `margin` of the shadow's edge.
+fn expected_from(light: Vec3, margin: f32) -> Vec<Option<bool>> {
+    let inverse = view().view_proj.inverse();
+    (0..SIZE * SIZE)
+        .map(|i| {
+            let (x, y) = (i % SIZE, i / SIZE);
+            let ndc = Vec2::new((x as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0, 1.0 - (y as f32 + 0.5) / SIZE as f32 * 2.0);
+            let ray = (inverse.project_point3(ndc.extend(0.0)) - EYE).normalize();
+            let t = -EYE.y / ray.y;
+            if t <= 0.0 || hits_box(EYE, ray).is_some_and(|b| b < t) {
+                return None;
+            }
+            let point = EYE + ray * t;
+            let shadowed = |p: Vec3| {
+                let to_light = light - p;
+                hits_box(p + to_light.normalize() * 1e-3, to_light.normalize()).is_some_and(|h| h < to_light.length())
+            };
+            let here = shadowed(point);
+            let across = [Vec3::X, -Vec3::X, Vec3::Z, -Vec3::Z].iter().any(|&d| shadowed(point + d * margin) != here);
+            (!across).then_some(here)
+        })
+        .collect()
+}
+
+/// A headlight (a spot) and a lamp (a point, through its cube of maps) shadow the plane where a
+/// ray to the light says, away from the shadow's edge: a pixel is shadowed where it keeps less
+/// than 60 % of what the same frame without shadows gives it, among those the light reaches.
+#[test]
+fn spots_and_lamps_shadow_what_a_ray_to_them_says() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut renderer = Renderer::new(&gpu, &scene(), &[]);
+    let ambient = Vec3::splat(0.02);
+    let spot_at = Vec3::new(-3.0, 3.5, -2.5);
+    let spot = nvmc_scene::lights::SpotLight {
+        position: spot_at,
+        direction: (Vec3::new(1.5, 0.0, 1.5) - spot_at).normalize(),
+        color: Vec3::splat(12.0),
+        cos_cutoff: 40f32.to_radians().cos(),
+        falloff: 1.0,
+        range: 30.0,
+    };
+    let lamp =
+        nvmc_scene::lights::PointLight { position: Vec3::new(-2.5, 3.0, -2.0), color: Vec3::splat(12.0), range: 30.0 };
+    let cases = [
+        ("headlight", spot_at, SceneLights { spots: vec![spot], ambient, ..SceneLights::default() }),
+        ("lamp", lamp.position, SceneLights { points: vec![lamp], ambient, ..SceneLights::default() }),
+    ];
+    for (name, light, lights) in cases {
+        let truth = expected_from(light, 0.15);
+        let open = render_local(&gpu, &mut renderer, Shadows::of(ShadowMode::Off), lights.clone());
+        let shadowed = render_local(&gpu, &mut renderer, Shadows { lamps: 1, ..Shadows::maps() }, lights);
+        let (mut wrong, mut compared, mut dark) = (0, 0, 0);
+        for ((truth, a), b) in truth.iter().zip(open.rgba.chunks_exact(4)).zip(shadowed.rgba.chunks_exact(4)) {
+            let Some(truth) = truth else { continue };
+            if a[1] < 60 {
+                continue;
+            }
+            let here = (b[1] as f32) < 0.6 * a[1] as f32;
+            compared += 1;
+            dark += *truth as usize;
+            wrong += (here != *truth) as usize;
+        }
+        assert!(compared > 2000 && dark * 20 > compared, "{name}: {dark} of {compared} compared pixels in shadow");
+        assert!(wrong * 100 <= compared, "{name}: {wrong} of {compared} plane pixels disagree with the ray test");
     }
     gpu.check_errors().expect("no validation error");
 }

@@ -341,6 +341,10 @@ struct LightingFlags {
     /// they face the sun (green), or their colour tinted by the map that shadows them [default: shaded]
     #[arg(long, value_enum)]
     shadow_view: Option<ShadowViewArg>,
+    /// Lamps nearest the eye that cast shadows through a cube of maps under --shadows maps, 0 to 4
+    /// (the headlights always do) [default: 0]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=4))]
+    lamp_shadows: Option<u32>,
 }
 
 impl LightingFlags {
@@ -372,6 +376,7 @@ impl LightingFlags {
             shadow_filter,
             shadow_format,
             shadow_view,
+            lamp_shadows,
         } = self;
         [
             ("--shading", shading.is_some()),
@@ -399,6 +404,7 @@ impl LightingFlags {
             ("--shadow-filter", shadow_filter.is_some()),
             ("--shadow-format", shadow_format.is_some()),
             ("--shadow-view", shadow_view.is_some()),
+            ("--lamp-shadows", lamp_shadows.is_some()),
         ]
         .into_iter()
         .filter_map(|(name, given)| given.then_some(name))
@@ -434,6 +440,7 @@ impl LightingFlags {
             shadow_filter,
             shadow_format,
             shadow_view,
+            lamp_shadows,
         } = self;
         if self.given().is_empty() {
             return look.lighting();
@@ -471,6 +478,7 @@ impl LightingFlags {
                         filter: shadow_filter.map_or(base.filter, |f| f.0),
                         format: shadow_format.map_or(base.format, |f| f.0),
                         view: shadow_view.map_or(base.view, |v| v.0),
+                        lamps: lamp_shadows.unwrap_or(base.lamps),
                         ..base
                     }
                 },

@@ -12,8 +12,8 @@ use nvmc_core::race_view;
 use nvmc_core::renderer::MaterialGroup;
 use nvmc_core::settings::{
     ANISOTROPY_LEVELS, AmbientSource, CUBE_FACES_PER_FRAME, CUBE_SIZE_RANGE, CubeContent, EXPOSURE_RANGE, Filter,
-    MAX_CASCADES, MAX_CUBE_INTERVAL, MAX_MIRROR_INTERVAL, MIRROR_SIZE_RANGE, Reflections, SHADOW_SIZE_RANGE,
-    ShadowFilter, ShadowFormat, ShadowMode, ShadowView, Shadows, SkySource, Texturing,
+    MAX_CASCADES, MAX_CUBE_INTERVAL, MAX_LAMP_SHADOWS, MAX_MIRROR_INTERVAL, MIRROR_SIZE_RANGE, Reflections,
+    SHADOW_SIZE_RANGE, ShadowFilter, ShadowFormat, ShadowMode, ShadowView, Shadows, SkySource, Texturing,
 };
 use nvmc_core::timing::{LaggedTimer, PassTimes};
 use nvmc_core::{AreaMode, DepthPrecision, Gpu, Lighting, RenderSettings, Renderer, ToneMapper};
@@ -875,6 +875,10 @@ fn shadows_panel(ui: &mut egui::Ui, lit: bool, lighting: &mut Lighting, plan: &n
         ui.add_enabled(
             s.mode == ShadowMode::Maps,
             egui::Slider::new(&mut s.cascades, 1..=MAX_CASCADES).text("cascades"),
+        );
+        ui.add_enabled(
+            s.mode == ShadowMode::Maps,
+            egui::Slider::new(&mut s.lamps, 0..=MAX_LAMP_SHADOWS).text("lamps casting (cube maps)"),
         );
         ui.add(egui::Slider::new(&mut s.bias.constant, 0.0..=0.02).logarithmic(true).text("constant bias (depth)"));
         ui.add(egui::Slider::new(&mut s.bias.slope, 0.0..=8.0).text("slope-scaled bias"));

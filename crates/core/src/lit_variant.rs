@@ -156,6 +156,9 @@ pub struct LitVariant {
     pub shadow: ShadowLookup,
     /// What the fragment shows of the shadow; `Shaded` without one.
     pub shadow_view: ShadowView,
+    /// Some lamp or headlight of its draw casts shadows through maps of its own (group 3's
+    /// local maps); only with points or spots.
+    pub local_shadows: bool,
 }
 
 /// reflections.wgsl for a variant that reflects nothing.
@@ -179,10 +182,10 @@ fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
 /// The words (vec4s) of one draw's light window in lit.wgsl, WebGPU's default 64 KiB uniform binding.
 pub const LIGHT_WORDS: usize = 4096;
 /// Words per point or spot light and per area light in a draw's window.
-pub const POINT_SPOT_WORDS: usize = 3;
+pub const POINT_SPOT_WORDS: usize = 4;
 pub const RECT_WORDS: usize = 5;
 /// The most lights one draw evaluates; the plan keeps the nearest (`LightList::keep_nearest`).
-pub const MAX_POINT_SPOTS_PER_DRAW: usize = 1024;
+pub const MAX_POINT_SPOTS_PER_DRAW: usize = 768;
 pub const MAX_RECTS_PER_DRAW: usize = 200;
 const _: () = assert!(POINT_SPOT_WORDS * MAX_POINT_SPOTS_PER_DRAW + RECT_WORDS * MAX_RECTS_PER_DRAW <= LIGHT_WORDS);
 
@@ -214,12 +217,19 @@ impl LitVariant {
             headlight_pattern: false,
             shadow: ShadowLookup::None,
             shadow_view: ShadowView::Shaded,
+            local_shadows: false,
         }
     }
 
     /// The same variant looking up the sun's shadow so.
     pub fn with_shadow(self, shadow: ShadowLookup) -> LitVariant {
         LitVariant { shadow, ..self }
+    }
+
+    /// The same variant looking up its lamps' and headlights' maps or not (never without them).
+    pub fn with_local_shadows(self, local_shadows: bool) -> LitVariant {
+        let local = self.lights.points.is_present() || self.lights.spots.is_present();
+        LitVariant { local_shadows: local_shadows && local, ..self }
     }
 
     /// The same variant showing its shadow so (only with a shadow, and a model lit per fragment).
@@ -287,6 +297,9 @@ impl LitVariant {
         }
         if self.headlight_pattern {
             sources.push((shaders::SPOT_CONE.name, shaders::HEADLIGHT_PATTERN.text));
+        }
+        if self.local_shadows {
+            sources.push((shaders::LOCAL_SHADOW.name, shaders::LOCAL_SHADOW_LOOKUP.text));
         }
         match self.shadow {
             ShadowLookup::None | ShadowLookup::Stencil { sun_blocked: false } => {}
@@ -440,6 +453,22 @@ impl LitVariant {
             }
             let pcf = sun_variant.with_shadow(ShadowLookup::Depth { filter: ShadowFilter::Pcf3, book: false });
             variants.extend([ShadowView::Visibility, ShadowView::Cascades].map(|view| pcf.with_shadow_view(view)));
+            // Lamps' and headlights' maps, alone, with the sun's, and looped.
+            let local = LitVariant::new(
+                model,
+                LightCounts { points: 1, spots: 2, ..Default::default() },
+                AreaMode::Book,
+                false,
+                LitOutput::Hdr,
+            )
+            .with_local_shadows(true);
+            let crowd_local =
+                LitVariant::new(model, crowd, AreaMode::Book, false, LitOutput::Hdr).with_local_shadows(true);
+            variants.extend([
+                local,
+                local.with_shadow(ShadowLookup::Depth { filter: ShadowFilter::Pcf3, book: false }),
+                crowd_local,
+            ]);
             if LitVariant::can_texture(model) {
                 let sun = LightCounts { sun: true, spots: 2, ..Default::default() };
                 for texture in [
@@ -501,8 +530,8 @@ mod tests {
         // the fused tone maps, the sky's ambient × 2 outputs, 7 shadow filters and 3 other
         // lookups, the volumes' 2 draws × 2 views and 2 debug views of a map; per-fragment models
         // also 3 surface textures and 2 model maps, × 2 outputs, × plain, with the sky's ambient,
-        // reflecting, shadowed, showing the visibility.
-        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3 + 2 + 10 + 4 + 2) + 8 * 10 * 5);
+        // reflecting, shadowed, showing the visibility; 3 with lamps' and headlights' maps.
+        assert_eq!(variants.len(), 10 * (8 + 8 * 3 + 2 + 3 + 2 + 10 + 4 + 2 + 3) + 8 * 10 * 5);
         for variant in variants {
             let (vertex, fragment) = variant.entry_points();
             shaders::tests::validate_with(&variant.source(), &variant.constants(), &[vertex, fragment]);

@@ -164,6 +164,7 @@ impl fmt::Display for PipelineId {
                         format!(", sun shadow{packed} {}{book}{masked}", filter.name())
                     }
                 };
+                let masked = if v.local_shadows { format!("{masked}, lamp and headlight shadows") } else { masked };
                 let masked = match v.shadow_view {
                     crate::settings::ShadowView::Shaded => masked,
                     view => format!("{masked}, showing {}", view.name()),
@@ -309,7 +310,12 @@ impl View {
     /// all eight corners lie beyond the same one, so the test never drops a visible mesh.
     pub fn may_see(&self, mesh: &MeshSummary) -> bool {
         let Some(bounds) = mesh.bounds else { return true };
-        let to_clip = self.view_proj * self.model(mesh.placement);
+        self.may_see_box(&bounds, mesh.placement)
+    }
+
+    /// `may_see` for a box placed so.
+    pub fn may_see_box(&self, bounds: &Aabb, placement: Placement) -> bool {
+        let to_clip = self.view_proj * self.model(placement);
         let mut outside = [true; 5];
         for p in bounds.corners() {
             let c = to_clip * p.extend(1.0);
@@ -553,6 +559,54 @@ pub struct LightingPlan {
     pub mirror: Option<MirrorPlan>,
     /// The sun's shadow maps; None without shadows or without a sun.
     pub shadow: Option<ShadowPlan>,
+    /// The local lights' shadow maps (the headlights', the nearest lamps'); None without.
+    pub local_shadow: Option<LocalShadowPlan>,
+}
+
+/// A local light of the frame's `SceneLights`, by index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LocalLight {
+    Spot(u32),
+    Point(u32),
+}
+
+/// A local light that casts shadows through maps of its own: a spot one perspective map, a lamp
+/// a cube of six (book §8.2's light camera for each).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalCaster {
+    pub light: LocalLight,
+    /// Its first layer of the "local shadow" texture.
+    pub first_layer: u32,
+    /// The normal offset: metres per metre from the light (a texel's width grows with distance).
+    pub normal_per_metre: f32,
+}
+
+/// The local lights' shadow maps a frame renders and looks up: layer k of the "local shadow"
+/// texture is what `layers[k]` (world to clip space) sees.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LocalShadowPlan {
+    pub layers: Vec<Mat4>,
+    pub casters: Vec<LocalCaster>,
+    pub size: u32,
+}
+
+impl LocalShadowPlan {
+    /// The shadow word of `light`'s entry in a light window (lit_lights.wgsl's `PointSpot::shadow`):
+    /// its first layer (−1 for none), 1 for a cube, the normal offset per metre.
+    pub fn word(plan: Option<&LocalShadowPlan>, light: LocalLight) -> [f32; 4] {
+        let caster = plan.and_then(|p| p.casters.iter().find(|c| c.light == light));
+        match caster {
+            None => [-1.0, 0.0, 0.0, 0.0],
+            Some(c) => {
+                let cube = matches!(light, LocalLight::Point(_));
+                [c.first_layer as f32, if cube { 1.0 } else { 0.0 }, c.normal_per_metre, 0.0]
+            }
+        }
+    }
+
+    pub fn casts(&self, light: LocalLight) -> bool {
+        self.casters.iter().any(|c| c.light == light)
+    }
 }
 
 /// The sun's shadow maps a frame looks up (book chapter 8): layer k of the "sun shadow" texture
@@ -966,6 +1020,16 @@ impl fmt::Display for FramePlan {
                     b.slope,
                     b.normal,
                     if rendered.is_empty() { "none (kept)".to_owned() } else { rendered.join(", ") }
+                )?;
+            }
+            if let Some(l) = &lighting.local_shadow {
+                let spots = l.casters.iter().filter(|c| matches!(c.light, LocalLight::Spot(_))).count();
+                writeln!(
+                    f,
+                    "  local shadows: {spots} headlight map(s), {} lamp cube(s), {}² each, {} layer(s), rendered every frame",
+                    l.casters.len() - spots,
+                    l.size,
+                    l.layers.len()
                 )?;
             }
             if let Some(m) = &lighting.mirror {

@@ -11,9 +11,9 @@ use nvmc_scene::world::Part;
 
 use crate::lit_variant::{self, LitOutput, LitTexture, LitVariant, ShadowLookup};
 use crate::plan::{
-    ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, Kept, LightingPlan, MeshSummary, MirrorPlan,
-    OutputPlan, PassPlan, PipelineId, Placement, ReflectionPlan, ShadowPlan, SkyPlan, Target, TextureDesc, TextureId,
-    TexturePlan, TextureSize, View, ViewId, ViewPlan,
+    ColorAttachment, DepthAttachment, Draw, FramePlan, HDR_FORMAT, Kept, LightingPlan, LocalCaster, LocalLight,
+    LocalShadowPlan, MeshSummary, MirrorPlan, OutputPlan, PassPlan, PipelineId, Placement, ReflectionPlan, ShadowPlan,
+    SkyPlan, Target, TextureDesc, TextureId, TexturePlan, TextureSize, View, ViewId, ViewPlan,
 };
 use crate::settings::{
     AmbientSource, CubeContent, DepthPrecision, Lighting, MirrorSettings, ReflectionCube, Reflections, RenderSettings,
@@ -307,6 +307,88 @@ fn plan_sun_shadow(
     Some(ShadowSetup { plan, lookup })
 }
 
+/// The local lights' shadow texture (layer k `LocalShadowPlan::layers[k]`) and its passes.
+pub const LOCAL_SHADOW: &str = "local shadow";
+const HEADLIGHT_SHADOW_PASS: &str = "headlight shadow";
+const LAMP_SHADOW_PASS: &str = "lamp shadow";
+
+/// The local lights that cast shadows under our maps: every spot (the headlights), and the
+/// `shadows.lamps` lamps nearest the eye among those whose reach the view may see; None
+/// otherwise.
+fn plan_local_shadows(shadows: &Shadows, lights: &SceneLights, view: &View) -> Option<LocalShadowPlan> {
+    let shadows = shadows.clamped();
+    if shadows.mode != ShadowMode::Maps {
+        return None;
+    }
+    let size = crate::settings::LOCAL_SHADOW_SIZE;
+    // The normal offset in texels, as metres per metre from the light: a texel spans
+    // 2 tan(half-angle) / size radians.
+    let per_metre = |half_angle: f32| shadows.bias.normal * 2.0 * half_angle.tan() / size as f32;
+    let (mut layers, mut casters) = (Vec::new(), Vec::new());
+    for (i, spot) in lights.spots.iter().enumerate().take(crate::settings::MAX_SPOT_SHADOWS as usize) {
+        let half_angle = spot.cos_cutoff.clamp(-1.0, 1.0).acos().min(80f32.to_radians());
+        let first_layer = layers.len() as u32;
+        casters.push(LocalCaster {
+            light: LocalLight::Spot(i as u32),
+            first_layer,
+            normal_per_metre: per_metre(half_angle),
+        });
+        layers.push(shadow::spot_camera(spot.position, spot.direction, half_angle, spot.range));
+    }
+    let reach =
+        |position: Vec3, range: f32| Aabb { min: position - Vec3::splat(range), max: position + Vec3::splat(range) };
+    let mut lamps: Vec<(f32, usize)> = (lights.points.iter().enumerate())
+        .filter(|(_, lamp)| view.may_see_box(&reach(lamp.position, lamp.range), Placement::World))
+        .map(|(i, lamp)| (lamp.position.distance_squared(view.eye), i))
+        .collect();
+    lamps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for &(_, i) in lamps.iter().take(shadows.lamps as usize) {
+        let lamp = &lights.points[i];
+        let first_layer = layers.len() as u32;
+        let normal_per_metre = per_metre(std::f32::consts::FRAC_PI_4);
+        casters.push(LocalCaster { light: LocalLight::Point(i as u32), first_layer, normal_per_metre });
+        layers.extend(shadow::cube_cameras(lamp.position, lamp.range));
+    }
+    (!casters.is_empty()).then_some(LocalShadowPlan { layers, casters, size })
+}
+
+/// The passes that render every layer of `plan` into `texture`, anew each frame (the car and
+/// its headlights move): a headlight's map without the car its lamps sit in, a lamp's faces with
+/// the car but without the lamp posts, whose heads hold the lamps.
+fn local_shadow_passes(
+    builder: &mut Builder,
+    scene: &[MeshSummary],
+    view: &View,
+    plan: &LocalShadowPlan,
+    slope_bias: f32,
+    texture: TextureId,
+) -> Vec<PassPlan> {
+    let pipeline = PipelineId::ShadowCaster { packed: false, slope_bias: slope_bias.to_bits() };
+    let mut passes = Vec::new();
+    for caster in &plan.casters {
+        let (name, faces, holder) = match caster.light {
+            LocalLight::Spot(_) => (HEADLIGHT_SHADOW_PASS, 1, Placement::Car),
+            LocalLight::Point(_) => (LAMP_SHADOW_PASS, 6, Placement::World),
+        };
+        let holds_the_light = |m: &MeshSummary| match holder {
+            Placement::Car => m.placement == Placement::Car,
+            Placement::World => m.part == Part::Lamps,
+        };
+        for layer in caster.first_layer..caster.first_layer + faces {
+            let light = View { view_proj: plan.layers[layer as usize], car_frame: view.car_frame, eye: view.eye };
+            let id = builder.view(name, light);
+            let draws = scene
+                .iter()
+                .filter(|m| casts_shadow(m) && !holds_the_light(m) && light.may_see(m))
+                .map(|m| Draw::Mesh { pipeline, mesh: m.handle })
+                .collect();
+            let depth = DepthAttachment { texture, layer: Some(layer), clear: Some(1.0), store: true };
+            passes.push(PassPlan { name, view: Some(id), color: None, depth: Some(depth), reads: Vec::new(), draws });
+        }
+    }
+    passes
+}
+
 /// The passes that render `plan`'s layers this frame into `texture` (and through `depth` for
 /// the RGBA8 map), each seen from its light camera.
 fn shadow_passes(
@@ -528,6 +610,7 @@ impl FramePlan {
         // The car reflects the environment (book §7.7.4) where it is shaded per fragment.
         let reflects = lighting.reflections != Reflections::Off;
         let shadow_setup = plan_sun_shadow(scene, view, settings, &lighting.shadows, &lights, kept, caps);
+        let local_setup = plan_local_shadows(&lighting.shadows, &lights, view);
         let shadow_lookup = shadow_setup.as_ref().map(|s| s.lookup);
         // The book's look darkens every draw; ours takes the sun's light from draws it reaches.
         let book_shadow = shadow_lookup.and_then(ShadowLookup::filter_and_book).is_some_and(|(_, book)| book);
@@ -568,9 +651,15 @@ impl FramePlan {
                 let shadowed = book_shadow || (counts.sun && model != ShadingModel::Unlit);
                 // Shadow volumes are counted in the main view's stencil only.
                 let lookup = shadow_lookup.filter(|l| !(mirrored && matches!(l, ShadowLookup::Stencil { .. })));
+                // Any light of the draw's window that casts through its own maps.
+                let local = local_setup.as_ref().is_some_and(|l| {
+                    list.spots.iter().any(|&i| l.casts(LocalLight::Spot(i)))
+                        || list.points.iter().any(|&i| l.casts(LocalLight::Point(i)))
+                });
                 let variant = variant
                     .with_shadow(lookup.filter(|_| shadowed).unwrap_or_default())
-                    .with_shadow_view(lighting.shadows.view);
+                    .with_shadow_view(lighting.shadows.view)
+                    .with_local_shadows(local && model != ShadingModel::Unlit);
                 reaching.insert(mesh.handle, list);
                 Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle }
             };
@@ -625,6 +714,21 @@ impl FramePlan {
                 passes.extend(shadow_passes(&mut builder, scene, view, plan, texture, depth));
                 texture
             });
+        let local_texture = local_setup.as_ref().map(|plan| {
+            let desc = TextureDesc {
+                size: TextureSize::Fixed { width: plan.size, height: plan.size },
+                format: wgpu::TextureFormat::Depth32Float,
+                mip_levels: 1,
+                layers: plan.layers.len() as u32,
+                array: true,
+                samples: 1,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            };
+            let texture = builder.texture(LOCAL_SHADOW, desc);
+            let slope = lighting.shadows.clamped().bias.slope;
+            passes.extend(local_shadow_passes(&mut builder, scene, view, plan, slope, texture));
+            texture
+        });
         // The cube the sky is drawn from and static reflections show: the photographs where they
         // are drawn, otherwise the analytic sky, even when only the reflections show it.
         let source = match (lighting.sky, lighting.reflections) {
@@ -873,7 +977,16 @@ impl FramePlan {
             reflection,
             mirror: mirror_plan,
             shadow: shadow_setup.map(|s| s.plan),
+            local_shadow: local_setup,
         };
+        if let Some(texture) = local_texture {
+            for pass in &mut passes {
+                let reads = pass.draws.iter().any(|d| matches!(d.pipeline(), PipelineId::Lit(v) if v.local_shadows));
+                if reads && !pass.reads.contains(&texture) {
+                    pass.reads.push(texture);
+                }
+            }
+        }
         if let Some(texture) = shadow_texture {
             for pass in &mut passes {
                 let shadowed =
@@ -1913,5 +2026,86 @@ mod tests {
         );
         let night = shadow_plan(shadows, &view, &SceneLights::default(), &Kept::default());
         assert!(!pass_names(&night).contains(&SUN_VOLUMES_PASS), "{night}");
+    }
+
+    /// Under our maps the headlights cast through a perspective map each, drawn every frame
+    /// without the car, and `lamps` lamps (the nearest the view may see) through six faces each
+    /// without the lamp posts; the draws they reach look the maps up, the others do not; the
+    /// book's look and `lamps` 0 leave the lamps alone.
+    #[test]
+    fn headlights_and_the_nearest_lamps_cast_through_maps_of_their_own() {
+        let view = chase_view(Vec3::new(0.0, 1.5, 10.0));
+        let headlight = nvmc_scene::lights::SpotLight {
+            position: Vec3::new(0.0, 0.7, 4.0),
+            direction: Vec3::NEG_Z,
+            color: Vec3::ONE,
+            cos_cutoff: 0.9,
+            falloff: 2.0,
+            range: 40.0,
+        };
+        let mut scene = shadow_scene();
+        scene.push(summary(30, Part::Lamps, Placement::World, 40));
+        // Lamps 20, 50 and 200 m ahead of the eye.
+        let points = vec![
+            lamp_at(Vec3::new(3.0, 5.0, -40.0)),
+            lamp_at(Vec3::new(3.0, 5.0, -10.0)),
+            lamp_at(Vec3::new(3.0, 5.0, -190.0)),
+        ];
+        let lights = SceneLights { spots: vec![headlight; 2], points, ..SceneLights::default() };
+        let plan_with = |shadows: crate::settings::Shadows| {
+            let lighting = Lighting { shadows, ..Lighting::default() };
+            FramePlan::lit(
+                &scene,
+                CameraKind::Chase,
+                &view,
+                &RenderSettings::default(),
+                &lighting,
+                CAPS,
+                FORMAT,
+                lights.clone(),
+                &[],
+                &Kept::default(),
+            )
+        };
+        let plan = plan_with(crate::settings::Shadows { lamps: 1, ..crate::settings::Shadows::maps() });
+        let local = plan.lighting.as_ref().unwrap().local_shadow.clone().expect("local maps");
+        let lights_cast: Vec<LocalLight> = local.casters.iter().map(|c| c.light).collect();
+        assert_eq!(lights_cast, [LocalLight::Spot(0), LocalLight::Spot(1), LocalLight::Point(1)], "{plan}");
+        assert_eq!(local.layers.len(), 2 + 6);
+        let texture = plan.textures.iter().position(|t| t.name == LOCAL_SHADOW).expect("the local maps");
+        assert_eq!(plan.textures[texture].desc.layers, 8);
+        let names = pass_names(&plan);
+        assert_eq!(names.iter().filter(|&&n| n == HEADLIGHT_SHADOW_PASS).count(), 2, "{plan}");
+        assert_eq!(names.iter().filter(|&&n| n == LAMP_SHADOW_PASS).count(), 6, "{plan}");
+        for pass in plan.passes.iter().filter(|p| p.name == HEADLIGHT_SHADOW_PASS || p.name == LAMP_SHADOW_PASS) {
+            for draw in &pass.draws {
+                let Draw::Mesh { mesh, .. } = draw else { continue };
+                let m = plan.mesh(*mesh);
+                assert!(m.part != Part::Ground && m.part != Part::Road, "{}: {m:?}", pass.name);
+                let holder = if pass.name == HEADLIGHT_SHADOW_PASS {
+                    m.placement == Placement::Car
+                } else {
+                    m.part == Part::Lamps
+                };
+                assert!(!holder, "{} draws what holds its light: {m:?}", pass.name);
+            }
+        }
+        // Draws the headlights reach read the maps; the lit pass reads the texture.
+        let lit = plan.passes.iter().find(|p| p.name == "lit").unwrap();
+        assert!(lit.reads.contains(&TextureId(texture as u8)));
+        for draw in &lit.draws {
+            let Draw::Mesh { pipeline: PipelineId::Lit(v), mesh } = draw else { continue };
+            let list = &plan.lighting.as_ref().unwrap().reaching[mesh];
+            let reached = !list.spots.is_empty() || list.points.contains(&1);
+            assert_eq!(v.local_shadows, reached, "mesh {mesh:?}: {list:?}");
+        }
+        // No lamp without `lamps`; nothing local under the book's look.
+        let headlights_only = plan_with(crate::settings::Shadows::maps());
+        assert_eq!(headlights_only.lighting.as_ref().unwrap().local_shadow.as_ref().unwrap().layers.len(), 2);
+        let book = plan_with(crate::settings::Shadows { lamps: 2, ..crate::settings::Shadows::book() });
+        assert!(
+            book.lighting.as_ref().unwrap().local_shadow.is_none()
+                && !book.textures.iter().any(|t| t.name == LOCAL_SHADOW)
+        );
     }
 }

@@ -25,7 +25,7 @@ use crate::passes::cockpit::CockpitPass;
 use crate::passes::flat::FlatPass;
 use crate::passes::lit::{DrawMaps, LitLayouts, LitPass};
 use crate::passes::mirror::MirrorPass;
-use crate::passes::shadow::{ShadowPass, SunShadowBlock};
+use crate::passes::shadow::{LocalShadowBlock, Lookups, ShadowPass, SunShadowBlock};
 use crate::passes::shadow_volume::ShadowVolumePass;
 use crate::passes::shared::UniformArena;
 use crate::passes::sky::{self, CubeImages, SkyPass};
@@ -806,7 +806,8 @@ impl Renderer {
 
     /// Stages every draw's uniforms and returns their offsets, pass by pass, and the offset of
     /// the frame's `SunShadow` block if it has one.
-    fn stage_uniforms(&mut self, plan: &FramePlan) -> (Vec<Vec<Binding>>, Option<u32>) {
+    /// Each draw's bindings, and the frame's sun and local shadow blocks' offsets.
+    fn stage_uniforms(&mut self, plan: &FramePlan) -> (Vec<Vec<Binding>>, [Option<u32>; 2]) {
         let arena = self.arena.as_mut().expect("prepared");
         arena.clear();
         if let Some(lit) = &mut self.lit {
@@ -814,6 +815,8 @@ impl Renderer {
         }
         let sun_shadow = plan.lighting.as_ref().and_then(|l| l.shadow.as_ref());
         let sun_shadow = sun_shadow.map(|s| arena.push(&SunShadowBlock::of(s)));
+        let local_shadow = plan.lighting.as_ref().and_then(|l| l.local_shadow.as_ref());
+        let local_shadow = local_shadow.map(|s| arena.push(&LocalShadowBlock::of(s)));
         let mut bindings = Vec::with_capacity(plan.passes.len());
         for pass in &plan.passes {
             let view = pass.view.map(|v| *plan.view(v));
@@ -848,8 +851,15 @@ impl Renderer {
                             Some(Maps::Model(mesh)) => DrawMaps::model(self.store.maps(mesh).expect("a model draw")),
                         };
                         let lit = self.lit.as_mut().expect("prepared");
-                        let (object, window) =
-                            lit.push_draw(arena, model, self.store.material(mesh), list, &lighting.lights, &draw_maps);
+                        let (object, window) = lit.push_draw(
+                            arena,
+                            model,
+                            self.store.material(mesh),
+                            list,
+                            &lighting.lights,
+                            lighting.local_shadow.as_ref(),
+                            &draw_maps,
+                        );
                         Binding::Lit([frame, object, window], maps)
                     }
                     Draw::Mesh { mesh, .. } => {
@@ -899,7 +909,7 @@ impl Renderer {
             }
             bindings.push(pass_bindings);
         }
-        (bindings, sun_shadow)
+        (bindings, [sun_shadow, local_shadow])
     }
 
     /// Records `plan` into `encoder`, drawing into `output` (the plan's output format and size;
@@ -914,7 +924,7 @@ impl Renderer {
         profiler: Option<&wgpu_profiler::GpuProfiler>,
     ) {
         let textures = self.prepare(gpu, plan);
-        let (bindings, sun_shadow_block) = self.stage_uniforms(plan);
+        let (bindings, [sun_shadow_block, local_shadow_block]) = self.stage_uniforms(plan);
         let device = &gpu.device;
         let arena = self.arena.as_mut().expect("prepared");
         arena.upload(gpu);
@@ -988,19 +998,21 @@ impl Renderer {
             Some(shadow) if uses(|b| matches!(b, Binding::Shadow(_))) => Some(shadow.bind_group(device, arena).clone()),
             _ => None,
         };
-        // The sun's maps that shadowed draws look up.
-        let shadowed = self.chosen.iter().flatten().any(|id| matches!(id, PipelineId::Lit(v) if v.shadow.reads_maps()));
-        let lookup_group = match (&mut self.lit, plan.lighting.as_ref().and_then(|l| l.shadow.as_ref())) {
-            (Some(lit), Some(shadow)) if shadowed => {
-                let index = plan
-                    .textures
-                    .iter()
-                    .position(|t| t.name == crate::planner::SUN_SHADOW)
-                    .expect("planned with its maps");
-                Some(lit.shadow_group(device, shadow.shadows.format, &textures[index].view, arena).clone())
+        // The sun's and the local lights' maps that shadowed draws look up: group 3 of each kind
+        // the frame's variants use.
+        let named = |name: &str| plan.textures.iter().position(|t| t.name == name).map(|i| &textures[i].view);
+        let (sun_maps, local_maps) = (named(crate::planner::SUN_SHADOW), named(crate::planner::LOCAL_SHADOW));
+        let mut lookup_groups: HashMap<usize, wgpu::BindGroup> = HashMap::new();
+        if let Some(lit) = &mut self.lit {
+            for id in self.chosen.iter().flatten() {
+                let PipelineId::Lit(v) = id else { continue };
+                let lookups = Lookups::of(v);
+                if lookups.any() && !lookup_groups.contains_key(&lookups.index()) {
+                    let group = lit.shadow_group(device, lookups, sun_maps, local_maps, arena).clone();
+                    lookup_groups.insert(lookups.index(), group);
+                }
             }
-            _ => None,
-        };
+        }
         let uses_sky = uses(|b| matches!(b, Binding::Sky(_)));
         let bake_group = match &mut self.sky {
             Some(sky) if uses_sky => Some(sky.bake_group(device, arena).clone()),
@@ -1094,9 +1106,14 @@ impl Renderer {
                         if matches!(chosen, PipelineId::Lit(v) if v.reflects) {
                             pass.set_bind_group(2, environment_group.as_ref(), &[]);
                         }
-                        if matches!(chosen, PipelineId::Lit(v) if v.shadow.reads_maps()) {
-                            let offset = sun_shadow_block.expect("staged with the plan's shadow");
-                            pass.set_bind_group(3, lookup_group.as_ref(), &[offset]);
+                        if let PipelineId::Lit(v) = chosen
+                            && let lookups = Lookups::of(v)
+                            && lookups.any()
+                        {
+                            let sun = lookups.sun.map(|_| sun_shadow_block.expect("staged with the plan's shadow"));
+                            let local = lookups.local.then(|| local_shadow_block.expect("staged with the local maps"));
+                            let offsets: Vec<u32> = sun.into_iter().chain(local).collect();
+                            pass.set_bind_group(3, &lookup_groups[&lookups.index()], &offsets);
                         }
                         self.store.draw(&mut pass, mesh, id.vertex_input().expect("a mesh pipeline"));
                     }

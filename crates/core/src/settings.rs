@@ -435,9 +435,17 @@ pub struct Shadows {
     pub filter: ShadowFilter,
     pub format: ShadowFormat,
     pub view: ShadowView,
+    /// Under `ShadowMode::Maps`, the lamps nearest the eye among those reaching the view that cast
+    /// shadows through a cube of maps, 0–`MAX_LAMP_SHADOWS`; the headlights always do.
+    pub lamps: u32,
 }
 
 pub const MAX_CASCADES: u32 = 4;
+pub const MAX_LAMP_SHADOWS: u32 = 4;
+/// Spots (the headlights) casting shadows at most, each through one perspective map.
+pub const MAX_SPOT_SHADOWS: u32 = 2;
+/// Texels a side of each local light's map: a headlight's, a lamp cube's face.
+pub const LOCAL_SHADOW_SIZE: u32 = 1024;
 pub const SHADOW_SIZE_RANGE: std::ops::RangeInclusive<u32> = 256..=8192;
 
 impl Shadows {
@@ -451,6 +459,7 @@ impl Shadows {
             filter: ShadowFilter::Single,
             format: ShadowFormat::Depth32,
             view: ShadowView::Shaded,
+            lamps: 0,
         }
     }
 
@@ -464,6 +473,7 @@ impl Shadows {
             filter: ShadowFilter::Pcf3,
             format: ShadowFormat::Depth32,
             view: ShadowView::Shaded,
+            lamps: 0,
         }
     }
 
@@ -487,7 +497,7 @@ impl Shadows {
             slope: sane(self.bias.slope),
             normal: sane(self.bias.normal),
         };
-        Shadows { size, cascades, bias, ..self }
+        Shadows { size, cascades, bias, lamps: self.lamps.min(MAX_LAMP_SHADOWS), ..self }
     }
 }
 

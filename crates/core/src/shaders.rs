@@ -76,6 +76,9 @@ pub const SHADOW_TAPS_PACKED: ShaderFile = shader_file!("shadow_taps_packed.wgsl
 pub const SHADOW_PACKING: ShaderFile = shader_file!("shadow_packing.wgsl", []);
 /// The shadow pass: casters from the sun's light camera.
 pub const SHADOW: ShaderFile = shader_file!("shadow.wgsl", ["vs_caster", "fs_packed"]);
+/// A lamp's or headlight's shadow, which local-shadow variants replace with `LOCAL_SHADOW_LOOKUP`.
+pub const LOCAL_SHADOW: ShaderFile = shader_file!("local_shadow.wgsl", []);
+pub const LOCAL_SHADOW_LOOKUP: ShaderFile = shader_file!("local_shadow_lookup.wgsl", []);
 /// The sun's shadow volumes and the depth they are counted against (book §8.5).
 pub const SHADOW_VOLUME: ShaderFile = shader_file!("shadow_volume.wgsl", ["vs_volume", "vs_depth"]);
 /// The car's mirror drawn in the main view (book §7.6).
@@ -106,6 +109,8 @@ pub const ALL: &[ShaderFile] = &[
     SHADOW_PACKING,
     SHADOW,
     SHADOW_VOLUME,
+    LOCAL_SHADOW,
+    LOCAL_SHADOW_LOOKUP,
 ];
 
 /// The file `#import name` names.
@@ -297,7 +302,7 @@ pub mod tests {
                     base_color_scale
                 }),
             ),
-            (&lit_module, "PointSpot", rust_layout!(lit::PointSpotRecord { position, direction, color })),
+            (&lit_module, "PointSpot", rust_layout!(lit::PointSpotRecord { position, direction, color, shadow })),
             (&lit_module, "Rect", rust_layout!(lit::RectRecord { center, half_u, half_v, normal, color })),
             (&flat_module, "Frame", rust_layout!(flat::FrameUniforms { view_proj })),
             (&flat_module, "Object", rust_layout!(flat::ObjectUniforms { model, fill_color })),
@@ -332,6 +337,7 @@ pub mod tests {
                 rust_layout!(shadow_volume::VolumeViewBlock { view_proj, towards_sun }),
             ),
             (&module_of(&SHADOW_VOLUME), "Caster", rust_layout!(shadow::CasterBlock { model })),
+            (&module_of(&LOCAL_SHADOW_LOOKUP), "LocalShadow", rust_layout!(shadow::LocalShadowBlock { to_clip })),
         ];
         for (module, name, (rust_size, rust_offsets)) in cases {
             let (wgsl_size, wgsl_offsets) = wgsl_layout(module, name);

@@ -163,12 +163,16 @@ mod tests {
         assert_eq!(composed.origin(1), ("lighting.wgsl", 1));
         assert_eq!(composed.origin(lighting_lines), ("lighting.wgsl", lighting_lines));
         // lit_lights.wgsl up to its imports, spot_cone.wgsl in place of the second (the first,
-        // lighting.wgsl, is in already), then the rest of lit_lights.wgsl.
+        // lighting.wgsl, is in already), local_shadow.wgsl in place of the third, then the rest
+        // of lit_lights.wgsl.
         assert_eq!(composed.origin(lighting_lines + 1), ("lit_lights.wgsl", 1));
         let import = shaders::LIT_LIGHTS.text.lines().position(|l| l.starts_with("#import")).unwrap();
         let spot_lines = shaders::SPOT_CONE.text.lines().count();
         assert_eq!(composed.origin(lighting_lines + import + 1), ("spot_cone.wgsl", 1));
-        assert_eq!(composed.origin(lighting_lines + import + spot_lines + 1), ("lit_lights.wgsl", import + 3));
+        let local_lines = shaders::LOCAL_SHADOW.text.lines().count();
+        assert_eq!(composed.origin(lighting_lines + import + spot_lines + 1), ("local_shadow.wgsl", 1));
+        let after = lighting_lines + import + spot_lines + local_lines + 1;
+        assert_eq!(composed.origin(after), ("lit_lights.wgsl", import + 4));
     }
 
     #[test]

@@ -201,6 +201,43 @@ pub fn fit_around(towards_sun: Vec3, object: &Aabb, size: u32, pad_texels: f32) 
     ortho(rotation, (lo + hi) / 2.0, half_side, near - pad, far + pad, size)
 }
 
+/// Where a local light's perspective shadow maps start and end: 5 cm from the lamp (nothing
+/// nearer casts), and at its range.
+pub const LOCAL_NEAR: f32 = 0.05;
+
+/// A local light's perspective shadow camera (book §8.2's light camera for a spot): from
+/// `position` along `direction`, a square frustum whose half-angle is `half_angle` (at most 80°,
+/// a cone wider than that is cut), depth 0 at `LOCAL_NEAR` and 1 at `range`. World to clip space.
+pub fn spot_camera(position: Vec3, direction: Vec3, half_angle: f32, range: f32) -> Mat4 {
+    let forward = direction.normalize_or(Vec3::NEG_Z);
+    let up = if forward.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    let view = glam::camera::rh::view::look_to_mat4(position, forward, up);
+    let fov = 2.0 * half_angle.clamp(1e-3, 80f32.to_radians());
+    glam::camera::rh::proj::directx::perspective(fov, 1.0, LOCAL_NEAR, range.max(2.0 * LOCAL_NEAR)) * view
+}
+
+/// The six 90° cameras of a point light's cube map (book §7.7.2's faces), in wgpu's face order
+/// (+X, −X, +Y, −Y, +Z, −Z): the face of a direction is its largest component's
+/// (`cube_face`). Kept as six layers of a 2D array, each looked up through its own camera.
+pub fn cube_cameras(position: Vec3, range: f32) -> [Mat4; 6] {
+    let axes = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z];
+    axes.map(|axis| spot_camera(position, axis, std::f32::consts::FRAC_PI_4, range))
+}
+
+/// The face of a cube map that direction `d` falls in: its largest component's axis and sign.
+pub fn cube_face(d: Vec3) -> u32 {
+    let a = d.abs();
+    if a.x >= a.y && a.x >= a.z {
+        if d.x >= 0.0 { 0 } else { 1 }
+    } else if a.y >= a.z {
+        if d.y >= 0.0 { 2 } else { 3 }
+    } else if d.z >= 0.0 {
+        4
+    } else {
+        5
+    }
+}
+
 /// The book's RGBA8 depth packing (book §8.3.1, eq. 8.1–8.2) with its erratum fixed (spec §4.4):
 /// the digits are base 255, since an 8-bit channel stores round(x · 255). `d` in 0…1; 1 packs to
 /// (1, 1, 1, 1), the cleared map's value. What shadow_packing.wgsl computes, in f64.
@@ -245,6 +282,32 @@ pub fn book_round_trip(d: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A spot's axis lands at the map's centre and depth grows along it from 0 at the near
+    /// plane to 1 at the range; every direction lands inside its cube face's frustum.
+    #[test]
+    fn local_cameras_see_what_their_light_reaches() {
+        let position = Vec3::new(3.0, 1.0, -2.0);
+        let direction = Vec3::new(0.2, -0.3, -1.0).normalize();
+        let camera = spot_camera(position, direction, 20f32.to_radians(), 30.0);
+        let centre = camera.project_point3(position + direction * 10.0);
+        assert!(centre.truncate().length() < 1e-4, "{centre}");
+        let depths: Vec<f32> =
+            [LOCAL_NEAR, 1.0, 10.0, 30.0].iter().map(|&d| camera.project_point3(position + direction * d).z).collect();
+        assert!((depths[0]).abs() < 1e-4 && (depths[3] - 1.0).abs() < 1e-4, "{depths:?}");
+        assert!(depths.windows(2).all(|w| w[0] < w[1]), "{depths:?}");
+        // Straight down works too.
+        let down = spot_camera(position, Vec3::NEG_Y, 0.5, 10.0).project_point3(position - Vec3::Y * 5.0);
+        assert!(down.truncate().length() < 1e-4 && down.is_finite());
+        let cameras = cube_cameras(position, 30.0);
+        for d in
+            [Vec3::X, Vec3::new(-0.3, 0.9, 0.2), Vec3::new(0.5, -0.5, 0.49), Vec3::new(-1.0, 1.0, 1.0), Vec3::NEG_Z]
+        {
+            let point = position + d.normalize() * 7.0;
+            let m = cameras[cube_face(d) as usize].project_point3(point);
+            assert!(m.x.abs() <= 1.0 + 1e-5 && m.y.abs() <= 1.0 + 1e-5 && (0.0..=1.0).contains(&m.z), "{d}: {m}");
+        }
+    }
 
     fn race_box() -> Aabb {
         Aabb { min: Vec3::new(-100.0, 0.0, -100.0), max: Vec3::new(100.0, 10.0, 100.0) }

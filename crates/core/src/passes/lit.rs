@@ -15,7 +15,7 @@ use crate::gpu::Gpu;
 use crate::lit_variant::{LIGHT_WORDS, LitTexture, LitVariant, POINT_SPOT_WORDS, RECT_WORDS, ShadowLookup};
 use crate::passes::shadow;
 use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec, UniformArena};
-use crate::plan::{LightingPlan, PassFormat, View};
+use crate::plan::{LightingPlan, LocalLight, LocalShadowPlan, PassFormat, View};
 use crate::settings::ShadowFormat;
 use crate::surface_textures;
 
@@ -88,6 +88,8 @@ pub struct PointSpotRecord {
     pub position: [f32; 4],
     pub direction: [f32; 4],
     pub color: [f32; 4],
+    /// `LocalShadowPlan::word`.
+    pub shadow: [f32; 4],
 }
 
 /// lit_lights.wgsl's `Rect`: centre and 1 / range², the two half edges, the lit side's normal,
@@ -122,19 +124,22 @@ pub fn inverse_range_squared(range: f32) -> f32 {
 }
 
 /// A lamp's record: it has no axis.
-fn point_light(p: &PointLight) -> PointSpotRecord {
+fn point_light(p: &PointLight, shadow: [f32; 4]) -> PointSpotRecord {
     PointSpotRecord {
         position: p.position.extend(inverse_range_squared(p.range)).to_array(),
         direction: [0.0; 4],
         color: p.color.extend(0.0).to_array(),
+        shadow,
     }
 }
 
-pub fn spot_light(s: &SpotLight) -> PointSpotRecord {
+/// A spot's record; `shadow` its maps' word (`LocalShadowPlan::word`).
+pub fn spot_light(s: &SpotLight, shadow: [f32; 4]) -> PointSpotRecord {
     PointSpotRecord {
         position: s.position.extend(inverse_range_squared(s.range)).to_array(),
         direction: s.direction.extend(s.cos_cutoff).to_array(),
         color: s.color.extend(s.falloff).to_array(),
+        shadow,
     }
 }
 
@@ -166,17 +171,8 @@ const LIGHT_WINDOW_BYTES: u64 = (LIGHT_WORDS * 16) as u64;
 pub struct LitLayouts {
     /// By group 1 (none, a surface's textures, a model's maps), then with group 2 or not (the
     /// environment cube that reflecting variants read), then by group 3 (none, the sun's depth
-    /// maps, its RGBA8 maps).
-    layouts: [[[wgpu::PipelineLayout; 3]; 2]; 3],
-}
-
-/// Which group 3 a shadow lookup reads: none, a depth map or an RGBA8 one.
-fn shadow_group_index(shadow: ShadowLookup) -> usize {
-    match shadow {
-        ShadowLookup::None | ShadowLookup::Stencil { .. } => 0,
-        ShadowLookup::Depth { .. } => 1,
-        ShadowLookup::Packed { .. } => 2,
-    }
+    /// maps, its RGBA8 maps, each with the local lights' maps or not: `shadow::Lookups::index`).
+    layouts: [[[wgpu::PipelineLayout; 6]; 2]; 3],
 }
 
 impl LitLayouts {
@@ -186,9 +182,12 @@ impl LitLayouts {
             LitTexture::Albedo | LitTexture::NormalMapped(_) => 1,
             LitTexture::Model { .. } => 2,
         };
-        &self.layouts[group_1][variant.reflects as usize][shadow_group_index(variant.shadow)]
+        &self.layouts[group_1][variant.reflects as usize][shadow::Lookups::of(variant).index()]
     }
 }
+
+/// What a frame's group 3 of one kind was made from: the sun's maps, the local maps, the arena.
+type LookupViews = (Option<wgpu::TextureView>, Option<wgpu::TextureView>, wgpu::Buffer);
 
 /// The lit pass's layouts and every draw's light window: created the first time a plan is lit.
 pub struct LitPass {
@@ -200,10 +199,10 @@ pub struct LitPass {
     environment_sampler: wgpu::Sampler,
     environment_group: CachedBindGroup<wgpu::TextureView>,
     /// Group 3 of shadowed variants (`shadow::lookup_layouts`), its comparison sampler and the
-    /// frame's group.
-    shadow_layouts: [wgpu::BindGroupLayout; 2],
+    /// frame's group of each kind.
+    shadow_layouts: [Option<wgpu::BindGroupLayout>; 6],
     shadow_sampler: wgpu::Sampler,
-    shadow_group: CachedBindGroup<(wgpu::TextureView, wgpu::Buffer)>,
+    shadow_groups: [CachedBindGroup<LookupViews>; 6],
     layouts: LitLayouts,
     /// Every draw's light window, one after the other; grows to fit.
     draw_lights: wgpu::Buffer,
@@ -296,7 +295,7 @@ impl LitPass {
                 })
             };
         let groups_1 = [None, Some(&surface_layout), Some(&model_layout)];
-        let groups_3 = [None, Some(&shadow_layouts[0]), Some(&shadow_layouts[1])];
+        let groups_3: [Option<&wgpu::BindGroupLayout>; 6] = std::array::from_fn(|i| shadow_layouts[i].as_ref());
         let layouts = groups_1
             .map(|group_1| [false, true].map(|reflects| groups_3.map(|group_3| layout(group_1, reflects, group_3))));
         let environment_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
@@ -315,7 +314,7 @@ impl LitPass {
             environment_group: CachedBindGroup::default(),
             shadow_sampler: shadow::comparison_sampler(device),
             shadow_layouts,
-            shadow_group: CachedBindGroup::default(),
+            shadow_groups: Default::default(),
             layouts: LitLayouts { layouts },
             draw_lights: light_windows(device, 0),
             staged_lights: Vec::new(),
@@ -359,20 +358,23 @@ impl LitPass {
         })
     }
 
-    /// Group 3 of shadowed variants: the sun's `maps` (a 2D array view) of `format` and the
-    /// arena's `SunShadow` block.
+    /// Group 3 of variants that look up `lookups`: the sun's maps (a 2D array view of the
+    /// frame's format) and the local lights' maps, and the arena's blocks.
     pub fn shadow_group(
         &mut self,
         device: &wgpu::Device,
-        format: ShadowFormat,
-        maps: &wgpu::TextureView,
+        lookups: shadow::Lookups,
+        sun: Option<&wgpu::TextureView>,
+        local: Option<&wgpu::TextureView>,
         arena: &UniformArena,
     ) -> &wgpu::BindGroup {
-        let layout = &self.shadow_layouts[(format == ShadowFormat::Rgba8) as usize];
+        let index = lookups.index();
+        let layout = self.shadow_layouts[index].as_ref().expect("a variant with lookups");
         let sampler = &self.shadow_sampler;
-        self.shadow_group.get((maps.clone(), arena.buffer().clone()), || {
-            shadow::lookup_group(device, layout, format, maps, sampler, arena)
-        })
+        let sun = lookups.sun.map(|format| (format, sun.expect("the sun's maps of a sun lookup")));
+        let local = local.filter(|_| lookups.local);
+        let key = (sun.map(|(_, v)| v.clone()), local.cloned(), arena.buffer().clone());
+        self.shadow_groups[index].get(key, || shadow::lookup_group(device, layout, sun, local, sampler, arena))
     }
 
     /// Starts a frame's light windows.
@@ -407,6 +409,7 @@ impl LitPass {
         material: &Material,
         list: &LightList,
         lights: &SceneLights,
+        local: Option<&LocalShadowPlan>,
         maps: &DrawMaps,
     ) -> (u32, u32) {
         let normal = nvmc_scene::normals::normal_matrix(model);
@@ -428,8 +431,9 @@ impl LitPass {
         let windows = &mut self.staged_lights;
         windows.resize(windows.len().next_multiple_of(shared::UNIFORM_ALIGNMENT / 16), [0.0; 4]);
         let window = (windows.len() * 16) as u32;
-        let points = list.points.iter().map(|&i| point_light(&lights.points[i as usize]));
-        let spots = list.spots.iter().map(|&i| spot_light(&lights.spots[i as usize]));
+        let word = |light| LocalShadowPlan::word(local, light);
+        let points = list.points.iter().map(|&i| point_light(&lights.points[i as usize], word(LocalLight::Point(i))));
+        let spots = list.spots.iter().map(|&i| spot_light(&lights.spots[i as usize], word(LocalLight::Spot(i))));
         windows.extend(points.chain(spots).flat_map(bytemuck::cast::<_, [[f32; 4]; POINT_SPOT_WORDS]>));
         let rects = list.rects.iter().map(|&i| rect_light(&lights.rects[i as usize]));
         windows.extend(rects.flat_map(bytemuck::cast::<_, [[f32; 4]; RECT_WORDS]>));
@@ -510,6 +514,7 @@ pub fn warm_up(
     let frame = arena.push(&FrameUniforms { view_proj: identity, ..Zeroable::zeroed() });
     let object = arena.push(&ObjectUniforms { model: identity, ..Zeroable::zeroed() });
     let shadow_block = arena.push(&shadow::SunShadowBlock::zeroed());
+    let local_block = arena.push(&shadow::LocalShadowBlock::zeroed());
     arena.upload_to(device, queue);
     let draw_lights = light_windows(device, 0);
     // An unwritten pattern: its texels' values do not change what the driver compiles.
@@ -555,21 +560,21 @@ pub fn warm_up(
             ],
         })
     });
-    // A shadowed variant's group 3: a one-texel map of its format.
-    let shadow_format = match variant.shadow {
-        ShadowLookup::None | ShadowLookup::Stencil { .. } => None,
-        ShadowLookup::Depth { .. } => Some(ShadowFormat::Depth32),
-        ShadowLookup::Packed { .. } => Some(ShadowFormat::Rgba8),
-    };
-    let shadow_group = shadow_format.map(|format| {
-        let texel = match format {
-            ShadowFormat::Depth32 => wgpu::TextureFormat::Depth32Float,
-            ShadowFormat::Rgba8 => crate::plan::PACKED_SHADOW_FORMAT,
-        };
-        let view = one_texel(texel, 1).create_view(&shadow::array_view());
+    // A shadowed variant's group 3: one-texel maps of its kinds.
+    let lookups = shadow::Lookups::of(variant);
+    let shadow_group = lookups.any().then(|| {
+        let texel = |format| one_texel(format, 1).create_view(&shadow::array_view());
+        let sun = lookups.sun.map(|format| match format {
+            ShadowFormat::Depth32 => (format, texel(wgpu::TextureFormat::Depth32Float)),
+            ShadowFormat::Rgba8 => (format, texel(crate::plan::PACKED_SHADOW_FORMAT)),
+        });
+        let local = lookups.local.then(|| texel(wgpu::TextureFormat::Depth32Float));
         let sampler = shadow::comparison_sampler(device);
-        shadow::lookup_group(device, &pipeline.get_bind_group_layout(3), format, &view, &sampler, &arena)
+        let layout = pipeline.get_bind_group_layout(3);
+        shadow::lookup_group(device, &layout, sun.as_ref().map(|(f, v)| (*f, v)), local.as_ref(), &sampler, &arena)
     });
+    let shadow_offsets: Vec<u32> =
+        lookups.sun.map(|_| shadow_block).into_iter().chain(lookups.local.then_some(local_block)).collect();
     // One triangle over the pixel, in front of a cleared depth buffer either way round; padded
     // to the 48 bytes the tangent stream (16 a vertex) reads from the same buffer, which every
     // stream reads.
@@ -630,7 +635,7 @@ pub fn warm_up(
             render.set_bind_group(2, environment, &[]);
         }
         if let Some(shadow_group) = &shadow_group {
-            render.set_bind_group(3, shadow_group, &[shadow_block]);
+            render.set_bind_group(3, shadow_group, &shadow_offsets);
         }
         for slot in 0..5 {
             render.set_vertex_buffer(slot, stream.slice(..));

@@ -5,8 +5,9 @@
 use bytemuck::{Pod, Zeroable};
 use glam::Mat4;
 
+use crate::lit_variant::{LitVariant, ShadowLookup};
 use crate::passes::shared::{self, DepthUse, PipelineSpec, UniformArena, ViewDrawGroup};
-use crate::plan::{PassFormat, PipelineId, ShadowPlan};
+use crate::plan::{LocalShadowPlan, PassFormat, PipelineId, ShadowPlan};
 use crate::settings::{MAX_CASCADES, MAX_PENUMBRA_TEXELS, ShadowFormat};
 use crate::{shaders, wgsl};
 
@@ -58,11 +59,66 @@ pub struct CasterBlock {
 
 const POSITION: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float32x3];
 
-/// Group 3 of shadowed lit variants, for a depth map (`[0]`) and an RGBA8 one (`[1]`).
-pub fn lookup_layouts(device: &wgpu::Device) -> [wgpu::BindGroupLayout; 2] {
+/// Layers of the local lights' shadow texture at most: two headlights and `MAX_LAMP_SHADOWS`
+/// cubes of six (local_shadow_lookup.wgsl's `LocalShadow`).
+pub const MAX_LOCAL_LAYERS: usize =
+    (crate::settings::MAX_SPOT_SHADOWS + 6 * crate::settings::MAX_LAMP_SHADOWS) as usize;
+
+/// local_shadow_lookup.wgsl's `LocalShadow`.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub struct LocalShadowBlock {
+    pub to_clip: [[[f32; 4]; 4]; MAX_LOCAL_LAYERS],
+}
+
+impl LocalShadowBlock {
+    pub fn of(plan: &LocalShadowPlan) -> LocalShadowBlock {
+        let mut block = LocalShadowBlock::zeroed();
+        for (k, layer) in plan.layers.iter().enumerate().take(MAX_LOCAL_LAYERS) {
+            block.to_clip[k] = layer.to_cols_array_2d();
+        }
+        block
+    }
+}
+
+/// What group 3 of a lit variant holds: the sun's maps in a format (bindings 0–2), the local
+/// lights' maps (bindings 3–5), both, or nothing (no group 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Lookups {
+    pub sun: Option<ShadowFormat>,
+    pub local: bool,
+}
+
+impl Lookups {
+    pub fn of(variant: &LitVariant) -> Lookups {
+        let sun = match variant.shadow {
+            ShadowLookup::None | ShadowLookup::Stencil { .. } => None,
+            ShadowLookup::Depth { .. } => Some(ShadowFormat::Depth32),
+            ShadowLookup::Packed { .. } => Some(ShadowFormat::Rgba8),
+        };
+        Lookups { sun, local: variant.local_shadows }
+    }
+
+    /// 0 (no group 3) to 5.
+    pub fn index(self) -> usize {
+        let sun = match self.sun {
+            None => 0,
+            Some(ShadowFormat::Depth32) => 1,
+            Some(ShadowFormat::Rgba8) => 2,
+        };
+        sun + 3 * self.local as usize
+    }
+
+    pub fn any(self) -> bool {
+        self.index() != 0
+    }
+}
+
+/// Group 3's layout for each `Lookups::index` (None for 0).
+pub fn lookup_layouts(device: &wgpu::Device) -> [Option<wgpu::BindGroupLayout>; 6] {
     let stages = wgpu::ShaderStages::VERTEX_FRAGMENT;
-    let array = |sample_type| wgpu::BindGroupLayoutEntry {
-        binding: 0,
+    let array = |binding, sample_type| wgpu::BindGroupLayoutEntry {
+        binding,
         visibility: stages,
         ty: wgpu::BindingType::Texture {
             sample_type,
@@ -71,20 +127,39 @@ pub fn lookup_layouts(device: &wgpu::Device) -> [wgpu::BindGroupLayout; 2] {
         },
         count: None,
     };
-    let comparison = wgpu::BindGroupLayoutEntry {
-        binding: 1,
+    let comparison = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
         visibility: stages,
         ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
         count: None,
     };
-    let block = shared::uniform_entry(2, stages, true);
-    let layout = |label, entries: &[wgpu::BindGroupLayoutEntry]| {
-        device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries })
-    };
-    [
-        layout("sun shadow (depth)", &[array(wgpu::TextureSampleType::Depth), comparison, block]),
-        layout("sun shadow (RGBA8)", &[array(wgpu::TextureSampleType::Float { filterable: false }), block]),
-    ]
+    std::array::from_fn(|index| {
+        let sun = [None, Some(ShadowFormat::Depth32), Some(ShadowFormat::Rgba8)][index % 3];
+        let local = index >= 3;
+        let mut entries = match sun {
+            None => vec![],
+            Some(ShadowFormat::Depth32) => {
+                vec![array(0, wgpu::TextureSampleType::Depth), comparison(1), shared::uniform_entry(2, stages, true)]
+            }
+            Some(ShadowFormat::Rgba8) => vec![
+                array(0, wgpu::TextureSampleType::Float { filterable: false }),
+                shared::uniform_entry(2, stages, true),
+            ],
+        };
+        if local {
+            entries.extend([
+                array(3, wgpu::TextureSampleType::Depth),
+                comparison(4),
+                shared::uniform_entry(5, stages, true),
+            ]);
+        }
+        (index != 0).then(|| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("shadow lookups"),
+                entries: &entries,
+            })
+        })
+    })
 }
 
 /// A view of every layer of a shadow texture, as group 3 reads it.
@@ -108,25 +183,32 @@ pub fn comparison_sampler(device: &wgpu::Device) -> wgpu::Sampler {
     })
 }
 
-/// Group 3: `maps` (a 2D array view) of `format`, the comparison sampler for a depth map, and
-/// the arena's `SunShadow` block.
+/// Group 3 of `layout` (`lookup_layouts`): `sun` (a 2D array view of the sun's maps in its
+/// format), `local` (the local lights' maps), the comparison sampler and the arena's blocks.
 pub fn lookup_group(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
-    format: ShadowFormat,
-    maps: &wgpu::TextureView,
+    sun: Option<(ShadowFormat, &wgpu::TextureView)>,
+    local: Option<&wgpu::TextureView>,
     sampler: &wgpu::Sampler,
     arena: &UniformArena,
 ) -> wgpu::BindGroup {
-    let texture = wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(maps) };
-    let block = wgpu::BindGroupEntry { binding: 2, resource: arena.binding::<SunShadowBlock>() };
-    let entries = match format {
-        ShadowFormat::Depth32 => {
-            vec![texture, wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(sampler) }, block]
-        }
-        ShadowFormat::Rgba8 => vec![texture, block],
-    };
-    device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("sun shadow"), layout, entries: &entries })
+    let view = |binding, view| wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::TextureView(view) };
+    let sampler = |binding| wgpu::BindGroupEntry { binding, resource: wgpu::BindingResource::Sampler(sampler) };
+    let mut entries = Vec::new();
+    match sun {
+        None => {}
+        Some((ShadowFormat::Depth32, maps)) => entries.extend([view(0, maps), sampler(1)]),
+        Some((ShadowFormat::Rgba8, maps)) => entries.push(view(0, maps)),
+    }
+    if sun.is_some() {
+        entries.push(wgpu::BindGroupEntry { binding: 2, resource: arena.binding::<SunShadowBlock>() });
+    }
+    if let Some(maps) = local {
+        entries.extend([view(3, maps), sampler(4)]);
+        entries.push(wgpu::BindGroupEntry { binding: 5, resource: arena.binding::<LocalShadowBlock>() });
+    }
+    device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("shadow lookups"), layout, entries: &entries })
 }
 
 /// The shadow pass's layout and bind group over the frame's uniform arena.
