@@ -183,9 +183,10 @@ fn shadow_volumes_shadow_what_the_ray_test_does() {
         assert!(shadowed * 50 > compared, "sun {sun}: {shadowed} of {compared} pixels shadowed");
         assert!(wrong * 1000 <= compared, "sun {sun}: {wrong} of {compared} plane pixels disagree with the ray test");
     }
-    // The box's five squares cast, open; the plane only receives.
+    // The box's squares (in the lit scene's cells) cast, each open; the plane only receives.
     let casters = renderer.shadow_volume_casters();
-    assert!(casters.len() == 5 && casters.iter().all(|(_, closed)| !closed), "{casters:?}");
+    assert!(!casters.is_empty(), "no caster");
+    assert!(casters.iter().all(|(mesh, closed)| !closed && mesh.part == Part::Buildings), "{casters:?}");
     gpu.check_errors().expect("no validation error");
 }
 

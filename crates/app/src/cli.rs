@@ -991,6 +991,10 @@ mod tests {
         let maps = lighting("render --look book-6.3 --shadows maps --cascades 2 --shadow-size 1024 --shadow-bias 0.001,2,0.5 --shadow-format rgba8").shadows;
         assert_eq!((maps.cascades, maps.size, maps.format), (2, 1024, ShadowFormat::Rgba8));
         assert_eq!(maps.bias, ShadowBias { constant: 0.001, slope: 2.0, normal: 0.5 });
+        let volumes = lighting("render --shadows volumes --shadow-view visibility").shadows;
+        assert_eq!((volumes.mode, volumes.view), (ShadowMode::Volumes, ShadowView::Visibility));
+        let lamps = lighting("render --lamp-shadows 3 --shadow-view cascades").shadows;
+        assert_eq!((lamps.mode, lamps.lamps, lamps.view), (ShadowMode::Maps, 3, ShadowView::Cascades));
         assert!(lighting("render --headlight-pattern on").headlight_pattern);
         assert!(!lighting("render").headlight_pattern);
         for (line, flag) in [
@@ -1013,6 +1017,8 @@ mod tests {
             ("render --shadow-bias 0.1,-2,1", "--shadow-bias"),
             ("render --shadow-bias 0.1,nan,1", "--shadow-bias"),
             ("render --shadow-filter pcf7", "--shadow-filter"),
+            ("render --lamp-shadows 5", "--lamp-shadows"),
+            ("render --shadow-view map", "--shadow-view"),
             ("render --shadow-format rgba16", "--shadow-format"),
         ] {
             let Err(UsageError(message)) = parse(args(line)) else { panic!("{line} parsed") };
