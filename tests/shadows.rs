@@ -347,6 +347,47 @@ fn spots_and_lamps_shadow_what_a_ray_to_them_says() {
     gpu.check_errors().expect("no validation error");
 }
 
+/// A race 10 km across (the default race with a tree and a building moved 5 km out on either
+/// side): every technique gives a finite frame that is neither all dark nor all lit; our maps and
+/// the volumes still shadow something near the car. The book's map does not: its bias of 0.007
+/// of the depth range is 100 m there, more than any caster's height.
+#[test]
+fn a_10_km_race_still_shadows() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let mut race = nvmc_scene::format::default_race();
+    race.bbox.min = Vec3::new(-5000.0, race.bbox.min.y, -5000.0);
+    race.bbox.max = Vec3::new(5000.0, race.bbox.max.y, 5000.0);
+    race.trees.push(nvmc_scene::race::Tree { position: Vec3::new(-4990.0, 0.0, -4990.0), height: 8.0 });
+    let mut far = race.buildings[0].clone();
+    for corner in &mut far.footprint {
+        *corner += Vec3::new(4900.0, 0.0, 4900.0);
+    }
+    race.buildings.push(far);
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let mut frame = |shadows: Shadows| {
+        let mut settings = Look::Full.settings();
+        (settings.width, settings.height) = (320, 180);
+        let lighting = settings.lighting.as_mut().expect("lit");
+        lighting.shadows = shadows;
+        lighting.lights.time_of_day = TimeOfDay::parse("16:00").unwrap();
+        Shot::new(&renderer, &race, CameraKind::Chase, 3.0, &settings).render(&gpu, &mut renderer).expect("render")
+    };
+    let open = frame(Shadows::of(ShadowMode::Off));
+    for shadows in [Shadows::book(), Shadows::maps(), Shadows::of(ShadowMode::Volumes)] {
+        let image = frame(shadows);
+        let greens: Vec<u8> = image.rgba.chunks_exact(4).map(|p| p[1]).collect();
+        let (lo, hi) = (*greens.iter().min().unwrap(), *greens.iter().max().unwrap());
+        assert!(hi > 60 && lo < hi, "{:?}: greens from {lo} to {hi}", shadows.mode);
+        let darker = image.rgba.chunks_exact(4).zip(open.rgba.chunks_exact(4)).filter(|(p, q)| p[1] + 8 < q[1]).count();
+        if shadows.mode == ShadowMode::Book {
+            assert_eq!(darker, 0, "the book's bias swallows every shadow at 10 km");
+        } else {
+            assert!(darker > 50, "{:?}: only {darker} pixels shadowed", shadows.mode);
+        }
+    }
+    gpu.check_errors().expect("no validation error");
+}
+
 /// Our default shadows against the exact ones of shadow volumes, on the default race from the
 /// chase camera at noon and at 17:30: of the pixels that face the sun, at most 0.2 % shadowed
 /// that the volumes light (acne) and 0.4 % lit that they shadow (peter-panning); without bias
