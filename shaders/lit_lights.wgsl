@@ -157,21 +157,30 @@ fn incidence(light: PointSpot, p: vec3<f32>, n: vec3<f32>) -> Incidence {
     return Incidence(l, range_window(distance_squared, light.position.w) / falloff);
 }
 
+// `_shadowed`: times the share of the light its own maps let through (local_shadow.wgsl), which
+// a variant calls for the lights of its window that have maps.
 fn point_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
     let i = incidence(light, p, n);
+    return reflect_model(n, i.l, v, m) * light.color.rgb * i.attenuation;
+}
+
+fn point_light_shadowed(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
+    return point_light(light, p, n, v, m) * local_visibility(light.shadow, light.position.xyz, p, n);
+}
+
+fn spot_light_shadowed(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
+    // Looked up before the cone's branch: lavapipe miscompiles a depth comparison in a branch.
     let shadow = local_visibility(light.shadow, light.position.xyz, p, n);
-    return reflect_model(n, i.l, v, m) * light.color.rgb * (i.attenuation * shadow);
+    return spot_light(light, p, n, v, m) * shadow;
 }
 
 fn spot_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
     let i = incidence(light, p, n);
-    // Looked up before the cone's branch: lavapipe miscompiles a depth comparison in a branch.
-    let shadow = local_visibility(light.shadow, light.position.xyz, p, n);
     let cone = spot_cone(light.direction.xyz, light.direction.w, light.color.w, -i.l);
     if cone <= 0.0 {
         return vec3<f32>(0.0);
     }
-    return reflect_model(n, i.l, v, m) * light.color.rgb * (cone * i.attenuation * shadow);
+    return reflect_model(n, i.l, v, m) * light.color.rgb * (cone * i.attenuation);
 }
 
 // The book's approximation: the corners and long-edge midpoints of the rectangle as 6 point

@@ -366,6 +366,8 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             ("shadows-pcss", Shadows { filter: ShadowFilter::Pcss, ..maps }),
             ("shadows-rgba8", Shadows { format: ShadowFormat::Rgba8, ..maps }),
             ("shadows-volumes", Shadows::of(ShadowMode::Volumes)),
+            ("shadows-maps-lamps-1", Shadows { lamps: 1, ..maps }),
+            ("shadows-maps-lamps-4", Shadows { lamps: 4, ..maps }),
         ] {
             let case = chase(&format!("book-chapter4/chase/full/{name}"), "book-chapter4", false, shadowing(shadows));
             let baseline = shadowing(Shadows::of(ShadowMode::Off)).filter(|_| shadows.mode != ShadowMode::Off);

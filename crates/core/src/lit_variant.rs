@@ -156,9 +156,16 @@ pub struct LitVariant {
     pub shadow: ShadowLookup,
     /// What the fragment shows of the shadow; `Shaded` without one.
     pub shadow_view: ShadowView,
-    /// Some lamp or headlight of its draw casts shadows through maps of its own (group 3's
-    /// local maps); only with points or spots.
-    pub local_shadows: bool,
+    /// How many of its draw's lamps and spots, the first of each kind in its window, cast
+    /// shadows through maps of their own (group 3's local maps): only their calls look them up.
+    pub local_shadows: LocalShadowed,
+}
+
+/// The lamps and spots of a draw's window, first of each kind, that cast through their own maps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LocalShadowed {
+    pub points: u16,
+    pub spots: u16,
 }
 
 /// reflections.wgsl for a variant that reflects nothing.
@@ -217,7 +224,7 @@ impl LitVariant {
             headlight_pattern: false,
             shadow: ShadowLookup::None,
             shadow_view: ShadowView::Shaded,
-            local_shadows: false,
+            local_shadows: LocalShadowed::default(),
         }
     }
 
@@ -226,10 +233,21 @@ impl LitVariant {
         LitVariant { shadow, ..self }
     }
 
-    /// The same variant looking up its lamps' and headlights' maps or not (never without them).
-    pub fn with_local_shadows(self, local_shadows: bool) -> LitVariant {
-        let local = self.lights.points.is_present() || self.lights.spots.is_present();
-        LitVariant { local_shadows: local_shadows && local, ..self }
+    /// The same variant with the first `points` lamps and `spots` spots of its window looking up
+    /// their own maps (no more than it has).
+    pub fn with_local_shadows(self, points: u16, spots: u16) -> LitVariant {
+        let at_most = |code: LightCode, n: u16| match code {
+            LightCode::Calls(count) => n.min(count),
+            LightCode::Loop => n,
+        };
+        let local_shadows =
+            LocalShadowed { points: at_most(self.lights.points, points), spots: at_most(self.lights.spots, spots) };
+        LitVariant { local_shadows, ..self }
+    }
+
+    /// Whether it reads the local lights' maps (group 3).
+    pub fn has_local_shadows(&self) -> bool {
+        self.local_shadows != LocalShadowed::default()
     }
 
     /// The same variant showing its shadow so (only with a shadow, and a model lit per fragment).
@@ -289,7 +307,7 @@ impl LitVariant {
         let c = self.lights;
         let loops_every_kind = [c.points, c.spots, c.rects].iter().all(|&code| code == LightCode::Loop);
         let mut sources: Vec<(&str, &str)> = Vec::new();
-        if !loops_every_kind {
+        if !loops_every_kind || self.has_local_shadows() {
             sources.push((shaders::DRAW_LIGHTS.name, &light_sum));
         }
         if !self.reflects {
@@ -298,7 +316,7 @@ impl LitVariant {
         if self.headlight_pattern {
             sources.push((shaders::SPOT_CONE.name, shaders::HEADLIGHT_PATTERN.text));
         }
-        if self.local_shadows {
+        if self.has_local_shadows() {
             sources.push((shaders::LOCAL_SHADOW.name, shaders::LOCAL_SHADOW_LOOKUP.text));
         }
         match self.shadow {
@@ -345,23 +363,36 @@ impl LitVariant {
     /// count in `draw_light_counts` (the object's `light_counts`).
     pub fn light_sum(&self) -> String {
         let c = self.lights;
+        let shadowed = self.local_shadows;
         let mut body = String::new();
-        for (code, count, function, accessor, words) in [
-            (c.points, "x", "point_light", "point_spot_at", POINT_SPOT_WORDS),
-            (c.spots, "y", "spot_light", "point_spot_at", POINT_SPOT_WORDS),
-            (c.rects, "z", "rect_light", "rect_at", RECT_WORDS),
+        for (code, count, function, accessor, words, shadowed) in [
+            (c.points, "x", "point_light", "point_spot_at", POINT_SPOT_WORDS, shadowed.points),
+            (c.spots, "y", "spot_light", "point_spot_at", POINT_SPOT_WORDS, shadowed.spots),
+            (c.rects, "z", "rect_light", "rect_at", RECT_WORDS, 0),
         ] {
+            // The first `shadowed` lights of the kind look their maps up, in straight-line calls
+            // (outside any loop: lavapipe miscompiles a depth comparison under a uniform branch).
+            let call = |k: u16| if k < shadowed { format!("{function}_shadowed") } else { function.to_owned() };
             match code {
                 LightCode::Calls(0) => {}
                 LightCode::Calls(n) => {
-                    for k in 0..n as usize {
-                        body += &format!("    sum += {function}({accessor}(word + {}u), p, n, v, m);\n", k * words);
+                    for k in 0..n {
+                        body += &format!(
+                            "    sum += {}({accessor}(word + {}u), p, n, v, m);\n",
+                            call(k),
+                            k as usize * words
+                        );
                     }
                     body += &format!("    word += {}u;\n", n as usize * words);
                 }
                 LightCode::Loop => {
+                    for _ in 0..shadowed {
+                        body += &format!(
+                            "    sum += {function}_shadowed({accessor}(word), p, n, v, m);\n    word += {words}u;\n"
+                        );
+                    }
                     body += &format!(
-                        "    for (var i = 0u; i < draw_light_counts.{count}; i++) {{\n\
+                        "    for (var i = {shadowed}u; i < draw_light_counts.{count}; i++) {{\n\
                          \x20       sum += {function}({accessor}(word), p, n, v, m);\n\
                          \x20       word += {words}u;\n    }}\n"
                     );
@@ -461,9 +492,9 @@ impl LitVariant {
                 false,
                 LitOutput::Hdr,
             )
-            .with_local_shadows(true);
+            .with_local_shadows(1, 2);
             let crowd_local =
-                LitVariant::new(model, crowd, AreaMode::Book, false, LitOutput::Hdr).with_local_shadows(true);
+                LitVariant::new(model, crowd, AreaMode::Book, false, LitOutput::Hdr).with_local_shadows(2, 2);
             variants.extend([
                 local,
                 local.with_shadow(ShadowLookup::Depth { filter: ShadowFilter::Pcf3, book: false }),
@@ -547,6 +578,23 @@ mod tests {
         assert_eq!(general.source().text(), wgsl::compose(shaders::LIT.name).unwrap().text());
         let unrolled = phong(LightCounts { points: 1, ..Default::default() }).source();
         assert!(!unrolled.text().contains("i < draw_light_counts.x"), "{}", unrolled.text());
+    }
+
+    /// Only the lights with maps of their own look them up: the first of their kind, called
+    /// straight, even before a loop over the rest.
+    #[test]
+    fn only_the_lights_with_maps_look_them_up() {
+        let text =
+            phong(LightCounts { points: 3, spots: 2, ..Default::default() }).with_local_shadows(1, 2).light_sum();
+        assert_eq!(text.matches("point_light_shadowed(").count(), 1, "{text}");
+        assert_eq!(text.matches("point_light(").count(), 2, "{text}");
+        assert_eq!(text.matches("spot_light_shadowed(").count(), 2, "{text}");
+        assert_eq!(text.matches("spot_light(").count(), 0, "{text}");
+        let crowd = LightCounts { points: UNROLLED_CALLS + 1, ..Default::default() };
+        let looped = phong(crowd).with_local_shadows(2, 5).light_sum();
+        assert_eq!(looped.matches("point_light_shadowed(").count(), 2, "{looped}");
+        assert!(looped.contains("for (var i = 2u; i < draw_light_counts.x; i++)"), "{looped}");
+        assert!(!looped.contains("spot_light"), "no spots, none shadowed: {looped}");
     }
 
     /// A scene lit by the sun alone compiles no lamp, spot or area-light code.

@@ -164,7 +164,11 @@ impl fmt::Display for PipelineId {
                         format!(", sun shadow{packed} {}{book}{masked}", filter.name())
                     }
                 };
-                let masked = if v.local_shadows { format!("{masked}, lamp and headlight shadows") } else { masked };
+                let l = v.local_shadows;
+                let masked = match (l.points, l.spots) {
+                    (0, 0) => masked,
+                    (points, spots) => format!("{masked}, shadows of {points} lamp(s) and {spots} spot(s)"),
+                };
                 let masked = match v.shadow_view {
                     crate::settings::ShadowView::Shaded => masked,
                     view => format!("{masked}, showing {}", view.name()),

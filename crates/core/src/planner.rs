@@ -651,15 +651,20 @@ impl FramePlan {
                 let shadowed = book_shadow || (counts.sun && model != ShadingModel::Unlit);
                 // Shadow volumes are counted in the main view's stencil only.
                 let lookup = shadow_lookup.filter(|l| !(mirrored && matches!(l, ShadowLookup::Stencil { .. })));
-                // Any light of the draw's window that casts through its own maps.
-                let local = local_setup.as_ref().is_some_and(|l| {
-                    list.spots.iter().any(|&i| l.casts(LocalLight::Spot(i)))
-                        || list.points.iter().any(|&i| l.casts(LocalLight::Point(i)))
-                });
+                // The lights of the draw's window that cast through maps of their own go first, so
+                // that only their calls look the maps up.
+                let mut list = list;
+                let (mut points, mut spots) = (0, 0);
+                if let Some(local) = local_setup.as_ref().filter(|_| model != ShadingModel::Unlit) {
+                    list.points.sort_by_key(|&i| !local.casts(LocalLight::Point(i)));
+                    list.spots.sort_by_key(|&i| !local.casts(LocalLight::Spot(i)));
+                    points = list.points.iter().filter(|&&i| local.casts(LocalLight::Point(i))).count() as u16;
+                    spots = list.spots.iter().filter(|&&i| local.casts(LocalLight::Spot(i))).count() as u16;
+                }
                 let variant = variant
                     .with_shadow(lookup.filter(|_| shadowed).unwrap_or_default())
                     .with_shadow_view(lighting.shadows.view)
-                    .with_local_shadows(local && model != ShadingModel::Unlit);
+                    .with_local_shadows(points, spots);
                 reaching.insert(mesh.handle, list);
                 Draw::Mesh { pipeline: PipelineId::Lit(variant), mesh: mesh.handle }
             };
@@ -981,7 +986,8 @@ impl FramePlan {
         };
         if let Some(texture) = local_texture {
             for pass in &mut passes {
-                let reads = pass.draws.iter().any(|d| matches!(d.pipeline(), PipelineId::Lit(v) if v.local_shadows));
+                let reads =
+                    pass.draws.iter().any(|d| matches!(d.pipeline(), PipelineId::Lit(v) if v.has_local_shadows()));
                 if reads && !pass.reads.contains(&texture) {
                     pass.reads.push(texture);
                 }
@@ -2096,8 +2102,11 @@ mod tests {
         for draw in &lit.draws {
             let Draw::Mesh { pipeline: PipelineId::Lit(v), mesh } = draw else { continue };
             let list = &plan.lighting.as_ref().unwrap().reaching[mesh];
-            let reached = !list.spots.is_empty() || list.points.contains(&1);
-            assert_eq!(v.local_shadows, reached, "mesh {mesh:?}: {list:?}");
+            // The lamp with maps first in the window, and only it and the headlights look them up.
+            let lamp = list.points.contains(&1);
+            assert!(!lamp || list.points[0] == 1, "mesh {mesh:?}: {list:?}");
+            let expected = lit_variant::LocalShadowed { points: lamp as u16, spots: list.spots.len() as u16 };
+            assert_eq!(v.local_shadows, expected, "mesh {mesh:?}: {list:?}");
         }
         // No lamp without `lamps`; nothing local under the book's look.
         let headlights_only = plan_with(crate::settings::Shadows::maps());

@@ -96,7 +96,7 @@ impl Lookups {
             ShadowLookup::Depth { .. } => Some(ShadowFormat::Depth32),
             ShadowLookup::Packed { .. } => Some(ShadowFormat::Rgba8),
         };
-        Lookups { sun, local: variant.local_shadows }
+        Lookups { sun, local: variant.has_local_shadows() }
     }
 
     /// 0 (no group 3) to 5.
