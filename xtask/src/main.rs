@@ -366,6 +366,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             ("shadows-pcss", Shadows { filter: ShadowFilter::Pcss, ..maps }),
             ("shadows-rgba8", Shadows { format: ShadowFormat::Rgba8, ..maps }),
             ("shadows-volumes", Shadows::of(ShadowMode::Volumes)),
+            ("shadows-maps-no-headlights", Shadows { headlights: false, ..maps }),
             ("shadows-maps-lamps-1", Shadows { lamps: 1, ..maps }),
             ("shadows-maps-lamps-4", Shadows { lamps: 4, ..maps }),
         ] {

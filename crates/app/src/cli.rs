@@ -345,6 +345,10 @@ struct LightingFlags {
     /// (the headlights always do) [default: 0]
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=4))]
     lamp_shadows: Option<u32>,
+    /// Whether the headlights cast shadows through a perspective map each under --shadows maps
+    /// [default: on]
+    #[arg(long, value_name = "on|off", value_enum)]
+    headlight_shadows: Option<Switch>,
 }
 
 impl LightingFlags {
@@ -377,6 +381,7 @@ impl LightingFlags {
             shadow_format,
             shadow_view,
             lamp_shadows,
+            headlight_shadows,
         } = self;
         [
             ("--shading", shading.is_some()),
@@ -405,6 +410,7 @@ impl LightingFlags {
             ("--shadow-format", shadow_format.is_some()),
             ("--shadow-view", shadow_view.is_some()),
             ("--lamp-shadows", lamp_shadows.is_some()),
+            ("--headlight-shadows", headlight_shadows.is_some()),
         ]
         .into_iter()
         .filter_map(|(name, given)| given.then_some(name))
@@ -441,6 +447,7 @@ impl LightingFlags {
             shadow_format,
             shadow_view,
             lamp_shadows,
+            headlight_shadows,
         } = self;
         if self.given().is_empty() {
             return look.lighting();
@@ -479,6 +486,7 @@ impl LightingFlags {
                         format: shadow_format.map_or(base.format, |f| f.0),
                         view: shadow_view.map_or(base.view, |v| v.0),
                         lamps: lamp_shadows.unwrap_or(base.lamps),
+                        headlights: headlight_shadows.map_or(base.headlights, bool::from),
                         ..base
                     }
                 },
@@ -995,6 +1003,7 @@ mod tests {
         assert_eq!((volumes.mode, volumes.view), (ShadowMode::Volumes, ShadowView::Visibility));
         let lamps = lighting("render --lamp-shadows 3 --shadow-view cascades").shadows;
         assert_eq!((lamps.mode, lamps.lamps, lamps.view), (ShadowMode::Maps, 3, ShadowView::Cascades));
+        assert!(lamps.headlights && !lighting("render --headlight-shadows off").shadows.headlights);
         assert!(lighting("render --headlight-pattern on").headlight_pattern);
         assert!(!lighting("render").headlight_pattern);
         for (line, flag) in [
@@ -1018,6 +1027,7 @@ mod tests {
             ("render --shadow-bias 0.1,nan,1", "--shadow-bias"),
             ("render --shadow-filter pcf7", "--shadow-filter"),
             ("render --lamp-shadows 5", "--lamp-shadows"),
+            ("render --headlight-shadows maybe", "--headlight-shadows"),
             ("render --shadow-view map", "--shadow-view"),
             ("render --shadow-format rgba16", "--shadow-format"),
         ] {

@@ -880,6 +880,7 @@ fn shadows_panel(ui: &mut egui::Ui, lit: bool, lighting: &mut Lighting, plan: &n
             s.mode == ShadowMode::Maps,
             egui::Slider::new(&mut s.lamps, 0..=MAX_LAMP_SHADOWS).text("lamps casting (cube maps)"),
         );
+        ui.add_enabled(s.mode == ShadowMode::Maps, egui::Checkbox::new(&mut s.headlights, "headlights cast (a map each)"));
         ui.add(egui::Slider::new(&mut s.bias.constant, 0.0..=0.02).logarithmic(true).text("constant bias (depth)"));
         ui.add(egui::Slider::new(&mut s.bias.slope, 0.0..=8.0).text("slope-scaled bias"));
         ui.add(egui::Slider::new(&mut s.bias.normal, 0.0..=4.0).text("normal offset (texels)"));

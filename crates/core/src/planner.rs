@@ -312,7 +312,8 @@ pub const LOCAL_SHADOW: &str = "local shadow";
 const HEADLIGHT_SHADOW_PASS: &str = "headlight shadow";
 const LAMP_SHADOW_PASS: &str = "lamp shadow";
 
-/// The local lights that cast shadows under our maps: every spot (the headlights), and the
+/// The local lights that cast shadows under our maps: with `shadows.headlights` every spot (the
+/// headlights), and the
 /// `shadows.lamps` lamps nearest the eye among those whose reach the view may see; None
 /// otherwise.
 fn plan_local_shadows(shadows: &Shadows, lights: &SceneLights, view: &View) -> Option<LocalShadowPlan> {
@@ -325,7 +326,8 @@ fn plan_local_shadows(shadows: &Shadows, lights: &SceneLights, view: &View) -> O
     // 2 tan(half-angle) / size radians.
     let per_metre = |half_angle: f32| shadows.bias.normal * 2.0 * half_angle.tan() / size as f32;
     let (mut layers, mut casters) = (Vec::new(), Vec::new());
-    for (i, spot) in lights.spots.iter().enumerate().take(crate::settings::MAX_SPOT_SHADOWS as usize) {
+    let spots = if shadows.headlights { crate::settings::MAX_SPOT_SHADOWS as usize } else { 0 };
+    for (i, spot) in lights.spots.iter().enumerate().take(spots) {
         let half_angle = spot.cos_cutoff.clamp(-1.0, 1.0).acos().min(80f32.to_radians());
         let first_layer = layers.len() as u32;
         casters.push(LocalCaster {
@@ -2108,9 +2110,12 @@ mod tests {
             let expected = lit_variant::LocalShadowed { points: lamp as u16, spots: list.spots.len() as u16 };
             assert_eq!(v.local_shadows, expected, "mesh {mesh:?}: {list:?}");
         }
-        // No lamp without `lamps`; nothing local under the book's look.
+        // No lamp without `lamps`, no headlight without `headlights`; nothing local under the
+        // book's look.
         let headlights_only = plan_with(crate::settings::Shadows::maps());
         assert_eq!(headlights_only.lighting.as_ref().unwrap().local_shadow.as_ref().unwrap().layers.len(), 2);
+        let none = plan_with(crate::settings::Shadows { headlights: false, ..crate::settings::Shadows::maps() });
+        assert!(none.lighting.as_ref().unwrap().local_shadow.is_none(), "{none}");
         let book = plan_with(crate::settings::Shadows { lamps: 2, ..crate::settings::Shadows::book() });
         assert!(
             book.lighting.as_ref().unwrap().local_shadow.is_none()

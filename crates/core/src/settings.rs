@@ -436,8 +436,10 @@ pub struct Shadows {
     pub format: ShadowFormat,
     pub view: ShadowView,
     /// Under `ShadowMode::Maps`, the lamps nearest the eye among those reaching the view that cast
-    /// shadows through a cube of maps, 0–`MAX_LAMP_SHADOWS`; the headlights always do.
+    /// shadows through a cube of maps, 0–`MAX_LAMP_SHADOWS`.
     pub lamps: u32,
+    /// Under `ShadowMode::Maps`, the headlights cast shadows through a perspective map each.
+    pub headlights: bool,
 }
 
 pub const MAX_CASCADES: u32 = 4;
@@ -460,6 +462,7 @@ impl Shadows {
             format: ShadowFormat::Depth32,
             view: ShadowView::Shaded,
             lamps: 0,
+            headlights: false,
         }
     }
 
@@ -474,6 +477,7 @@ impl Shadows {
             format: ShadowFormat::Depth32,
             view: ShadowView::Shaded,
             lamps: 0,
+            headlights: true,
         }
     }
 
