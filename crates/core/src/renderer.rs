@@ -851,15 +851,8 @@ impl Renderer {
                             Some(Maps::Model(mesh)) => DrawMaps::model(self.store.maps(mesh).expect("a model draw")),
                         };
                         let lit = self.lit.as_mut().expect("prepared");
-                        let (object, window) = lit.push_draw(
-                            arena,
-                            model,
-                            self.store.material(mesh),
-                            list,
-                            &lighting.lights,
-                            lighting.local_shadow.as_ref(),
-                            &draw_maps,
-                        );
+                        let (object, window) =
+                            lit.push_draw(arena, model, self.store.material(mesh), list, lighting, &draw_maps);
                         Binding::Lit([frame, object, window], maps)
                     }
                     Draw::Mesh { mesh, .. } => {

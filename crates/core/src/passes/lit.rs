@@ -8,7 +8,7 @@
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec2, Vec3};
-use nvmc_scene::lights::{LightList, PointLight, RectLight, SceneLights, SpotLight};
+use nvmc_scene::lights::{LightList, PointLight, RectLight, SpotLight};
 use nvmc_scene::material::{Material, ShadingModel};
 
 use crate::gpu::Gpu;
@@ -408,10 +408,10 @@ impl LitPass {
         model: Mat4,
         material: &Material,
         list: &LightList,
-        lights: &SceneLights,
-        local: Option<&LocalShadowPlan>,
+        lighting: &LightingPlan,
         maps: &DrawMaps,
     ) -> (u32, u32) {
+        let (lights, local) = (&lighting.lights, lighting.local_shadow.as_ref());
         let normal = nvmc_scene::normals::normal_matrix(model);
         let counts = [list.points.len() as u32, list.spots.len() as u32, list.rects.len() as u32, 0];
         let [material0, material1, material2] = packed_material(material);
