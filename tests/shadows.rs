@@ -66,14 +66,8 @@ fn lights(towards_sun: Vec3) -> SceneLights {
     SceneLights { sun: Some(sun), ambient: Vec3::splat(0.15), ..SceneLights::default() }
 }
 
-/// The plane and box lit by Lambert, clamped, shadowed so; the frame seen from `eye`.
-fn render_from(
-    gpu: &Gpu,
-    renderer: &mut Renderer,
-    shadows: Shadows,
-    towards_sun: Vec3,
-    eye: Vec3,
-) -> (FramePlan, Image) {
+/// Lambert, clamped, shadowed so, at `SIZE`².
+fn lambert(shadows: Shadows) -> (Lighting, RenderSettings) {
     let lighting =
         Lighting { model: ShadingModel::Lambert, tone_mapper: ToneMapper::Clamp, shadows, ..Lighting::default() };
     let settings = RenderSettings {
@@ -83,6 +77,18 @@ fn render_from(
         lighting: Some(lighting),
         ..RenderSettings::default()
     };
+    (lighting, settings)
+}
+
+/// The plane and box lit by Lambert, clamped, shadowed so; the frame seen from `eye`.
+fn render_from(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    shadows: Shadows,
+    towards_sun: Vec3,
+    eye: Vec3,
+) -> (FramePlan, Image) {
+    let (lighting, settings) = lambert(shadows);
     let view = view_from(eye);
     let plan =
         renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights(towards_sun));
@@ -265,15 +271,7 @@ fn goldens_of_the_book_map_and_the_cascades_at_noon_and_dusk() {
 
 /// The plane and box under one local light and the ambient term, seen from `EYE`.
 fn render_local(gpu: &Gpu, renderer: &mut Renderer, shadows: Shadows, lights: SceneLights) -> Image {
-    let lighting =
-        Lighting { model: ShadingModel::Lambert, tone_mapper: ToneMapper::Clamp, shadows, ..Lighting::default() };
-    let settings = RenderSettings {
-        width: SIZE,
-        height: SIZE,
-        edges: false,
-        lighting: Some(lighting),
-        ..RenderSettings::default()
-    };
+    let (lighting, settings) = lambert(shadows);
     let plan = renderer.plan_lit(CameraKind::Chase, &view(), &settings, &lighting, offscreen::FORMAT, lights);
     OffscreenTarget::new(gpu, SIZE, SIZE).render(gpu, renderer, &plan).expect("render")
 }

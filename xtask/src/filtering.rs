@@ -16,7 +16,7 @@ use nvmc_scene::Race;
 use nvmc_scene::camera::CameraKind;
 use nvmc_scene::material::{linear_to_srgb, srgb_to_linear};
 
-use crate::{HEIGHT, TIME, WIDTH, median_gpu_ms};
+use crate::{HEIGHT, TIME, WIDTH, median_gpu_ms, plot};
 
 /// Samples per side of a reference pixel.
 const SUPERSAMPLING: u32 = 8;
@@ -152,57 +152,24 @@ pub fn write_plot(rows: &[Row], path: &Path) -> Result<(), String> {
     let (w, h, margin) = (720.0, 420.0, 60.0);
     let max_ms = rows.iter().map(|r| r.ms).fold(0.0, f64::max) * 1.1;
     let max_flip = rows.iter().map(|r| r.flip_mean as f64).fold(0.0, f64::max) * 1.15;
-    let x = |ms: f64| margin + ms / max_ms * (w - 2.0 * margin);
+    let x = |ms: f64| margin + ms / max_ms * (w - 1.5 * margin);
     let y = |flip: f64| h - margin - flip / max_flip * (h - 2.0 * margin);
-    let mut svg = String::new();
-    let _ = writeln!(
-        svg,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="11">"#
-    );
-    let _ = writeln!(svg, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-    let _ = writeln!(
-        svg,
-        r#"<line x1="{margin}" y1="{0}" x2="{1}" y2="{0}" stroke="black"/><line x1="{margin}" y1="{margin}" x2="{margin}" y2="{0}" stroke="black"/>"#,
-        h - margin,
-        w - margin
-    );
+    let mut svg = plot::page(w, h, 11);
+    let title = format!("FLIP mean against {SUPERSAMPLING}×{SUPERSAMPLING} supersampling");
+    plot::axes(&mut svg, 0.0, w, h, margin, &title);
     for i in 0..=4 {
         let (ms, flip) = (max_ms * i as f64 / 4.0, max_flip * i as f64 / 4.0);
-        let _ =
-            writeln!(svg, r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{ms:.0}</text>"#, x(ms), h - margin + 16.0);
-        let _ = writeln!(
-            svg,
-            r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{flip:.3}</text>"#,
-            margin - 6.0,
-            y(flip) + 4.0
-        );
+        plot::x_tick(&mut svg, x(ms), &format!("{ms:.0}"), h, margin);
+        plot::y_tick(&mut svg, y(flip), &format!("{flip:.3}"), 0.0, margin);
     }
-    let _ = writeln!(
-        svg,
-        r#"<text x="{}" y="{}" text-anchor="middle">ms per frame ({WIDTH}×{HEIGHT}, lavapipe)</text>"#,
-        w / 2.0,
-        h - 16.0
-    );
-    let _ = writeln!(
-        svg,
-        r#"<text x="16" y="{}" transform="rotate(-90 16 {})" text-anchor="middle">FLIP mean against {SUPERSAMPLING}×{SUPERSAMPLING} supersampling</text>"#,
-        h / 2.0,
-        h / 2.0
-    );
     for (camera, colour) in CAMERAS.iter().zip(["#d62728", "#1f77b4"]) {
-        let points: Vec<&Row> = rows.iter().filter(|r| r.camera == *camera).collect();
-        for r in &points {
-            let (px, py) = (x(r.ms), y(r.flip_mean as f64));
-            let _ = writeln!(svg, r#"<circle cx="{px:.1}" cy="{py:.1}" r="4" fill="{colour}"/>"#);
-            let _ =
-                writeln!(svg, r#"<text x="{:.1}" y="{:.1}" fill="{colour}">{}</text>"#, px + 6.0, py - 4.0, r.knob());
+        for r in rows.iter().filter(|r| r.camera == *camera) {
+            plot::point(&mut svg, (x(r.ms), y(r.flip_mean as f64)), colour, &r.knob());
         }
         let name = format!("{camera:?}").to_lowercase();
         let legend_y = margin + 16.0 * CAMERAS.iter().position(|c| c == camera).unwrap_or(0) as f64;
         let _ =
             writeln!(svg, r#"<text x="{}" y="{legend_y}" fill="{colour}">● {name} camera</text>"#, w - margin - 110.0);
     }
-    svg.push_str("</svg>\n");
-    std::fs::create_dir_all(path.parent().expect("a folder")).map_err(|e| e.to_string())?;
-    std::fs::write(path, svg).map_err(|e| format!("{}: {e}", path.display()))
+    plot::write(svg, path)
 }

@@ -30,6 +30,7 @@ use nvmc_scene::world::{self, CarChoice};
 mod accuracy;
 mod car_model;
 mod filtering;
+mod plot;
 mod render_to_texture;
 mod shadow_accuracy;
 mod textures;

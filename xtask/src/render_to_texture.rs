@@ -20,7 +20,7 @@ use nvmc_core::{Gpu, RenderSettings, Renderer};
 use nvmc_scene::Race;
 use nvmc_scene::camera::CameraKind;
 
-use crate::{HEIGHT, TIME, WIDTH, percentile};
+use crate::{HEIGHT, TIME, WIDTH, percentile, plot};
 
 const WARM_UP: usize = 6;
 /// Frames measured: a multiple of every interval and faces-per-frame count below, four cycles
@@ -254,13 +254,7 @@ pub fn write_plot(rows: &[Row], path: &Path) -> Result<(), String> {
         return Ok(());
     }
     let (panel, h, margin) = (480.0, 440.0, 60.0);
-    let mut svg = String::new();
-    let _ = writeln!(
-        svg,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{}" height="{h}" font-family="sans-serif" font-size="10">"#,
-        2.0 * panel
-    );
-    let _ = writeln!(svg, r#"<rect width="{}" height="{h}" fill="white"/>"#, 2.0 * panel);
+    let mut svg = plot::page(2.0 * panel, h, 10);
     for (index, (table, title, colour)) in [
         ("mirror", "mirror: size × interval (driver view)", "#d62728"),
         ("cube", "dynamic cube: size × faces × content (chase view)", "#1f77b4"),
@@ -279,55 +273,15 @@ pub fn write_plot(rows: &[Row], path: &Path) -> Result<(), String> {
             r#"<text x="{}" y="20" text-anchor="middle" font-size="12">{title}</text>"#,
             left + panel / 2.0
         );
-        let _ = writeln!(
-            svg,
-            r#"<line x1="{0}" y1="{1}" x2="{2}" y2="{1}" stroke="black"/><line x1="{0}" y1="{margin}" x2="{0}" y2="{1}" stroke="black"/>"#,
-            left + margin,
-            h - margin,
-            left + panel - margin / 2.0
-        );
+        plot::axes(&mut svg, left, left + panel, h, margin, "FLIP mean against the reference");
         for i in 0..=4 {
             let (ms, flip) = (max_ms * i as f64 / 4.0, max_flip * i as f64 / 4.0);
-            let _ = writeln!(
-                svg,
-                r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{ms:.0}</text>"#,
-                x(ms),
-                h - margin + 14.0
-            );
-            let _ = writeln!(
-                svg,
-                r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{flip:.3}</text>"#,
-                left + margin - 4.0,
-                y(flip) + 3.0
-            );
+            plot::x_tick(&mut svg, x(ms), &format!("{ms:.0}"), h, margin);
+            plot::y_tick(&mut svg, y(flip), &format!("{flip:.3}"), left, margin);
         }
-        let _ = writeln!(
-            svg,
-            r#"<text x="{}" y="{}" text-anchor="middle">ms per frame ({WIDTH}×{HEIGHT}, lavapipe)</text>"#,
-            left + panel / 2.0,
-            h - 20.0
-        );
-        let _ = writeln!(
-            svg,
-            r#"<text x="{}" y="{}" transform="rotate(-90 {} {})" text-anchor="middle">FLIP mean against the reference</text>"#,
-            left + 14.0,
-            h / 2.0,
-            left + 14.0,
-            h / 2.0
-        );
         for r in points {
-            let (px, py) = (x(r.ms), y(r.flip_mean as f64));
-            let _ = writeln!(svg, r#"<circle cx="{px:.1}" cy="{py:.1}" r="3" fill="{colour}"/>"#);
-            let _ = writeln!(
-                svg,
-                r#"<text x="{:.1}" y="{:.1}" fill="{colour}" font-size="8">{}</text>"#,
-                px + 4.0,
-                py - 3.0,
-                r.knob
-            );
+            plot::point(&mut svg, (x(r.ms), y(r.flip_mean as f64)), colour, &r.knob);
         }
     }
-    svg.push_str("</svg>\n");
-    std::fs::create_dir_all(path.parent().expect("a folder")).map_err(|e| e.to_string())?;
-    std::fs::write(path, svg).map_err(|e| format!("{}: {e}", path.display()))
+    plot::write(svg, path)
 }

@@ -23,7 +23,7 @@ use nvmc_scene::camera::CameraKind;
 use nvmc_scene::lights::TimeOfDay;
 use nvmc_tests::ShadowErrors;
 
-use crate::{HEIGHT, TIME, WIDTH, percentile};
+use crate::{HEIGHT, TIME, WIDTH, percentile, plot};
 
 const WARM_UP: usize = 3;
 const FRAMES: usize = 15;
@@ -259,12 +259,6 @@ pub fn write_plot(rows: &[Row], path: &Path) -> Result<(), String> {
         return Ok(());
     }
     let (w, h, margin) = (760.0, 480.0, 64.0);
-    let mut svg = String::new();
-    let _ = writeln!(
-        svg,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="10">"#
-    );
-    let _ = writeln!(svg, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
     let max_ms = rows.iter().map(|r| r.ms).fold(0.0, f64::max) * 1.1;
     // Errors from 0.001 % to the largest; the reference's 0 sits on the axis.
     let (low, high) = (1e-5f64, rows.iter().map(|r| misclassified(r) as f64).fold(1e-4, f64::max) * 1.5);
@@ -273,44 +267,22 @@ pub fn write_plot(rows: &[Row], path: &Path) -> Result<(), String> {
         let t = (e.max(low).ln() - low.ln()) / (high.ln() - low.ln());
         h - margin - t * (h - 2.0 * margin)
     };
+    let mut svg = plot::page(w, h, 10);
     let _ = writeln!(
         svg,
         r#"<text x="{}" y="20" text-anchor="middle" font-size="12">sun shadows: ms per frame against pixels misclassified by shadow volumes</text>"#,
         w / 2.0
     );
-    let _ = writeln!(
-        svg,
-        r#"<line x1="{margin}" y1="{0}" x2="{1}" y2="{0}" stroke="black"/><line x1="{margin}" y1="{margin}" x2="{margin}" y2="{0}" stroke="black"/>"#,
-        h - margin,
-        w - margin / 2.0
-    );
+    plot::axes(&mut svg, 0.0, w, h, margin, "false shadow + false light, of the pixels facing the sun");
     for i in 0..=5 {
         let ms = max_ms * i as f64 / 5.0;
-        let _ =
-            writeln!(svg, r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{ms:.0}</text>"#, x(ms), h - margin + 14.0);
+        plot::x_tick(&mut svg, x(ms), &format!("{ms:.0}"), h, margin);
     }
-    let mut e = low;
-    while e <= high {
-        let _ = writeln!(
-            svg,
-            r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{}%</text>"#,
-            margin - 4.0,
-            y(e) + 3.0,
-            100.0 * e
-        );
-        e *= 10.0;
+    let mut decade = low;
+    while decade <= high {
+        plot::y_tick(&mut svg, y(decade), &format!("{}%", 100.0 * decade), 0.0, margin);
+        decade *= 10.0;
     }
-    let _ = writeln!(
-        svg,
-        r#"<text x="{}" y="{}" text-anchor="middle">ms per frame ({WIDTH}×{HEIGHT}, lavapipe)</text>"#,
-        w / 2.0,
-        h - 20.0
-    );
-    let _ = writeln!(
-        svg,
-        r#"<text x="14" y="{0}" transform="rotate(-90 14 {0})" text-anchor="middle">false shadow + false light, of the pixels facing the sun</text>"#,
-        h / 2.0
-    );
     let front: Vec<String> =
         pareto(rows).iter().map(|r| format!("{:.1},{:.1}", x(r.ms), y(misclassified(r) as f64))).collect();
     let _ =
@@ -323,17 +295,7 @@ pub fn write_plot(rows: &[Row], path: &Path) -> Result<(), String> {
         } else {
             "#1f77b4"
         };
-        let (px, py) = (x(r.ms), y(misclassified(r) as f64));
-        let _ = writeln!(svg, r#"<circle cx="{px:.1}" cy="{py:.1}" r="3" fill="{colour}"/>"#);
-        let _ = writeln!(
-            svg,
-            r#"<text x="{:.1}" y="{:.1}" fill="{colour}" font-size="8">{}</text>"#,
-            px + 4.0,
-            py - 3.0,
-            r.knob
-        );
+        plot::point(&mut svg, (x(r.ms), y(misclassified(r) as f64)), colour, &r.knob);
     }
-    svg.push_str("</svg>\n");
-    std::fs::create_dir_all(path.parent().expect("a folder")).map_err(|e| e.to_string())?;
-    std::fs::write(path, svg).map_err(|e| format!("{}: {e}", path.display()))
+    plot::write(svg, path)
 }
