@@ -316,8 +316,8 @@ struct LightingFlags {
     #[arg(long, value_name = "1|4", value_parser = parse_msaa)]
     mirror_msaa: Option<u32>,
     /// The sun's shadows (book chapter 8): the book client's one map around the scene with its
-    /// × 0.6, or cascaded maps that take the sun's light alone [default: maps in the full look,
-    /// off in the book's]
+    /// × 0.6, cascaded maps that take the sun's light alone, or exact shadow volumes (the
+    /// reference; the main view only) [default: maps in the full look, off in the book's]
     #[arg(long, value_enum)]
     shadows: Option<ShadowsArg>,
     /// Texels a side of each shadow map, 256 to 8192 (rounded up to a power of two) [default:
@@ -342,7 +342,7 @@ struct LightingFlags {
     #[arg(long, value_enum)]
     shadow_view: Option<ShadowViewArg>,
     /// Lamps nearest the eye that cast shadows through a cube of maps under --shadows maps, 0 to 4
-    /// (the headlights always do) [default: 0]
+    /// [default: 0]
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=4))]
     lamp_shadows: Option<u32>,
     /// Whether the headlights cast shadows through a perspective map each under --shadows maps
