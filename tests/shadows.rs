@@ -160,8 +160,9 @@ fn a_box_shadows_the_plane_where_a_ray_to_the_sun_meets_it() {
     assert!(shadowed * 50 > compared, "the test's shadow covers {shadowed} of {compared} pixels");
     for filter in ShadowFilter::ALL {
         for format in [ShadowFormat::Depth32, ShadowFormat::Rgba8] {
-            let shadows = Shadows { filter, format, ..Shadows::maps() };
-            let image = render(&gpu, &mut renderer, shadows, sun);
+            // The panel's view of the maps on, which must not change the frame.
+            let shadows = Shadows { filter, format, show_maps: filter == ShadowFilter::Pcf3, ..Shadows::maps() };
+            let (plan, image) = render_from(&gpu, &mut renderer, shadows, sun, EYE);
             let (wrong, compared) = misclassified(&image, &truth);
             assert!(
                 wrong * 100 <= compared,
@@ -169,6 +170,10 @@ fn a_box_shadows_the_plane_where_a_ray_to_the_sun_meets_it() {
                 filter.name(),
                 format.name()
             );
+            if shadows.show_maps {
+                let views = renderer.shadow_map_views().expect("the panel's images of the maps");
+                assert_eq!(views.len(), plan.lighting.as_ref().unwrap().shadow.as_ref().unwrap().layers.len());
+            }
         }
     }
     gpu.check_errors().expect("no validation error");

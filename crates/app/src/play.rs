@@ -505,6 +505,16 @@ impl App {
         if let Some((view, size)) = mirror {
             fresh.push((MIRROR_IMAGE.to_owned(), vec![(view, (size, size))]));
         }
+        // The sun's maps, grey by depth (again whenever their layer count changes).
+        let maps = w.renderer.shadow_map_views();
+        if w.level_images.get(SHADOW_MAPS).is_some_and(|images| Some(images.len()) != maps.as_ref().map(Vec::len)) {
+            for (id, _) in w.level_images.remove(SHADOW_MAPS).unwrap_or_default() {
+                w.egui_renderer.free_texture(&id);
+            }
+        }
+        if let Some(layers) = maps {
+            fresh.push((SHADOW_MAPS.to_owned(), layers.into_iter().map(|view| (view, (256, 256))).collect()));
+        }
         for (name, levels) in fresh {
             if w.level_images.contains_key(&name) {
                 continue;
@@ -686,7 +696,7 @@ impl App {
         egui::Window::new("Shadows")
             .default_pos(panel_slot(9))
             .default_open(false)
-            .show(ctx, |ui| shadows_panel(ui, self.lit, &mut self.lighting, plan));
+            .show(ctx, |ui| shadows_panel(ui, self.lit, &mut self.lighting, plan, level_images));
         egui::Window::new("Log").default_pos(panel_slot(10)).default_open(false).show(ctx, |ui| {
             egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
                 for line in &self.log {
@@ -821,6 +831,7 @@ fn textures_panel(
 
 /// The level-image name of the mirror's image.
 const MIRROR_IMAGE: &str = "mirror";
+const SHADOW_MAPS: &str = "sun shadow maps";
 
 /// Book §7.6's mirrors: on or off, the image's size, update interval and MSAA, and the image.
 fn mirror_panel(
@@ -857,7 +868,13 @@ fn mirror_panel(
 }
 
 /// Book chapter 8: the sun's shadow technique and its knobs, and what this frame's plan renders.
-fn shadows_panel(ui: &mut egui::Ui, lit: bool, lighting: &mut Lighting, plan: &nvmc_core::FramePlan) {
+fn shadows_panel(
+    ui: &mut egui::Ui,
+    lit: bool,
+    lighting: &mut Lighting,
+    plan: &nvmc_core::FramePlan,
+    level_images: &LevelImages,
+) {
     if !lit {
         ui.label("shadows fall on lit frames (Lighting panel)");
     }
@@ -901,6 +918,14 @@ fn shadows_panel(ui: &mut egui::Ui, lit: bool, lighting: &mut Lighting, plan: &n
                 ui.radio_value(&mut s.view, view, view.name());
             }
         });
+        ui.checkbox(&mut s.show_maps, "the sun's maps themselves (grey by depth)");
+        if let Some(images) = level_images.get(SHADOW_MAPS).filter(|_| s.show_maps) {
+            ui.horizontal_wrapped(|ui| {
+                for (id, _) in images {
+                    ui.image((*id, egui::vec2(128.0, 128.0)));
+                }
+            });
+        }
         let Some(shadow) = plan.lighting.as_ref().and_then(|l| l.shadow.as_ref()) else {
             ui.label("no sun shadow this frame (the sun is down, shadows are off, or volumes on a GPU that cannot clamp depth)");
             return;

@@ -79,6 +79,9 @@ pub enum PipelineId {
     VolumeDepth,
     /// A caster's shadow volume counted into the stencil where it fails the depth test.
     VolumeStencil,
+    /// One layer of the sun's maps drawn grey by depth for the Shadows panel; `packed` reads
+    /// the RGBA8 digits.
+    ShadowMapView { packed: bool },
 }
 
 /// The vertex data a pipeline reads from the mesh store.
@@ -274,6 +277,12 @@ pub enum Draw {
         pipeline: PipelineId,
         cube: Option<TextureId>,
     },
+    /// A full-screen triangle writing layer `layer` of the pass's first read (the sun's maps),
+    /// grey by depth.
+    ShadowMapView {
+        packed: bool,
+        layer: u32,
+    },
     /// The car's mirror (the plan's `LightingPlan::mirror`), its glass showing `texture`.
     Mirror {
         pipeline: PipelineId,
@@ -292,6 +301,7 @@ impl Draw {
             Draw::Tonemap(operator) => PipelineId::Tonemap(operator),
             Draw::SkyBake { .. } => PipelineId::SkyBake,
             Draw::SkyMip { .. } => PipelineId::SkyMip,
+            Draw::ShadowMapView { packed, .. } => PipelineId::ShadowMapView { packed },
         }
     }
 }
@@ -1130,6 +1140,9 @@ impl fmt::Display for FramePlan {
                     Draw::Cabin { pipeline } => writeln!(f, "    {pipeline} cabin (screen space)")?,
                     Draw::Windshield => writeln!(f, "    Windshield (screen space, alpha-blended)")?,
                     Draw::Tonemap(operator) => writeln!(f, "    Tonemap {} (full screen)", operator.name())?,
+                    Draw::ShadowMapView { layer, .. } => {
+                        writeln!(f, "    ShadowMapView layer {layer} of the sun's maps (full screen)")?
+                    }
                     Draw::SkyMip { face, level } => writeln!(
                         f,
                         "    SkyMip face {} level {level} from level {} (full screen)",

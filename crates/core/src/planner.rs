@@ -187,6 +187,10 @@ pub const SUN_SHADOW: &str = "sun shadow";
 const SUN_SHADOW_DEPTH: &str = "sun shadow depth";
 const CASCADE_PASSES: [&str; 4] = ["sun cascade 0", "sun cascade 1", "sun cascade 2", "sun cascade 3"];
 const CAR_SHADOW_PASS: &str = "car shadow";
+/// The Shadows panel's image of each sun map, its side and its pass.
+pub const SHADOW_MAP_VIEW: &str = "shadow map view";
+const SHADOW_MAP_VIEW_SIZE: u32 = 256;
+const SHADOW_MAP_VIEW_PASS: &str = "shadow map view";
 /// Shadow volumes' passes (book §8.5): the depth they are counted against, then the count.
 pub const SUN_VOLUME_DEPTH_PASS: &str = "sun volume depth";
 pub const SUN_VOLUMES_PASS: &str = "sun volumes";
@@ -687,6 +691,7 @@ impl FramePlan {
         let sky = sky_color(&lights);
         let mut builder = Builder::new(camera, settings, output_format, view);
         let mut passes = Vec::new();
+        let mut exports = Vec::new();
         // Book chapter 8: the sun's maps before every pass that looks them up.
         let shadow_texture =
             shadow_setup.as_ref().filter(|s| s.plan.shadows.mode != ShadowMode::Volumes).map(|setup| {
@@ -719,6 +724,19 @@ impl FramePlan {
                 };
                 let depth = packed.then(|| builder.texture(SUN_SHADOW_DEPTH, depth_desc));
                 passes.extend(shadow_passes(&mut builder, scene, view, plan, texture, depth));
+                // The Shadows panel's view of the maps themselves.
+                if plan.shadows.show_maps {
+                    let size = TextureSize::Fixed { width: SHADOW_MAP_VIEW_SIZE, height: SHADOW_MAP_VIEW_SIZE };
+                    let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+                    let image = TextureDesc { size, format: wgpu::TextureFormat::Rgba8Unorm, usage, ..desc };
+                    let shown = builder.kept_texture(SHADOW_MAP_VIEW, image);
+                    // The caller reads it after the frame; no pass does.
+                    exports.push(shown);
+                    for layer in 0..plan.layers.len() as u32 {
+                        let draw = Draw::ShadowMapView { packed, layer };
+                        passes.push(face_pass(SHADOW_MAP_VIEW_PASS, shown, layer, 0, vec![texture], draw));
+                    }
+                }
                 texture
             });
         let local_texture = local_setup.as_ref().map(|plan| {
@@ -1004,7 +1022,7 @@ impl FramePlan {
                 }
             }
         }
-        builder.finish(passes, Vec::new(), scene, Some(lighting))
+        builder.finish(passes, exports, scene, Some(lighting))
     }
 
     /// The benchmark floor: the same geometry as `flat` for this camera, depth only, its depth
@@ -2120,6 +2138,35 @@ mod tests {
         assert!(
             book.lighting.as_ref().unwrap().local_shadow.is_none()
                 && !book.textures.iter().any(|t| t.name == LOCAL_SHADOW)
+        );
+    }
+
+    /// The Shadows panel's view: with `show_maps`, after the maps' passes, one pass per layer
+    /// draws it from the maps into its layer of a kept image; without, nothing.
+    #[test]
+    fn the_panel_sees_each_sun_map_when_asked() {
+        let sun = sun_lights(Vec3::new(0.4, 1.0, 0.6));
+        let view = chase_view(Vec3::new(0.0, 1.5, 10.0));
+        let shown = crate::settings::Shadows { show_maps: true, ..crate::settings::Shadows::maps() };
+        let plan = shadow_plan(shown, &view, &sun, &Kept::default());
+        let maps = TextureId(plan.textures.iter().position(|t| t.name == SUN_SHADOW).expect("the maps") as u8);
+        let image = plan.textures.iter().position(|t| t.name == SHADOW_MAP_VIEW).expect("the panel's image");
+        assert!(plan.textures[image].kept && plan.textures[image].desc.layers == 4, "{plan}");
+        let names = pass_names(&plan);
+        let first = names.iter().position(|&n| n == SHADOW_MAP_VIEW_PASS).expect("the view's passes");
+        assert!(names[..first].contains(&CAR_SHADOW_PASS), "after the maps: {names:?}");
+        let views: Vec<&PassPlan> = plan.passes.iter().filter(|p| p.name == SHADOW_MAP_VIEW_PASS).collect();
+        assert_eq!(views.len(), 4);
+        for (layer, pass) in views.iter().enumerate() {
+            assert_eq!(pass.reads, [maps]);
+            assert_eq!(pass.draws, [Draw::ShadowMapView { packed: false, layer: layer as u32 }]);
+            let target = pass.color.expect("a colour target").target;
+            assert_eq!(target, Target::Layer { texture: TextureId(image as u8), layer: layer as u32, level: 0 });
+        }
+        let hidden = shadow_plan(crate::settings::Shadows::maps(), &view, &sun, &Kept::default());
+        assert!(
+            !pass_names(&hidden).contains(&SHADOW_MAP_VIEW_PASS)
+                && !hidden.textures.iter().any(|t| t.name == SHADOW_MAP_VIEW)
         );
     }
 }

@@ -26,6 +26,7 @@ use crate::passes::flat::FlatPass;
 use crate::passes::lit::{DrawMaps, LitLayouts, LitPass};
 use crate::passes::mirror::MirrorPass;
 use crate::passes::shadow::{LocalShadowBlock, Lookups, ShadowPass, SunShadowBlock};
+use crate::passes::shadow_map_view::ShadowMapViewPass;
 use crate::passes::shadow_volume::ShadowVolumePass;
 use crate::passes::shared::UniformArena;
 use crate::passes::sky::{self, CubeImages, SkyPass};
@@ -148,6 +149,7 @@ pub struct Renderer {
     mirror: Option<MirrorPass>,
     shadow: Option<ShadowPass>,
     volumes: Option<ShadowVolumePass>,
+    map_view: Option<ShadowMapViewPass>,
     /// The car's mirrors (`mirror::car_mirrors` unless `set_mirrors` gives others).
     mirrors: Vec<Mirror>,
     /// Kept textures, by name; never freed while the renderer lives.
@@ -200,6 +202,7 @@ impl Renderer {
             mirror: None,
             shadow: None,
             volumes: None,
+            map_view: None,
             mirrors: nvmc_scene::mirror::car_mirrors().to_vec(),
             kept: HashMap::new(),
             kept_contents: Kept::default(),
@@ -262,6 +265,12 @@ impl Renderer {
     /// its triangles cast a prism each).
     pub fn shadow_volume_casters(&self) -> Vec<(MeshSummary, bool)> {
         self.store.volumes()
+    }
+
+    /// The Shadows panel's image of each of the sun's maps, once a frame with `show_maps` drew them.
+    pub fn shadow_map_views(&self) -> Option<Vec<wgpu::TextureView>> {
+        let kept = self.kept.get(crate::planner::SHADOW_MAP_VIEW)?;
+        Some(kept.texture.layers.iter().map(|levels| levels[0].clone()).collect())
     }
 
     pub fn capabilities(&self) -> Capabilities {
@@ -474,6 +483,9 @@ impl Renderer {
             PipelineId::VolumeDepth | PipelineId::VolumeStencil => {
                 self.volumes.get_or_insert_with(|| ShadowVolumePass::new(device));
             }
+            PipelineId::ShadowMapView { .. } => {
+                self.map_view.get_or_insert_with(|| ShadowMapViewPass::new(device));
+            }
         }
     }
 
@@ -659,6 +671,9 @@ impl Renderer {
             }
             PipelineId::VolumeDepth | PipelineId::VolumeStencil => {
                 self.volumes.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
+            }
+            PipelineId::ShadowMapView { .. } => {
+                self.map_view.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
             }
             _ => self.cockpit.as_ref().expect("made before its pipelines").pipeline(device, id, &format),
         };
@@ -896,7 +911,9 @@ impl Renderer {
                             exposure,
                         ))
                     }
-                    Draw::Cabin { .. } | Draw::Windshield | Draw::SkyMip { .. } => Binding::None,
+                    Draw::Cabin { .. } | Draw::Windshield | Draw::SkyMip { .. } | Draw::ShadowMapView { .. } => {
+                        Binding::None
+                    }
                 };
                 pass_bindings.push(binding);
             }
@@ -1133,6 +1150,12 @@ impl Renderer {
                     (Draw::Mirror { .. }, Binding::Mirror(offset)) => {
                         pass.set_bind_group(0, mirror_group.as_ref(), &[offset]);
                         MirrorPass::draw(&mut pass);
+                    }
+                    (Draw::ShadowMapView { packed, layer }, _) => {
+                        let maps = &textures[pass_plan.reads[0].0 as usize].view;
+                        let view = self.map_view.as_mut().expect("prepared");
+                        pass.set_bind_group(0, view.bind_group(device, packed, maps), &[]);
+                        ShadowMapViewPass::draw(&mut pass, layer);
                     }
                     (Draw::SkyMip { face, level }, _) => {
                         let cube = pass_plan.reads[0];

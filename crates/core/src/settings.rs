@@ -440,6 +440,9 @@ pub struct Shadows {
     pub lamps: u32,
     /// Under `ShadowMode::Maps`, the headlights cast shadows through a perspective map each.
     pub headlights: bool,
+    /// The frame also draws each of the sun's maps, grey by depth, into a small image the
+    /// Shadows panel shows.
+    pub show_maps: bool,
 }
 
 pub const MAX_CASCADES: u32 = 4;
@@ -463,6 +466,7 @@ impl Shadows {
             view: ShadowView::Shaded,
             lamps: 0,
             headlights: false,
+            show_maps: false,
         }
     }
 
@@ -478,6 +482,7 @@ impl Shadows {
             view: ShadowView::Shaded,
             lamps: 0,
             headlights: true,
+            show_maps: false,
         }
     }
 

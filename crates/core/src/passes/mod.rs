@@ -8,6 +8,7 @@ pub mod lit;
 pub mod mipmap;
 pub mod mirror;
 pub mod shadow;
+pub mod shadow_map_view;
 pub mod shadow_volume;
 pub mod shared;
 pub mod sky;
