@@ -1152,10 +1152,10 @@ impl Renderer {
                         MirrorPass::draw(&mut pass);
                     }
                     (Draw::ShadowMapView { packed, layer }, _) => {
-                        let maps = &textures[pass_plan.reads[0].0 as usize].view;
+                        let map = &textures[pass_plan.reads[0].0 as usize].layers[layer as usize][0];
                         let view = self.map_view.as_mut().expect("prepared");
-                        pass.set_bind_group(0, view.bind_group(device, packed, maps), &[]);
-                        ShadowMapViewPass::draw(&mut pass, layer);
+                        pass.set_bind_group(0, view.bind_group(device, packed, layer, map), &[]);
+                        pass.draw(0..3, 0..1);
                     }
                     (Draw::SkyMip { face, level }, _) => {
                         let cube = pass_plan.reads[0];

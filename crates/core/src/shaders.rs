@@ -80,7 +80,8 @@ pub const SHADOW: ShaderFile = shader_file!("shadow.wgsl", ["vs_caster", "fs_pac
 pub const LOCAL_SHADOW: ShaderFile = shader_file!("local_shadow.wgsl", []);
 pub const LOCAL_SHADOW_LOOKUP: ShaderFile = shader_file!("local_shadow_lookup.wgsl", []);
 /// The Shadows panel's view of the sun's maps.
-pub const SHADOW_MAP_VIEW: ShaderFile = shader_file!("shadow_map_view.wgsl", ["vs_map_view", "fs_depth", "fs_packed"]);
+pub const SHADOW_MAP_VIEW: ShaderFile =
+    shader_file!("shadow_map_view.wgsl", ["vs_fullscreen", "fs_depth", "fs_packed"]);
 /// The sun's shadow volumes and the depth they are counted against (book §8.5).
 pub const SHADOW_VOLUME: ShaderFile = shader_file!("shadow_volume.wgsl", ["vs_volume", "vs_depth"]);
 /// The car's mirror drawn in the main view (book §7.6).

@@ -1,14 +1,15 @@
 //! The Shadows panel's view of the sun's maps (book chapter 8): each layer drawn grey by depth
 //! into a small kept image the panel shows, since a depth texture cannot be shown as it is.
 
-use crate::passes::shared::{self, CachedBindGroup, DepthUse, PipelineSpec};
+use crate::passes::shared::{self, CachedBindGroup};
 use crate::plan::{PassFormat, PipelineId};
 use crate::{shaders, wgsl};
 
-/// Layouts for a depth map array (`[0]`, binding 0) and an RGBA8 one (`[1]`, binding 1).
+/// Layouts for one layer of a depth map array (`[0]`, binding 0) and of an RGBA8 one (`[1]`,
+/// binding 1), and each layer's group.
 pub struct ShadowMapViewPass {
     layouts: [(wgpu::BindGroupLayout, wgpu::PipelineLayout); 2],
-    group: CachedBindGroup<(bool, wgpu::TextureView)>,
+    groups: Vec<CachedBindGroup<(bool, wgpu::TextureView)>>,
 }
 
 impl ShadowMapViewPass {
@@ -18,7 +19,7 @@ impl ShadowMapViewPass {
             visibility: wgpu::ShaderStages::FRAGMENT,
             ty: wgpu::BindingType::Texture {
                 sample_type,
-                view_dimension: wgpu::TextureViewDimension::D2Array,
+                view_dimension: wgpu::TextureViewDimension::D2,
                 multisampled: false,
             },
             count: None,
@@ -31,55 +32,39 @@ impl ShadowMapViewPass {
                 &[entry(1, wgpu::TextureSampleType::Float { filterable: false })],
             ),
         ];
-        ShadowMapViewPass { layouts, group: CachedBindGroup::default() }
+        ShadowMapViewPass { layouts, groups: Vec::new() }
     }
 
     pub fn pipeline(&self, device: &wgpu::Device, id: PipelineId, format: &PassFormat) -> wgpu::RenderPipeline {
         let PipelineId::ShadowMapView { packed } = id else { unreachable!("a shadow map view pipeline") };
         let source = wgsl::compose(shaders::SHADOW_MAP_VIEW.name).expect("imports only files of shaders/");
         let module = shared::shader_module(device, shaders::SHADOW_MAP_VIEW.name, &source);
-        let label = id.to_string();
-        shared::render_pipeline(
-            device,
-            &PipelineSpec {
-                label: &label,
-                layout: &self.layouts[packed as usize].1,
-                module: &module,
-                constants: &[],
-                vertex_entry: "vs_map_view",
-                fragment_entry: Some(if packed { "fs_packed" } else { "fs_depth" }),
-                buffers: &[],
-                primitive: wgpu::PrimitiveState::default(),
-                depth: DepthUse {
-                    write: false,
-                    compare: wgpu::CompareFunction::Always,
-                    stencil: wgpu::StencilState::default(),
-                    bias: wgpu::DepthBiasState::default(),
-                },
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            },
-            format,
-        )
+        let layout = &self.layouts[packed as usize].1;
+        let fragment = if packed { "fs_packed" } else { "fs_depth" };
+        shared::fullscreen_pipeline(device, &id.to_string(), layout, &module, &[], fragment, format)
     }
 
-    /// The group that reads `maps` (every layer, as a 2D array view).
-    pub fn bind_group(&mut self, device: &wgpu::Device, packed: bool, maps: &wgpu::TextureView) -> &wgpu::BindGroup {
+    /// The group that reads one layer's `map` (a 2D view of it), kept per layer.
+    pub fn bind_group(
+        &mut self,
+        device: &wgpu::Device,
+        packed: bool,
+        layer: u32,
+        map: &wgpu::TextureView,
+    ) -> &wgpu::BindGroup {
         let layout = &self.layouts[packed as usize].0;
-        self.group.get((packed, maps.clone()), || {
+        if self.groups.len() <= layer as usize {
+            self.groups.resize_with(layer as usize + 1, CachedBindGroup::default);
+        }
+        self.groups[layer as usize].get((packed, map.clone()), || {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("shadow map view"),
                 layout,
                 entries: &[wgpu::BindGroupEntry {
                     binding: packed as u32,
-                    resource: wgpu::BindingResource::TextureView(maps),
+                    resource: wgpu::BindingResource::TextureView(map),
                 }],
             })
         })
-    }
-
-    /// Draws layer `layer` as the draw's one instance.
-    pub fn draw(pass: &mut wgpu::RenderPass<'_>, layer: u32) {
-        pass.draw(0..3, layer..layer + 1);
     }
 }
