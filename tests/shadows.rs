@@ -528,3 +528,205 @@ fn rgba8_depth_digits_round_trip_on_the_gpu() {
     assert!(worst < 2e-7, "worst round-trip error {worst}");
     gpu.check_errors().expect("no validation error");
 }
+
+/// Pixels a side of the precision test's frame.
+const GAP_SIZE: u32 = 256;
+/// The precision test's plates: 8 × 8 squares 3 m across, 5 m apart, facing down.
+const GAP_PLATES: usize = 64;
+
+/// A 400 m plane under the zenith sun and `heights.len()` plates above it, each facing down so
+/// the camera overhead sees through it (the lit pass culls back faces; casters draw both), and a
+/// plate 60 m up in a far corner that fixes the scene's box whatever the heights.
+fn gap_scene(heights: &[f32]) -> Vec<Drawable> {
+    let mut drawables = vec![patch(Part::Road, Vec3::ZERO, Vec3::X, -Vec3::Z, 200.0)];
+    drawables.push(patch(Part::Buildings, Vec3::new(195.0, 60.0, 195.0), Vec3::X, Vec3::Z, 1.0));
+    for (i, &h) in heights.iter().enumerate() {
+        drawables.push(patch(Part::Buildings, plate_centre(i).with_y(h), Vec3::X, Vec3::Z, 1.5));
+    }
+    drawables
+}
+
+fn plate_centre(i: usize) -> Vec3 {
+    Vec3::new((i % 8) as f32 * 5.0 - 17.5, 0.0, (i / 8) as f32 * 5.0 - 17.5)
+}
+
+/// The precision test's camera: 40 m straight above the plates.
+fn gap_view() -> View {
+    let projection = Projection::Perspective { fov_y: 60f32.to_radians(), near: 0.1, far: 60.0 };
+    let eye = Vec3::new(0.0, 40.0, 0.0);
+    let look = glam::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::NEG_Z);
+    View { view_proj: projection.matrix(1.0, true) * look, car_frame: Mat4::IDENTITY, eye }
+}
+
+/// The frame of `gap_scene(heights)` under the zenith sun, and the sun's light cameras.
+fn gap_frame(gpu: &Gpu, heights: &[f32], shadows: Shadows) -> (Image, Vec<nvmc_scene::shadow::LightCamera>) {
+    let mut renderer = Renderer::new(gpu, &gap_scene(heights), &[]);
+    let (lighting, mut settings) = lambert(shadows);
+    (settings.width, settings.height) = (GAP_SIZE, GAP_SIZE);
+    let plan =
+        renderer.plan_lit(CameraKind::Chase, &gap_view(), &settings, &lighting, offscreen::FORMAT, lights(Vec3::Y));
+    let layers = plan.lighting.as_ref().unwrap().shadow.as_ref().map_or(Vec::new(), |s| s.layers.clone());
+    let image = OffscreenTarget::new(gpu, GAP_SIZE, GAP_SIZE).render(gpu, &mut renderer, &plan).expect("render");
+    (image, layers)
+}
+
+/// The green of the pixels the camera sees at `points` on the plane.
+fn greens_at(image: &Image, points: impl Iterator<Item = Vec3>) -> Vec<u8> {
+    let view_proj = gap_view().view_proj;
+    points
+        .map(|p| {
+            let ndc = view_proj.project_point3(p);
+            let x = ((ndc.x + 1.0) / 2.0 * GAP_SIZE as f32) as u32;
+            let y = ((1.0 - ndc.y) / 2.0 * GAP_SIZE as f32) as u32;
+            image.rgba[((y * GAP_SIZE + x) * 4 + 1) as usize]
+        })
+        .collect()
+}
+
+/// The nine points of the plane under plate `i` that are tested: within a metre of its centre.
+fn under_plate(i: usize) -> impl Iterator<Item = Vec3> {
+    (0..9).map(move |k| plate_centre(i) + Vec3::new((k % 3) as f32 - 1.0, 0.0, (k / 3) as f32 - 1.0))
+}
+
+/// Per plate, whether the plane under it is shadowed (darker than 0.9 of the frame without
+/// shadows at each of its nine points), and whether the plane between the plates is lit
+/// everywhere (no acne).
+fn plates_shadowing(image: &Image, open: &Image) -> (Vec<bool>, bool) {
+    let points = || (0..GAP_PLATES).flat_map(under_plate);
+    let dark: Vec<bool> = greens_at(image, points())
+        .iter()
+        .zip(greens_at(open, points()))
+        .map(|(&g, o)| (g as f32) < 0.9 * o as f32)
+        .collect();
+    let between = || (0..GAP_PLATES).map(|i| plate_centre(i) + Vec3::new(2.5, 0.0, 2.5));
+    let lit = greens_at(image, between()).iter().zip(greens_at(open, between())).all(|(&g, o)| g + 2 >= o);
+    (dark.chunks(9).map(|c| c.iter().all(|&d| d)).collect(), lit)
+}
+
+/// The map layer (cascade) each plate is looked up in, as shadow_lookup.wgsl chooses it (the
+/// first whose square holds the point and the filter's reach), or None where its points differ.
+fn plate_layers(layers: &[nvmc_scene::shadow::LightCamera], shadows: &Shadows) -> Vec<Option<usize>> {
+    let margin = shadows.filter.reach_texels() / shadows.size as f32;
+    let layer_of = |p: Vec3| {
+        layers.iter().position(|c| {
+            let st = c.to_map().project_point3(p).truncate();
+            st.cmpgt(Vec2::splat(margin)).all() && st.cmplt(Vec2::splat(1.0 - margin)).all()
+        })
+    };
+    (0..GAP_PLATES)
+        .map(|i| {
+            let mut found = under_plate(i).map(layer_of);
+            let first = found.next().flatten();
+            found.all(|l| l == first).then_some(first).flatten()
+        })
+        .collect()
+}
+
+/// Per map layer that holds plates, the smallest height from which a plate shadows the plane in
+/// it, and the layer's camera. Each layer's bracket, from 1 µm (not shadowing) to 30 m
+/// (shadowing) at first, narrows round by round: its plates take heights spread geometrically
+/// across it, and the bracket becomes the step between the highest that fails and the lowest
+/// above which every one shadows, until each is within 1 %.
+fn smallest_gaps(gpu: &Gpu, shadows: Shadows) -> Vec<(f32, nvmc_scene::shadow::LightCamera)> {
+    let open = gap_frame(gpu, &[], Shadows::of(ShadowMode::Off)).0;
+    let layers = gap_frame(gpu, &[1.0; GAP_PLATES], shadows).1;
+    let of_plate = plate_layers(&layers, &shadows);
+    let mut brackets: Vec<Option<(f32, f32)>> =
+        (0..layers.len()).map(|k| of_plate.contains(&Some(k)).then_some((1e-6, 30.0))).collect();
+    let what = format!("{:?} {}", shadows.mode, shadows.format.name());
+    for _ in 0..16 {
+        if brackets.iter().flatten().all(|(lo, hi)| hi / lo < 1.01) {
+            break;
+        }
+        // The layers still to narrow; the others' plates stay 30 m up.
+        let open_bracket = |b: &Option<(f32, f32)>| b.filter(|(lo, hi)| hi / lo >= 1.01);
+        let mut heights = vec![30.0; GAP_PLATES];
+        for (k, bracket) in brackets.iter().enumerate() {
+            let Some((lo, hi)) = open_bracket(bracket) else { continue };
+            let plates: Vec<usize> = (0..GAP_PLATES).filter(|&i| of_plate[i] == Some(k)).collect();
+            for (j, &i) in plates.iter().enumerate() {
+                heights[i] = lo * (hi / lo).powf((j + 1) as f32 / plates.len() as f32);
+            }
+        }
+        let (image, _) = gap_frame(gpu, &heights, shadows);
+        let (shadowing, lit) = plates_shadowing(&image, &open);
+        assert!(lit, "{what}: acne between the plates");
+        for (k, bracket) in brackets.iter_mut().enumerate() {
+            if open_bracket(bracket).is_none() {
+                continue;
+            }
+            let Some((lo, hi)) = bracket else { continue };
+            let mut tried: Vec<(f32, bool)> =
+                (0..GAP_PLATES).filter(|&i| of_plate[i] == Some(k)).map(|i| (heights[i], shadowing[i])).collect();
+            tried.sort_by(|a, b| a.0.total_cmp(&b.0));
+            assert!(tried.last().unwrap().1, "{what}, layer {k}: {} m does not shadow", tried.last().unwrap().0);
+            let first = tried.iter().rposition(|t| !t.1).map_or(0, |f| f + 1);
+            *hi = tried[first].0;
+            if first > 0 {
+                *lo = tried[first - 1].0;
+            }
+        }
+    }
+    assert!(brackets.iter().flatten().all(|(lo, hi)| hi / lo < 1.01), "{what}: {brackets:?}");
+    brackets.iter().zip(&layers).filter_map(|(b, c)| b.map(|(_, hi)| (hi, *c))).collect()
+}
+
+/// The precision of the sun's maps (book §8.3.1; issue 11 item 1): the smallest gap between a
+/// caster and the plane below it that still shadows the plane, the sun at the zenith over a
+/// 400 m scene. Without bias it is the map's own precision, half a float's step at the plane's
+/// depth for both `Depth32Float` and our base-255 RGBA8 digits (the book's base-256 digits would
+/// need 0.2 % of the depth range); with a bias it is the bias: the book's 0.007 of its depth
+/// range, and in each of our cascades its constant of the cascade's range and its normal offset
+/// of one of the cascade's texels.
+#[test]
+fn the_smallest_gap_that_still_shadows() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let zero = nvmc_core::settings::ShadowBias { constant: 0.0, slope: 0.0, normal: 0.0 };
+    let mut measured = Vec::new();
+    for format in [ShadowFormat::Depth32, ShadowFormat::Rgba8] {
+        for (name, shadows) in [
+            ("book's map, no bias", Shadows { bias: zero, format, ..Shadows::book() }),
+            ("book's map, bias 0.007", Shadows { format, ..Shadows::book() }),
+            ("our cascades, no bias", Shadows { bias: zero, format, ..Shadows::maps() }),
+            ("our cascades, default bias", Shadows { format, ..Shadows::maps() }),
+        ] {
+            let gaps = smallest_gaps(&gpu, shadows);
+            let shown: Vec<String> = gaps
+                .iter()
+                .map(|(gap, c)| format!("{gap:.2e} m (range {:.1} m, texel {:.1e} m)", c.depth_range, c.texel))
+                .collect();
+            println!("{name:>26}, {:>7}: {}", format.name(), shown.join(", "));
+            let bias = shadows.bias;
+            for &(gap, camera) in &gaps {
+                let expected = if bias.constant == 0.0 {
+                    // Half a float's step between 0.5 and 1, where the plane's depth lies: a
+                    // caster that much nearer is stored a step nearer.
+                    f32::EPSILON / 4.0 * camera.depth_range
+                } else {
+                    bias.constant * camera.depth_range + bias.normal * camera.texel
+                };
+                let within = if bias.constant == 0.0 { 0.5..=2.5 } else { 0.97..=1.1 };
+                assert!(
+                    within.contains(&(gap / expected)),
+                    "{name}, {}: {gap} m, expected {expected} m",
+                    format.name()
+                );
+            }
+            measured.push(gaps);
+        }
+    }
+    assert_eq!(measured[3].len(), 3, "the plates lie in each of the three cascades");
+    // The two formats agree: the digits keep the depth to a float's precision.
+    for (a, b) in measured[..4].iter().flatten().zip(measured[4..].iter().flatten()) {
+        assert!(b.0 / a.0 < 2.0 && a.0 / b.0 < 2.0, "Depth32Float {} m against RGBA8 {} m", a.0, b.0);
+    }
+    // The book's own base-256 digits lose all but about 8 bits (CPU, f64): over the book map's
+    // range that error is a gap of metres, far more than either format needs.
+    let book_range = measured[0][0].1.depth_range as f64;
+    let worst =
+        (0..=10_000).map(|i| 0.45 + 1e-5 * i as f64).map(|d| (nvmc_scene::shadow::book_round_trip(d) - d).abs());
+    let book_digits = worst.fold(0.0, f64::max) * book_range;
+    println!("the book's base-256 digits: a round-trip error of up to {book_digits:.2} m over its range");
+    assert!(book_digits > 1e4 * measured[0][0].0 as f64, "{book_digits} m");
+    gpu.check_errors().expect("no validation error");
+}
