@@ -7,10 +7,15 @@
 #import shadow_taps.wgsl
 
 struct SunShadow {
-    // World space to map coordinates (s, t, depth) of each layer: the cascades, then the car's.
-    to_map: array<mat4x4<f32>, 5>,
-    // Per layer: x metres a texel covers, y metres from depth 0 to depth 1.
-    layer_scale: array<vec4<f32>, 5>,
+    // World space to the light's frame (x, y across the light, z towards the sun), which every
+    // layer shares (`LightCamera::frame_to_map`).
+    light_frame: mat4x4<f32>,
+    // Per layer, a point of the light's frame to map coordinates (s, t, depth): times xyz of
+    // `map_scale`, plus xyz of `map_offset`; `map_scale.w` the metres a texel covers,
+    // `map_offset.w` the metres from depth 0 to depth 1. The cascades take the first slots, the
+    // car's map slot 4 (`CAR_SLOT`) whatever its layer in the texture.
+    map_scale: array<vec4<f32>, 5>,
+    map_offset: array<vec4<f32>, 5>,
     // x the cascades, y the car's layer (−1 without it), z the constant bias (depth units), w the
     // normal offset (texels).
     params: vec4<f32>,
@@ -92,7 +97,7 @@ fn disc_pcf(uv: vec2<f32>, layer: i32, reference: f32, radius: f32) -> f32 {
 
 // Percentage-closer soft shadows (Fernando): the mean depth of the blockers found over the
 // widest penumbra sets the penumbra the sun's disc casts across the gap to the receiver.
-fn soft_pcf(uv: vec2<f32>, layer: i32, reference: f32) -> f32 {
+fn soft_pcf(uv: vec2<f32>, layer: i32, reference: f32, scale: vec2<f32>) -> f32 {
     let texel = 1.0 / sun_shadow.map.x;
     let turn = disc_turn(uv);
     var taps = POISSON;
@@ -108,13 +113,13 @@ fn soft_pcf(uv: vec2<f32>, layer: i32, reference: f32) -> f32 {
     if blockers == 0.0 {
         return 1.0;
     }
-    let scale = sun_shadow.layer_scale[layer];
     let gap = (reference - blocker_depth / blockers) * scale.y;
     let radius = clamp(0.5 * gap * sun_shadow.map.z / scale.x, 1.0, sun_shadow.map.y);
     return disc_pcf(uv, layer, reference, radius * texel);
 }
 
-fn filtered(uv: vec2<f32>, layer: i32, reference: f32) -> f32 {
+// `scale`: metres per texel and the depth range of the layer.
+fn filtered(uv: vec2<f32>, layer: i32, reference: f32, scale: vec2<f32>) -> f32 {
     if SHADOW_FILTER == FILTER_SINGLE {
         return point_test(uv, layer, reference);
     }
@@ -137,43 +142,56 @@ fn filtered(uv: vec2<f32>, layer: i32, reference: f32) -> f32 {
     if SHADOW_FILTER == FILTER_POISSON {
         return disc_pcf(uv, layer, reference, 2.0 / sun_shadow.map.x);
     }
-    return soft_pcf(uv, layer, reference);
+    return soft_pcf(uv, layer, reference, scale);
 }
 
-// Whether every texel the filter reads around p lies inside the layer's map.
-fn layer_holds(p: vec3<f32>, layer: i32) -> bool {
-    let st = (sun_shadow.to_map[layer] * vec4<f32>(p, 1.0)).xy;
+// The car's map's slot in `to_map` and `layer_scale`, after the most cascades.
+const CAR_SLOT: i32 = 4;
+
+// Slot k's map coordinates (s, t, depth) of p moved along its normal n by the normal offset
+// (in the slot's texels), its depth less the constant bias; and whether every texel the filter
+// reads around p itself lies inside the slot's map.
+struct SlotPoint {
+    m: vec3<f32>,
+    holds: bool,
+};
+
+// `light` and `normal`: the point and its normal in the light's frame.
+fn slot_point(light: vec3<f32>, normal: vec3<f32>, k: i32) -> SlotPoint {
+    let scale = sun_shadow.map_scale[k];
+    let offset = sun_shadow.map_offset[k].xyz;
+    let st = light.xy * scale.xy + offset.xy;
     let margin = sun_shadow.map.w / sun_shadow.map.x;
-    return all(st > vec2<f32>(margin)) && all(st < vec2<f32>(1.0 - margin));
-}
-
-// p moved along its normal n (the normal offset, in the layer's texels) in the layer's map
-// coordinates, its depth less the constant bias.
-fn layer_point(p: vec3<f32>, n: vec3<f32>, layer: i32) -> vec3<f32> {
-    let moved = p + n * (sun_shadow.params.w * sun_shadow.layer_scale[layer].x);
-    let m = (sun_shadow.to_map[layer] * vec4<f32>(moved, 1.0)).xyz;
-    return vec3<f32>(m.xy, clamp(m.z - sun_shadow.params.z, 0.0, 1.0));
-}
-
-fn layer_visibility(p: vec3<f32>, n: vec3<f32>, layer: i32) -> f32 {
-    let m = layer_point(p, n, layer);
-    return filtered(m.xy, layer, m.z);
+    let holds = all(st > vec2<f32>(margin)) && all(st < vec2<f32>(1.0 - margin));
+    let m = (light + normal * (sun_shadow.params.w * scale.w)) * scale.xyz + offset;
+    return SlotPoint(vec3<f32>(m.xy, clamp(m.z - sun_shadow.params.z, 0.0, 1.0)), holds);
 }
 
 // Every tap runs outside branches: lavapipe (Mesa 25) crashes on a depth comparison inside a
 // branch on a uniform value, and llvmpipe runs both sides of a branch anyway.
 fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
-    // The first cascade that holds p.
+    // The first cascade that holds p, its point selected from every slot's: indexing the block
+    // by the fragment's cascade would make llvmpipe gather each lane's matrix apart.
+    let light = (sun_shadow.light_frame * vec4<f32>(p, 1.0)).xyz;
+    let normal = (sun_shadow.light_frame * vec4<f32>(n, 0.0)).xyz;
+    let cascades = i32(sun_shadow.params.x);
     var layer = -1;
-    for (var k = i32(sun_shadow.params.x) - 1; k >= 0; k--) {
-        layer = select(layer, k, layer_holds(p, k));
+    var m = vec3<f32>(0.0);
+    var scale = vec2<f32>(1.0);
+    for (var k = CAR_SLOT - 1; k >= 0; k--) {
+        let point = slot_point(light, normal, k);
+        let here = k < cascades && point.holds;
+        layer = select(layer, k, here);
+        m = select(m, point.m, here);
+        scale = select(scale, vec2<f32>(sun_shadow.map_scale[k].w, sun_shadow.map_offset[k].w), here);
     }
-    let cascade = select(1.0, layer_visibility(p, n, max(layer, 0)), layer >= 0);
+    let cascade = select(1.0, filtered(m.xy, max(layer, 0), m.z, scale), layer >= 0);
     // The car's map spends its texels on the car alone (millimetres each): one bilinear tap is
     // as soft as the cascades' filters, at a quarter of the 3 × 3's cost.
     let car = i32(sun_shadow.params.y);
-    let on_car = car >= 0 && layer_holds(p, max(car, 0));
-    let m = layer_point(p, n, max(car, 0));
-    seen_layer = select(layer, 4, on_car);
-    return cascade * select(1.0, shadow_tap(m.xy, max(car, 0), m.z), on_car);
+    let on_car = slot_point(light, normal, CAR_SLOT);
+    let shadows_car = car >= 0 && on_car.holds;
+    seen_layer = select(layer, 4, shadows_car);
+    let car_uv = select(vec2<f32>(0.0), on_car.m.xy, shadows_car);
+    return cascade * select(1.0, shadow_tap(car_uv, max(car, 0), on_car.m.z), shadows_car);
 }

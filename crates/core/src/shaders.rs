@@ -331,7 +331,7 @@ pub mod tests {
             (
                 &module_of(&SHADOW_LOOKUP),
                 "SunShadow",
-                rust_layout!(shadow::SunShadowBlock { to_map, layer_scale, params, map }),
+                rust_layout!(shadow::SunShadowBlock { light_frame, map_scale, map_offset, params, map }),
             ),
             (&module_of(&SHADOW), "CasterView", rust_layout!(shadow::CasterViewBlock { view_proj })),
             (&module_of(&SHADOW), "Caster", rust_layout!(shadow::CasterBlock { model })),

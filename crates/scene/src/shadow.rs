@@ -38,6 +38,15 @@ impl LightCamera {
     pub fn to_map(&self) -> Mat4 {
         CLIP_TO_MAP * self.view_proj
     }
+
+    /// Every camera of one sun is `light_rotation(sun)` followed by a scale and an offset per
+    /// axis: a point of the light's frame maps to its coordinates times `scale` plus `offset`.
+    /// So a shader turns a point into the light's frame once, and each layer costs it a
+    /// multiply-add per axis in place of a matrix.
+    pub fn frame_to_map(&self, towards_sun: Vec3) -> (Vec3, Vec3) {
+        let affine = self.to_map() * light_rotation(towards_sun).transpose();
+        (Vec3::new(affine.x_axis.x, affine.y_axis.y, affine.z_axis.z), affine.w_axis.truncate())
+    }
 }
 
 /// The light's frame at the world origin (book §8.2.1.1): its z axis towards the sun, its x axis
@@ -334,6 +343,31 @@ mod tests {
             assert!((r.determinant() - 1.0).abs() < 1e-5, "{d}");
             let z = r.transform_vector3(d.normalize());
             assert!(z.distance(Vec3::Z) < 1e-5, "{d}: {z}");
+        }
+    }
+
+    /// Every camera of a sun (the book's, a cascade, the car's) is the light's frame, then a
+    /// scale and an offset per axis.
+    #[test]
+    fn every_sun_camera_is_the_light_frame_scaled_and_offset() {
+        let car = Aabb { min: Vec3::new(10.0, 0.0, -3.0), max: Vec3::new(12.0, 1.5, 1.0) };
+        for d in [Vec3::new(0.4, 1.0, 0.6), Vec3::new(2.4, 1.0, 0.0), Vec3::Y, Vec3::new(1.0, 0.0087, 0.0)] {
+            let cameras = [
+                book_sun_camera(d, &race_box(), 4096),
+                fit_cascade(d, Vec3::new(5.0, 2.0, -8.0), 30.0, 0.2, &race_box(), 2048),
+                fit_around(d, &car, 2048, 3.0),
+            ];
+            let rotation = light_rotation(d);
+            for camera in cameras {
+                let (scale, offset) = camera.frame_to_map(d);
+                for p in [Vec3::ZERO, Vec3::new(90.0, 7.0, -60.0), car.center(), Vec3::new(-100.0, 10.0, 100.0)] {
+                    let direct = map(&camera, p);
+                    let shared = rotation.transform_point3(p) * scale + offset;
+                    // To f32 rounding, however far outside the map.
+                    let within = 1e-6 * direct.length().max(1.0);
+                    assert!(direct.distance(shared) < within, "{d}, {p}: {direct} against {shared}");
+                }
+            }
         }
     }
 

@@ -18,8 +18,9 @@ pub const MAX_LAYERS: usize = MAX_CASCADES as usize + 1;
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 pub struct SunShadowBlock {
-    pub to_map: [[[f32; 4]; 4]; MAX_LAYERS],
-    pub layer_scale: [[f32; 4]; MAX_LAYERS],
+    pub light_frame: [[f32; 4]; 4],
+    pub map_scale: [[f32; 4]; MAX_LAYERS],
+    pub map_offset: [[f32; 4]; MAX_LAYERS],
     pub params: [f32; 4],
     pub map: [f32; 4],
 }
@@ -31,12 +32,18 @@ const SUN_DISC_PENUMBRA_PER_METRE: f32 = 2.0 * 0.004_625_2;
 impl SunShadowBlock {
     pub fn of(plan: &ShadowPlan) -> SunShadowBlock {
         let mut block = SunShadowBlock::zeroed();
+        block.light_frame = nvmc_scene::shadow::light_rotation(plan.sun).to_cols_array_2d();
+        let cascades = plan.cascades().len();
+        // The car's map in the last slot whatever the cascades, so the shader reads it at a
+        // constant index (shadow_lookup.wgsl's `CAR_SLOT`).
         for (k, camera) in plan.layers.iter().enumerate().take(MAX_LAYERS) {
-            block.to_map[k] = camera.to_map().to_cols_array_2d();
-            block.layer_scale[k] = [camera.texel, camera.depth_range, 0.0, 0.0];
+            let slot = if k < cascades { k } else { MAX_LAYERS - 1 };
+            let (scale, offset) = camera.frame_to_map(plan.sun);
+            block.map_scale[slot] = scale.extend(camera.texel).to_array();
+            block.map_offset[slot] = offset.extend(camera.depth_range).to_array();
         }
         let s = plan.shadows;
-        let cascades = plan.cascades().len() as f32;
+        let cascades = cascades as f32;
         let car = if plan.car { cascades } else { -1.0 };
         block.params = [cascades, car, s.bias.constant, s.bias.normal];
         block.map = [s.size as f32, MAX_PENUMBRA_TEXELS, SUN_DISC_PENUMBRA_PER_METRE, s.filter.reach_texels()];
