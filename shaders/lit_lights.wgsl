@@ -165,12 +165,12 @@ fn point_light(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Ma
 }
 
 fn point_light_shadowed(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
-    return point_light(light, p, n, v, m) * local_visibility(light.shadow, light.position.xyz, p, n);
+    return point_light(light, p, n, v, m) * lamp_visibility(light.shadow, light.position.xyz, p, n);
 }
 
 fn spot_light_shadowed(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
     // Looked up before the cone's branch: lavapipe miscompiles a depth comparison in a branch.
-    let shadow = local_visibility(light.shadow, light.position.xyz, p, n);
+    let shadow = spot_visibility(light.shadow, light.position.xyz, p, n);
     return spot_light(light, p, n, v, m) * shadow;
 }
 

@@ -23,18 +23,34 @@ fn cube_face(d: vec3<f32>) -> i32 {
 }
 
 // `shadow`: the light's shadow word; `light` its position. p moved off the surface along n by
-// the normal offset, which grows with the distance as the map's texels do; the 2 × 2 bilinear
-// comparison (hardware PCF) of its depth.
-fn local_visibility(shadow: vec4<f32>, light: vec3<f32>, p: vec3<f32>, n: vec3<f32>) -> f32 {
-    let cube = shadow.y > 0.5;
-    let face = select(0, cube_face(p - light), cube);
-    let layer = clamp(i32(shadow.x) + face, 0, 25);
-    let moved = p + n * (shadow.z * distance(p, light));
-    let clip = local_shadow.to_clip[layer] * vec4<f32>(moved, 1.0);
+// the normal offset, which grows with the distance as the map's texels do.
+fn moved_off(shadow: vec4<f32>, light: vec3<f32>, p: vec3<f32>, n: vec3<f32>) -> vec4<f32> {
+    return vec4<f32>(p + n * (shadow.z * distance(p, light)), 1.0);
+}
+
+// A headlight's shadow: its layer is 0 or 1 (`settings::MAX_SPOT_SHADOWS`, the first layers),
+// both read at constant indices and selected, since indexing the block by a per-fragment value
+// makes llvmpipe gather each lane's matrix apart.
+fn spot_visibility(shadow: vec4<f32>, light: vec3<f32>, p: vec3<f32>, n: vec3<f32>) -> f32 {
+    let moved = moved_off(shadow, light, p, n);
+    let layer = clamp(i32(shadow.x), 0, 1);
+    let clip = select(local_shadow.to_clip[0] * moved, local_shadow.to_clip[1] * moved, layer == 1);
+    return layer_visibility(clip, layer, shadow.x >= 0.0);
+}
+
+// A lamp's shadow, through the face of its cube that the direction from it falls in.
+fn lamp_visibility(shadow: vec4<f32>, light: vec3<f32>, p: vec3<f32>, n: vec3<f32>) -> f32 {
+    let layer = clamp(i32(shadow.x) + cube_face(p - light), 0, 25);
+    return layer_visibility(local_shadow.to_clip[layer] * moved_off(shadow, light, p, n), layer, shadow.x >= 0.0);
+}
+
+// The 2 × 2 bilinear comparison (hardware PCF) at `clip`, the point's clip position in `layer`;
+// lit where the light casts no shadow (`casts` false).
+fn layer_visibility(clip: vec4<f32>, layer: i32, casts: bool) -> f32 {
     let ndc = clip.xyz / max(clip.w, 1e-6);
     let uv = vec2<f32>(0.5 * ndc.x + 0.5, 0.5 - 0.5 * ndc.y);
     let lit = textureSampleCompareLevel(local_maps, local_sampler, uv, layer, clamp(ndc.z, 0.0, 1.0));
     // Beyond the map's square (a wide cone's cut edge) or behind the light: lit.
     let inside = clip.w > 0.0 && all(abs(ndc.xy) <= vec2<f32>(1.0));
-    return select(1.0, lit, shadow.x >= 0.0 && inside);
+    return select(1.0, lit, casts && inside);
 }

@@ -200,7 +200,8 @@ const GOALS: &[Goal] = &[
 enum Task {
     /// Milliseconds per frame of every case, then speed against accuracy; writes target/bench.json
     Bench {
-        /// Only the cases whose name contains it (or one of its `|`-separated parts); "accuracy" runs
+        /// Only the cases whose name contains it (or one of its `|`-separated parts; a part ending
+        /// in `$` matches the end of a name); "accuracy" runs
         /// only the lighting accuracy table,
         /// "filtering" only the texture filtering table (and its plot, docs/bench/texture-filtering.svg),
         /// "render-to-texture" only the mirror and cube tables (docs/bench/render-to-texture.svg),
@@ -411,7 +412,12 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         });
     }
 
-    cases.retain(|case| filter.is_none_or(|f| f.split('|').any(|alternative| case.name.contains(alternative))));
+    // A part ending in `$` matches the end of a name: "full/shadows-maps$" that case alone.
+    let matches = |name: &str, part: &str| match part.strip_suffix('$') {
+        Some(end) => name.ends_with(end),
+        None => name.contains(part),
+    };
+    cases.retain(|case| filter.is_none_or(|f| f.split('|').any(|part| matches(&case.name, part))));
     let car = world::car_choice_drawables(&CarChoice::Default).map_err(|e| e.to_string())?;
     let gpu = Gpu::headless().map_err(|e| e.to_string())?;
     let timer = FrameTimer::new(&gpu);

@@ -71,6 +71,9 @@ const POSITION: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float
 pub const MAX_LOCAL_LAYERS: usize =
     (crate::settings::MAX_SPOT_SHADOWS + 6 * crate::settings::MAX_LAMP_SHADOWS) as usize;
 
+// local_shadow_lookup.wgsl reads the headlights' layers, the first two, at constant indices.
+const _: () = assert!(crate::settings::MAX_SPOT_SHADOWS == 2);
+
 /// local_shadow_lookup.wgsl's `LocalShadow`.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
