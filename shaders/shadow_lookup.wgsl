@@ -192,6 +192,5 @@ fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
     let on_car = slot_point(light, normal, CAR_SLOT);
     let shadows_car = car >= 0 && on_car.holds;
     seen_layer = select(layer, 4, shadows_car);
-    let car_uv = select(vec2<f32>(0.0), on_car.m.xy, shadows_car);
-    return cascade * select(1.0, shadow_tap(car_uv, max(car, 0), on_car.m.z), shadows_car);
+    return cascade * select(1.0, shadow_tap(on_car.m.xy, max(car, 0), on_car.m.z), shadows_car);
 }
