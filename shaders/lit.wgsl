@@ -40,20 +40,13 @@ fn shown_display(color: vec3<f32>, exposure: f32) -> vec4<f32> {
     return display_color(color * layer_tint(), exposure);
 }
 
-// Cascades 0–3 red, green, blue and yellow, the car's map magenta; white where no map holds
-// the point or the view is another.
+// The tint of the map that shadows the point in the cascade colours' view (`seen_tint`); white
+// in the other views.
 fn layer_tint() -> vec3<f32> {
-    if SHADOW_VIEW != 2u || seen_layer < 0 {
+    if SHADOW_VIEW != 2u {
         return vec3<f32>(1.0);
     }
-    var tints = array<vec3<f32>, 5>(
-        vec3<f32>(1.0, 0.45, 0.45),
-        vec3<f32>(0.45, 1.0, 0.45),
-        vec3<f32>(0.5, 0.6, 1.0),
-        vec3<f32>(1.0, 1.0, 0.4),
-        vec3<f32>(1.0, 0.4, 1.0),
-    );
-    return tints[min(seen_layer, 4)];
+    return seen_tint;
 }
 
 // The share of the sun's direct light that reaches p: a shadowed point keeps its ambient term

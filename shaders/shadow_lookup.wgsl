@@ -29,9 +29,19 @@ struct SunShadow {
 // `settings::ShadowFilter::index`.
 override SHADOW_FILTER: u32 = 0u;
 
-// The map layer that shadows the fragment (the cascade colours' view): a cascade, 4 for the
-// car's map, −1 for none.
-var<private> seen_layer: i32 = -1;
+// The cascade colours' view: the tint of the map that shadows the fragment, cascades 0–3 red,
+// green, blue and yellow, the car's map magenta; white where no map holds it. Selected from
+// the layer rather than indexed by it: lavapipe crashes on the integer layer carried to the
+// colour's code.
+var<private> seen_tint: vec3<f32> = vec3<f32>(1.0);
+
+fn layer_tint_of(layer: i32, on_car: bool) -> vec3<f32> {
+    var tint = select(vec3<f32>(1.0), vec3<f32>(1.0, 0.45, 0.45), layer == 0);
+    tint = select(tint, vec3<f32>(0.45, 1.0, 0.45), layer == 1);
+    tint = select(tint, vec3<f32>(0.5, 0.6, 1.0), layer == 2);
+    tint = select(tint, vec3<f32>(1.0, 1.0, 0.4), layer == 3);
+    return select(tint, vec3<f32>(1.0, 0.4, 1.0), on_car);
+}
 const FILTER_SINGLE: u32 = 0u;
 const FILTER_BOOK4: u32 = 1u;
 const FILTER_HW2X2: u32 = 2u;
@@ -186,11 +196,11 @@ fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
         scale = select(scale, vec2<f32>(sun_shadow.map_scale[k].w, sun_shadow.map_offset[k].w), here);
     }
     let cascade = select(1.0, filtered(m.xy, max(layer, 0), m.z, scale), layer >= 0);
-    // The car's map spends its texels on the car alone (millimetres each): one bilinear tap is
+    // The car's map spends its texels on the car alone (a centimetre each): one bilinear tap is
     // as soft as the cascades' filters, at a quarter of the 3 × 3's cost.
     let car = i32(sun_shadow.params.y);
     let on_car = slot_point(light, normal, CAR_SLOT);
     let shadows_car = car >= 0 && on_car.holds;
-    seen_layer = select(layer, 4, shadows_car);
+    seen_tint = layer_tint_of(layer, shadows_car);
     return cascade * select(1.0, shadow_tap(on_car.m.xy, max(car, 0), on_car.m.z), shadows_car);
 }

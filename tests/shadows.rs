@@ -730,3 +730,24 @@ fn the_smallest_gap_that_still_shadows() {
     assert!(book_digits > 1e4 * measured[0][0].0 as f64, "{book_digits} m");
     gpu.check_errors().expect("no validation error");
 }
+
+/// The cascade colours' view (`--shadow-view cascades`) renders (lavapipe once crashed on it)
+/// and tints the plane by the cascade that holds each point: from the camera above the
+/// precision test's plates, the first (red) under it, the second (green) and the third (blue)
+/// farther out.
+#[test]
+fn the_cascade_view_tints_each_cascade() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let (image, layers) =
+        gap_frame(&gpu, &[1.0; GAP_PLATES], Shadows { view: ShadowView::Cascades, ..Shadows::maps() });
+    assert_eq!(layers.len(), 3);
+    let count = |tinted: fn(f32, f32, f32) -> bool| {
+        image.rgba.chunks_exact(4).filter(|p| tinted(p[0] as f32, p[1] as f32, p[2] as f32)).count()
+    };
+    let red = count(|r, g, b| r > 1.3 * g && r > 1.3 * b);
+    let green = count(|r, g, b| g > 1.3 * r && g > 1.3 * b);
+    let blue = count(|r, g, b| b > 1.3 * r && b > 1.1 * g);
+    let pixels = (GAP_SIZE * GAP_SIZE) as usize;
+    assert!([red, green, blue].iter().all(|&n| n * 50 > pixels), "{red} red, {green} green, {blue} blue of {pixels}");
+    gpu.check_errors().expect("no validation error");
+}

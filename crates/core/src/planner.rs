@@ -187,6 +187,9 @@ pub const SUN_SHADOW: &str = "sun shadow";
 const SUN_SHADOW_DEPTH: &str = "sun shadow depth";
 const CASCADE_PASSES: [&str; 4] = ["sun cascade 0", "sun cascade 1", "sun cascade 2", "sun cascade 3"];
 const CAR_SHADOW_PASS: &str = "car shadow";
+/// Texels a side of the car's own map, in a corner of its layer (a centimetre each): drawn every
+/// frame, it costs what it rasterises.
+const CAR_MAP_TEXELS: u32 = 512;
 /// The Shadows panel's image of each sun map, its side and its pass.
 pub const SHADOW_MAP_VIEW: &str = "shadow map view";
 const SHADOW_MAP_VIEW_SIZE: u32 = 256;
@@ -265,7 +268,7 @@ fn plan_sun_shadow(
     let car = world_bounds(scene.iter().filter(|m| m.placement == Placement::Car && casts_shadow(m)), view.car_frame);
     let Some(casters) = world_bounds(statics, view.car_frame) else {
         // Only the car casts: its map alone.
-        let car = shadow::fit_around(sun, &car?, size, filter.reach_texels() + 1.0);
+        let car = shadow::fit_around_in_corner(sun, &car?, size, CAR_MAP_TEXELS, filter.reach_texels() + 1.0);
         let plan = ShadowPlan {
             shadows: Shadows { cascades: 0, ..shadows },
             sun,
@@ -304,7 +307,7 @@ fn plan_sun_shadow(
         }
     }
     if let Some(car) = car {
-        cameras.push(shadow::fit_around(sun, &car, size, filter.reach_texels() + 1.0));
+        cameras.push(shadow::fit_around_in_corner(sun, &car, size, CAR_MAP_TEXELS, filter.reach_texels() + 1.0));
         rendered.push(count);
     }
     let plan = ShadowPlan { shadows, sun, layers: cameras, car: car.is_some(), rendered };

@@ -210,6 +210,18 @@ pub fn fit_around(towards_sun: Vec3, object: &Aabb, size: u32, pad_texels: f32) 
     ortho(rotation, (lo + hi) / 2.0, half_side, near - pad, far + pad, size)
 }
 
+/// `fit_around` into the top-left `used`² texels of a `size`² layer: the object's map takes
+/// only the texels it needs (the car: a centimetre each at 512²), and rendering it rasterises
+/// only those. Map coordinates land in 0…used/size; the rest of the layer is the cleared depth,
+/// where no part of the object is.
+pub fn fit_around_in_corner(towards_sun: Vec3, object: &Aabb, size: u32, used: u32, pad_texels: f32) -> LightCamera {
+    let used = used.clamp(1, size.max(1));
+    let camera = fit_around(towards_sun, object, used, pad_texels);
+    let k = used as f32 / size.max(1) as f32;
+    let corner = Mat4::from_translation(Vec3::new(k - 1.0, 1.0 - k, 0.0)) * Mat4::from_scale(Vec3::new(k, k, 1.0));
+    LightCamera { view_proj: corner * camera.view_proj, ..camera }
+}
+
 /// Where a local light's perspective shadow maps start and end: 5 cm from the lamp (nothing
 /// nearer casts), and at its range.
 pub const LOCAL_NEAR: f32 = 0.05;
@@ -485,6 +497,13 @@ mod tests {
         let pad = 4.0 / 512.0;
         assert!((lo.x.min(lo.y) - pad).abs() < 1e-3 || (1.0 - hi.x.max(hi.y) - pad).abs() < 1e-3, "{lo} {hi}");
         assert!(camera.depth_range < 6.0, "{}", camera.depth_range);
+        // In the corner of a larger layer: the same texels, a quarter of the coordinates.
+        let corner = fit_around_in_corner(Vec3::new(0.4, 1.0, 0.6), &car, 2048, 512, 4.0);
+        assert_eq!(corner.texel, camera.texel);
+        for c in car.corners() {
+            let (m, n) = (map(&camera, c), map(&corner, c));
+            assert!((n.truncate() - m.truncate() * 0.25).abs().max_element() < 1e-5 && (n.z - m.z).abs() < 1e-6);
+        }
     }
 
     /// Spec §4.4: the book's base-256 digits through an 8-bit store lose everything past about
