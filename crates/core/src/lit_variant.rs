@@ -179,7 +179,7 @@ fn reflected_light(n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
 
 /// sun_shadow.wgsl for the draws a shadow volume covers: the sun reaches none of them.
 pub const SUN_BLOCKED: &str = "\
-var<private> seen_layer: i32 = -1;
+var<private> seen_tint: vec3<f32> = vec3<f32>(1.0);
 
 fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
     return 0.0;
