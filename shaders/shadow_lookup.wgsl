@@ -155,7 +155,8 @@ fn filtered(uv: vec2<f32>, layer: i32, reference: f32, scale: vec2<f32>) -> f32 
     return soft_pcf(uv, layer, reference, scale);
 }
 
-// The car's map's slot in `to_map` and `layer_scale`, after the most cascades.
+// The car's map's slot in `map_scale` and `map_offset`, after the most cascades
+// (`passes::shadow::MAX_LAYERS` − 1).
 const CAR_SLOT: i32 = 4;
 
 // Slot k's map coordinates (s, t, depth) of p moved along its normal n by the normal offset

@@ -558,9 +558,15 @@ fn gap_view() -> View {
     View { view_proj: projection.matrix(1.0, true) * look, car_frame: Mat4::IDENTITY, eye }
 }
 
-/// The frame of `gap_scene(heights)` under the zenith sun, and the sun's light cameras.
-fn gap_frame(gpu: &Gpu, heights: &[f32], shadows: Shadows) -> (Image, Vec<nvmc_scene::shadow::LightCamera>) {
-    let mut renderer = Renderer::new(gpu, &gap_scene(heights), &[]);
+/// The frame of `gap_scene(heights)` and `car` (placed where it is modelled) under the zenith
+/// sun, and the sun's light cameras.
+fn gap_frame(
+    gpu: &Gpu,
+    heights: &[f32],
+    car: &[Drawable],
+    shadows: Shadows,
+) -> (Image, Vec<nvmc_scene::shadow::LightCamera>) {
+    let mut renderer = Renderer::new(gpu, &gap_scene(heights), car);
     let (lighting, mut settings) = lambert(shadows);
     (settings.width, settings.height) = (GAP_SIZE, GAP_SIZE);
     let plan =
@@ -627,9 +633,9 @@ fn plate_layers(layers: &[nvmc_scene::shadow::LightCamera], shadows: &Shadows) -
 /// (shadowing) at first, narrows round by round: its plates take heights spread geometrically
 /// across it, and the bracket becomes the step between the highest that fails and the lowest
 /// above which every one shadows, until each is within 1 %.
-fn smallest_gaps(gpu: &Gpu, shadows: Shadows) -> Vec<(f32, nvmc_scene::shadow::LightCamera)> {
-    let open = gap_frame(gpu, &[], Shadows::of(ShadowMode::Off)).0;
-    let layers = gap_frame(gpu, &[1.0; GAP_PLATES], shadows).1;
+/// `open`: the frame without shadows.
+fn smallest_gaps(gpu: &Gpu, open: &Image, shadows: Shadows) -> Vec<(f32, nvmc_scene::shadow::LightCamera)> {
+    let layers = gap_frame(gpu, &[1.0; GAP_PLATES], &[], shadows).1;
     let of_plate = plate_layers(&layers, &shadows);
     let mut brackets: Vec<Option<(f32, f32)>> =
         (0..layers.len()).map(|k| of_plate.contains(&Some(k)).then_some((1e-6, 30.0))).collect();
@@ -648,8 +654,8 @@ fn smallest_gaps(gpu: &Gpu, shadows: Shadows) -> Vec<(f32, nvmc_scene::shadow::L
                 heights[i] = lo * (hi / lo).powf((j + 1) as f32 / plates.len() as f32);
             }
         }
-        let (image, _) = gap_frame(gpu, &heights, shadows);
-        let (shadowing, lit) = plates_shadowing(&image, &open);
+        let (image, _) = gap_frame(gpu, &heights, &[], shadows);
+        let (shadowing, lit) = plates_shadowing(&image, open);
         assert!(lit, "{what}: acne between the plates");
         for (k, bracket) in brackets.iter_mut().enumerate() {
             if open_bracket(bracket).is_none() {
@@ -682,6 +688,7 @@ fn smallest_gaps(gpu: &Gpu, shadows: Shadows) -> Vec<(f32, nvmc_scene::shadow::L
 fn the_smallest_gap_that_still_shadows() {
     let gpu = Gpu::headless().expect("a GPU");
     let zero = nvmc_core::settings::ShadowBias { constant: 0.0, slope: 0.0, normal: 0.0 };
+    let open = gap_frame(&gpu, &[], &[], Shadows::of(ShadowMode::Off)).0;
     let mut measured = Vec::new();
     for format in [ShadowFormat::Depth32, ShadowFormat::Rgba8] {
         for (name, shadows) in [
@@ -690,7 +697,7 @@ fn the_smallest_gap_that_still_shadows() {
             ("our cascades, no bias", Shadows { bias: zero, format, ..Shadows::maps() }),
             ("our cascades, default bias", Shadows { format, ..Shadows::maps() }),
         ] {
-            let gaps = smallest_gaps(&gpu, shadows);
+            let gaps = smallest_gaps(&gpu, &open, shadows);
             let shown: Vec<String> = gaps
                 .iter()
                 .map(|(gap, c)| format!("{gap:.2e} m (range {:.1} m, texel {:.1e} m)", c.depth_range, c.texel))
@@ -739,7 +746,7 @@ fn the_smallest_gap_that_still_shadows() {
 fn the_cascade_view_tints_each_cascade() {
     let gpu = Gpu::headless().expect("a GPU");
     let (image, layers) =
-        gap_frame(&gpu, &[1.0; GAP_PLATES], Shadows { view: ShadowView::Cascades, ..Shadows::maps() });
+        gap_frame(&gpu, &[1.0; GAP_PLATES], &[], Shadows { view: ShadowView::Cascades, ..Shadows::maps() });
     assert_eq!(layers.len(), 3);
     let count = |tinted: fn(f32, f32, f32) -> bool| {
         image.rgba.chunks_exact(4).filter(|p| tinted(p[0] as f32, p[1] as f32, p[2] as f32)).count()
@@ -749,5 +756,38 @@ fn the_cascade_view_tints_each_cascade() {
     let blue = count(|r, g, b| b > 1.3 * r && b > 1.1 * g);
     let pixels = (GAP_SIZE * GAP_SIZE) as usize;
     assert!([red, green, blue].iter().all(|&n| n * 50 > pixels), "{red} red, {green} green, {blue} blue of {pixels}");
+    gpu.check_errors().expect("no validation error");
+}
+
+/// The car's own map (the 512² corner of its layer) shadows what lies under the car: a plate of
+/// the car half a metre over the plane, under the zenith sun and the camera above, darkens the
+/// plane below it and not beside it, with a static caster far off (cascades and the car's map)
+/// and without one (its map alone).
+#[test]
+fn the_cars_map_shadows_what_lies_under_the_car() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let car = [patch(Part::CarBody, Vec3::new(0.0, 0.5, 0.0), Vec3::X, Vec3::Z, 1.0)];
+    let under = [Vec3::ZERO, Vec3::new(0.6, 0.0, -0.6), Vec3::new(-0.6, 0.0, 0.6)];
+    let beside = [Vec3::new(2.0, 0.0, 0.0), Vec3::new(0.0, 0.0, -2.0), Vec3::new(-1.6, 0.0, 1.6)];
+    let frame = |world: &[Drawable], shadows: Shadows| {
+        let mut renderer = Renderer::new(&gpu, world, &car);
+        let (lighting, mut settings) = lambert(shadows);
+        (settings.width, settings.height) = (GAP_SIZE, GAP_SIZE);
+        let plan =
+            renderer.plan_lit(CameraKind::Chase, &gap_view(), &settings, &lighting, offscreen::FORMAT, lights(Vec3::Y));
+        let layers = plan.lighting.as_ref().unwrap().shadow.as_ref().map_or(Vec::new(), |s| s.layers.clone());
+        let image = OffscreenTarget::new(&gpu, GAP_SIZE, GAP_SIZE).render(&gpu, &mut renderer, &plan).expect("render");
+        (greens_at(&image, under.into_iter()), greens_at(&image, beside.into_iter()), layers)
+    };
+    let plane_only = gap_scene(&[])[..1].to_vec();
+    let (open_under, open_beside, _) = frame(&plane_only, Shadows::of(ShadowMode::Off));
+    for (world, layers_expected) in [(plane_only.clone(), 1), (gap_scene(&[]), 4)] {
+        let (dark, lit, layers) = frame(&world, Shadows::maps());
+        assert_eq!(layers.len(), layers_expected, "the car's map alone, or three cascades and it");
+        assert!(layers.last().unwrap().texel < 0.01, "{} m texels", layers.last().unwrap().texel);
+        let dark = dark.iter().zip(&open_under).all(|(&g, &o)| (g as f32) < 0.6 * o as f32);
+        let lit = lit.iter().zip(&open_beside).all(|(&g, &o)| g + 2 >= o);
+        assert!(dark && lit, "{} layer(s): under the car dark {dark}, beside it lit {lit}", layers.len());
+    }
     gpu.check_errors().expect("no validation error");
 }

@@ -412,12 +412,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         });
     }
 
-    // A part ending in `$` matches the end of a name: "full/shadows-maps$" that case alone.
-    let matches = |name: &str, part: &str| match part.strip_suffix('$') {
-        Some(end) => name.ends_with(end),
-        None => name.contains(part),
-    };
-    cases.retain(|case| filter.is_none_or(|f| f.split('|').any(|part| matches(&case.name, part))));
+    cases.retain(|case| filter.is_none_or(|f| case_matches(&case.name, f)));
     let car = world::car_choice_drawables(&CarChoice::Default).map_err(|e| e.to_string())?;
     let gpu = Gpu::headless().map_err(|e| e.to_string())?;
     let timer = FrameTimer::new(&gpu);
@@ -563,6 +558,16 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
     report(&gpu, &timer, &results, &tables, &slowest)
 }
 
+/// Whether a case named `name` is among those `filter` picks: it contains one of the filter's
+/// `|`-separated parts, or ends with one written with a trailing `$` ("full/shadows-maps$"
+/// that case alone).
+fn case_matches(name: &str, filter: &str) -> bool {
+    filter.split('|').any(|part| match part.strip_suffix('$') {
+        Some(end) => name.ends_with(end),
+        None => name.contains(part),
+    })
+}
+
 /// The median GPU time of `frames` frames of `plan` drawn into `target`.
 fn median_gpu_ms(
     gpu: &Gpu,
@@ -678,4 +683,18 @@ fn report(
         .map_err(|e| format!("{}: {e}", path.display()))?;
     println!("wrote {}", path.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::case_matches;
+
+    #[test]
+    fn a_filter_part_matches_within_a_name_or_at_its_end() {
+        let maps = "book-chapter4/chase/full/shadows-maps";
+        let lamps = "book-chapter4/chase/full/shadows-maps-lamps-1";
+        assert!(case_matches(maps, "shadows-maps") && case_matches(lamps, "shadows-maps"));
+        assert!(case_matches(maps, "full/shadows-maps$") && !case_matches(lamps, "full/shadows-maps$"));
+        assert!(case_matches(lamps, "book-8.1|lamps-1$") && !case_matches(maps, "book-8.1|lamps$"));
+    }
 }
