@@ -463,23 +463,7 @@ impl App {
             wgpu::CurrentSurfaceTexture::Validation => return Err("the window surface failed validation".into()),
         };
         let view = texture.texture.create_view(&Default::default());
-        let settings = RenderSettings {
-            width: w.config.width,
-            height: w.config.height,
-            lighting: self.lit.then_some(self.lighting),
-            texturing: self.textured.then_some(self.texturing),
-            ..self.settings
-        };
-        let camera_view = self.cameras.view(self.car.state.frame(), &self.race, settings.aspect());
-        let frame_view = race_view::frame_view(&camera_view, &self.car, &settings);
-        let plan = race_view::plan_frame(
-            &w.renderer,
-            &self.race,
-            self.cameras.active,
-            &settings,
-            w.config.format,
-            &frame_view,
-        );
+        let plan = self.plan(&w.renderer, &w.config);
 
         self.refresh_level_images(w, &plan);
         let raw_input = w.egui_input();
@@ -557,6 +541,20 @@ impl App {
         let presenting = Instant::now();
         w.gpu.queue.present(texture);
         Ok(Some(DrawTimes { cpu_ms, present_ms: presenting.elapsed().as_secs_f64() * 1000.0 }))
+    }
+
+    /// This frame's plan for a target of `config`'s size and format.
+    fn plan(&self, renderer: &Renderer, config: &wgpu::SurfaceConfiguration) -> nvmc_core::FramePlan {
+        let settings = RenderSettings {
+            width: config.width,
+            height: config.height,
+            lighting: self.lit.then_some(self.lighting),
+            texturing: self.textured.then_some(self.texturing),
+            ..self.settings
+        };
+        let camera_view = self.cameras.view(self.car.state.frame(), &self.race, settings.aspect());
+        let frame_view = race_view::frame_view(&camera_view, &self.car, &settings);
+        race_view::plan_frame(renderer, &self.race, self.cameras.active, &settings, config.format, &frame_view)
     }
 
     /// The window system destroyed the window: a `--frames` run cut short fails and writes

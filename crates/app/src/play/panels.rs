@@ -100,7 +100,7 @@ impl App {
         renderer: &mut Renderer,
         level_images: &LevelImages,
     ) {
-        egui::Window::new("Camera").default_pos(panel_slot(0)).default_open(false).show(ctx, |ui| {
+        panel(ctx, "Camera").show(ctx, |ui| {
             let mut active = self.cameras.active;
             for kind in CameraKind::ALL {
                 ui.radio_value(&mut active, kind, format!("{kind:?}"));
@@ -134,52 +134,25 @@ impl App {
                 plan.triangles()
             ));
         });
-        egui::Window::new("Timings")
-            .default_pos(panel_slot(1))
-            .default_open(false)
+        panel(ctx, "Timings")
             .show(ctx, |ui| timings_panel(ui, &self.frame_ms, &self.cpu_ms, &self.gpu_times, renderer));
-        egui::Window::new("Car").default_pos(panel_slot(2)).default_open(false).show(ctx, |ui| {
+        panel(ctx, "Car").show(ctx, |ui| {
             let s = &self.car.state;
             ui.label(format!("position  {:8.2} {:8.2} {:8.2}", s.position.x, s.position.y, s.position.z));
             ui.label(format!("heading   {:8.3} rad", s.heading));
             ui.label(format!("speed     {:8.2} m/s", s.speed()));
             ui.label(format!("race time {:8.2} s", self.sim_time));
         });
-        egui::Window::new("Lighting")
-            .default_pos(panel_slot(3))
-            .default_open(false)
-            .show(ctx, |ui| lighting_panel(ui, &mut self.lit, &mut self.lighting, plan));
-        egui::Window::new("Materials")
-            .default_pos(panel_slot(4))
-            .default_open(false)
-            .vscroll(true)
-            .max_height(360.0)
-            .show(ctx, |ui| materials_panel(ui, renderer));
-        egui::Window::new("Textures")
-            .default_pos(panel_slot(5))
-            .default_open(false)
-            .vscroll(true)
-            .max_height(420.0)
-            .show(ctx, |ui| {
-                textures_panel(ui, self.lit, &mut self.textured, &mut self.texturing, plan, renderer, level_images)
-            });
-        egui::Window::new("Sky")
-            .default_pos(panel_slot(6))
-            .default_open(false)
-            .show(ctx, |ui| sky_panel(ui, self.lit, &mut self.lighting, plan, renderer, level_images));
-        egui::Window::new("Reflections")
-            .default_pos(panel_slot(7))
-            .default_open(false)
-            .show(ctx, |ui| reflections_panel(ui, self.lit, &mut self.lighting, level_images));
-        egui::Window::new("Mirror")
-            .default_pos(panel_slot(8))
-            .default_open(false)
-            .show(ctx, |ui| mirror_panel(ui, self.lit, &mut self.lighting, plan, level_images));
-        egui::Window::new("Shadows")
-            .default_pos(panel_slot(9))
-            .default_open(false)
-            .show(ctx, |ui| shadows_panel(ui, self.lit, &mut self.lighting, plan, level_images));
-        egui::Window::new("Log").default_pos(panel_slot(10)).default_open(false).show(ctx, |ui| {
+        panel(ctx, "Lighting").show(ctx, |ui| lighting_panel(ui, &mut self.lit, &mut self.lighting, plan));
+        panel(ctx, "Materials").vscroll(true).max_height(360.0).show(ctx, |ui| materials_panel(ui, renderer));
+        panel(ctx, "Textures").vscroll(true).max_height(420.0).show(ctx, |ui| {
+            textures_panel(ui, self.lit, &mut self.textured, &mut self.texturing, plan, renderer, level_images)
+        });
+        panel(ctx, "Sky").show(ctx, |ui| sky_panel(ui, self.lit, &mut self.lighting, plan, renderer, level_images));
+        panel(ctx, "Reflections").show(ctx, |ui| reflections_panel(ui, self.lit, &mut self.lighting, level_images));
+        panel(ctx, "Mirror").show(ctx, |ui| mirror_panel(ui, self.lit, &mut self.lighting, plan, level_images));
+        panel(ctx, "Shadows").show(ctx, |ui| shadows_panel(ui, self.lit, &mut self.lighting, plan, level_images));
+        panel(ctx, "Log").show(ctx, |ui| {
             egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
                 for line in &self.log {
                     ui.monospace(line);
@@ -613,6 +586,37 @@ fn material_editor(ui: &mut egui::Ui, material: &mut Material) {
     ui.add(egui::Slider::new(&mut material.minnaert_k, 0.0..=MAX_MINNAERT_K).text("Minnaert K"));
 }
 
+/// The debug panels, in the order of their start slots.
+const PANELS: [&str; 11] =
+    ["Camera", "Timings", "Car", "Lighting", "Materials", "Textures", "Sky", "Reflections", "Mirror", "Shadows", "Log"];
+
+/// The smallest screen the panels are laid out on, points. egui keeps a window inside the rect it
+/// is constrained to, moving and shrinking it, and remembers the result: constrained to the
+/// screen, a window resized to 1×1 would squash every panel into its corner for good.
+const LAYOUT_MIN: egui::Vec2 = egui::vec2(800.0, 450.0);
+
+/// Panel `name` of `PANELS`, starting collapsed in its slot, kept within the screen or
+/// `LAYOUT_MIN`, whichever is larger.
+fn panel(ctx: &egui::Context, name: &'static str) -> egui::Window<'static> {
+    let index = PANELS.iter().position(|p| *p == name).expect("every panel is listed in PANELS");
+    let screen = ctx.content_rect();
+    let layout = egui::Rect::from_min_size(screen.min, screen.size().max(LAYOUT_MIN));
+    // Not in the first frame, though: egui lays a new window out at a guessed 600 points wide,
+    // and would push the right-hand panels left over the others to fit that guess.
+    let id = panel_id(name);
+    let laid_out = ctx.memory(|m| m.area_rect(id).is_some());
+    egui::Window::new(name)
+        .id(id)
+        .default_pos(panel_slot(index))
+        .default_open(false)
+        .constrain_to(layout)
+        .constrain(laid_out)
+}
+
+fn panel_id(name: &str) -> egui::Id {
+    egui::Id::new(("panel", name))
+}
+
 /// Where panel `index` starts, collapsed (open panels cost frame time on a software rasteriser:
 /// the Timings panel shows the "panels" pass): five to a row, so that a row fits an 810-point-wide
 /// screen (1280 pixels at 1.5 pixels per point), where egui would push the last ones back over
@@ -695,4 +699,67 @@ fn timings_panel(
                 plot.line(egui_plot::Line::new(format!("GPU {name}"), series(times)));
             }
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cli::{Command, parse};
+
+    /// egui's input for a screen of `pixels` at 1.5 pixels per point (as on the CI's screen).
+    fn input(pixels: egui::Vec2, frame: usize) -> egui::RawInput {
+        const PIXELS_PER_POINT: f32 = 1.5;
+        let mut input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, pixels / PIXELS_PER_POINT)),
+            time: Some(frame as f64 / 60.0),
+            ..Default::default()
+        };
+        input.viewports.entry(egui::ViewportId::ROOT).or_default().native_pixels_per_point = Some(PIXELS_PER_POINT);
+        input
+    }
+
+    #[test]
+    fn panels_start_apart_and_keep_their_layout_through_a_resize_to_one_pixel() {
+        let Ok(Command::Play(args)) = parse(["play", "--look", "book-4.1"].map(String::from)) else { panic!() };
+        let race = crate::load_race(None).unwrap_or_else(|_| panic!("the default race"));
+        let car = crate::load_car(&args.car).unwrap_or_else(|_| panic!("our car"));
+        let gpu = nvmc_core::Gpu::headless().expect("a GPU (lavapipe)");
+        let mut renderer = nvmc_core::race_view::renderer_for(&gpu, &race, &car);
+        let mut app = App::new(args, race, car);
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            width: 1280,
+            height: 720,
+            present_mode: wgpu::PresentMode::AutoVsync,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: wgpu::CompositeAlphaMode::Auto,
+            view_formats: vec![],
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        let plan = app.plan(&renderer, &config);
+        let ctx = egui::Context::default();
+        let mut frame = 0;
+        let mut layout_after = |pixels: egui::Vec2, frames: usize| -> Vec<egui::Rect> {
+            for _ in 0..frames {
+                let _ = ctx
+                    .run_ui(input(pixels, frame), |ui| app.panels(ui.ctx(), &plan, &mut renderer, &LevelImages::new()));
+                frame += 1;
+            }
+            PANELS
+                .iter()
+                .map(|name| ctx.memory(|m| m.area_rect(panel_id(name))).expect("the panel was laid out"))
+                .collect()
+        };
+        let start = layout_after(egui::vec2(1280.0, 720.0), 3);
+        for (i, a) in start.iter().enumerate() {
+            assert!(a.width() > 40.0 && a.height() > 10.0, "{}: {a:?}", PANELS[i]);
+            for (j, b) in start.iter().enumerate().skip(i + 1) {
+                assert!(!a.intersects(*b), "{} {a:?} overlaps {} {b:?}", PANELS[i], PANELS[j]);
+            }
+        }
+        layout_after(egui::vec2(1.0, 1.0), 3);
+        layout_after(egui::vec2(7.0, 500.0), 3);
+        assert_eq!(layout_after(egui::vec2(1280.0, 720.0), 3), start);
+    }
 }
