@@ -260,3 +260,23 @@ fn normal_maps_bump_up_the_image_with_file_and_mikktspace_tangents() {
     assert!(bumped > plain + 10, "tilted towards the sun above: {bumped} against flat {plain}");
     assert!(close(quarters(&flat)[1], quarters(&none)[1], 1), "scale 0 is flat");
 }
+
+/// The Materials panel and `--explain` name the car's materials as our file does.
+#[test]
+fn the_car_s_materials_are_named_by_the_file() {
+    let gpu = Gpu::headless().expect("a GPU (lavapipe)");
+    let race = nvmc_scene::format::default_race();
+    let renderer = nvmc_core::race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let car_groups: Vec<String> = renderer
+        .material_groups()
+        .into_iter()
+        .filter(|group| group.part == Part::CarBody)
+        .map(|group| group.label)
+        .collect();
+    let expected = ["body_paint", "trim", "glass", "tyre_rubber", "chrome", "headlight", "tail_light"];
+    let mut named: Vec<&str> = car_groups.iter().filter_map(|label| label.strip_prefix("CarBody ")).collect();
+    named.sort();
+    let mut sorted = expected;
+    sorted.sort();
+    assert_eq!(named, sorted, "groups: {car_groups:?}");
+}

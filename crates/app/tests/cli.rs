@@ -201,6 +201,9 @@ fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
         "pass \"sun cascade 0\" (view 1 \"sun cascade 0\")",
         "writes depth layer 3 level 0 of texture 0 \"sun shadow\" (clear, store)",
         "ShadowCaster(depth, slope bias 1.5) CarBody",
+        // The car's draws are named by its file's materials.
+        "CarBody body_paint (Car space",
+        "CarBody glass (Car space",
         "reads texture 0 \"sun shadow\"",
         "sun shadow pcf3",
     ] {

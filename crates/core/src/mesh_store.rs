@@ -84,6 +84,7 @@ impl MeshStore {
         let summary = MeshSummary {
             handle: MeshHandle(self.meshes.len() as u32),
             part: drawable.part,
+            name: drawable.name.as_deref().map(Into::into),
             placement,
             triangles: drawable.mesh.triangle_count() as u32,
             bounds: drawable.mesh.bounds(),
@@ -93,7 +94,7 @@ impl MeshStore {
             maps: drawable.maps.as_ref().map(|maps| MapsSummary { normal_map: maps.normal.is_some() }),
         };
         self.meshes.push(StoredMesh {
-            summary,
+            summary: summary.clone(),
             material: drawable.material,
             maps: drawable.maps.clone(),
             fill_color: drawable.color,
@@ -114,8 +115,8 @@ impl MeshStore {
         &self.meshes[handle.0 as usize]
     }
 
-    pub fn summary(&self, handle: MeshHandle) -> MeshSummary {
-        self.get(handle).summary
+    pub fn summary(&self, handle: MeshHandle) -> &MeshSummary {
+        &self.get(handle).summary
     }
 
     pub fn material(&self, handle: MeshHandle) -> &Material {
@@ -225,7 +226,7 @@ impl MeshStore {
 
     /// Each mesh whose shadow volume is made, and whether it is closed.
     pub fn volumes(&self) -> Vec<(MeshSummary, bool)> {
-        self.meshes.iter().filter_map(|m| m.volume.as_ref().map(|&(_, closed)| (m.summary, closed))).collect()
+        self.meshes.iter().filter_map(|m| m.volume.as_ref().map(|&(_, closed)| (m.summary.clone(), closed))).collect()
     }
 
     /// Binds the mesh's vertex and index buffers for `input` and draws it once.

@@ -218,10 +218,12 @@ pub enum Placement {
 }
 
 /// One mesh of the scene as the planner sees it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct MeshSummary {
     pub handle: MeshHandle,
     pub part: Part,
+    /// The model material's own name (glTF `materials[i].name`), which names its draws.
+    pub name: Option<std::sync::Arc<str>>,
     pub placement: Placement,
     pub triangles: u32,
     /// In the mesh's own space; None for an empty mesh.
@@ -232,6 +234,17 @@ pub struct MeshSummary {
     pub surface: Option<SurfaceSummary>,
     /// A model material's own maps, which textured frames draw.
     pub maps: Option<MapsSummary>,
+}
+
+impl MeshSummary {
+    /// What names the mesh: its part, and its model material's name if it has one
+    /// (`CarBody body_paint`).
+    pub fn label(&self) -> String {
+        match &self.name {
+            Some(name) => format!("{:?} {name}", self.part),
+            None => format!("{:?}", self.part),
+        }
+    }
 }
 
 /// A model material's maps as the planner sees them.
@@ -1123,7 +1136,7 @@ impl fmt::Display for FramePlan {
                 match *draw {
                     Draw::Mesh { pipeline, mesh } => {
                         let m = self.mesh(mesh);
-                        write!(f, "    {pipeline} {:?} ({:?} space, {} triangles", m.part, m.placement, m.triangles)?;
+                        write!(f, "    {pipeline} {} ({:?} space, {} triangles", m.label(), m.placement, m.triangles)?;
                         match self.lighting.as_ref().and_then(|l| l.reaching.get(&mesh)) {
                             Some(list) => writeln!(
                                 f,

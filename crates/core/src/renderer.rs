@@ -217,7 +217,7 @@ impl Renderer {
 
     /// The scene the chapters 2–5 look draws, as the planner sees it.
     pub fn scene(&self) -> Vec<MeshSummary> {
-        self.flat_scene.iter().map(|&handle| self.store.summary(handle)).collect()
+        self.flat_scene.iter().map(|&handle| self.store.summary(handle).clone()).collect()
     }
 
     /// The scene lit frames draw, as the planner sees it.
@@ -229,7 +229,7 @@ impl Renderer {
         self.lit_scene
             .iter()
             .map(|&handle| {
-                let mut summary = self.store.summary(handle);
+                let mut summary = self.store.summary(handle).clone();
                 if let Some(s) = &mut summary.surface {
                     s.normal_map = has_normal_map(s.surface);
                 }
@@ -357,10 +357,16 @@ impl Renderer {
     pub fn material_groups(&self) -> Vec<MaterialGroup> {
         let mut groups: Vec<MaterialGroup> = Vec::new();
         for &handle in &self.lit_scene {
-            let (part, material) = (self.store.summary(handle).part, *self.store.material(handle));
+            let (summary, material) = (self.store.summary(handle), *self.store.material(handle));
+            let part = summary.part;
             if !groups.iter().any(|g| g.part == part && g.material == material) {
-                let same_part = groups.iter().filter(|g| g.part == part).count();
-                let label = if same_part == 0 { format!("{part:?}") } else { format!("{part:?} {}", same_part + 1) };
+                let label = match summary.name {
+                    Some(_) => summary.label(),
+                    None => match groups.iter().filter(|g| g.part == part).count() {
+                        0 => format!("{part:?}"),
+                        same_part => format!("{part:?} {}", same_part + 1),
+                    },
+                };
                 groups.push(MaterialGroup { label, part, material });
             }
         }

@@ -49,6 +49,8 @@ impl Part {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Drawable {
     pub part: Part,
+    /// A model material's own name (glTF), which names it in panels and `--explain`.
+    pub name: Option<String>,
     pub mesh: Mesh,
     pub color: [f32; 4],
     pub material: Material,
@@ -63,6 +65,7 @@ impl Drawable {
     pub fn new(part: Part, mesh: Mesh) -> Drawable {
         Drawable {
             part,
+            name: None,
             mesh,
             color: part.color(),
             material: Material::for_part(part),
@@ -151,6 +154,7 @@ pub fn model_drawables(model: &crate::model::CarModel) -> Vec<Drawable> {
             material.base_color = linear;
             (mesh.triangle_count() > 0).then(|| Drawable {
                 part: Part::CarBody,
+                name: Some(gltf_material.name.clone()),
                 mesh,
                 color: [linear[0], linear[1], linear[2], 1.0],
                 material,

@@ -614,7 +614,7 @@ fn panel(ctx: &egui::Context, name: &'static str) -> egui::Window<'static> {
 }
 
 fn panel_id(name: &str) -> egui::Id {
-    egui::Id::new(("panel", name))
+    egui::Id::unique(("panel", name))
 }
 
 /// Where panel `index` starts, collapsed (open panels cost frame time on a software rasteriser:
