@@ -6,6 +6,7 @@ pub mod camera;
 pub mod cockpit;
 pub mod format;
 pub mod geom;
+pub mod laps;
 pub mod lights;
 pub mod material;
 pub mod mesh;

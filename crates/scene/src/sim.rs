@@ -173,13 +173,8 @@ impl StepClock {
 /// The fixed scripted driver behind `nvmc render --time`: it drives along the track's
 /// centreline, aiming a few metres ahead and slowing for sharp corners. Its only inputs are the race and
 /// the car state, so a given race and time always give the same picture.
-///
-/// It is built once per race: the centreline sits in a grid over the ground, so that each step
-/// finds the nearest centreline point among the few cells around the car rather than by scanning
-/// the whole track, and finds exactly the point the full scan would (the first of equals).
 pub struct ScriptedDriver {
-    centre: Vec<Vec3>,
-    grid: CentreGrid,
+    centreline: Centreline,
     /// One steering step, so that the bang-bang steering does not oscillate.
     dead_band: f32,
 }
@@ -187,8 +182,7 @@ pub struct ScriptedDriver {
 impl ScriptedDriver {
     /// The driver for a validated race (whose track has at least 3 curb pairs).
     pub fn new(race: &crate::Race) -> ScriptedDriver {
-        let centre: Vec<Vec3> = race.track.left.iter().zip(&race.track.right).map(|(l, r)| 0.5 * (*l + *r)).collect();
-        ScriptedDriver { grid: CentreGrid::new(&centre), centre, dead_band: race.car.steer_rate * STEP }
+        ScriptedDriver { centreline: Centreline::new(&race.track), dead_band: race.car.steer_rate * STEP }
     }
 
     /// What the driver does in `state`: steer for the centreline point a fixed distance ahead
@@ -203,7 +197,7 @@ impl ScriptedDriver {
         const EASE_OFF: f32 = 35f32.to_radians();
         const BRAKE: f32 = 60f32.to_radians();
         const CORNER_SPEED: f32 = 8.0;
-        let target = self.point_ahead(state.position, LOOK_AHEAD);
+        let target = self.centreline.point_ahead(state.position, LOOK_AHEAD);
         let to_target = target - state.position;
         let forward = state.forward();
         // Positive when the target is to the left (counter-clockwise seen from above).
@@ -218,24 +212,60 @@ impl ScriptedDriver {
             steer_right: angle < -dead_band,
         }
     }
+}
+
+/// Where a point lies along the centreline: on segment `segment` (from point `segment` to the
+/// next), a fraction `t` along it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OnCentreline {
+    pub segment: usize,
+    pub t: f32,
+    /// From the point to its projection, metres.
+    pub distance: f32,
+}
+
+/// The closed loop through the middles of the track's curb pairs, in index order (the driving
+/// direction), for the scripted driver and the lap counter.
+///
+/// The points sit in a grid over the ground, so that a query finds the nearest point among the
+/// few cells around it rather than by scanning the whole track, and finds exactly the point the
+/// full scan would (the first of equals).
+pub struct Centreline {
+    pub points: Vec<Vec3>,
+    grid: CentreGrid,
+}
+
+impl Centreline {
+    /// The centreline of a validated track (at least 3 curb pairs, no repeated points).
+    pub fn new(track: &crate::race::Track) -> Centreline {
+        let points: Vec<Vec3> = track.left.iter().zip(&track.right).map(|(l, r)| 0.5 * (*l + *r)).collect();
+        Centreline { grid: CentreGrid::new(&points), points }
+    }
+
+    /// `position`'s projection on whichever of the two segments meeting at the nearest point is
+    /// closer.
+    pub fn project(&self, position: Vec3) -> OnCentreline {
+        let n = self.points.len();
+        let nearest = self.nearest_index(position);
+        let project = |segment: usize| {
+            let (a, b) = (self.points[segment], self.points[(segment + 1) % n]);
+            let t = ((position - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+            (segment, t, position.distance_squared(a.lerp(b, t)))
+        };
+        let (before, after) = (project((nearest + n - 1) % n), project(nearest));
+        let (segment, t, distance_squared) = if before.2 < after.2 { before } else { after };
+        OnCentreline { segment, t, distance: distance_squared.sqrt() }
+    }
 
     /// The centreline point `distance` metres ahead (in index order) of `position`'s projection
     /// on the centreline near it.
-    fn point_ahead(&self, position: Vec3, distance: f32) -> Vec3 {
-        let n = self.centre.len();
-        let nearest = self.nearest_centre_index(position);
-        // The projection on whichever of the two segments meeting at the nearest point is closer.
-        let project = |start: usize| {
-            let (a, b) = (self.centre[start], self.centre[(start + 1) % n]);
-            let t = ((position - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
-            (start, t, position.distance_squared(a.lerp(b, t)))
-        };
-        let (before, after) = (project((nearest + n - 1) % n), project(nearest));
-        let (mut segment, mut t, _) = if before.2 < after.2 { before } else { after };
+    pub fn point_ahead(&self, position: Vec3, distance: f32) -> Vec3 {
+        let n = self.points.len();
+        let OnCentreline { mut segment, mut t, .. } = self.project(position);
         let mut remaining = distance;
         // Validation rejects repeated curb points, so every segment has a length; one lap at most.
         for _ in 0..n {
-            let (a, b) = (self.centre[segment], self.centre[(segment + 1) % n]);
+            let (a, b) = (self.points[segment], self.points[(segment + 1) % n]);
             let length = a.distance(b);
             let left_on_segment = (1.0 - t) * length;
             if remaining <= left_on_segment {
@@ -245,12 +275,12 @@ impl ScriptedDriver {
             segment = (segment + 1) % n;
             t = 0.0;
         }
-        self.centre[segment]
+        self.points[segment]
     }
 
     /// The index of the centreline point nearest to `position` (in 3D), the lowest of equally
     /// near ones: what a scan over every point finds.
-    pub fn nearest_centre_index(&self, position: Vec3) -> usize {
+    pub fn nearest_index(&self, position: Vec3) -> usize {
         let grid = &self.grid;
         let (column, row) = grid.cell_of(position);
         // Lexicographic on (distance², index), so the visiting order cannot change the answer.
@@ -260,7 +290,7 @@ impl ScriptedDriver {
             grid.visit_ring(column, row, ring, |members| {
                 for &i in members {
                     let i = i as usize;
-                    let distance = self.centre[i].distance_squared(position);
+                    let distance = self.points[i].distance_squared(position);
                     if distance < best.0 || (distance == best.0 && i < best.1) {
                         best = (distance, i);
                     }

@@ -5,7 +5,9 @@ use glam::{Mat4, Vec3};
 use nvmc_scene::Race;
 use nvmc_scene::format::{default_race, load_race};
 use nvmc_scene::race::Track;
-use nvmc_scene::sim::{Car, Controls, PhysicsDynamic, PhysicsStatic, STEP, ScriptedDriver, simulate_scripted};
+use nvmc_scene::sim::{
+    Car, Centreline, Controls, PhysicsDynamic, PhysicsStatic, STEP, ScriptedDriver, simulate_scripted,
+};
 use std::f32::consts::TAU;
 use std::path::Path;
 
@@ -399,7 +401,7 @@ fn scripted_driver_finds_the_nearest_centre_point_a_full_scan_finds() {
     dense.track = square_track(60.0, 250);
     races.push(dense);
     for race in &races {
-        let driver = ScriptedDriver::new(race);
+        let centreline = Centreline::new(&race.track);
         let centre = centreline_3d(&race.track);
         let (min, max) = (race.bbox.min, race.bbox.max);
         let mut queries = vec![Vec3::ZERO, Vec3::new(1e9, 0.0, -1e9), Vec3::new(-3e4, 5.0, 2e2), race.start.position];
@@ -413,7 +415,7 @@ fn scripted_driver_finds_the_nearest_centre_point_a_full_scan_finds() {
         queries.extend(centre.iter().map(|&c| c + Vec3::new(0.01, 0.0, 0.0)));
         queries.extend(centre.iter().copied());
         for p in queries {
-            assert_eq!(driver.nearest_centre_index(p), nearest_by_scan(&centre, p), "{}: at {p}", race.name);
+            assert_eq!(centreline.nearest_index(p), nearest_by_scan(&centre, p), "{}: at {p}", race.name);
         }
     }
 }
