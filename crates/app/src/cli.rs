@@ -45,6 +45,10 @@ pub struct PlayArgs {
     /// The lighting the window starts with; the Lighting panel changes it.
     pub lighting: Option<Lighting>,
     pub drive: Drive,
+    /// Seconds of the race the scripted driver drives before the first frame.
+    pub time: f32,
+    /// The panels open at the start (names from `play::PANELS`).
+    pub panels: Vec<&'static str>,
     /// Where each frame's CPU and GPU times go, written when the client quits.
     pub frame_times: Option<PathBuf>,
     /// The textures the window starts with; the Textures panel changes them.
@@ -186,6 +190,15 @@ struct PlayFlags {
     /// Who drives the car
     #[arg(long, value_enum, default_value_t = Drive::Keys)]
     drive: Drive,
+    /// Seconds of the race the scripted driver drives before the first frame (the 4 s of start
+    /// lights included), 0 to 3600
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = parse_time)]
+    #[arg(allow_negative_numbers = true)]
+    time: f32,
+    /// Panels open at the start, by name: camera, timings, car, lighting, materials, textures, sky,
+    /// reflections, mirror, shadows, log, keys
+    #[arg(long, value_name = "NAME,...", value_delimiter = ',', value_parser = parse_panel)]
+    panels: Vec<&'static str>,
     /// Write each frame's times (wall, CPU, GPU per pass) to a CSV file when the client quits
     #[arg(long, value_name = "FILE.csv", value_parser = parse_csv_path)]
     frame_times: Option<PathBuf>,
@@ -552,6 +565,8 @@ impl PlayFlags {
             screenshot: self.screenshot,
             lighting,
             drive: self.drive,
+            time: self.time,
+            panels: self.panels,
             frame_times: self.frame_times,
             texturing,
             textures: self.texturing.textures,
@@ -781,6 +796,14 @@ fn parse_time(v: &str) -> Result<f32, String> {
     }
 }
 
+fn parse_panel(v: &str) -> Result<&'static str, String> {
+    let panels = crate::play::PANELS;
+    panels.iter().copied().find(|name| name.eq_ignore_ascii_case(v)).ok_or_else(|| {
+        let names: Vec<String> = panels.iter().map(|name| name.to_lowercase()).collect();
+        format!("expected panel names among {}", names.join(", "))
+    })
+}
+
 fn parse_size(v: &str) -> Result<Size, String> {
     let bad = || format!("expected WxH with sides 1..={MAX_SIDE}, like 1280x720");
     let (width, height) = v.split_once(['x', 'X']).ok_or_else(bad)?;
@@ -877,7 +900,9 @@ mod tests {
         let Command::Play(p) = parse(args("play --drive scripted --frame-times times.csv")).unwrap() else { panic!() };
         assert_eq!((p.drive, p.frame_times), (Drive::Scripted, Some(PathBuf::from("times.csv"))));
         let Command::Play(p) = parse(args("play")).unwrap() else { panic!() };
-        assert_eq!((p.drive, p.frame_times), (Drive::Keys, None));
+        assert_eq!((p.drive, p.frame_times, p.time, p.panels.len()), (Drive::Keys, None, 0.0, 0));
+        let Command::Play(p) = parse(args("play --time 30 --panels Keys,timings")).unwrap() else { panic!() };
+        assert_eq!((p.time, p.panels), (30.0, vec!["Keys", "Timings"]));
     }
 
     /// A look sets the lighting and the edges; other flags override parts of it.
@@ -927,6 +952,8 @@ mod tests {
             ("render --look book-6.3 --edges on", "--edges"),
             ("render --look book-5", "--look"),
             ("play --drive robot", "--drive"),
+            ("play --panels keys,hud", "--panels"),
+            ("play --time 4000", "--time"),
             ("play --frame-times times.txt", "--frame-times"),
             ("play --frame-times /no/such/folder/times.csv", "--frame-times"),
             ("render --tonemap aces --edges on", "--edges"),

@@ -56,7 +56,13 @@ fn scripted_laps_count_and_time_steadily() {
     for race in [Some(default_race()), chapter4_race()].into_iter().flatten() {
         let (progress, _) = scripted(&race, 200.0);
         let laps = progress.laps();
-        assert!(laps.len() >= 3, "{}: {} laps in 200 s of a {:.0} m loop", race.name, laps.len(), progress.lap_length());
+        assert!(
+            laps.len() >= 3,
+            "{}: {} laps in 200 s of a {:.0} m loop",
+            race.name,
+            laps.len(),
+            progress.lap_length()
+        );
         // A standing start, then the same driver on the same loop: flying laps within 1 %.
         let flying = &laps[1..];
         let (min, max) = flying.iter().fold((f64::MAX, 0.0f64), |(lo, hi), &t| (lo.min(t), hi.max(t)));

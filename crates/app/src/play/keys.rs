@@ -34,7 +34,7 @@ pub const BINDINGS: &[Binding] = &[
             (KeyCode::ArrowRight, Command::Camera(Key::Right)),
         ],
         names: "↑ ↓ ← →",
-        does: "drive: throttle, brake and reverse, steer",
+        does: "drive the car, always: accelerate, brake and reverse, steer",
     },
     Binding {
         keys: &[
@@ -44,7 +44,7 @@ pub const BINDINGS: &[Binding] = &[
             (KeyCode::KeyD, Command::Camera(Key::D)),
         ],
         names: "W A S D",
-        does: "drive as the arrows do; with the observer camera, fly it instead",
+        does: "drive the car too, except while the observer camera is active: then they fly the observer",
     },
     Binding {
         keys: &[
@@ -55,34 +55,34 @@ pub const BINDINGS: &[Binding] = &[
             (KeyCode::Digit5, Command::Camera(Key::Digit5)),
         ],
         names: "1 2 3 4 5",
-        does: "camera: top, chase, photographer, observer, driver",
+        does: "top, chase, photographer, observer, driver camera",
     },
-    Binding { keys: &[(KeyCode::KeyC, Command::Camera(Key::C))], names: "C", does: "the next camera" },
+    Binding { keys: &[(KeyCode::KeyC, Command::Camera(Key::C))], names: "C", does: "the next camera in that order" },
     Binding {
         keys: &[(KeyCode::KeyQ, Command::Camera(Key::Q)), (KeyCode::KeyE, Command::Camera(Key::E))],
         names: "Q E",
-        does: "photographer: up, down",
+        does: "photographer up, down (held; 0.5–1.8 m)",
     },
     Binding {
         keys: &[(KeyCode::KeyL, Command::Camera(Key::L)), (KeyCode::KeyU, Command::Camera(Key::U))],
         names: "L U",
-        does: "photographer: lock on the car, unlock (then drag to aim)",
+        does: "photographer locks on the car, unlocks",
     },
     Binding {
         keys: &[(KeyCode::KeyT, Command::Camera(Key::T))],
         names: "T",
-        does: "observer: fly or trackball (drag to turn)",
+        does: "observer: fly or virtual trackball (§4.11.3)",
     },
-    Binding { keys: &[(KeyCode::KeyH, Command::Headlights)], names: "H", does: "headlights on or off" },
+    Binding { keys: &[(KeyCode::KeyH, Command::Headlights)], names: "H", does: "headlights on, off (seen when lit)" },
     Binding {
         keys: &[(KeyCode::KeyR, Command::ResetCar)],
         names: "R",
-        does: "the car back on the road (also after 3 s off it)",
+        does: "the car back on the road, at rest, facing along it (also after 3 s off the road)",
     },
     Binding {
         keys: &[(KeyCode::Escape, Command::Pause)],
         names: "Esc",
-        does: "pause: resume, restart the race, quit",
+        does: "pause menu: resume, restart the race, quit; the race stands still meanwhile",
     },
     Binding {
         keys: &[(KeyCode::F12, Command::Screenshot)],
@@ -96,18 +96,18 @@ pub fn command(code: KeyCode) -> Option<Command> {
     BINDINGS.iter().flat_map(|b| b.keys).find(|(key, _)| *key == code).map(|(_, command)| *command)
 }
 
-/// The table as Markdown, as the README shows it.
-pub fn markdown() -> String {
-    let mut table = String::from("| keys | what they do |\n|---|---|\n");
-    for binding in BINDINGS {
-        table += &format!("| {} | {} |\n", binding.names, binding.does);
-    }
-    table
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The table as Markdown, as the README shows it.
+    fn markdown() -> String {
+        let mut table = String::from("| keys | what they do |\n|---|---|\n");
+        for binding in BINDINGS {
+            table += &format!("| {} | {} |\n", binding.names, binding.does);
+        }
+        table
+    }
 
     #[test]
     fn no_key_is_bound_twice() {

@@ -13,7 +13,8 @@ use nvmc_core::settings::Texturing;
 use nvmc_core::timing::{LaggedTimer, PassTimes};
 use nvmc_core::{Gpu, Lighting, RenderSettings, Renderer};
 use nvmc_scene::Race;
-use nvmc_scene::camera::{CameraKind, Cameras, Key};
+use nvmc_scene::camera::{CameraKind, Cameras};
+use nvmc_scene::laps::RaceProgress;
 use nvmc_scene::sim::{self, Car, ScriptedDriver, StepClock};
 use nvmc_scene::surface::TextureSet;
 use nvmc_scene::world::Drawable;
@@ -21,12 +22,18 @@ use winit::application::ApplicationHandler;
 use winit::event::{ElementState, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::keyboard::{KeyCode, PhysicalKey};
+
+use keys::Command;
 use winit::window::{Window, WindowId};
 
 use crate::Failure;
 use crate::cli::{Drive, PlayArgs};
 
+mod hud;
+mod keys;
 mod panels;
+
+pub use panels::PANELS;
 
 /// Frame times kept for the graph.
 const FRAME_HISTORY: usize = 240;
@@ -150,6 +157,14 @@ struct App {
     /// The car's drawables in car space, uploaded when the window opens.
     car_drawables: Vec<Drawable>,
     car: Car,
+    /// The lights, the laps and their times, and the car put back on the road.
+    progress: RaceProgress,
+    /// Esc: the pause menu is up and the simulation stands still.
+    paused: bool,
+    /// The pause menu's Quit.
+    quit: bool,
+    /// F12: the next frame is written to a timestamped PNG.
+    screenshot_requested: bool,
     /// `--drive scripted`: the scripted driver of `nvmc render --time` holds the wheel.
     driver: Option<ScriptedDriver>,
     cameras: Cameras,
@@ -187,6 +202,10 @@ impl App {
         let settings = RenderSettings { msaa: args.msaa, ..RenderSettings::default() };
         let mut app = App {
             car: Car::on_start(&race),
+            progress: RaceProgress::new(&race),
+            paused: false,
+            quit: false,
+            screenshot_requested: false,
             driver: (args.drive == Drive::Scripted).then(|| ScriptedDriver::new(&race)),
             cameras: Cameras::new(&race),
             race,
@@ -212,8 +231,18 @@ impl App {
             cursor: (0.0, 0.0),
             failure: None,
         };
+        // `--time`: the scripted driver's part of the race, before the first frame.
+        let driver = ScriptedDriver::new(&app.race);
+        for _ in 0..(app.args.time / sim::STEP).round() as u64 {
+            let controls = driver.controls(&app.car.state);
+            app.progress.step(&mut app.car, controls);
+            app.sim_time += sim::STEP as f64;
+        }
         app.log(format!("nvmc {} on race {:?}", env!("CARGO_PKG_VERSION"), app.race.name));
-        app.log("drive: arrows (W/A/S/D unless observing); cameras: 1-5 or C; T: trackball; H: headlights".into());
+        app.log(
+            "drive: arrows (W/A/S/D unless observing); cameras: 1-5 or C; Esc: pause; the Keys panel lists every key"
+                .into(),
+        );
         app
     }
 
@@ -365,30 +394,34 @@ impl App {
         if elapsed > 0.0 {
             push_bounded(&mut self.frame_ms, elapsed * 1000.0);
         }
+        if self.paused {
+            return;
+        }
         let steps = if self.args.frames.is_some() { 1 } else { self.clock.advance(elapsed as f64) };
         for _ in 0..steps {
             let controls = match &self.driver {
                 Some(driver) => driver.controls(&self.car.state),
                 None => self.cameras.car_controls(),
             };
-            self.car.step(controls);
+            let laps = self.progress.laps().len();
+            self.progress.step(&mut self.car, controls);
             self.sim_time += sim::STEP as f64;
+            if let Some(&time) = self.progress.laps().get(laps) {
+                let best = if self.progress.best_lap() == Some(time) { " (best)" } else { "" };
+                self.log(format!("lap {} in {}{best}", laps + 1, nvmc_scene::laps::lap_clock(time)));
+            }
         }
         let dt = if self.args.frames.is_some() { sim::STEP } else { elapsed };
         self.cameras.update(dt, self.car.state.frame());
     }
 
+    /// A press or release of `code`, by the bindings of `keys::BINDINGS`.
     fn key(&mut self, code: KeyCode, pressed: bool) {
-        if code == KeyCode::KeyH {
-            if pressed {
-                let headlights = &mut self.lighting.lights.headlights;
-                *headlights = !*headlights;
-                let state = if *headlights { "on" } else { "off" };
-                self.log(format!("headlights {state}{}", if self.lit { "" } else { " (seen when lit)" }));
-            }
-            return;
-        }
-        let Some(key) = map_key(code) else { return };
+        let key = match keys::command(code) {
+            Some(Command::Camera(key)) => key,
+            Some(command) if pressed => return self.command(command),
+            _ => return,
+        };
         let (camera, mode) = (self.cameras.active, self.cameras.observer.mode);
         self.cameras.key(key, pressed);
         if self.cameras.active != camera {
@@ -397,6 +430,42 @@ impl App {
         if self.cameras.observer.mode != mode {
             self.log(format!("observer: {:?}", self.cameras.observer.mode));
         }
+    }
+
+    /// A key's command other than the cameras' held keys, on its press.
+    fn command(&mut self, command: Command) {
+        match command {
+            Command::Camera(_) => {}
+            Command::Headlights => {
+                let headlights = &mut self.lighting.lights.headlights;
+                *headlights = !*headlights;
+                let state = if *headlights { "on" } else { "off" };
+                self.log(format!("headlights {state}{}", if self.lit { "" } else { " (seen when lit)" }));
+            }
+            Command::ResetCar if !self.paused => {
+                self.progress.reset_car(&mut self.car);
+                self.log("the car is back on the road".into());
+            }
+            Command::ResetCar => {}
+            Command::Pause => self.set_paused(!self.paused),
+            Command::Screenshot => self.screenshot_requested = true,
+        }
+    }
+
+    fn set_paused(&mut self, paused: bool) {
+        self.paused = paused;
+        // No held key drives on after the pause, and the paused time is not simulated.
+        self.cameras.release_all();
+        self.clock = StepClock::default();
+    }
+
+    /// The pause menu's restart: the car on its start pose and the lights on again.
+    fn restart(&mut self) {
+        self.car = Car::on_start(&self.race);
+        self.progress = RaceProgress::new(&self.race);
+        self.sim_time = 0.0;
+        self.set_paused(false);
+        self.log("race restarted".into());
     }
 
     fn redraw(&mut self) {
@@ -469,7 +538,10 @@ impl App {
         let raw_input = w.egui_input();
         let ctx = w.egui_state.egui_ctx().clone();
         let level_images = &w.level_images;
-        let full_output = ctx.run_ui(raw_input, |ui| self.panels(ui.ctx(), &plan, &mut w.renderer, level_images));
+        let full_output = ctx.run_ui(raw_input, |ui| {
+            self.panels(ui.ctx(), &plan, &mut w.renderer, level_images);
+            self.hud(ui.ctx());
+        });
         w.egui_state.handle_platform_output(&w.window, full_output.platform_output);
         let jobs = ctx.tessellate(full_output.shapes, full_output.pixels_per_point);
         let screen = egui_wgpu::ScreenDescriptor {
@@ -572,36 +644,19 @@ impl App {
         event_loop.exit();
     }
 
-    /// The screenshot path when this is the last frame of a `--frames` run.
-    fn screenshot_due(&self) -> Option<PathBuf> {
-        let last = self.args.frames? == self.frames_drawn + 1;
-        if last { self.args.screenshot.clone() } else { None }
+    /// Where this frame's picture goes: `--screenshot` on the last frame of a `--frames` run, or a
+    /// timestamped file in the working directory after F12.
+    fn screenshot_due(&mut self) -> Option<PathBuf> {
+        let last = self.args.frames.is_some_and(|frames| frames == self.frames_drawn + 1);
+        match &self.args.screenshot {
+            Some(path) if last => Some(path.clone()),
+            _ if self.screenshot_requested => {
+                self.screenshot_requested = false;
+                Some(timestamped_screenshot(std::time::SystemTime::now()))
+            }
+            _ => None,
+        }
     }
-}
-
-fn map_key(code: KeyCode) -> Option<Key> {
-    Some(match code {
-        KeyCode::KeyW => Key::W,
-        KeyCode::KeyA => Key::A,
-        KeyCode::KeyS => Key::S,
-        KeyCode::KeyD => Key::D,
-        KeyCode::KeyQ => Key::Q,
-        KeyCode::KeyE => Key::E,
-        KeyCode::KeyL => Key::L,
-        KeyCode::KeyU => Key::U,
-        KeyCode::KeyT => Key::T,
-        KeyCode::KeyC => Key::C,
-        KeyCode::ArrowUp => Key::Up,
-        KeyCode::ArrowDown => Key::Down,
-        KeyCode::ArrowLeft => Key::Left,
-        KeyCode::ArrowRight => Key::Right,
-        KeyCode::Digit1 => Key::Digit1,
-        KeyCode::Digit2 => Key::Digit2,
-        KeyCode::Digit3 => Key::Digit3,
-        KeyCode::Digit4 => Key::Digit4,
-        KeyCode::Digit5 => Key::Digit5,
-        _ => return None,
-    })
 }
 
 impl ApplicationHandler for App {
@@ -642,7 +697,7 @@ impl ApplicationHandler for App {
             WindowEvent::RedrawRequested => {
                 self.redraw();
                 let done = self.args.frames.is_some_and(|n| self.frames_drawn >= n);
-                if done || self.failure.is_some() {
+                if done || self.quit || self.failure.is_some() {
                     event_loop.exit();
                 }
             }
@@ -679,4 +734,46 @@ fn push_bounded(history: &mut VecDeque<f32>, value: f32) {
         history.pop_front();
     }
     history.push_back(value);
+}
+
+/// `nvmc-YYYYMMDD-HHMMSS.png` (UTC) in the working directory, `-2`, `-3`… after it when taken
+/// within the same second.
+fn timestamped_screenshot(now: std::time::SystemTime) -> PathBuf {
+    let seconds = now.duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let (year, month, day) = civil_date(seconds / 86_400);
+    let time = seconds % 86_400;
+    let stem = format!("nvmc-{year:04}{month:02}{day:02}-{:02}{:02}{:02}", time / 3600, time / 60 % 60, time % 60);
+    (1..)
+        .map(|n| PathBuf::from(if n == 1 { format!("{stem}.png") } else { format!("{stem}-{n}.png") }))
+        .find(|path| !path.exists())
+        .expect("some suffix is free")
+}
+
+/// The proleptic Gregorian date of day `days` after 1970-01-01 (Howard Hinnant's
+/// `civil_from_days`).
+fn civil_date(days: u64) -> (u64, u64, u64) {
+    let z = days + 719_468;
+    let era = z / 146_097;
+    let day_of_era = z % 146_097;
+    let year_of_era = (day_of_era - day_of_era / 1460 + day_of_era / 36_524 - day_of_era / 146_096) / 365;
+    let day_of_year = day_of_era - (365 * year_of_era + year_of_era / 4 - year_of_era / 100);
+    let month_index = (5 * day_of_year + 2) / 153;
+    let day = day_of_year - (153 * month_index + 2) / 5 + 1;
+    let month = if month_index < 10 { month_index + 3 } else { month_index - 9 };
+    let year = era * 400 + year_of_era + u64::from(month <= 2);
+    (year, month, day)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn screenshots_are_named_by_their_utc_time() {
+        assert_eq!(civil_date(0), (1970, 1, 1));
+        assert_eq!(civil_date(11_016), (2000, 2, 29));
+        assert_eq!(civil_date(20_804), (2026, 12, 17));
+        let moment = std::time::UNIX_EPOCH + std::time::Duration::from_secs(20_804 * 86_400 + 23 * 3600 + 5 * 60 + 9);
+        assert_eq!(timestamped_screenshot(moment), PathBuf::from("nvmc-20261217-230509.png"));
+    }
 }

@@ -20,6 +20,24 @@ use super::{App, LevelImages, Windowed};
 const LAST_MINUTE: u32 = 24 * 60 - 1;
 
 impl App {
+    /// Panel `name` of `PANELS`, starting in its slot (collapsed unless `--panels` names it), kept within the screen or
+    /// `LAYOUT_MIN`, whichever is larger.
+    pub(super) fn panel(&self, ctx: &egui::Context, name: &'static str) -> egui::Window<'static> {
+        let index = PANELS.iter().position(|p| *p == name).expect("every panel is listed in PANELS");
+        let screen = ctx.content_rect();
+        let layout = egui::Rect::from_min_size(screen.min, screen.size().max(LAYOUT_MIN));
+        // Not in the first frame, though: egui lays a new window out at a guessed 600 points wide,
+        // and would push the right-hand panels left over the others to fit that guess.
+        let id = panel_id(name);
+        let laid_out = ctx.memory(|m| m.area_rect(id).is_some());
+        egui::Window::new(name)
+            .id(id)
+            .default_pos(panel_slot(index))
+            .default_open(self.args.panels.contains(&name))
+            .constrain_to(layout)
+            .constrain(laid_out)
+    }
+
     /// Registers with egui, as images the panels show, the textures uploaded by an earlier frame:
     /// the surfaces' and the car's mip levels, the sky's and the reflection cube's faces, the
     /// mirror's image and the sun's maps (again whenever their sizes change).
@@ -100,7 +118,7 @@ impl App {
         renderer: &mut Renderer,
         level_images: &LevelImages,
     ) {
-        panel(ctx, "Camera").show(ctx, |ui| {
+        self.panel(ctx, "Camera").show(ctx, |ui| {
             let mut active = self.cameras.active;
             for kind in CameraKind::ALL {
                 ui.radio_value(&mut active, kind, format!("{kind:?}"));
@@ -134,25 +152,36 @@ impl App {
                 plan.triangles()
             ));
         });
-        panel(ctx, "Timings")
+        self.panel(ctx, "Timings")
             .show(ctx, |ui| timings_panel(ui, &self.frame_ms, &self.cpu_ms, &self.gpu_times, renderer));
-        panel(ctx, "Car").show(ctx, |ui| {
+        self.panel(ctx, "Car").show(ctx, |ui| {
             let s = &self.car.state;
             ui.label(format!("position  {:8.2} {:8.2} {:8.2}", s.position.x, s.position.y, s.position.z));
             ui.label(format!("heading   {:8.3} rad", s.heading));
             ui.label(format!("speed     {:8.2} m/s", s.speed()));
             ui.label(format!("race time {:8.2} s", self.sim_time));
         });
-        panel(ctx, "Lighting").show(ctx, |ui| lighting_panel(ui, &mut self.lit, &mut self.lighting, plan));
-        panel(ctx, "Materials").vscroll(true).max_height(360.0).show(ctx, |ui| materials_panel(ui, renderer));
-        panel(ctx, "Textures").vscroll(true).max_height(420.0).show(ctx, |ui| {
+        self.panel(ctx, "Lighting").show(ctx, |ui| lighting_panel(ui, &mut self.lit, &mut self.lighting, plan));
+        self.panel(ctx, "Materials").vscroll(true).max_height(360.0).show(ctx, |ui| materials_panel(ui, renderer));
+        self.panel(ctx, "Textures").vscroll(true).max_height(420.0).show(ctx, |ui| {
             textures_panel(ui, self.lit, &mut self.textured, &mut self.texturing, plan, renderer, level_images)
         });
-        panel(ctx, "Sky").show(ctx, |ui| sky_panel(ui, self.lit, &mut self.lighting, plan, renderer, level_images));
-        panel(ctx, "Reflections").show(ctx, |ui| reflections_panel(ui, self.lit, &mut self.lighting, level_images));
-        panel(ctx, "Mirror").show(ctx, |ui| mirror_panel(ui, self.lit, &mut self.lighting, plan, level_images));
-        panel(ctx, "Shadows").show(ctx, |ui| shadows_panel(ui, self.lit, &mut self.lighting, plan, level_images));
-        panel(ctx, "Log").show(ctx, |ui| {
+        self.panel(ctx, "Sky")
+            .show(ctx, |ui| sky_panel(ui, self.lit, &mut self.lighting, plan, renderer, level_images));
+        self.panel(ctx, "Reflections")
+            .show(ctx, |ui| reflections_panel(ui, self.lit, &mut self.lighting, level_images));
+        self.panel(ctx, "Mirror").show(ctx, |ui| mirror_panel(ui, self.lit, &mut self.lighting, plan, level_images));
+        self.panel(ctx, "Shadows").show(ctx, |ui| shadows_panel(ui, self.lit, &mut self.lighting, plan, level_images));
+        self.panel(ctx, "Keys").show(ctx, |ui| {
+            egui::Grid::new("keys").striped(true).show(ui, |ui| {
+                for binding in super::keys::BINDINGS {
+                    ui.monospace(binding.names);
+                    ui.label(binding.does);
+                    ui.end_row();
+                }
+            });
+        });
+        self.panel(ctx, "Log").show(ctx, |ui| {
             egui::ScrollArea::vertical().max_height(120.0).stick_to_bottom(true).show(ui, |ui| {
                 for line in &self.log {
                     ui.monospace(line);
@@ -587,31 +616,25 @@ fn material_editor(ui: &mut egui::Ui, material: &mut Material) {
 }
 
 /// The debug panels, in the order of their start slots.
-const PANELS: [&str; 11] =
-    ["Camera", "Timings", "Car", "Lighting", "Materials", "Textures", "Sky", "Reflections", "Mirror", "Shadows", "Log"];
+pub const PANELS: [&str; 12] = [
+    "Camera",
+    "Timings",
+    "Car",
+    "Lighting",
+    "Materials",
+    "Textures",
+    "Sky",
+    "Reflections",
+    "Mirror",
+    "Shadows",
+    "Log",
+    "Keys",
+];
 
 /// The smallest screen the panels are laid out on, points. egui keeps a window inside the rect it
 /// is constrained to, moving and shrinking it, and remembers the result: constrained to the
 /// screen, a window resized to 1×1 would squash every panel into its corner for good.
 const LAYOUT_MIN: egui::Vec2 = egui::vec2(800.0, 450.0);
-
-/// Panel `name` of `PANELS`, starting collapsed in its slot, kept within the screen or
-/// `LAYOUT_MIN`, whichever is larger.
-fn panel(ctx: &egui::Context, name: &'static str) -> egui::Window<'static> {
-    let index = PANELS.iter().position(|p| *p == name).expect("every panel is listed in PANELS");
-    let screen = ctx.content_rect();
-    let layout = egui::Rect::from_min_size(screen.min, screen.size().max(LAYOUT_MIN));
-    // Not in the first frame, though: egui lays a new window out at a guessed 600 points wide,
-    // and would push the right-hand panels left over the others to fit that guess.
-    let id = panel_id(name);
-    let laid_out = ctx.memory(|m| m.area_rect(id).is_some());
-    egui::Window::new(name)
-        .id(id)
-        .default_pos(panel_slot(index))
-        .default_open(false)
-        .constrain_to(layout)
-        .constrain(laid_out)
-}
 
 fn panel_id(name: &str) -> egui::Id {
     egui::Id::unique(("panel", name))
