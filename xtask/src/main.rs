@@ -30,6 +30,7 @@ use nvmc_scene::world::{self, CarChoice};
 mod accuracy;
 mod car_model;
 mod filtering;
+mod fuzz;
 mod plot;
 mod render_to_texture;
 mod shadow_accuracy;
@@ -212,6 +213,14 @@ enum Task {
     Car,
     /// Regenerates assets/textures/, our own tiling textures and normal maps
     Textures,
+    /// Runs every libFuzzer target of fuzz/ for SECONDS each (nightly toolchain; installs
+    /// cargo-fuzz when missing); writes target/fuzz.json
+    Fuzz {
+        seconds: u32,
+        /// Stop each target after this many executions instead, if it gets there first
+        #[arg(long)]
+        runs: Option<u64>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -219,6 +228,7 @@ fn main() -> ExitCode {
         Task::Bench { filter } => bench(filter.as_deref()),
         Task::Car => car_model::write(&car_model::asset_path()).map(|summary| println!("{summary}")),
         Task::Textures => textures::write(&textures::folder()).map(|summary| println!("{summary}")),
+        Task::Fuzz { seconds, runs } => fuzz::run(seconds, runs),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,

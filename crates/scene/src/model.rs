@@ -248,6 +248,12 @@ pub fn default_car() -> Result<CarModel, ModelError> {
     parse_model(include_bytes!("../../../assets/car.glb"), true, "assets/car.glb", None)
 }
 
+/// Parses a self-contained model (`.glb`, or `.gltf` with its buffers and images as data URIs)
+/// held in memory; `file` names it in errors. What the fuzzer feeds.
+pub fn parse_self_contained(bytes: &[u8], file: &str) -> Result<CarModel, ModelError> {
+    parse_model(bytes, bytes.starts_with(GLB_MAGIC), file, None)
+}
+
 /// Parses a model held in memory. External files resolve inside `folder`; without a folder the
 /// model must be self-contained.
 fn parse_model(bytes: &[u8], is_glb: bool, file: &str, folder: Option<PathBuf>) -> Result<CarModel, ModelError> {
