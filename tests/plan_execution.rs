@@ -359,3 +359,25 @@ fn every_pass_is_timed_now_and_a_few_frames_late() {
     assert!(frames.windows(2).all(|w| w[0] < w[1]) && !frames.is_empty(), "{frames:?}");
     assert!(collected.iter().all(|t| t.passes.iter().map(|(n, _)| *n).eq(names.iter().copied()) && t.total() > 0.0));
 }
+
+/// A GPU error is reported with the texture or pass that caused it, not as a panic, and the
+/// renderer draws on once the plan is sound again.
+#[test]
+fn a_gpu_error_names_its_texture_or_pass() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let mut renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let settings = nvmc_core::settings::Look::Full.settings();
+    let settings = RenderSettings { width: 64, height: 36, ..settings };
+    let shot = Shot::new(&renderer, &race, CameraKind::Chase, 1.0, &settings);
+    // A shadow map past every device's largest texture.
+    let mut broken = Shot { plan: shot.plan.clone(), view: shot.view, car: shot.car };
+    let side = gpu.device.limits().max_texture_dimension_2d + 1;
+    let shadow = broken.plan.textures.iter_mut().find(|t| t.name == "sun shadow").expect("the full look's sun map");
+    shadow.desc.size = nvmc_core::plan::TextureSize::Fixed { width: side, height: side };
+    let error = broken.render(&gpu, &mut renderer).expect_err("an oversized texture").to_string();
+    assert!(error.starts_with("GPU error in texture \"sun shadow\""), "{error}");
+    assert!(error.contains(&side.to_string()), "{error}");
+    // The same renderer, given the sound plan, renders.
+    shot.render(&gpu, &mut renderer).expect("the sound plan renders after the broken one");
+}

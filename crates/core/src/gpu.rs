@@ -13,6 +13,9 @@ pub enum GpuError {
     Device(String),
     #[error("GPU validation failed: {0}")]
     Validation(String),
+    /// Caught by the error scopes of a pass or a texture, which the message names first.
+    #[error("GPU error in {0}")]
+    Scoped(String),
     #[error("reading the frame back failed: {0}")]
     Readback(String),
 }
@@ -102,7 +105,8 @@ impl Gpu {
         format!("{} ({:?})", info.name, info.backend)
     }
 
-    /// Fails with the first validation error wgpu reported since the last check.
+    /// Fails with the first validation error wgpu reported since the last check (errors inside an
+    /// [`ErrorScopes`] are its own instead).
     pub fn check_errors(&self) -> Result<(), GpuError> {
         let mut errors = self.uncaptured.lock().map_err(|_| GpuError::Validation("error log poisoned".into()))?;
         match errors.drain(..).next() {
@@ -132,5 +136,30 @@ impl Gpu {
     /// Blocks until the GPU has finished all submitted work.
     pub fn wait_idle(&self) {
         let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+    }
+}
+
+/// Validation and out-of-memory error scopes around one piece of GPU work (a pass, a texture),
+/// so that an error is reported with what caused it rather than as the frame's.
+pub struct ErrorScopes {
+    out_of_memory: wgpu::ErrorScopeGuard,
+    validation: wgpu::ErrorScopeGuard,
+}
+
+impl ErrorScopes {
+    pub fn open(device: &wgpu::Device) -> ErrorScopes {
+        let out_of_memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        ErrorScopes { out_of_memory, validation: device.push_error_scope(wgpu::ErrorFilter::Validation) }
+    }
+
+    /// The error either scope caught, as one line named by `what`.
+    pub fn close(self, what: impl FnOnce() -> String) -> Option<String> {
+        // The inner scope first.
+        let validation = pollster::block_on(self.validation.pop());
+        let out_of_memory = pollster::block_on(self.out_of_memory.pop());
+        let error = validation.or(out_of_memory)?;
+        let lines: Vec<String> =
+            error.to_string().lines().map(str::trim).filter(|l| !l.is_empty()).map(String::from).collect();
+        Some(format!("{}: {}", what(), lines.join(" | ")))
     }
 }

@@ -111,7 +111,7 @@ impl OffscreenTarget {
         renderer.encode(gpu, &mut encoder, plan, Some(&self.view), None);
         self.readback.record(&mut encoder, &self.texture);
         gpu.queue.submit([encoder.finish()]);
-        gpu.check_errors()?;
+        renderer.check_errors(gpu)?;
         self.readback.read(gpu, FORMAT)
     }
 }

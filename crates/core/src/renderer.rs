@@ -17,7 +17,7 @@ use nvmc_scene::lights::SceneLights;
 use nvmc_scene::material::Material;
 use nvmc_scene::world::{self, Drawable, Part};
 
-use crate::gpu::Gpu;
+use crate::gpu::{ErrorScopes, Gpu, GpuError};
 use crate::lit_variant::{LitTexture, LitVariant};
 use crate::mesh_store::MeshStore;
 use crate::model_textures::ModelTextures;
@@ -139,6 +139,9 @@ pub struct Renderer {
     /// The pipeline each draw of the last prepared plan is drawn with, pass by pass.
     chosen: Vec<Vec<PipelineId>>,
     stand_ins: usize,
+    /// Errors wgpu reported inside a pass's or a texture's error scopes, named by it, since the
+    /// last `take_errors`.
+    errors: Vec<String>,
     pool: TexturePool<FrameTexture>,
     arena: Option<UniformArena>,
     flat: Option<FlatPass>,
@@ -192,6 +195,7 @@ impl Renderer {
             background: None,
             chosen: Vec::new(),
             stand_ins: 0,
+            errors: Vec::new(),
             pool: TexturePool::default(),
             arena: None,
             flat: None,
@@ -389,6 +393,17 @@ impl Renderer {
     }
 
     /// Whether the lit pass's GPU resources (layouts, light windows) exist.
+    /// Fails with the first error wgpu reported since the last check: in a pass or a texture
+    /// encoded since, as one line naming it, or else the command buffer's own (`Gpu::check_errors`).
+    pub fn check_errors(&mut self, gpu: &Gpu) -> Result<(), GpuError> {
+        let scoped = std::mem::take(&mut self.errors);
+        let frame = gpu.check_errors();
+        match scoped.into_iter().next() {
+            Some(first) => Err(GpuError::Scoped(first)),
+            None => frame,
+        }
+    }
+
     pub fn has_lit_resources(&self) -> bool {
         self.lit.is_some()
     }
@@ -746,6 +761,7 @@ impl Renderer {
         for (index, pass) in plan.passes.iter().enumerate() {
             let format = plan.pass_format(index);
             let mut chosen = Vec::with_capacity(pass.draws.len());
+            let scopes = ErrorScopes::open(device);
             for draw in &pass.draws {
                 let id = draw.pipeline();
                 self.make_pass_of(device, id);
@@ -757,6 +773,7 @@ impl Renderer {
                     self.textures_mut().prepare(device, &gpu.queue, surface);
                 }
             }
+            self.errors.extend(scopes.close(|| format!("pass {:?}, preparing its draws", pass.name)));
             chosen_by_pass.push(chosen);
         }
         self.chosen = chosen_by_pass;
@@ -769,7 +786,9 @@ impl Renderer {
         }
         self.arena.get_or_insert_with(|| UniformArena::new(device));
         let frame = (plan.output.width, plan.output.height);
+        let errors = std::cell::RefCell::new(Vec::new());
         let make = |name: &'static str, key: &PoolKey| {
+            let scopes = ErrorScopes::open(device);
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(name),
                 size: wgpu::Extent3d { width: key.width, height: key.height, depth_or_array_layers: key.layers },
@@ -787,14 +806,17 @@ impl Renderer {
                     })
                     .collect()
             };
-            match key.layers {
+            let made = match key.layers {
                 _ if key.array => FrameTexture {
                     view: texture.create_view(&crate::passes::shadow::array_view()),
                     layers: layer_views(),
                 },
                 1 => FrameTexture { view: texture.create_view(&Default::default()), layers: Vec::new() },
                 _ => FrameTexture { view: texture.create_view(&sky::cube_view()), layers: layer_views() },
-            }
+            };
+            let size = || format!("texture {name:?} ({}x{}x{} {:?})", key.width, key.height, key.layers, key.format);
+            errors.borrow_mut().extend(scopes.close(size));
+            made
         };
         for texture in plan.textures.iter().filter(|t| t.kept) {
             let key = PoolKey::new(&texture.desc, frame);
@@ -813,7 +835,8 @@ impl Renderer {
         let keys: Vec<PoolKey> = pooled.iter().map(|&i| PoolKey::new(&plan.textures[i].desc, frame)).collect();
         let mut pooled_views =
             self.pool.assign(&keys, |index, key| make(plan.textures[pooled[index]].name, key)).into_iter().cloned();
-        plan.textures
+        let textures = plan
+            .textures
             .iter()
             .map(|t| match t.kept {
                 true => {
@@ -822,7 +845,9 @@ impl Renderer {
                 }
                 false => pooled_views.next().expect("one per pooled texture"),
             })
-            .collect()
+            .collect();
+        self.errors.extend(errors.into_inner());
+        textures
     }
 
     /// Stages every draw's uniforms and returns their offsets, pass by pass, and the offset of
@@ -1094,6 +1119,7 @@ impl Renderer {
                 _ => None,
             };
             let query = profiler.map(|p| p.begin_pass_query(pass_plan.name, encoder));
+            let scopes = ErrorScopes::open(device);
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some(pass_plan.name),
                 color_attachments: if color_attachment.is_some() {
@@ -1176,6 +1202,7 @@ impl Renderer {
                 }
             }
             drop(pass);
+            self.errors.extend(scopes.close(|| format!("pass {:?}", pass_plan.name)));
             if let (Some(profiler), Some(query)) = (profiler, query) {
                 profiler.end_query(encoder, query);
             }

@@ -88,7 +88,7 @@ impl FrameTimer {
         }
         gpu.wait_idle();
         let wall_ms = started.elapsed().as_secs_f64() * 1000.0;
-        gpu.check_errors()?;
+        renderer.check_errors(gpu)?;
         // The wait above delivered the read-back that `end_frame` asked for.
         let results = profiler.as_deref_mut().and_then(|p| p.process_finished_frame(gpu.queue.get_timestamp_period()));
         let Some(results) = results.filter(|r| r.len() == plan.passes.len() && !r.is_empty()) else {

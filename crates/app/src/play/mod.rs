@@ -601,7 +601,7 @@ impl App {
             let names = plan.passes.iter().map(|p| p.name).chain(["panels"]).collect();
             timer.submitted(self.frames_drawn, names);
         }
-        w.gpu.check_errors().map_err(|e| e.to_string())?;
+        w.renderer.check_errors(&w.gpu).map_err(|e| e.to_string())?;
         if let (Some(path), Some(readback)) = (screenshot, readback) {
             let image = readback.read(&w.gpu, w.config.format).map_err(|e| e.to_string())?;
             crate::render::write_png(&path, &image, "--screenshot").map_err(|f| match f {
