@@ -49,6 +49,8 @@ pub struct PlayArgs {
     pub time: f32,
     /// The panels open at the start (names from `play::PANELS`).
     pub panels: Vec<&'static str>,
+    /// Destroys the GPU device before this frame, to test that the client rebuilds.
+    pub lose_device: Option<u64>,
     /// Where each frame's CPU and GPU times go, written when the client quits.
     pub frame_times: Option<PathBuf>,
     /// The textures the window starts with; the Textures panel changes them.
@@ -199,6 +201,10 @@ struct PlayFlags {
     /// reflections, mirror, shadows, log, keys
     #[arg(long, value_name = "NAME,...", value_delimiter = ',', value_parser = parse_panel)]
     panels: Vec<&'static str>,
+    /// Destroy the GPU device before frame N (counting from 0), as a driver reset would: the
+    /// client rebuilds its renderer from the scene and the race goes on
+    #[arg(long, value_name = "N")]
+    lose_device: Option<u64>,
     /// Write each frame's times (wall, CPU, GPU per pass) to a CSV file when the client quits
     #[arg(long, value_name = "FILE.csv", value_parser = parse_csv_path)]
     frame_times: Option<PathBuf>,
@@ -567,6 +573,7 @@ impl PlayFlags {
             drive: self.drive,
             time: self.time,
             panels: self.panels,
+            lose_device: self.lose_device,
             frame_times: self.frame_times,
             texturing,
             textures: self.texturing.textures,

@@ -28,6 +28,8 @@ pub struct Gpu {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     uncaptured: Arc<Mutex<Vec<String>>>,
+    /// Why the device was lost, once it is (wgpu's device-lost callback).
+    lost: Arc<Mutex<Option<String>>>,
 }
 
 /// Features we use when the adapter has them and never require.
@@ -92,7 +94,20 @@ impl Gpu {
                 errors.push(error.to_string());
             }
         }));
-        Ok(Gpu { instance, adapter, device, queue, uncaptured })
+        let lost = Arc::new(Mutex::new(None));
+        let record = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            if let Ok(mut lost) = record.lock() {
+                *lost = Some(format!("{reason:?}: {message}"));
+            }
+        });
+        Ok(Gpu { instance, adapter, device, queue, uncaptured, lost })
+    }
+
+    /// Why the device was lost, if it was: every resource made on it is gone, and only a new
+    /// `Gpu` draws again.
+    pub fn lost(&self) -> Option<String> {
+        self.lost.lock().ok().and_then(|lost| lost.clone())
     }
 
     pub fn has(&self, feature: wgpu::Features) -> bool {

@@ -264,6 +264,19 @@ impl App {
             .with_inner_size(winit::dpi::PhysicalSize::new(self.settings.width, self.settings.height));
         let window =
             Arc::new(event_loop.create_window(attributes).map_err(|e| format!("cannot create the window: {e}"))?);
+        // Asked once, before anything can have destroyed the window.
+        let size = window.inner_size();
+        self.attach(event_loop, window, size)
+    }
+
+    /// Everything that draws into `window` of `size`, made anew: on opening, and when the GPU
+    /// device is lost (the renderer is rebuilt from the scene; the race is the App's and goes on).
+    fn attach(
+        &mut self,
+        event_loop: &ActiveEventLoop,
+        window: Arc<Window>,
+        size: winit::dpi::PhysicalSize<u32>,
+    ) -> Result<Windowed, String> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(Box::new(
             event_loop.owned_display_handle(),
         )));
@@ -282,7 +295,6 @@ impl App {
             .ok_or("the surface offers no format")?;
         // COPY_SRC lets --screenshot read the window's own picture back.
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | (caps.usages & wgpu::TextureUsages::COPY_SRC);
-        let size = window.inner_size();
         let config = wgpu::SurfaceConfiguration {
             usage,
             format,
@@ -468,7 +480,7 @@ impl App {
         self.log("race restarted".into());
     }
 
-    fn redraw(&mut self) {
+    fn redraw(&mut self, event_loop: &ActiveEventLoop) {
         let started = Instant::now();
         // The previous frame lasted until this one starts.
         if let (Some(previous), Some(record)) = (self.frame_started, self.records.last_mut()) {
@@ -477,6 +489,27 @@ impl App {
         self.frame_started = Some(started);
         self.simulate();
         let Some(mut windowed) = self.windowed.take() else { return };
+        // `--lose-device N`: the device destroyed before frame N, as a driver reset would.
+        if self.args.lose_device == Some(self.frames_drawn) && windowed.gpu.lost().is_none() {
+            windowed.gpu.device.destroy();
+            windowed.gpu.wait_idle();
+        }
+        if let Some(reason) = windowed.gpu.lost() {
+            let line = format!("the GPU device was lost ({reason}) before frame {}; rebuilding", self.frames_drawn);
+            eprintln!("note: {line}");
+            self.log(line);
+            let (window, config) = (windowed.window.clone(), windowed.config.clone());
+            // The old surface goes before the new one is made on the same window.
+            drop(windowed);
+            match self.attach(event_loop, window, winit::dpi::PhysicalSize::new(config.width, config.height)) {
+                Ok(rebuilt) => windowed = rebuilt,
+                Err(message) => {
+                    self.failure =
+                        Some(Failure::System(format!("the GPU device was lost and not regained: {message}")));
+                    return;
+                }
+            }
+        }
         let outcome = self.draw(&mut windowed);
         self.windowed = Some(windowed);
         match outcome {
@@ -695,7 +728,7 @@ impl ApplicationHandler for App {
             }
             WindowEvent::ScaleFactorChanged { scale_factor, .. } => w.scale_factor = scale_factor as f32,
             WindowEvent::RedrawRequested => {
-                self.redraw();
+                self.redraw(event_loop);
                 let done = self.args.frames.is_some_and(|n| self.frames_drawn >= n);
                 if done || self.quit || self.failure.is_some() {
                     event_loop.exit();
