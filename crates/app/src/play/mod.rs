@@ -78,18 +78,33 @@ struct FrameRecord {
     compiling: usize,
     /// Pipelines created so far (a frame that first draws with one may take longer).
     pipelines: usize,
+    /// The process's resident memory, MiB, every `MEMORY_SAMPLE_FRAMES` frames.
+    resident_mib: Option<f64>,
+}
+
+/// Resident memory is sampled in `--frame-times` once in this many frames.
+const MEMORY_SAMPLE_FRAMES: usize = 100;
+
+/// The process's resident set (`VmRSS` of /proc/self/status), MiB; None where there is none.
+fn resident_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
 }
 
 /// Writes the records as CSV through a temporary file, so a failure leaves no half-written file.
 fn write_frame_times(path: &std::path::Path, records: &[FrameRecord]) -> Result<(), Failure> {
-    let mut csv =
-        String::from("frame,sim_time_s,frame_ms,cpu_ms,present_ms,gpu_ms,stand_ins,compiling,pipelines,gpu_passes\n");
+    let mut csv = String::from(
+        "frame,sim_time_s,frame_ms,cpu_ms,present_ms,gpu_ms,stand_ins,compiling,pipelines,resident_mib,gpu_passes\n",
+    );
     for (frame, r) in records.iter().enumerate() {
         let gpu = r.gpu.as_ref().map_or(String::new(), |g| format!("{:.3}", g.total()));
         let passes: Vec<String> =
             r.gpu.iter().flat_map(|g| &g.passes).map(|(name, ms)| format!("{name}={ms:.3}")).collect();
+        let resident = r.resident_mib.map_or(String::new(), |mib| format!("{mib:.1}"));
         csv += &format!(
-            "{frame},{:.4},{:.3},{:.3},{:.3},{gpu},{},{},{},{}\n",
+            "{frame},{:.4},{:.3},{:.3},{:.3},{gpu},{},{},{},{resident},{}\n",
             r.sim_time,
             r.frame_ms,
             r.cpu_ms,
@@ -527,6 +542,7 @@ impl App {
                         stand_ins: w.renderer.stand_ins(),
                         compiling: w.renderer.compiles_pending(),
                         pipelines: w.renderer.pipelines_made(),
+                        resident_mib: (self.records.len() % MEMORY_SAMPLE_FRAMES == 0).then(resident_mib).flatten(),
                     });
                 }
             }
