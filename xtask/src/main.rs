@@ -34,6 +34,7 @@ mod fuzz;
 mod plot;
 mod render_to_texture;
 mod shadow_accuracy;
+mod soak;
 mod textures;
 
 const WIDTH: u32 = 1280;
@@ -213,6 +214,12 @@ enum Task {
     Car,
     /// Regenerates assets/textures/, our own tiling textures and normal maps
     Textures,
+    /// Runs nvmc play --frames FRAMES --drive scripted under Xvfb and reports resident memory and
+    /// frame time by tenth of the run (target/soak.csv, docs/soak.svg)
+    Soak {
+        #[arg(default_value_t = 10_000)]
+        frames: u64,
+    },
     /// Runs every libFuzzer target of fuzz/ for SECONDS each (nightly toolchain; installs
     /// cargo-fuzz when missing); writes target/fuzz.json
     Fuzz {
@@ -229,6 +236,7 @@ fn main() -> ExitCode {
         Task::Car => car_model::write(&car_model::asset_path()).map(|summary| println!("{summary}")),
         Task::Textures => textures::write(&textures::folder()).map(|summary| println!("{summary}")),
         Task::Fuzz { seconds, runs } => fuzz::run(seconds, runs),
+        Task::Soak { frames } => soak::run(frames),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
