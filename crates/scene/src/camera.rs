@@ -509,12 +509,12 @@ pub fn camera_for_key(key: Key, current: CameraKind) -> Option<CameraKind> {
 pub fn car_controls_from_keys(is_held: impl Fn(Key) -> bool, active: CameraKind) -> Controls {
     let wasd = active != CameraKind::Observer;
     let pressed = |arrow: Key, letter: Key| is_held(arrow) || (wasd && is_held(letter));
-    Controls {
-        accelerate: pressed(Key::Up, Key::W),
-        brake: pressed(Key::Down, Key::S),
-        steer_left: pressed(Key::Left, Key::A),
-        steer_right: pressed(Key::Right, Key::D),
-    }
+    Controls::keys(
+        pressed(Key::Up, Key::W),
+        pressed(Key::Down, Key::S),
+        pressed(Key::Left, Key::A),
+        pressed(Key::Right, Key::D),
+    )
 }
 
 /// All the cameras, the active one, and the input state they share. See the module docs for the

@@ -8,13 +8,43 @@ use serde::{Deserialize, Serialize};
 /// The simulation step, seconds.
 pub const STEP: f32 = 1.0 / 60.0;
 
-/// What the driver asks for during one step (book §2.5.3: W, S, A, D).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// What the driver asks for during one step: all or nothing from keys (book §2.5.3: W, S, A,
+/// D), anything between from a gamepad's triggers and stick.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Controls {
-    pub accelerate: bool,
-    pub brake: bool,
-    pub steer_left: bool,
-    pub steer_right: bool,
+    /// 0 to 1 of the forward force.
+    pub throttle: f32,
+    /// 0 to 1 of the backward force (and of the braking friction while moving forward).
+    pub brake: f32,
+    /// −1 (full right) to 1 (full left) of the steering rate.
+    pub steer: f32,
+}
+
+impl Controls {
+    /// The keys' controls: each held key asks for all of its axis.
+    pub const fn keys(accelerate: bool, brake: bool, steer_left: bool, steer_right: bool) -> Controls {
+        Controls {
+            throttle: accelerate as u8 as f32,
+            brake: brake as u8 as f32,
+            steer: steer_left as u8 as f32 - steer_right as u8 as f32,
+        }
+    }
+
+    /// Within range on each axis, a NaN as nothing.
+    pub fn clamped(self) -> Controls {
+        let axis = |v: f32, low: f32| if v.is_nan() { 0.0 } else { v.clamp(low, 1.0) };
+        Controls { throttle: axis(self.throttle, 0.0), brake: axis(self.brake, 0.0), steer: axis(self.steer, -1.0) }
+    }
+
+    /// The stronger of two inputs on each axis (the keyboard's and a gamepad's).
+    pub fn or(self, other: Controls) -> Controls {
+        let stronger = |a: f32, b: f32| if b.abs() > a.abs() { b } else { a };
+        Controls {
+            throttle: stronger(self.throttle, other.throttle),
+            brake: stronger(self.brake, other.brake),
+            steer: stronger(self.steer, other.steer),
+        }
+    }
 }
 
 /// Physical constants of a car (Appendix A.2). The book calls these "3-value arrays"; they are
@@ -113,25 +143,17 @@ impl Car {
     pub fn step(&mut self, controls: Controls) {
         let c = self.constants;
         let s = &mut self.state;
-        let yaw = match (controls.steer_left, controls.steer_right) {
-            (true, false) => c.steer_rate,
-            (false, true) => -c.steer_rate,
-            _ => 0.0,
-        };
+        let controls = controls.clamped();
+        let yaw = c.steer_rate * controls.steer;
         s.heading = (s.heading + yaw * STEP).rem_euclid(std::f32::consts::TAU);
         s.angular_velocity = Vec3::new(0.0, yaw, 0.0);
         let forward = s.forward();
         let speed = s.linear_velocity.length() * s.linear_velocity.dot(forward).signum();
-        let mut force = 0.0;
-        if controls.accelerate {
-            force += c.forward_force;
-        }
-        if controls.brake {
-            force -= c.backward_force;
-        }
+        // The keys' all-or-nothing controls give exactly the book's sums.
+        let force = c.forward_force * controls.throttle - c.backward_force * controls.brake;
         let mut friction = c.linear_friction;
-        if controls.brake && speed > 0.0 {
-            friction += c.braking_friction;
+        if controls.brake > 0.0 && speed > 0.0 {
+            friction += c.braking_friction * controls.brake;
         }
         let acceleration = (force - friction * speed) / c.mass;
         let new_speed = speed + acceleration * STEP;
@@ -205,12 +227,12 @@ impl ScriptedDriver {
         let angle = side.atan2(forward.dot(to_target));
         let speed = state.speed();
         let dead_band = self.dead_band;
-        Controls {
-            accelerate: angle.abs() < EASE_OFF || speed < CORNER_SPEED,
-            brake: angle.abs() > BRAKE && speed > CORNER_SPEED,
-            steer_left: angle > dead_band,
-            steer_right: angle < -dead_band,
-        }
+        Controls::keys(
+            angle.abs() < EASE_OFF || speed < CORNER_SPEED,
+            angle.abs() > BRAKE && speed > CORNER_SPEED,
+            angle > dead_band,
+            angle < -dead_band,
+        )
     }
 }
 

@@ -156,7 +156,7 @@ fn chase_and_driver_ride_with_the_car() {
     let race = race();
     let mut car = Car::on_start(&race);
     for step in 0..600 {
-        car.step(nvmc_scene::sim::Controls { accelerate: true, steer_left: step % 200 < 90, ..Default::default() });
+        car.step(nvmc_scene::sim::Controls::keys(true, false, step % 200 < 90, false));
         let frame = car.state.frame();
         for (view, local) in [(chase_view(frame), chase_frame()), (driver_view(frame), driver_frame())] {
             // The cheap rigid inverse equals the general one (book §4.6.1).
@@ -335,7 +335,7 @@ fn locked_photographer_looks_at_the_car() {
     assert!(cameras.key(Key::L, true));
     let mut car = Car::on_start(&race);
     for step in 0..400 {
-        car.step(nvmc_scene::sim::Controls { accelerate: true, steer_right: step > 200, ..Default::default() });
+        car.step(nvmc_scene::sim::Controls::keys(true, false, false, step > 200));
         cameras.update(1.0 / 60.0, car.state.frame());
         let view = cameras.view(car.state.frame(), &race, 1.0);
         let to_car = (car.state.position - view.eye).normalize();
@@ -526,12 +526,12 @@ fn keys_go_to_the_observer_only_while_it_is_active() {
         cameras.key(key, false);
     }
     cameras.key(Key::W, true);
-    assert!(cameras.car_controls().accelerate);
+    assert_eq!(cameras.car_controls().throttle, 1.0);
 
     // Switching to the observer with W held: W now flies the observer and the car stops.
     assert!(cameras.key(Key::Digit4, true));
     assert_eq!(cameras.active, CameraKind::Observer);
-    assert!(!cameras.car_controls().accelerate);
+    assert_eq!(cameras.car_controls().throttle, 0.0);
     let eye = cameras.view(frame, &race, 1.0).eye;
     cameras.update(0.1, frame);
     assert!(cameras.view(frame, &race, 1.0).eye.distance(eye) > 1.0, "held W flies the observer");
@@ -542,14 +542,14 @@ fn keys_go_to_the_observer_only_while_it_is_active() {
     }
     // Arrows always drive the car.
     assert!(!cameras.key(Key::Up, true));
-    assert!(cameras.car_controls().accelerate);
+    assert_eq!(cameras.car_controls().throttle, 1.0);
     cameras.key(Key::Up, false);
     cameras.key(Key::Left, true);
     cameras.key(Key::A, true);
     let controls = cameras.car_controls();
-    assert!(controls.steer_left && !controls.steer_right && !controls.brake);
+    assert_eq!((controls.steer, controls.brake), (1.0, 0.0));
     cameras.key(Key::Left, false);
-    assert!(!cameras.car_controls().steer_left, "A flies the observer, not the car");
+    assert_eq!(cameras.car_controls().steer, 0.0, "A flies the observer, not the car");
     cameras.key(Key::A, false);
 
     // Photographer: Q/E/L/U are its own, W drives the car again.
@@ -562,7 +562,7 @@ fn keys_go_to_the_observer_only_while_it_is_active() {
         cameras.key(key, false);
     }
     assert!(!cameras.key(Key::W, true));
-    assert!(cameras.car_controls().accelerate);
+    assert_eq!(cameras.car_controls().throttle, 1.0);
     cameras.key(Key::W, false);
 
     // The camera-switch mapping the app can call directly.
@@ -692,7 +692,7 @@ fn losing_focus_releases_every_held_key() {
     let mut cameras = Cameras::new(&race);
     cameras.key(Key::Up, true);
     cameras.key(Key::Left, true);
-    assert!(cameras.car_controls().accelerate && cameras.car_controls().steer_left);
+    assert_eq!((cameras.car_controls().throttle, cameras.car_controls().steer), (1.0, 1.0));
     cameras.release_all();
     assert_eq!(cameras.car_controls(), nvmc_scene::sim::Controls::default());
 }

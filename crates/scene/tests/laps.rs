@@ -14,7 +14,7 @@ fn steps(seconds: f64) -> usize {
     (seconds / STEP as f64).round() as usize
 }
 
-const THROTTLE: Controls = Controls { accelerate: true, brake: false, steer_left: false, steer_right: false };
+const THROTTLE: Controls = Controls::keys(true, false, false, false);
 
 /// Races with the scripted driver for `seconds` after the lights.
 fn scripted(race: &Race, seconds: f64) -> (RaceProgress, Car) {

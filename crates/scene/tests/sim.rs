@@ -11,9 +11,9 @@ use nvmc_scene::sim::{
 use std::f32::consts::TAU;
 use std::path::Path;
 
-const ACCELERATE: Controls = Controls { accelerate: true, brake: false, steer_left: false, steer_right: false };
-const BRAKE: Controls = Controls { accelerate: false, brake: true, steer_left: false, steer_right: false };
-const STEER_LEFT: Controls = Controls { accelerate: false, brake: false, steer_left: true, steer_right: false };
+const ACCELERATE: Controls = Controls::keys(true, false, false, false);
+const BRAKE: Controls = Controls::keys(false, true, false, false);
+const STEER_LEFT: Controls = Controls::keys(false, false, true, false);
 
 fn car_at_origin(heading: f32) -> Car {
     Car::new(PhysicsStatic::default(), Vec3::ZERO, heading)
@@ -39,12 +39,7 @@ fn control_pattern(length: usize) -> Vec<Controls> {
             // Change the held controls about every 16 steps, so speeds and turns build up.
             if (seed >> 28) == 0 {
                 let bits = seed >> 8;
-                held = Controls {
-                    accelerate: bits & 1 != 0,
-                    brake: bits & 2 != 0,
-                    steer_left: bits & 4 != 0,
-                    steer_right: bits & 8 != 0,
-                };
+                held = Controls::keys(bits & 1 != 0, bits & 2 != 0, bits & 4 != 0, bits & 8 != 0);
             }
             held
         })
@@ -191,13 +186,13 @@ fn steering_turns_at_five_radians_per_second_in_place() {
     assert!((0.0..TAU).contains(&car.state.heading));
 
     let mut car = car_at_origin(start);
-    drive(&mut car, Controls { steer_right: true, ..Controls::default() }, 1.0);
+    drive(&mut car, Controls::keys(false, false, false, true), 1.0);
     let turned = angle_difference(car.state.heading, start);
     assert!((turned + expected).abs() < 1e-4, "steering right turned {turned} rad");
 
     // Both at once cancel out.
     let mut car = car_at_origin(start);
-    drive(&mut car, Controls { steer_left: true, steer_right: true, ..Controls::default() }, 1.0);
+    drive(&mut car, Controls::keys(false, false, true, true), 1.0);
     assert_eq!(car.state.heading, start);
 }
 
@@ -222,7 +217,7 @@ fn steer_left_turns_towards_the_drivers_left() {
     drive(&mut car, ACCELERATE, 5.0);
     let forward = car.state.forward();
     let start = car.state.position;
-    drive(&mut car, Controls { accelerate: true, steer_left: true, ..Controls::default() }, 0.2);
+    drive(&mut car, Controls::keys(true, false, true, false), 0.2);
     let sideways = (car.state.position - start).dot(Vec3::Y.cross(forward));
     assert!(sideways > 0.0, "drifted {sideways} m to the left");
 }
@@ -474,4 +469,28 @@ fn the_scripted_car_reaches_the_default_race_tunnel() {
     let mut open = race.clone();
     open.tunnels.clear();
     assert_eq!(nvmc_scene::sim::scripted_seconds_in_tunnel(&open, 30), None);
+}
+
+/// A gamepad's analog controls scale the book's forces and turn rate; out-of-range and NaN
+/// inputs are clamped, and of two inputs the stronger drives.
+#[test]
+fn analog_controls_scale_force_and_steering() {
+    let constants = PhysicsStatic::default();
+    let terminal = constants.forward_force / constants.linear_friction;
+    let at = |controls: Controls, seconds: f32| {
+        let mut car = Car::new(constants, Vec3::ZERO, 0.0);
+        drive(&mut car, controls, seconds);
+        car.state
+    };
+    let half = at(Controls { throttle: 0.5, ..Controls::default() }, 30.0);
+    assert!((half.speed() - 0.5 * terminal).abs() < 0.01 * terminal, "half throttle: {} m/s", half.speed());
+    let full_turn = at(Controls::keys(false, false, true, false), 0.2).heading;
+    let half_turn = at(Controls { steer: 0.5, ..Controls::default() }, 0.2).heading;
+    assert!((half_turn - 0.5 * full_turn).abs() < 1e-5, "{half_turn} against {full_turn}");
+    let wild = at(Controls { throttle: 7.0, brake: f32::NAN, steer: -3.0 }, 1.0);
+    let clamped = at(Controls { throttle: 1.0, brake: 0.0, steer: -1.0 }, 1.0);
+    assert_eq!(state_bits(&wild), state_bits(&clamped));
+    let keys = Controls::keys(true, false, false, false);
+    let pad = Controls { throttle: 0.3, brake: 0.0, steer: -0.4 };
+    assert_eq!(keys.or(pad), Controls { throttle: 1.0, brake: 0.0, steer: -0.4 });
 }

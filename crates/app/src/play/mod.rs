@@ -29,6 +29,7 @@ use winit::window::{Window, WindowId};
 use crate::Failure;
 use crate::cli::{Drive, PlayArgs};
 
+mod gamepad;
 mod hud;
 mod keys;
 mod panels;
@@ -180,6 +181,8 @@ struct App {
     quit: bool,
     /// F12: the next frame is written to a timestamped PNG.
     screenshot_requested: bool,
+    /// None where no gamepad can be read (or without the `gamepad` feature).
+    gamepad: Option<gamepad::Gamepad>,
     /// `--drive scripted`: the scripted driver of `nvmc render --time` holds the wheel.
     driver: Option<ScriptedDriver>,
     cameras: Cameras,
@@ -221,6 +224,7 @@ impl App {
             paused: false,
             quit: false,
             screenshot_requested: false,
+            gamepad: None,
             driver: (args.drive == Drive::Scripted).then(|| ScriptedDriver::new(&race)),
             cameras: Cameras::new(&race),
             race,
@@ -254,6 +258,10 @@ impl App {
             app.sim_time += sim::STEP as f64;
         }
         app.log(format!("nvmc {} on race {:?}", env!("CARGO_PKG_VERSION"), app.race.name));
+        match gamepad::Gamepad::open() {
+            Ok(pad) => app.gamepad = Some(pad),
+            Err(reason) => app.log(format!("no gamepad: {reason}")),
+        }
         app.log(
             "drive: arrows (W/A/S/D unless observing); cameras: 1-5 or C; Esc: pause; the Keys panel lists every key"
                 .into(),
@@ -421,6 +429,10 @@ impl App {
         if elapsed > 0.0 {
             push_bounded(&mut self.frame_ms, elapsed * 1000.0);
         }
+        let (pad, start) = self.gamepad.as_mut().map_or((None, false), gamepad::Gamepad::poll);
+        if start {
+            self.set_paused(!self.paused);
+        }
         if self.paused {
             return;
         }
@@ -428,7 +440,7 @@ impl App {
         for _ in 0..steps {
             let controls = match &self.driver {
                 Some(driver) => driver.controls(&self.car.state),
-                None => self.cameras.car_controls(),
+                None => pad.map_or(self.cameras.car_controls(), |pad| self.cameras.car_controls().or(pad)),
             };
             let laps = self.progress.laps().len();
             self.progress.step(&mut self.car, controls);
