@@ -69,8 +69,11 @@ pub fn run(frames: u64) -> Result<(), String> {
     Ok(())
 }
 
+/// Samples of one quantity by frame.
+type Series = Vec<(usize, f64)>;
+
 /// Each frame's wall time, and the resident memory samples as (frame, MiB).
-fn columns(text: &str) -> Result<(Vec<f64>, Vec<(usize, f64)>), String> {
+fn columns(text: &str) -> Result<(Vec<f64>, Series), String> {
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().ok_or("an empty CSV")?.split(',').collect();
     let column = |name: &str| header.iter().position(|h| *h == name).ok_or(format!("no {name} column"));
@@ -114,7 +117,7 @@ fn write_plot(frame_ms: &[f64], resident: &[(usize, f64)], path: &std::path::Pat
     let (width, height, margin) = (720.0, 260.0, 40.0);
     let mut svg = plot::page(width, height, 11);
     let frames = frame_ms.len().max(1) as f64;
-    let medians: Vec<(usize, f64)> = frame_ms
+    let medians: Series = frame_ms
         .chunks(100)
         .enumerate()
         .map(|(k, chunk)| {
@@ -123,7 +126,7 @@ fn write_plot(frame_ms: &[f64], resident: &[(usize, f64)], path: &std::path::Pat
             (k * 100 + chunk.len() / 2, sorted[sorted.len() / 2])
         })
         .collect();
-    let panels: [(&str, &[(usize, f64)], &str); 2] =
+    let panels =
         [("resident memory, MiB", resident, "#1f77b4"), ("frame time, ms (median of 100)", &medians, "#d62728")];
     for (index, (title, series, colour)) in panels.into_iter().enumerate() {
         let left = index as f64 * width / 2.0;

@@ -1133,6 +1133,7 @@ mod tests {
         MeshSummary {
             handle: MeshHandle(handle),
             part,
+            name: None,
             placement,
             triangles,
             bounds,
@@ -1719,6 +1720,7 @@ mod tests {
         let at = |handle, centre: Vec3, half: Vec3, placement| MeshSummary {
             handle: MeshHandle(handle),
             part: Part::Buildings,
+            name: None,
             placement,
             triangles: 12,
             bounds: Some(Aabb { min: centre - half, max: centre + half }),

@@ -554,7 +554,12 @@ impl App {
                         stand_ins: w.renderer.stand_ins(),
                         compiling: w.renderer.compiles_pending(),
                         pipelines: w.renderer.pipelines_made(),
-                        resident_mib: (self.records.len() % MEMORY_SAMPLE_FRAMES == 0).then(resident_mib).flatten(),
+                        resident_mib: self
+                            .records
+                            .len()
+                            .is_multiple_of(MEMORY_SAMPLE_FRAMES)
+                            .then(resident_mib)
+                            .flatten(),
                     });
                 }
             }
