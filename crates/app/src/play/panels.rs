@@ -159,7 +159,11 @@ impl App {
             ui.label(format!("position  {:8.2} {:8.2} {:8.2}", s.position.x, s.position.y, s.position.z));
             ui.label(format!("heading   {:8.3} rad", s.heading));
             ui.label(format!("speed     {:8.2} m/s", s.speed()));
-            ui.label(format!("race time {:8.2} s", self.sim_time));
+            let progress = &self.progress;
+            ui.label(format!("race time {:8.2} s (from the lights going out)", progress.race_time()));
+            ui.label(format!("laps      {:8} of {:.0} m", progress.laps().len(), progress.lap_length()));
+            ui.label(format!("on road   {:>8}", if progress.on_road(s.position) { "yes" } else { "no" }));
+            ui.label(format!("resets    {:8}", progress.resets()));
         });
         self.panel(ctx, "Lighting").show(ctx, |ui| lighting_panel(ui, &mut self.lit, &mut self.lighting, plan));
         self.panel(ctx, "Materials").vscroll(true).max_height(360.0).show(ctx, |ui| materials_panel(ui, renderer));
