@@ -317,6 +317,14 @@ fn textures_panel(
     });
 }
 
+/// A chapter 7–8 panel's knobs, enabled only on lit frames, which alone show `what`.
+fn when_lit(ui: &mut egui::Ui, lit: bool, what: &str, knobs: impl FnOnce(&mut egui::Ui)) {
+    if !lit {
+        ui.label(format!("{what} on lit frames (Lighting panel)"));
+    }
+    ui.add_enabled_ui(lit, knobs);
+}
+
 /// The level-image name of the mirror's image.
 const MIRROR_IMAGE: &str = "mirror";
 const SHADOW_MAPS: &str = "sun shadow maps";
@@ -329,10 +337,7 @@ fn mirror_panel(
     plan: &nvmc_core::FramePlan,
     level_images: &LevelImages,
 ) {
-    if !lit {
-        ui.label("the mirrors show on lit frames (Lighting panel)");
-    }
-    ui.add_enabled_ui(lit, |ui| {
+    when_lit(ui, lit, "the mirrors show", |ui| {
         let m = &mut lighting.mirror;
         ui.checkbox(&mut m.on, "mirrors (the rear-view mirror in the driver's view, the wing mirror outside)");
         ui.add(egui::Slider::new(&mut m.size, MIRROR_SIZE_RANGE).logarithmic(true).text("texels a side"));
@@ -363,10 +368,7 @@ fn shadows_panel(
     plan: &nvmc_core::FramePlan,
     level_images: &LevelImages,
 ) {
-    if !lit {
-        ui.label("shadows fall on lit frames (Lighting panel)");
-    }
-    ui.add_enabled_ui(lit, |ui| {
+    when_lit(ui, lit, "shadows fall", |ui| {
         let s = &mut lighting.shadows;
         ui.horizontal(|ui| {
             for mode in ShadowMode::ALL {
@@ -385,7 +387,10 @@ fn shadows_panel(
             s.mode == ShadowMode::Maps,
             egui::Slider::new(&mut s.lamps, 0..=MAX_LAMP_SHADOWS).text("lamps casting (cube maps)"),
         );
-        ui.add_enabled(s.mode == ShadowMode::Maps, egui::Checkbox::new(&mut s.headlights, "headlights cast (a map each)"));
+        ui.add_enabled(
+            s.mode == ShadowMode::Maps,
+            egui::Checkbox::new(&mut s.headlights, "headlights cast (a map each)"),
+        );
         ui.add(egui::Slider::new(&mut s.bias.constant, 0.0..=0.02).logarithmic(true).text("constant bias (depth)"));
         ui.add(egui::Slider::new(&mut s.bias.slope, 0.0..=8.0).text("slope-scaled bias"));
         ui.add(egui::Slider::new(&mut s.bias.normal, 0.0..=4.0).text("normal offset (texels)"));
@@ -450,10 +455,7 @@ fn sky_panel(
     renderer: &Renderer,
     level_images: &LevelImages,
 ) {
-    if !lit {
-        ui.label("the sky shows on lit frames (Lighting panel)");
-    }
-    ui.add_enabled_ui(lit, |ui| {
+    when_lit(ui, lit, "the sky shows", |ui| {
         ui.horizontal(|ui| {
             ui.label("sky");
             ui.radio_value(&mut lighting.sky, SkySource::Analytic, "analytic (Preetham)");
@@ -489,10 +491,7 @@ fn sky_panel(
 /// Book §7.7.4's car reflections: off, the sky's cube or a cube rendered around the car, the
 /// dynamic cube's knobs, and its six faces.
 fn reflections_panel(ui: &mut egui::Ui, lit: bool, lighting: &mut Lighting, level_images: &LevelImages) {
-    if !lit {
-        ui.label("reflections show on lit frames (Lighting panel)");
-    }
-    ui.add_enabled_ui(lit, |ui| {
+    when_lit(ui, lit, "reflections show", |ui| {
         ui.horizontal(|ui| {
             ui.label("the car reflects");
             ui.radio_value(&mut lighting.reflections, Reflections::Off, "off");
