@@ -140,7 +140,7 @@ pub struct Renderer {
     chosen: Vec<Vec<PipelineId>>,
     stand_ins: usize,
     /// Errors wgpu reported inside a pass's or a texture's error scopes, named by it, since the
-    /// last `take_errors`.
+    /// last `check_errors`.
     errors: Vec<String>,
     pool: TexturePool<FrameTexture>,
     arena: Option<UniformArena>,
@@ -392,7 +392,6 @@ impl Renderer {
         found
     }
 
-    /// Whether the lit pass's GPU resources (layouts, light windows) exist.
     /// Fails with the first error wgpu reported since the last check: in a pass or a texture
     /// encoded since, as one line naming it, or else the command buffer's own (`Gpu::check_errors`).
     pub fn check_errors(&mut self, gpu: &Gpu) -> Result<(), GpuError> {
@@ -404,6 +403,7 @@ impl Renderer {
         }
     }
 
+    /// Whether the lit pass's GPU resources (layouts, light windows) exist.
     pub fn has_lit_resources(&self) -> bool {
         self.lit.is_some()
     }

@@ -99,6 +99,11 @@ impl RaceProgress {
         }
     }
 
+    /// Seconds simulated since the lights came on.
+    pub fn simulated(&self) -> f64 {
+        self.steps as f64 * STEP as f64
+    }
+
     /// Seconds since the start (negative under the lights).
     pub fn race_time(&self) -> f64 {
         (self.steps as f64 - START_STEPS as f64) * STEP as f64

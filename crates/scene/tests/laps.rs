@@ -47,6 +47,7 @@ fn the_lights_hold_the_car_then_go_out() {
     assert_eq!(car.state.position, race.start.position, "held under the lights with the throttle down");
     assert_eq!(progress.phase(), Phase::Racing);
     assert!(progress.race_time().abs() < 1e-9, "{}", progress.race_time());
+    assert!((progress.simulated() - (START_LIGHTS as f64 + 1.0)).abs() < 1e-6, "{}", progress.simulated());
     progress.step(&mut car, THROTTLE);
     assert!(car.state.speed() > 0.0);
 }

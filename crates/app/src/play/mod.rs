@@ -65,6 +65,7 @@ struct DrawTimes {
 
 /// One drawn frame's times, for `--frame-times`.
 struct FrameRecord {
+    /// Seconds simulated since the lights came on.
     sim_time: f64,
     /// From this frame's start to the next one's: what the player sees (0 for the last frame).
     frame_ms: f64,
@@ -200,7 +201,6 @@ struct App {
     texture_set: Option<TextureSet>,
     windowed: Option<Windowed>,
     frames_drawn: u64,
-    sim_time: f64,
     clock: StepClock,
     last_frame: Option<Instant>,
     frame_ms: VecDeque<f32>,
@@ -238,7 +238,6 @@ impl App {
             settings,
             windowed: None,
             frames_drawn: 0,
-            sim_time: 0.0,
             clock: StepClock::default(),
             last_frame: None,
             frame_ms: VecDeque::with_capacity(FRAME_HISTORY),
@@ -255,7 +254,6 @@ impl App {
         for _ in 0..(app.args.time / sim::STEP).round() as u64 {
             let controls = driver.controls(&app.car.state);
             app.progress.step(&mut app.car, controls);
-            app.sim_time += sim::STEP as f64;
         }
         app.log(format!("nvmc {} on race {:?}", env!("CARGO_PKG_VERSION"), app.race.name));
         match gamepad::Gamepad::open() {
@@ -444,7 +442,6 @@ impl App {
             };
             let laps = self.progress.laps().len();
             self.progress.step(&mut self.car, controls);
-            self.sim_time += sim::STEP as f64;
             if let Some(&time) = self.progress.laps().get(laps) {
                 let best = if self.progress.best_lap() == Some(time) { " (best)" } else { "" };
                 self.log(format!("lap {} in {}{best}", laps + 1, nvmc_scene::laps::lap_clock(time)));
@@ -502,7 +499,6 @@ impl App {
     fn restart(&mut self) {
         self.car = Car::on_start(&self.race);
         self.progress = RaceProgress::new(&self.race);
-        self.sim_time = 0.0;
         self.set_paused(false);
         self.log("race restarted".into());
     }
@@ -546,7 +542,7 @@ impl App {
                 if self.args.frame_times.is_some() {
                     let w = self.windowed.as_ref().expect("put back above");
                     self.records.push(FrameRecord {
-                        sim_time: self.sim_time,
+                        sim_time: self.progress.simulated(),
                         frame_ms: 0.0,
                         cpu_ms,
                         present_ms,
