@@ -70,9 +70,7 @@ fn every_pipeline_variant_validates() {
                             &settings,
                             renderer.capabilities(),
                         );
-                        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-                        renderer.encode(&gpu, &mut encoder, &floor, None, None);
-                        gpu.queue.submit([encoder.finish()]);
+                        gpu.queue.submit(renderer.encode(&gpu, &floor, None, None));
                         gpu.check_errors().unwrap_or_else(|e| panic!("depth-only {camera:?} {settings:?}: {e}"));
                         seen.extend(shot.plan.pipelines());
                     }
@@ -340,14 +338,14 @@ fn every_pass_is_timed_now_and_a_few_frames_late() {
     let mut lagged = LaggedTimer::new(&gpu).expect("timestamps");
     let mut collected = Vec::new();
     for frame in 0..6u64 {
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
         let profiler = lagged.for_frame();
         let timed = profiler.is_some();
-        renderer.encode(&gpu, &mut encoder, &shot.plan, Some(target.view()), profiler);
+        let passes = renderer.encode(&gpu, &shot.plan, Some(target.view()), profiler);
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
         if timed {
             lagged.resolve(&mut encoder);
         }
-        gpu.queue.submit([encoder.finish()]);
+        gpu.queue.submit(passes.into_iter().chain([encoder.finish()]));
         if timed {
             lagged.submitted(frame, names.clone());
         }
@@ -379,5 +377,15 @@ fn a_gpu_error_names_its_texture_or_pass() {
     assert!(error.starts_with("GPU error in texture \"sun shadow\""), "{error}");
     assert!(error.contains(&side.to_string()), "{error}");
     // The same renderer, given the sound plan, renders.
+    shot.render(&gpu, &mut renderer).expect("the sound plan renders after the broken one");
+
+    // The lit pass drawing into the sun's map, which it samples and which is not its colour
+    // target's size: an error inside a pass, not at a texture.
+    let mut broken = Shot { plan: shot.plan.clone(), view: shot.view, car: shot.car };
+    let sun_map = broken.plan.textures.iter().position(|t| t.name == "sun shadow").expect("the full look's sun map");
+    let lit = broken.plan.passes.iter_mut().find(|p| p.name == "lit").expect("the lit pass");
+    lit.depth.as_mut().expect("a depth target").texture = nvmc_core::plan::TextureId(sun_map as u8);
+    let error = broken.render(&gpu, &mut renderer).expect_err("a pass drawing into what it samples").to_string();
+    assert!(error.starts_with("GPU error in pass \"lit\""), "{error}");
     shot.render(&gpu, &mut renderer).expect("the sound plan renders after the broken one");
 }

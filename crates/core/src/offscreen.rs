@@ -107,10 +107,10 @@ impl OffscreenTarget {
 
     /// Renders `plan` into this target and reads the picture back.
     pub fn render(&self, gpu: &Gpu, renderer: &mut Renderer, plan: &FramePlan) -> Result<Image, GpuError> {
+        let frame = renderer.encode(gpu, plan, Some(&self.view), None);
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        renderer.encode(gpu, &mut encoder, plan, Some(&self.view), None);
         self.readback.record(&mut encoder, &self.texture);
-        gpu.queue.submit([encoder.finish()]);
+        gpu.queue.submit(frame.into_iter().chain([encoder.finish()]));
         renderer.check_errors(gpu)?;
         self.readback.read(gpu, FORMAT)
     }

@@ -133,7 +133,8 @@ pub struct Renderer {
     /// lights near it, and the car.
     lit_scene: Vec<MeshHandle>,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
-    pipelines_made: usize,
+    /// Every pipeline compiled, in the order they were made.
+    made: Vec<PipelineKey>,
     slowest_compile: Option<(PipelineId, Duration)>,
     background: Option<BackgroundCompiles>,
     /// The pipeline each draw of the last prepared plan is drawn with, pass by pass.
@@ -190,7 +191,7 @@ impl Renderer {
             flat_scene,
             lit_scene,
             pipelines: HashMap::new(),
-            pipelines_made: 0,
+            made: Vec::new(),
             slowest_compile: None,
             background: None,
             chosen: Vec::new(),
@@ -418,7 +419,13 @@ impl Renderer {
 
     /// How many pipelines were ever compiled: a resize must not add any.
     pub fn pipelines_made(&self) -> usize {
-        self.pipelines_made
+        self.made.len()
+    }
+
+    /// The pipelines compiled after the first `since`, in the order they were made: the client
+    /// names those its lap's precompile did not foresee.
+    pub fn pipelines_made_since(&self, since: usize) -> &[(PipelineId, PassFormat)] {
+        self.made.get(since..).unwrap_or_default()
     }
 
     /// The pipeline that took longest to create so far, and how long.
@@ -623,7 +630,7 @@ impl Renderer {
             }
             drop(sender);
             for (done, (key, pipeline, took)) in finished.iter().enumerate() {
-                self.note_compile(key.0, took);
+                self.note_compile(key, took);
                 self.pipelines.insert(key, pipeline);
                 progress(others.len() + done + 1, total);
             }
@@ -656,14 +663,14 @@ impl Renderer {
         if let Some(background) = &mut self.background {
             background.pending.remove(&key);
         }
-        self.note_compile(key.0, took);
+        self.note_compile(key, took);
         self.pipelines.insert(key, pipeline);
     }
 
-    fn note_compile(&mut self, id: PipelineId, took: Duration) {
-        self.pipelines_made += 1;
+    fn note_compile(&mut self, key: PipelineKey, took: Duration) {
+        self.made.push(key);
         if self.slowest_compile.is_none_or(|(_, slowest)| took > slowest) {
-            self.slowest_compile = Some((id, took));
+            self.slowest_compile = Some((key.0, took));
         }
     }
 
@@ -698,7 +705,7 @@ impl Renderer {
             }
             _ => self.cockpit.as_ref().expect("made before its pipelines").pipeline(device, id, &format),
         };
-        self.note_compile(id, started.elapsed());
+        self.note_compile(key, started.elapsed());
         self.pipelines.insert(key, pipeline);
     }
 
@@ -953,17 +960,17 @@ impl Renderer {
         (bindings, [sun_shadow, local_shadow])
     }
 
-    /// Records `plan` into `encoder`, drawing into `output` (the plan's output format and size;
-    /// unused by plans that do not write it). With `profiler`, each pass is timed by a pass query
-    /// of its own name, in the order of the plan's passes.
+    /// Records `plan`, drawing into `output` (the plan's output format and size; unused by plans
+    /// that do not write it), as one command buffer per pass, to be submitted in order before
+    /// anything recorded after the frame. With `profiler`, each pass is timed by a pass query of
+    /// its own name, in the order of the plan's passes.
     pub fn encode(
         &mut self,
         gpu: &Gpu,
-        encoder: &mut wgpu::CommandEncoder,
         plan: &FramePlan,
         output: Option<&wgpu::TextureView>,
         profiler: Option<&wgpu_profiler::GpuProfiler>,
-    ) {
+    ) -> Vec<wgpu::CommandBuffer> {
         let textures = self.prepare(gpu, plan);
         let (bindings, [sun_shadow_block, local_shadow_block]) = self.stage_uniforms(plan);
         let device = &gpu.device;
@@ -1083,6 +1090,7 @@ impl Renderer {
             _ => None,
         };
 
+        let mut buffers = Vec::with_capacity(plan.passes.len());
         for (index, pass_plan) in plan.passes.iter().enumerate() {
             let format = plan.pass_format(index);
             let color_attachment = pass_plan.color.map(|c| wgpu::RenderPassColorAttachment {
@@ -1118,8 +1126,12 @@ impl Renderer {
                 }
                 _ => None,
             };
-            let query = profiler.map(|p| p.begin_pass_query(pass_plan.name, encoder));
+            // Each pass in an encoder of its own, finished inside its error scopes: wgpu reports
+            // what goes wrong inside a pass when its encoder finishes.
             let scopes = ErrorScopes::open(device);
+            let mut encoder =
+                device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(pass_plan.name) });
+            let query = profiler.map(|p| p.begin_pass_query(pass_plan.name, &mut encoder));
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some(pass_plan.name),
                 color_attachments: if color_attachment.is_some() {
@@ -1202,10 +1214,11 @@ impl Renderer {
                 }
             }
             drop(pass);
-            self.errors.extend(scopes.close(|| format!("pass {:?}", pass_plan.name)));
             if let (Some(profiler), Some(query)) = (profiler, query) {
-                profiler.end_query(encoder, query);
+                profiler.end_query(&mut encoder, query);
             }
+            buffers.push(encoder.finish());
+            self.errors.extend(scopes.close(|| format!("pass {:?}", pass_plan.name)));
         }
         if let Some(sky) = plan.lighting.as_ref().and_then(|l| l.sky).filter(|s| s.bakes) {
             self.kept_contents.sky = Some(sky.sky);
@@ -1230,5 +1243,6 @@ impl Renderer {
             let (mirror, size, samples, texcoords) = (m.mirror, m.size, m.samples, m.texcoords);
             self.kept_contents.mirror = Some(KeptMirror { mirror, size, samples, age, texcoords });
         }
+        buffers
     }
 }

@@ -77,12 +77,12 @@ impl FrameTimer {
     ) -> Result<FrameTiming, GpuError> {
         let started = Instant::now();
         let mut profiler = self.profiler.as_ref().map(RefCell::borrow_mut);
+        let frame = renderer.encode(gpu, plan, output, profiler.as_deref());
         let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        renderer.encode(gpu, &mut encoder, plan, output, profiler.as_deref());
         if let Some(profiler) = profiler.as_deref_mut() {
             profiler.resolve_queries(&mut encoder);
         }
-        gpu.queue.submit([encoder.finish()]);
+        gpu.queue.submit(frame.into_iter().chain([encoder.finish()]));
         if let Some(profiler) = profiler.as_deref_mut() {
             profiler.end_frame().map_err(|e| GpuError::Validation(format!("pass timestamps: {e}")))?;
         }

@@ -148,6 +148,9 @@ struct Windowed {
     /// Each uploaded texture's mip levels as egui images (size in texels), for the Textures panel:
     /// the surfaces' by `Surface` name, the car's maps by their labels.
     level_images: LevelImages,
+    /// Pipelines made so far that the client has named: those after the lap's precompile were
+    /// not foreseen by it, and each costs a compile while racing.
+    pipelines_named: usize,
 }
 
 impl Windowed {
@@ -366,11 +369,12 @@ impl App {
             minimised: false,
             opened: Instant::now(),
             gpu,
-            renderer,
             egui_state,
             egui_renderer,
             timer,
             level_images: LevelImages::new(),
+            pipelines_named: renderer.pipelines_made(),
+            renderer,
         })
     }
 
@@ -538,6 +542,7 @@ impl App {
         match outcome {
             Ok(Some(DrawTimes { cpu_ms, present_ms })) => {
                 self.frames_drawn += 1;
+                self.name_unforeseen_pipelines();
                 push_bounded(&mut self.cpu_ms, cpu_ms as f32);
                 if self.args.frame_times.is_some() {
                     let w = self.windowed.as_ref().expect("put back above");
@@ -577,6 +582,25 @@ impl App {
         }
     }
 
+    /// Names, on stderr and in the log, each pipeline made since the last frame: after the lap's
+    /// precompile, one the lap did not foresee (`race_view::lap_pipelines`).
+    fn name_unforeseen_pipelines(&mut self) {
+        let Some(w) = self.windowed.as_mut() else { return };
+        let lines: Vec<String> = w
+            .renderer
+            .pipelines_made_since(w.pipelines_named)
+            .iter()
+            .map(|(id, format)| {
+                format!("frame {} compiled a pipeline the lap did not foresee: {id:?} in {format:?}", self.frames_drawn)
+            })
+            .collect();
+        w.pipelines_named = w.renderer.pipelines_made();
+        for line in lines {
+            eprintln!("note: {line}");
+            self.log(line);
+        }
+    }
+
     /// Draws one frame and returns its CPU times; `Ok(None)` when the surface had nothing to
     /// draw into (minimised, lost).
     fn draw(&mut self, w: &mut Windowed) -> Result<Option<DrawTimes>, String> {
@@ -611,11 +635,11 @@ impl App {
             pixels_per_point: full_output.pixels_per_point,
         };
 
-        let mut encoder = w.gpu.device.create_command_encoder(&Default::default());
         // The plan's passes and the panels' pass after them.
         let profiler = w.timer.as_ref().and_then(LaggedTimer::for_frame);
         let timed = profiler.is_some();
-        w.renderer.encode(&w.gpu, &mut encoder, &plan, Some(&view), profiler);
+        let frame = w.renderer.encode(&w.gpu, &plan, Some(&view), profiler);
+        let mut encoder = w.gpu.device.create_command_encoder(&Default::default());
 
         for (id, deltas) in &full_output.textures_delta.set {
             for delta in deltas {
@@ -657,7 +681,7 @@ impl App {
         if let Some(readback) = &readback {
             readback.record(&mut encoder, &texture.texture);
         }
-        w.gpu.queue.submit(extra.into_iter().chain([encoder.finish()]));
+        w.gpu.queue.submit(frame.into_iter().chain(extra).chain([encoder.finish()]));
         let cpu_ms = started.elapsed().as_secs_f64() * 1000.0;
         if let Some(timer) = w.timer.as_mut().filter(|_| timed) {
             let names = plan.passes.iter().map(|p| p.name).chain(["panels"]).collect();
