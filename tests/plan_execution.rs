@@ -389,3 +389,39 @@ fn a_gpu_error_names_its_texture_or_pass() {
     assert!(error.starts_with("GPU error in pass \"lit\""), "{error}");
     shot.render(&gpu, &mut renderer).expect("the sound plan renders after the broken one");
 }
+
+/// The soak's race (`cargo xtask soak`: `nvmc play --drive scripted`, 10,000 frames a step
+/// apart), planned frame by frame from every camera, draws with no pipeline the lap's
+/// precompile (`race_view::lap_pipelines`) did not foresee: each would compile while racing
+/// and step the resident memory up after the warm-up.
+#[test]
+fn the_soaks_race_meets_only_pipelines_the_lap_foresaw() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let race = nvmc_scene::format::default_race();
+    let renderer = race_view::renderer_for(&gpu, &race, &nvmc_tests::default_car());
+    let settings = RenderSettings { width: 1280, height: 720, ..nvmc_core::settings::Look::Full.settings() };
+    let format = wgpu::TextureFormat::Bgra8UnormSrgb;
+    let foreseen = race_view::lap_pipelines(&renderer, &race, &CameraKind::ALL, &settings, format);
+    let mut progress = nvmc_scene::laps::RaceProgress::new(&race);
+    let mut car = nvmc_scene::sim::Car::on_start(&race);
+    let driver = nvmc_scene::sim::ScriptedDriver::new(&race);
+    let mut cameras = nvmc_scene::camera::Cameras::new(&race);
+    let mut unforeseen = Vec::new();
+    for frame in 0..10_000 {
+        let controls = driver.controls(&car.state);
+        progress.step(&mut car, controls);
+        cameras.update(nvmc_scene::sim::STEP, car.state.frame());
+        for camera in CameraKind::ALL {
+            let view = cameras.view_of(camera, car.state.frame(), &race, settings.aspect());
+            let view = race_view::frame_view(&view, &car, &settings);
+            let plan = race_view::plan_frame(&renderer, &race, camera, &settings, format, &view);
+            for key in plan.pipeline_keys() {
+                if !foreseen.contains(&key) && !unforeseen.iter().any(|(_, _, k)| *k == key) {
+                    unforeseen.push((frame, camera, key));
+                }
+            }
+        }
+    }
+    assert!(progress.laps().len() >= 6, "the soak's race runs lap after lap: {:?}", progress.laps());
+    assert!(unforeseen.is_empty(), "{unforeseen:?}");
+}

@@ -522,9 +522,18 @@ impl SceneLights {
         LightList {
             sun: self.sun.is_some(),
             points: indices_where(&self.points, |light| sphere_reaches(light.position, light.range, bounds)),
-            spots: indices_where(&self.spots, |light| spot_reaches(light, bounds)),
+            spots: self.as_a_pair(indices_where(&self.spots, |light| spot_reaches(light, bounds))),
             rects: indices_where(&self.rects, |light| rect_reaches(light, bounds)),
         }
+    }
+
+    /// The spots are the car's headlights, which go together: a box either reaches gets both.
+    /// Their beams overlap almost everywhere they reach, and the one a box gets for nothing
+    /// gives it exactly nothing (beyond its cone or range); a draw lit by one headlight alone is
+    /// a pipeline of its own (`LightCounts`) that the car meets only at the edges of their
+    /// reach, for one frame here and there, which a lap's precompile cannot foresee.
+    fn as_a_pair(&self, spots: Vec<u32>) -> Vec<u32> {
+        if spots.is_empty() { spots } else { (0..self.spots.len() as u32).collect() }
     }
 }
 
@@ -543,6 +552,7 @@ impl SceneLights {
             // Only a rigid frame keeps the cone's angle and range as they are.
             !direction.is_finite() || (direction.length() - 1.0).abs() > 1e-3 || spot_reaches(&local, bounds)
         });
+        list.spots = self.as_a_pair(list.spots);
         list
     }
 }
@@ -1196,6 +1206,29 @@ mod tests {
         assert!(lights.reaching_placed(&body, frame).spots.is_empty());
         let road_ahead = Aabb { min: Vec3::new(-2.0, -0.1, -14.0), max: Vec3::new(2.0, 0.0, -6.0) };
         assert_eq!(lights.reaching_placed(&road_ahead, frame).spots, vec![0, 1]);
+    }
+
+    /// A box at the edge of one headlight's reach, beside the car: both light it, or neither.
+    #[test]
+    fn the_headlights_reach_a_box_together() {
+        let frame = Mat4::from_rotation_translation(glam::Quat::from_rotation_y(0.3), Vec3::new(-5.0, 0.0, 8.0));
+        let settings = LightSettings::default();
+        let lights = SceneLights { spots: headlights(frame, &settings), ..SceneLights::default() };
+        let (mut one_beam, mut both) = (0, 0);
+        for step in 0..400 {
+            // Small boxes across the beams' far edge.
+            let x = -12.0 + 0.06 * step as f32;
+            let centre = frame.transform_point3(Vec3::new(x, 0.0, -settings.headlight_range + 2.0));
+            let bounds = Aabb { min: centre - Vec3::splat(0.2), max: centre + Vec3::splat(0.2) };
+            let alone = (0..2).filter(|&i| spot_reaches(&lights.spots[i], &bounds)).count();
+            one_beam += usize::from(alone == 1);
+            let listed = lights.reaching(&bounds).spots;
+            assert!(listed.is_empty() || listed == [0, 1], "{listed:?} at {centre}");
+            assert_eq!(listed.is_empty(), alone == 0);
+            both += usize::from(!listed.is_empty());
+        }
+        // The test means something only if boxes one beam alone reaches were met.
+        assert!(one_beam > 5 && both > one_beam, "one beam {one_beam}, listed {both}");
     }
 
     #[test]
