@@ -47,6 +47,13 @@ pub fn run(frames: u64) -> Result<(), String> {
     if !output.status.success() {
         return Err(format!("nvmc play failed: {}", String::from_utf8_lossy(&output.stderr).trim()));
     }
+    // Each pipeline the lap's precompile did not foresee costs a compile, and memory, mid-race.
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let unforeseen: Vec<&str> = stderr.lines().filter(|l| l.contains("the lap did not foresee")).collect();
+    println!("pipelines compiled after the lap's precompile: {}", unforeseen.len());
+    for line in &unforeseen {
+        println!("  {line}");
+    }
     let text = std::fs::read_to_string(&csv).map_err(|e| format!("{}: {e}", csv.display()))?;
     let (frame_ms, resident) = columns(&text)?;
     let tenths = tenths(&frame_ms, &resident)?;
