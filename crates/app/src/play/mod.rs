@@ -148,9 +148,10 @@ struct Windowed {
     /// Each uploaded texture's mip levels as egui images (size in texels), for the Textures panel:
     /// the surfaces' by `Surface` name, the car's maps by their labels.
     level_images: LevelImages,
-    /// Pipelines made so far that the client has named: those after the lap's precompile were
-    /// not foreseen by it, and each costs a compile while racing.
-    pipelines_named: usize,
+    /// With the lap's precompile, the pipelines made so far that the client has named: those
+    /// after the precompile were not foreseen by it, and each costs a compile while racing. None
+    /// without one (the chapters 2–5 look compiles its few pipelines at its first frame).
+    pipelines_named: Option<usize>,
 }
 
 impl Windowed {
@@ -373,7 +374,7 @@ impl App {
             egui_renderer,
             timer,
             level_images: LevelImages::new(),
-            pipelines_named: renderer.pipelines_made(),
+            pipelines_named: self.lit.then(|| renderer.pipelines_made()),
             renderer,
         })
     }
@@ -586,15 +587,16 @@ impl App {
     /// precompile, one the lap did not foresee (`race_view::lap_pipelines`).
     fn name_unforeseen_pipelines(&mut self) {
         let Some(w) = self.windowed.as_mut() else { return };
+        let Some(named) = w.pipelines_named else { return };
         let lines: Vec<String> = w
             .renderer
-            .pipelines_made_since(w.pipelines_named)
+            .pipelines_made_since(named)
             .iter()
             .map(|(id, format)| {
-                format!("frame {} compiled a pipeline the lap did not foresee: {id:?} in {format:?}", self.frames_drawn)
+                format!("frame {} compiled a pipeline the lap did not foresee: {id} in {format:?}", self.frames_drawn)
             })
             .collect();
-        w.pipelines_named = w.renderer.pipelines_made();
+        w.pipelines_named = Some(w.renderer.pipelines_made());
         for line in lines {
             eprintln!("note: {line}");
             self.log(line);
