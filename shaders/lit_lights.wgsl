@@ -168,9 +168,10 @@ fn point_light_shadowed(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f3
     return point_light(light, p, n, v, m) * lamp_visibility(light.shadow, light.position.xyz, p, n);
 }
 
-fn spot_light_shadowed(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material) -> vec3<f32> {
+// `layer`: the spot's first shadow layer, a constant (`spot_visibility`).
+fn spot_light_shadowed(light: PointSpot, p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: Material, layer: i32) -> vec3<f32> {
     // Looked up before the cone's branch: lavapipe miscompiles a depth comparison in a branch.
-    let shadow = spot_visibility(light.shadow, light.position.xyz, p, n);
+    let shadow = spot_visibility(light.shadow, light.position.xyz, p, n, layer);
     return spot_light(light, p, n, v, m) * shadow;
 }
 

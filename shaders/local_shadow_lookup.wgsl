@@ -28,14 +28,11 @@ fn moved_off(shadow: vec4<f32>, light: vec3<f32>, p: vec3<f32>, n: vec3<f32>) ->
     return vec4<f32>(p + n * (shadow.z * distance(p, light)), 1.0);
 }
 
-// A headlight's shadow: its layer is 0 or 1 (`settings::MAX_SPOT_SHADOWS`, the first layers),
-// both read at constant indices and selected, since indexing the block by a per-fragment value
-// makes llvmpipe gather each lane's matrix apart.
-fn spot_visibility(shadow: vec4<f32>, light: vec3<f32>, p: vec3<f32>, n: vec3<f32>) -> f32 {
-    let moved = moved_off(shadow, light, p, n);
-    let layer = clamp(i32(shadow.x), 0, 1);
-    let clip = select(local_shadow.to_clip[0] * moved, local_shadow.to_clip[1] * moved, layer == 1);
-    return layer_visibility(clip, layer, shadow.x >= 0.0);
+// A headlight's shadow through `layer`, its first (`shadow.x`): a constant at every call
+// (draw_lights.wgsl's k-th spot that casts has layer k), since indexing the block by a value
+// read from the window makes llvmpipe gather each lane's matrix apart.
+fn spot_visibility(shadow: vec4<f32>, light: vec3<f32>, p: vec3<f32>, n: vec3<f32>, layer: i32) -> f32 {
+    return layer_visibility(local_shadow.to_clip[layer] * moved_off(shadow, light, p, n), layer, shadow.x >= 0.0);
 }
 
 // A lamp's shadow, through the face of its cube that the direction from it falls in.

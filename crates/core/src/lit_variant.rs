@@ -371,24 +371,29 @@ impl LitVariant {
             (c.rects, "z", "rect_light", "rect_at", RECT_WORDS, 0),
         ] {
             // The first `shadowed` lights of the kind look their maps up, in straight-line calls
-            // (outside any loop: lavapipe miscompiles a depth comparison under a uniform branch).
-            let call = |k: u16| if k < shadowed { format!("{function}_shadowed") } else { function.to_owned() };
+            // (outside any loop: lavapipe miscompiles a depth comparison under a uniform branch);
+            // the k-th spot through layer k, a constant index that llvmpipe reads once, where a
+            // layer read from the window is a per-lane gather to llvmpipe.
+            let shadowed_call = |k: u16| {
+                let layer = if function == "spot_light" { format!(", {k}") } else { String::new() };
+                (format!("{function}_shadowed"), layer)
+            };
+            let call = |k: u16| if k < shadowed { shadowed_call(k) } else { (function.to_owned(), String::new()) };
             match code {
                 LightCode::Calls(0) => {}
                 LightCode::Calls(n) => {
                     for k in 0..n {
-                        body += &format!(
-                            "    sum += {}({accessor}(word + {}u), p, n, v, m);\n",
-                            call(k),
-                            k as usize * words
-                        );
+                        let (function, layer) = call(k);
+                        let word = k as usize * words;
+                        body += &format!("    sum += {function}({accessor}(word + {word}u), p, n, v, m{layer});\n");
                     }
                     body += &format!("    word += {}u;\n", n as usize * words);
                 }
                 LightCode::Loop => {
-                    for _ in 0..shadowed {
+                    for k in 0..shadowed {
+                        let (function, layer) = shadowed_call(k);
                         body += &format!(
-                            "    sum += {function}_shadowed({accessor}(word), p, n, v, m);\n    word += {words}u;\n"
+                            "    sum += {function}({accessor}(word), p, n, v, m{layer});\n    word += {words}u;\n"
                         );
                     }
                     body += &format!(
@@ -581,7 +586,7 @@ mod tests {
     }
 
     /// Only the lights with maps of their own look them up: the first of their kind, called
-    /// straight, even before a loop over the rest.
+    /// straight, even before a loop over the rest; the k-th spot through layer k.
     #[test]
     fn only_the_lights_with_maps_look_them_up() {
         let text =
@@ -589,6 +594,8 @@ mod tests {
         assert_eq!(text.matches("point_light_shadowed(").count(), 1, "{text}");
         assert_eq!(text.matches("point_light(").count(), 2, "{text}");
         assert_eq!(text.matches("spot_light_shadowed(").count(), 2, "{text}");
+        assert!(text.contains("spot_light_shadowed(point_spot_at(word + 0u), p, n, v, m, 0);"), "{text}");
+        assert!(text.contains("spot_light_shadowed(point_spot_at(word + 4u), p, n, v, m, 1);"), "{text}");
         assert_eq!(text.matches("spot_light(").count(), 0, "{text}");
         let crowd = LightCounts { points: UNROLLED_CALLS + 1, ..Default::default() };
         let looped = phong(crowd).with_local_shadows(2, 5).light_sum();

@@ -621,7 +621,7 @@ impl LocalShadowPlan {
     /// The shadow word of `light`'s entry in a light window (lit_lights.wgsl's `PointSpot::shadow`):
     /// its first layer (−1 for none), 1 for a cube, the normal offset per metre.
     pub fn word(plan: Option<&LocalShadowPlan>, light: LocalLight) -> [f32; 4] {
-        let caster = plan.and_then(|p| p.casters.iter().find(|c| c.light == light));
+        let caster = plan.and_then(|p| p.caster(light));
         match caster {
             None => [-1.0, 0.0, 0.0, 0.0],
             Some(c) => {
@@ -632,7 +632,11 @@ impl LocalShadowPlan {
     }
 
     pub fn casts(&self, light: LocalLight) -> bool {
-        self.casters.iter().any(|c| c.light == light)
+        self.caster(light).is_some()
+    }
+
+    pub fn caster(&self, light: LocalLight) -> Option<&LocalCaster> {
+        self.casters.iter().find(|c| c.light == light)
     }
 }
 

@@ -668,7 +668,11 @@ impl FramePlan {
                     list.points.sort_by_key(|&i| !local.casts(LocalLight::Point(i)));
                     list.spots.sort_by_key(|&i| !local.casts(LocalLight::Spot(i)));
                     points = list.points.iter().filter(|&&i| local.casts(LocalLight::Point(i))).count() as u16;
-                    spots = list.spots.iter().filter(|&&i| local.casts(LocalLight::Spot(i))).count() as u16;
+                    // The k-th spot call that looks its map up reads layer k, a constant
+                    // (draw_lights.wgsl): the headlights come together and take the first layers in
+                    // order, so that is every spot that casts.
+                    let layer = |i: u32| local.caster(LocalLight::Spot(i)).map(|c| c.first_layer as usize);
+                    spots = (list.spots.iter().enumerate()).take_while(|&(k, &i)| layer(i) == Some(k)).count() as u16;
                 }
                 let variant = variant
                     .with_shadow(lookup.filter(|_| shadowed).unwrap_or_default())

@@ -263,7 +263,8 @@ impl LightList {
 
     /// Cuts the list to at most `max_point_spots` points and spots together and `max_rects`
     /// rectangles, keeping those nearest `centre` in their listed order; returns how many lights
-    /// it left out. A list within both limits is unchanged.
+    /// it left out. The spots, the headlights, are kept or left out together, at the nearest
+    /// one's distance (`as_a_pair`). A list within both limits is unchanged.
     pub fn keep_nearest(
         &mut self,
         lights: &SceneLights,
@@ -274,18 +275,30 @@ impl LightList {
         let before = self.len();
         let distance = |position: Vec3| position.distance_squared(centre);
         if self.points.len() + self.spots.len() > max_point_spots {
-            let mut by_distance: Vec<(f32, bool, u32)> = (self.points.iter())
-                .map(|&i| (distance(lights.points[i as usize].position), false, i))
-                .chain(self.spots.iter().map(|&i| (distance(lights.spots[i as usize].position), true, i)))
+            // A point by its index, the spots together as None.
+            let spots_at =
+                self.spots.iter().map(|&i| distance(lights.spots[i as usize].position)).min_by(f32::total_cmp);
+            let mut by_distance: Vec<(f32, Option<u32>)> = (self.points.iter())
+                .map(|&i| (distance(lights.points[i as usize].position), Some(i)))
+                .chain(spots_at.map(|d| (d, None)))
                 .collect();
             by_distance.sort_by(|a, b| a.0.total_cmp(&b.0));
-            by_distance.truncate(max_point_spots);
-            let kept = |spot: bool| {
-                let mut kept: Vec<u32> = by_distance.iter().filter(|l| l.1 == spot).map(|l| l.2).collect();
-                kept.sort_unstable();
-                kept
-            };
-            (self.points, self.spots) = (kept(false), kept(true));
+            let (mut room, mut points, mut spots_kept) = (max_point_spots, Vec::new(), false);
+            for (_, light) in by_distance {
+                let size = if light.is_some() { 1 } else { self.spots.len() };
+                if size <= room {
+                    room -= size;
+                    match light {
+                        Some(i) => points.push(i),
+                        None => spots_kept = true,
+                    }
+                }
+            }
+            points.sort_unstable();
+            self.points = points;
+            if !spots_kept {
+                self.spots.clear();
+            }
         }
         if self.rects.len() > max_rects {
             let mut by_distance: Vec<(f32, u32)> =
@@ -1037,6 +1050,38 @@ mod tests {
         let mut cut = full.clone();
         assert_eq!(cut.keep_nearest(&lights, Vec3::ZERO, 2, 1), 4);
         assert_eq!(cut, LightList { sun: true, points: vec![1, 3], spots: vec![], rects: vec![1] });
+    }
+
+    #[test]
+    fn keep_nearest_keeps_or_leaves_the_headlights_together() {
+        let lamp = |x: f32| PointLight { position: Vec3::new(x, 0.0, 0.0), color: Vec3::ONE, range: 10.0 };
+        let spot = |x: f32| SpotLight {
+            position: Vec3::new(x, 0.0, 0.0),
+            direction: Vec3::X,
+            color: Vec3::ONE,
+            cos_cutoff: 0.5,
+            falloff: 8.0,
+            range: 10.0,
+        };
+        let lights = SceneLights {
+            points: [1.0, 2.0, 4.0].map(lamp).to_vec(),
+            spots: [0.5, 6.0].map(spot).to_vec(),
+            ..SceneLights::default()
+        };
+        let full = LightList { sun: false, points: vec![0, 1, 2], spots: vec![0, 1], rects: vec![] };
+        // The nearer spot comes first by distance: the pair takes two of three places.
+        let mut three = full.clone();
+        assert_eq!(three.keep_nearest(&lights, Vec3::ZERO, 3, 0), 2);
+        assert_eq!(three, LightList { points: vec![0], ..full.clone() });
+        // One place: the pair does not fit, the nearest lamp does.
+        let mut one = full.clone();
+        assert_eq!(one.keep_nearest(&lights, Vec3::ZERO, 1, 0), 4);
+        assert_eq!(one, LightList { points: vec![0], spots: vec![], ..full.clone() });
+        // Nearer the lamps: two come first, the pair does not fit in the place left, the third
+        // lamp does.
+        let mut far = full.clone();
+        assert_eq!(far.keep_nearest(&lights, Vec3::new(2.0, 0.0, 0.0), 3, 0), 2);
+        assert_eq!(far, LightList { points: vec![0, 1, 2], spots: vec![], ..full });
     }
 
     /// SplitMix64: a small deterministic generator for the property tests.
