@@ -62,9 +62,16 @@ struct Case {
     /// Bake the analytic sky's cube in every frame, as if the sun moved each time (otherwise
     /// the first frame bakes it and the timed ones only read it).
     bake_every_frame: bool,
-    /// The same frame with this lighting instead, timed frame by frame alongside the case's, as
-    /// the floor is: the knob's cost as a ratio free of the machine's drift between cases.
-    baseline: Option<Lighting>,
+    /// The same frame with this lighting and texturing instead, timed frame by frame alongside
+    /// the case's, as the floor is: the knob's cost as a ratio free of the machine's drift
+    /// between cases.
+    baseline: Option<Baseline>,
+}
+
+#[derive(Clone, Copy)]
+struct Baseline {
+    lighting: Option<Lighting>,
+    texturing: Option<Texturing>,
 }
 
 /// Dusk: the sun is still up and the lamps and headlights are on, so a frame has every kind of
@@ -153,17 +160,17 @@ const GOALS: &[Goal] = &[
     Goal {
         description: "textured and unlit within 1.3x the flat frame without edges",
         case: "book-chapter4/chase/unlit/textured",
-        limit: Limit::TimesCase(1.3, "book-chapter4/chase/book-4.1/no-edges"),
+        limit: Limit::TimesBaseline(1.3),
     },
     Goal {
         description: "textured Phong within 1.25x untextured Phong",
         case: "book-chapter4/chase/book-6.3/textured",
-        limit: Limit::TimesCase(1.25, "book-chapter4/chase/book-6.3"),
+        limit: Limit::TimesBaseline(1.25),
     },
     Goal {
         description: "trilinear with anisotropy 8 within 1.15x trilinear",
         case: "book-chapter4/chase/book-7.0/aniso8",
-        limit: Limit::TimesCase(1.15, "book-chapter4/chase/book-7.0"),
+        limit: Limit::TimesBaseline(1.15),
     },
     Goal {
         description: "book chapter-4 race, Phong, every light, exact area lights, at most 65 ms",
@@ -391,7 +398,10 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             ("shadows-maps-lamps-4", Shadows { lamps: 4, ..maps }),
         ] {
             let case = chase(&format!("book-chapter4/chase/full/{name}"), "book-chapter4", false, shadowing(shadows));
-            let baseline = shadowing(Shadows::of(ShadowMode::Off)).filter(|_| shadows.mode != ShadowMode::Off);
+            let baseline = (shadows.mode != ShadowMode::Off).then(|| Baseline {
+                lighting: shadowing(Shadows::of(ShadowMode::Off)),
+                texturing: Look::Full.texturing(),
+            });
             cases.push(Case { baseline, ..textured(case, Look::Full.texturing()) });
         }
         // The book's chapter-8/1 client: the chapter-7/4 frame with a 4096² sun map every frame.
@@ -403,22 +413,26 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         // Textures (book chapter 7): the book's chapter-7 client, and each texture knob's cost.
         let book_7 = chase("book-chapter4/chase/book-7.0", "book-chapter4", false, Look::Book7_0.lighting());
         cases.push(textured(book_7, Look::Book7_0.texturing()));
+        // Each texture goal's case is timed against the frame it is compared with.
         let anisotropic = Look::Book7_0.texturing().map(|t| Texturing { anisotropy: 8, ..t });
         let book_7_aniso =
             chase("book-chapter4/chase/book-7.0/aniso8", "book-chapter4", false, Look::Book7_0.lighting());
-        cases.push(textured(book_7_aniso, anisotropic));
+        let trilinear = Baseline { lighting: Look::Book7_0.lighting(), texturing: Look::Book7_0.texturing() };
+        cases.push(Case { baseline: Some(trilinear), ..textured(book_7_aniso, anisotropic) });
         cases.push(chase("book-chapter4/chase/book-4.1/no-edges", "book-chapter4", false, Look::Book4_1.lighting()));
         let unlit_model = lit(ShadingModel::Unlit, TimeOfDay::NOON, AreaMode::Book);
         // The same lit draws without textures: what sampling costs, apart from the draws.
         cases.push(chase("book-chapter4/chase/unlit/untextured", "book-chapter4", false, unlit_model));
         let every_surface = Some(Texturing::default());
-        cases.push(textured(
-            chase("book-chapter4/chase/unlit/textured", "book-chapter4", false, unlit_model),
-            every_surface,
-        ));
+        let flat = Baseline { lighting: Look::Book4_1.lighting(), texturing: None };
+        cases.push(Case {
+            baseline: Some(flat),
+            ..textured(chase("book-chapter4/chase/unlit/textured", "book-chapter4", false, unlit_model), every_surface)
+        });
         let phong_textured =
             chase("book-chapter4/chase/book-6.3/textured", "book-chapter4", false, at_dusk(Look::Book6_3));
-        cases.push(textured(phong_textured, every_surface));
+        let phong = Baseline { lighting: at_dusk(Look::Book6_3), texturing: None };
+        cases.push(Case { baseline: Some(phong), ..textured(phong_textured, every_surface) });
         cases.push(chase("book-chapter4/chase/phong/unlit", "book-chapter4", false, unlit()));
         // The lap's slowest stretch (see the README's frame-time lap): inside the second tunnel,
         // its area lights exact under GGX.
@@ -487,7 +501,8 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
         // Floor and frame alternate frame by frame, so drifting machine load (large on a shared
         // 2-core VM) hits both alike and their ratio stays meaningful.
         let (mut floor, mut frames, mut walls, mut baselines) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let baseline_settings = case.baseline.map(|lighting| RenderSettings { lighting: Some(lighting), ..settings });
+        let baseline_settings =
+            case.baseline.map(|b| RenderSettings { lighting: b.lighting, texturing: b.texturing, ..settings });
         let mut passes: Vec<(&'static str, Vec<f64>)> = Vec::new();
         for frame in 0..WARM_UP_FRAMES + FRAMES {
             let floor_time = timer.time_frame(&gpu, renderer, &floor_plan, None).map_err(|e| e.to_string())?;
