@@ -185,7 +185,7 @@ const GOALS: &[Goal] = &[
     Goal {
         description: "dynamic reflections, one face a frame, within 1.3x the frame without reflections",
         case: "book-chapter4/chase/full/reflections-dynamic",
-        limit: Limit::TimesCase(1.3, "book-chapter4/chase/full"),
+        limit: Limit::TimesBaseline(1.3),
     },
     Goal {
         description: "the chapter-8/1 client's frame (a 4096² sun map and six 512² faces a frame), at most 45 ms (book client: 132 ms)",
@@ -200,7 +200,7 @@ const GOALS: &[Goal] = &[
     Goal {
         description: "the rear-view mirror at 256², within 1.25x the driver's view without it",
         case: "book-chapter4/driver/full/mirror-256",
-        limit: Limit::TimesCase(1.25, "book-chapter4/driver/full/mirror-off"),
+        limit: Limit::TimesBaseline(1.25),
     },
 ];
 
@@ -364,17 +364,19 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
                 false,
                 reflecting(reflections),
             );
-            cases.push(textured(case, Look::Full.texturing()));
+            let off = Baseline { lighting: reflecting(Reflections::Off), texturing: Look::Full.texturing() };
+            cases.push(Case { baseline: Some(off), ..textured(case, Look::Full.texturing()) });
         }
         // The headlights' projected pattern (book §7.7.5), at dusk when they are on.
         let patterned = at_dusk(Look::Full).map(|l| Lighting { headlight_pattern: true, ..l });
         let case = chase("book-chapter4/chase/full/headlight-pattern", "book-chapter4", false, patterned);
         cases.push(textured(case, Look::Full.texturing()));
         // The rear-view mirror (book §7.6) at its default 256², against the driver's view without.
+        let mirror = |on| at_dusk(Look::Full).map(|l| Lighting { mirror: MirrorSettings { on, ..l.mirror }, ..l });
         for (name, on) in [("mirror-off", false), ("mirror-256", true)] {
-            let lighting = at_dusk(Look::Full).map(|l| Lighting { mirror: MirrorSettings { on, ..l.mirror }, ..l });
-            let case = chase(&format!("book-chapter4/driver/full/{name}"), "book-chapter4", false, lighting);
-            cases.push(textured(Case { camera: CameraKind::Driver, ..case }, Look::Full.texturing()));
+            let case = chase(&format!("book-chapter4/driver/full/{name}"), "book-chapter4", false, mirror(on));
+            let off = on.then(|| Baseline { lighting: mirror(false), texturing: Look::Full.texturing() });
+            cases.push(textured(Case { camera: CameraKind::Driver, baseline: off, ..case }, Look::Full.texturing()));
         }
         // The sun's shadows (book chapter 8): the full frame without them, and each knob's cost.
         let shadowing = |shadows: Shadows| at_dusk(Look::Full).map(|l| Lighting { shadows, ..l });
