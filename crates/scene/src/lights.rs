@@ -1027,9 +1027,13 @@ mod tests {
         assert_eq!(lights.reaching(&cube_at(Vec3::new(0.0, 0.0, 5.0))).points, vec![0]);
     }
 
+    /// A lamp on the x axis, reaching 10 m.
+    fn lamp_on_x(x: f32) -> PointLight {
+        PointLight { position: Vec3::new(x, 0.0, 0.0), color: Vec3::ONE, range: 10.0 }
+    }
+
     #[test]
     fn keep_nearest_cuts_a_long_list_to_the_nearest_lights_in_order() {
-        let lamp = |x: f32| PointLight { position: Vec3::new(x, 0.0, 0.0), color: Vec3::ONE, range: 10.0 };
         let rect = |x: f32| RectLight {
             center: Vec3::new(x, 4.0, 0.0),
             half_u: Vec3::X,
@@ -1039,7 +1043,7 @@ mod tests {
             range: 12.0,
         };
         let lights = SceneLights {
-            points: [5.0, -1.0, 3.0, 0.5].map(lamp).to_vec(),
+            points: [5.0, -1.0, 3.0, 0.5].map(lamp_on_x).to_vec(),
             rects: [-9.0, 2.0, 8.0].map(rect).to_vec(),
             ..SceneLights::default()
         };
@@ -1054,7 +1058,6 @@ mod tests {
 
     #[test]
     fn keep_nearest_keeps_or_leaves_the_headlights_together() {
-        let lamp = |x: f32| PointLight { position: Vec3::new(x, 0.0, 0.0), color: Vec3::ONE, range: 10.0 };
         let spot = |x: f32| SpotLight {
             position: Vec3::new(x, 0.0, 0.0),
             direction: Vec3::X,
@@ -1064,7 +1067,7 @@ mod tests {
             range: 10.0,
         };
         let lights = SceneLights {
-            points: [1.0, 2.0, 4.0].map(lamp).to_vec(),
+            points: [1.0, 2.0, 4.0].map(lamp_on_x).to_vec(),
             spots: [0.5, 6.0].map(spot).to_vec(),
             ..SceneLights::default()
         };
