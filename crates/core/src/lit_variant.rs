@@ -365,17 +365,19 @@ impl LitVariant {
         let c = self.lights;
         let shadowed = self.local_shadows;
         let mut body = String::new();
-        for (code, count, function, accessor, words, shadowed) in [
-            (c.points, "x", "point_light", "point_spot_at", POINT_SPOT_WORDS, shadowed.points),
-            (c.spots, "y", "spot_light", "point_spot_at", POINT_SPOT_WORDS, shadowed.spots),
-            (c.rects, "z", "rect_light", "rect_at", RECT_WORDS, 0),
+        // The last field: whether a shadowed call is given its layer (a lamp's depends on the
+        // cube face the point falls in).
+        for (code, count, function, accessor, words, shadowed, layer_given) in [
+            (c.points, "x", "point_light", "point_spot_at", POINT_SPOT_WORDS, shadowed.points, false),
+            (c.spots, "y", "spot_light", "point_spot_at", POINT_SPOT_WORDS, shadowed.spots, true),
+            (c.rects, "z", "rect_light", "rect_at", RECT_WORDS, 0, false),
         ] {
             // The first `shadowed` lights of the kind look their maps up, in straight-line calls
             // (outside any loop: lavapipe miscompiles a depth comparison under a uniform branch);
             // the k-th spot through layer k, a constant index that llvmpipe reads once, where a
             // layer read from the window is a per-lane gather to llvmpipe.
             let shadowed_call = |k: u16| {
-                let layer = if function == "spot_light" { format!(", {k}") } else { String::new() };
+                let layer = if layer_given { format!(", {k}") } else { String::new() };
                 (format!("{function}_shadowed"), layer)
             };
             let call = |k: u16| if k < shadowed { shadowed_call(k) } else { (function.to_owned(), String::new()) };

@@ -666,12 +666,13 @@ impl FramePlan {
                 let (mut points, mut spots) = (0, 0);
                 if let Some(local) = local_setup.as_ref().filter(|_| model != ShadingModel::Unlit) {
                     list.points.sort_by_key(|&i| !local.casts(LocalLight::Point(i)));
-                    list.spots.sort_by_key(|&i| !local.casts(LocalLight::Spot(i)));
+                    // Spots that cast first, in the order of their layers.
+                    let layer = |i: u32| local.caster(LocalLight::Spot(i)).map(|c| c.first_layer as usize);
+                    list.spots.sort_by_key(|&i| layer(i).unwrap_or(usize::MAX));
                     points = list.points.iter().filter(|&&i| local.casts(LocalLight::Point(i))).count() as u16;
                     // The k-th spot call that looks its map up reads layer k, a constant
                     // (draw_lights.wgsl): the headlights come together and take the first layers in
                     // order, so that is every spot that casts.
-                    let layer = |i: u32| local.caster(LocalLight::Spot(i)).map(|c| c.first_layer as usize);
                     spots = (list.spots.iter().enumerate()).take_while(|&(k, &i)| layer(i) == Some(k)).count() as u16;
                 }
                 let variant = variant
@@ -2136,6 +2137,12 @@ mod tests {
             assert!(!lamp || list.points[0] == 1, "mesh {mesh:?}: {list:?}");
             let expected = lit_variant::LocalShadowed { points: lamp as u16, spots: list.spots.len() as u16 };
             assert_eq!(v.local_shadows, expected, "mesh {mesh:?}: {list:?}");
+            // The k-th spot's call reads layer k (draw_lights.wgsl): the window lists them so.
+            let local = plan.lighting.as_ref().unwrap().local_shadow.as_ref().unwrap();
+            for (k, &spot) in list.spots.iter().enumerate() {
+                let caster = local.caster(LocalLight::Spot(spot)).expect("a headlight's map");
+                assert_eq!(caster.first_layer as usize, k, "mesh {mesh:?}: {list:?}");
+            }
         }
         // No lamp without `lamps`, no headlight without `headlights`; nothing local under the
         // book's look.
