@@ -22,6 +22,9 @@ struct SunShadow {
     // x texels a side, y the widest penumbra (texels), z the sun disc's penumbra per metre of
     // gap (2 tan of its half angle), w texels a filter reaches past its centre.
     map: vec4<f32>,
+    // x the share of its layer's side the car's map takes, from the top-left corner
+    // (`LightCamera::extent`): its pass clears only that, so the lookup reads only there.
+    car: vec4<f32>,
 };
 
 @group(3) @binding(2) var<uniform> sun_shadow: SunShadow;
@@ -161,19 +164,19 @@ const CAR_SLOT: i32 = 4;
 
 // Slot k's map coordinates (s, t, depth) of p moved along its normal n by the normal offset
 // (in the slot's texels), its depth less the constant bias; and whether every texel the filter
-// reads around p itself lies inside the slot's map.
+// reads around p itself lies inside the slot's map, which spans 0…`extent` of its layer.
 struct SlotPoint {
     m: vec3<f32>,
     holds: bool,
 };
 
 // `light` and `normal`: the point and its normal in the light's frame.
-fn slot_point(light: vec3<f32>, normal: vec3<f32>, k: i32) -> SlotPoint {
+fn slot_point(light: vec3<f32>, normal: vec3<f32>, k: i32, extent: f32) -> SlotPoint {
     let scale = sun_shadow.map_scale[k];
     let offset = sun_shadow.map_offset[k].xyz;
     let st = light.xy * scale.xy + offset.xy;
     let margin = sun_shadow.map.w / sun_shadow.map.x;
-    let holds = all(st > vec2<f32>(margin)) && all(st < vec2<f32>(1.0 - margin));
+    let holds = all(st > vec2<f32>(margin)) && all(st < vec2<f32>(extent - margin));
     let m = (light + normal * (sun_shadow.params.w * scale.w)) * scale.xyz + offset;
     return SlotPoint(vec3<f32>(m.xy, clamp(m.z - sun_shadow.params.z, 0.0, 1.0)), holds);
 }
@@ -190,7 +193,7 @@ fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
     var m = vec3<f32>(0.0);
     var scale = vec2<f32>(1.0);
     for (var k = CAR_SLOT - 1; k >= 0; k--) {
-        let point = slot_point(light, normal, k);
+        let point = slot_point(light, normal, k, 1.0);
         let here = k < cascades && point.holds;
         layer = select(layer, k, here);
         m = select(m, point.m, here);
@@ -200,7 +203,7 @@ fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
     // The car's map spends its texels on the car alone (a centimetre each): one bilinear tap is
     // as soft as the cascades' filters, at a quarter of the 3 × 3's cost.
     let car = i32(sun_shadow.params.y);
-    let on_car = slot_point(light, normal, CAR_SLOT);
+    let on_car = slot_point(light, normal, CAR_SLOT, sun_shadow.car.x);
     let shadows_car = car >= 0 && on_car.holds;
     seen_tint = layer_tint_of(layer, shadows_car);
     return cascade * select(1.0, shadow_tap(on_car.m.xy, max(car, 0), on_car.m.z), shadows_car);

@@ -9,10 +9,13 @@
 
 // Texels a side of the view (`planner::SHADOW_MAP_VIEW_SIZE`).
 override VIEW_SIZE: f32 = 256.0;
+// The share of the layer's side the map takes from its top-left corner (`LightCamera::extent`),
+// which the view fills.
+override MAP_EXTENT: f32 = 1.0;
 
 // The map's texel under the view's pixel.
 fn texel_of(pixel: vec2<f32>, size: vec2<u32>) -> vec2<u32> {
-    return min(vec2<u32>(pixel / VIEW_SIZE * vec2<f32>(size)), size - 1u);
+    return min(vec2<u32>(pixel / VIEW_SIZE * MAP_EXTENT * vec2<f32>(size)), size - 1u);
 }
 
 @fragment

@@ -759,35 +759,87 @@ fn the_cascade_view_tints_each_cascade() {
     gpu.check_errors().expect("no validation error");
 }
 
-/// The car's own map (the 512² corner of its layer) shadows what lies under the car: a plate of
-/// the car half a metre over the plane, under the zenith sun and the camera above, darkens the
-/// plane below it and not beside it, with a static caster far off (cascades and the car's map)
-/// and without one (its map alone).
+/// The car of the car's-map tests: a plate 2 m a side, facing up, 2 m over the plane; and the
+/// sun 45° up towards +x, so that the plate's shadow falls beside it (x from −3 to −1 m) where
+/// the camera above sees it.
+fn raised_car() -> [Drawable; 1] {
+    [patch(Part::CarBody, Vec3::new(0.0, 2.0, 0.0), Vec3::X, -Vec3::Z, 1.0)]
+}
+
+const BESIDE_THE_CAR: Vec3 = Vec3::new(1.0, 1.0, 0.0);
+
+/// `raised_car`'s frame from above, under `BESIDE_THE_CAR`, its car placed by `car_frame`.
+fn raised_car_frame(gpu: &Gpu, renderer: &mut Renderer, shadows: Shadows, car_frame: Mat4) -> (Image, FramePlan) {
+    let (lighting, mut settings) = lambert(shadows);
+    (settings.width, settings.height) = (GAP_SIZE, GAP_SIZE);
+    let view = View { car_frame, ..gap_view() };
+    let lights = lights(BESIDE_THE_CAR);
+    let plan = renderer.plan_lit(CameraKind::Chase, &view, &settings, &lighting, offscreen::FORMAT, lights);
+    let image = OffscreenTarget::new(gpu, GAP_SIZE, GAP_SIZE).render(gpu, renderer, &plan).expect("render");
+    (image, plan)
+}
+
+/// Whether the plane is dark at every point of `dark` and lit at every point of `lit`, against
+/// the frame without shadows.
+fn dark_and_lit(image: &Image, open: &Image, dark: &[Vec3], lit: &[Vec3]) -> (bool, bool) {
+    let greens = |image, points: &[Vec3]| greens_at(image, points.iter().copied());
+    let dark = greens(image, dark).iter().zip(&greens(open, dark)).all(|(&g, &o)| (g as f32) < 0.6 * o as f32);
+    let lit = greens(image, lit).iter().zip(&greens(open, lit)).all(|(&g, &o)| g + 2 >= o);
+    (dark, lit)
+}
+
+/// The car's own map (the 512² corner of its layer) shadows what lies under the car: the
+/// plate's shadow is dark and the plane beside it lit, with a static caster far off (cascades
+/// and the car's map) and without one (its map alone); the car's own top is lit.
 #[test]
 fn the_cars_map_shadows_what_lies_under_the_car() {
     let gpu = Gpu::headless().expect("a GPU");
-    let car = [patch(Part::CarBody, Vec3::new(0.0, 0.5, 0.0), Vec3::X, Vec3::Z, 1.0)];
-    let under = [Vec3::ZERO, Vec3::new(0.6, 0.0, -0.6), Vec3::new(-0.6, 0.0, 0.6)];
-    let beside = [Vec3::new(2.0, 0.0, 0.0), Vec3::new(0.0, 0.0, -2.0), Vec3::new(-1.6, 0.0, 1.6)];
-    let frame = |world: &[Drawable], shadows: Shadows| {
-        let mut renderer = Renderer::new(&gpu, world, &car);
-        let (lighting, mut settings) = lambert(shadows);
-        (settings.width, settings.height) = (GAP_SIZE, GAP_SIZE);
-        let plan =
-            renderer.plan_lit(CameraKind::Chase, &gap_view(), &settings, &lighting, offscreen::FORMAT, lights(Vec3::Y));
-        let layers = plan.lighting.as_ref().unwrap().shadow.as_ref().map_or(Vec::new(), |s| s.layers.clone());
-        let image = OffscreenTarget::new(&gpu, GAP_SIZE, GAP_SIZE).render(&gpu, &mut renderer, &plan).expect("render");
-        (greens_at(&image, under.into_iter()), greens_at(&image, beside.into_iter()), layers)
-    };
+    let shadow = [Vec3::new(-2.0, 0.0, 0.0), Vec3::new(-2.5, 0.0, 0.5), Vec3::new(-1.5, 0.0, -0.5)];
+    let beside = [Vec3::new(1.5, 0.0, 0.0), Vec3::new(-2.0, 0.0, -2.0), Vec3::new(0.0, 0.0, 2.0)];
+    let top = [Vec3::new(0.0, 2.0, 0.0), Vec3::new(0.6, 2.0, -0.6), Vec3::new(-0.6, 2.0, 0.6)];
     let plane_only = gap_scene(&[])[..1].to_vec();
-    let (open_under, open_beside, _) = frame(&plane_only, Shadows::of(ShadowMode::Off));
+    let mut renderer = Renderer::new(&gpu, &plane_only, &raised_car());
+    let (open, _) = raised_car_frame(&gpu, &mut renderer, Shadows::of(ShadowMode::Off), Mat4::IDENTITY);
     for (world, layers_expected) in [(plane_only.clone(), 1), (gap_scene(&[]), 4)] {
-        let (dark, lit, layers) = frame(&world, Shadows::maps());
+        let mut renderer = Renderer::new(&gpu, &world, &raised_car());
+        let (image, plan) = raised_car_frame(&gpu, &mut renderer, Shadows::maps(), Mat4::IDENTITY);
+        let layers = &plan.lighting.as_ref().unwrap().shadow.as_ref().unwrap().layers;
         assert_eq!(layers.len(), layers_expected, "the car's map alone, or three cascades and it");
         assert!(layers.last().unwrap().texel < 0.01, "{} m texels", layers.last().unwrap().texel);
-        let dark = dark.iter().zip(&open_under).all(|(&g, &o)| (g as f32) < 0.6 * o as f32);
-        let lit = lit.iter().zip(&open_beside).all(|(&g, &o)| g + 2 >= o);
-        assert!(dark && lit, "{} layer(s): under the car dark {dark}, beside it lit {lit}", layers.len());
+        let (dark, lit) = dark_and_lit(&image, &open, &shadow, &beside);
+        let (_, top_lit) = dark_and_lit(&image, &open, &[], &top);
+        assert!(
+            dark && lit && top_lit,
+            "{} layer(s): shadow dark {dark}, beside lit {lit}, top lit {top_lit}",
+            layers.len()
+        );
     }
+    gpu.check_errors().expect("no validation error");
+}
+
+/// The car's pass clears its corner of the layer alone, every frame: with the car turned by
+/// 45°, its map fitted around a square the turned plate does not fill, the plane in that
+/// square beside the plate's shadow is lit, drawn first or after the square car (which filled
+/// the corner); and the two frames are the same.
+#[test]
+fn the_cars_corner_is_cleared_every_frame() {
+    let gpu = Gpu::headless().expect("a GPU");
+    let plane_only = gap_scene(&[])[..1].to_vec();
+    let turned = Mat4::from_rotation_y(std::f32::consts::FRAC_PI_4);
+    // The turned plate's shadow: |x + 2| + |z| within 1.41 m; its box's, 1.41 m each way.
+    let shadow = [Vec3::new(-2.0, 0.0, 0.0), Vec3::new(-2.5, 0.0, 0.3)];
+    let in_the_box = [Vec3::new(-1.0, 0.0, 1.0), Vec3::new(-3.0, 0.0, -1.0)];
+    let mut renderer = Renderer::new(&gpu, &plane_only, &raised_car());
+    let (open, _) = raised_car_frame(&gpu, &mut renderer, Shadows::of(ShadowMode::Off), turned);
+    let mut fresh = Renderer::new(&gpu, &plane_only, &raised_car());
+    let (first, _) = raised_car_frame(&gpu, &mut fresh, Shadows::maps(), turned);
+    raised_car_frame(&gpu, &mut renderer, Shadows::maps(), Mat4::IDENTITY);
+    let (again, _) = raised_car_frame(&gpu, &mut renderer, Shadows::maps(), turned);
+    for (name, image) in [("first", &first), ("after the square car", &again)] {
+        let (dark, lit) = dark_and_lit(image, &open, &shadow, &in_the_box);
+        assert!(dark && lit, "drawn {name}: shadow dark {dark}, the rest of its box lit {lit}");
+    }
+    let differ = first.rgba.chunks(4).zip(again.rgba.chunks(4)).filter(|(a, b)| a != b).count();
+    assert_eq!(differ, 0, "pixels that differ from the frame drawn first");
     gpu.check_errors().expect("no validation error");
 }

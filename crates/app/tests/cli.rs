@@ -194,12 +194,15 @@ fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
     let fused = text(&render_ok("explain-fused", &["--explain"]).stdout);
     assert!(!fused.contains("tonemap") && fused.contains("tone-mapped"), "one pass tone-maps at one sample: {fused}");
     // The full look's sun shadows (book chapter 8): the cascades and the car's map rendered into
-    // the layers of one kept texture before the lit pass, which reads it.
+    // the layers of one kept texture before the lit pass, which reads it; the car's map clears
+    // only its corner of its layer.
     for needle in [
         "shadows: maps, 3 cascade(s) and the car's map, 2048² depth32, filter pcf3",
         "\"sun shadow\": 2048x2048 Depth32Float, kept across frames, 1 mip(s), 4 layer(s)",
         "pass \"sun cascade 0\" (view 1 \"sun cascade 0\")",
-        "writes depth layer 3 level 0 of texture 0 \"sun shadow\" (clear, store)",
+        "writes depth layer 0 level 0 of texture 0 \"sun shadow\" (clear, store)",
+        "writes depth layer 3 level 0 of texture 0 \"sun shadow\" (load, store)",
+        "CornerClear top-left 0.25 of the layer (far depth)",
         "ShadowCaster(depth, slope bias 1.5) CarBody",
         // The car's draws are named by its file's materials.
         "CarBody body_paint (Car space",

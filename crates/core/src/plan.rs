@@ -74,14 +74,17 @@ pub enum PipelineId {
     /// written as RGBA8 digits; both faces, pushed back by `slope_bias` (an f32's bits) times
     /// its depth slope.
     ShadowCaster { packed: bool, slope_bias: u32 },
+    /// The far depth (and with `packed` its RGBA8 digits) over the top-left `extent` (an f32's
+    /// bits) of a layer's side: a corner map's clear that leaves the rest of its layer alone.
+    CornerClear { packed: bool, extent: u32 },
     /// The depth of the main view's draws the sun lights, which its shadow volumes are counted
     /// against (book §8.5).
     VolumeDepth,
     /// A caster's shadow volume counted into the stencil where it fails the depth test.
     VolumeStencil,
-    /// One layer of the sun's maps drawn grey by depth for the Shadows panel; `packed` reads
-    /// the RGBA8 digits.
-    ShadowMapView { packed: bool },
+    /// One layer of the sun's maps drawn grey by depth for the Shadows panel, its top-left
+    /// `extent` (an f32's bits) filling the view; `packed` reads the RGBA8 digits.
+    ShadowMapView { packed: bool, extent: u32 },
 }
 
 /// The vertex data a pipeline reads from the mesh store.
@@ -195,6 +198,14 @@ impl fmt::Display for PipelineId {
                 let packed = if *packed { "RGBA8 digits" } else { "depth" };
                 write!(f, "ShadowCaster({packed}, slope bias {})", f32::from_bits(*slope_bias))
             }
+            PipelineId::CornerClear { packed, extent } => {
+                let packed = if *packed { "RGBA8 digits" } else { "depth" };
+                write!(f, "CornerClear({packed}, top-left {} of the side)", f32::from_bits(*extent))
+            }
+            PipelineId::ShadowMapView { packed, extent } => {
+                let packed = if *packed { "RGBA8 digits" } else { "depth" };
+                write!(f, "ShadowMapView({packed}, top-left {} of the side)", f32::from_bits(*extent))
+            }
             PipelineId::Sky { masked, output } | PipelineId::Mirror { masked, output } => {
                 let name = if matches!(self, PipelineId::Sky { .. }) { "Sky" } else { "Mirror" };
                 let masked = if *masked { ", masked" } else { "" };
@@ -291,10 +302,17 @@ pub enum Draw {
         cube: Option<TextureId>,
     },
     /// A full-screen triangle writing layer `layer` of the pass's first read (the sun's maps),
-    /// grey by depth.
+    /// grey by depth, its top-left `extent` (an f32's bits) filling the view.
     ShadowMapView {
         packed: bool,
         layer: u32,
+        extent: u32,
+    },
+    /// The clear of a map in the top-left `extent` (an f32's bits) of its layer (`CornerClear`),
+    /// before its casters.
+    CornerClear {
+        packed: bool,
+        extent: u32,
     },
     /// The car's mirror (the plan's `LightingPlan::mirror`), its glass showing `texture`.
     Mirror {
@@ -314,7 +332,8 @@ impl Draw {
             Draw::Tonemap(operator) => PipelineId::Tonemap(operator),
             Draw::SkyBake { .. } => PipelineId::SkyBake,
             Draw::SkyMip { .. } => PipelineId::SkyMip,
-            Draw::ShadowMapView { packed, .. } => PipelineId::ShadowMapView { packed },
+            Draw::ShadowMapView { packed, extent, .. } => PipelineId::ShadowMapView { packed, extent },
+            Draw::CornerClear { packed, extent } => PipelineId::CornerClear { packed, extent },
         }
     }
 }
@@ -1157,8 +1176,13 @@ impl fmt::Display for FramePlan {
                     Draw::Cabin { pipeline } => writeln!(f, "    {pipeline} cabin (screen space)")?,
                     Draw::Windshield => writeln!(f, "    Windshield (screen space, alpha-blended)")?,
                     Draw::Tonemap(operator) => writeln!(f, "    Tonemap {} (full screen)", operator.name())?,
-                    Draw::ShadowMapView { layer, .. } => {
-                        writeln!(f, "    ShadowMapView layer {layer} of the sun's maps (full screen)")?
+                    Draw::ShadowMapView { layer, extent, .. } => writeln!(
+                        f,
+                        "    ShadowMapView layer {layer} of the sun's maps, its top-left {} (full screen)",
+                        f32::from_bits(extent)
+                    )?,
+                    Draw::CornerClear { extent, .. } => {
+                        writeln!(f, "    CornerClear top-left {} of the layer (far depth)", f32::from_bits(extent))?
                     }
                     Draw::SkyMip { face, level } => writeln!(
                         f,

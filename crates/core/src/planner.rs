@@ -399,7 +399,8 @@ fn local_shadow_passes(
 }
 
 /// The passes that render `plan`'s layers this frame into `texture` (and through `depth` for
-/// the RGBA8 map), each seen from its light camera.
+/// the RGBA8 map), each seen from its light camera. A map in a corner of its layer (the car's)
+/// clears only that corner: a pass's clear would fill the whole layer each frame.
 fn shadow_passes(
     builder: &mut Builder,
     scene: &[MeshSummary],
@@ -422,23 +423,38 @@ fn shadow_passes(
             } else {
                 CASCADE_PASSES[layer as usize]
             };
-            let light =
-                View { view_proj: plan.layers[layer as usize].view_proj, car_frame: view.car_frame, eye: view.eye };
+            let camera = &plan.layers[layer as usize];
+            let light = View { view_proj: camera.view_proj, car_frame: view.car_frame, eye: view.eye };
             let id = builder.view(name, light);
-            let draws = scene
-                .iter()
-                .filter(|m| casts_shadow(m))
-                .filter(|m| book || (m.placement == Placement::Car) == car_layer)
-                .filter(|m| light.may_see(m))
-                .map(|m| Draw::Mesh { pipeline, mesh: m.handle })
+            let in_corner = camera.extent < 1.0;
+            let corner_clear = Draw::CornerClear { packed, extent: camera.extent.to_bits() };
+            let draws = in_corner
+                .then_some(corner_clear)
+                .into_iter()
+                .chain(
+                    scene
+                        .iter()
+                        .filter(|m| casts_shadow(m))
+                        .filter(|m| book || (m.placement == Placement::Car) == car_layer)
+                        .filter(|m| light.may_see(m))
+                        .map(|m| Draw::Mesh { pipeline, mesh: m.handle }),
+                )
                 .collect();
             let target = Target::Layer { texture, layer, level: 0 };
             let (color, depth) = match depth {
                 Some(depth) => (
-                    Some(ColorAttachment { target, resolve: None, clear: Some([1.0; 4]), store: true }),
+                    Some(ColorAttachment {
+                        target,
+                        resolve: None,
+                        clear: (!in_corner).then_some([1.0; 4]),
+                        store: true,
+                    }),
                     DepthAttachment { texture: depth, layer: None, clear: Some(1.0), store: false },
                 ),
-                None => (None, DepthAttachment { texture, layer: Some(layer), clear: Some(1.0), store: true }),
+                None => (
+                    None,
+                    DepthAttachment { texture, layer: Some(layer), clear: (!in_corner).then_some(1.0), store: true },
+                ),
             };
             PassPlan { name, view: Some(id), color, depth: Some(depth), reads: Vec::new(), draws }
         })
@@ -740,8 +756,8 @@ impl FramePlan {
                     let shown = builder.kept_texture(SHADOW_MAP_VIEW, image);
                     // The caller reads it after the frame; no pass does.
                     exports.push(shown);
-                    for layer in 0..plan.layers.len() as u32 {
-                        let draw = Draw::ShadowMapView { packed, layer };
+                    for (layer, camera) in (0..).zip(&plan.layers) {
+                        let draw = Draw::ShadowMapView { packed, layer, extent: camera.extent.to_bits() };
                         passes.push(face_pass(SHADOW_MAP_VIEW_PASS, shown, layer, 0, vec![texture], draw));
                     }
                 }
@@ -1905,16 +1921,28 @@ mod tests {
                 assert!(matches!(v.shadow, ShadowLookup::Depth { .. }), "{draw:?}");
             }
         }
-        // The car's map holds the car and nothing else; the cascades hold no ground, road or car.
+        // The car's map holds the car and nothing else, in its corner, which it clears alone
+        // (the rest of its layer is loaded, not cleared); the cascades hold no ground, road or
+        // car and clear their whole layers.
         let car_pass = first.passes.iter().find(|p| p.name == CAR_SHADOW_PASS).unwrap();
-        assert!(car_pass.draws.iter().all(|d| matches!(d, Draw::Mesh { mesh, .. } if mesh.0 == 20)));
+        let corner = (CAR_MAP_TEXELS as f32 / 2048.0).to_bits();
+        assert_eq!(car_pass.draws[0], Draw::CornerClear { packed: false, extent: corner });
+        assert!(car_pass.draws[1..].iter().all(|d| matches!(d, Draw::Mesh { mesh, .. } if mesh.0 == 20)));
+        assert!(car_pass.draws.len() > 1 && car_pass.depth.is_some_and(|d| d.clear.is_none() && d.store));
         for pass in first.passes.iter().filter(|p| p.name.starts_with("sun cascade")) {
             assert!(
                 pass.draws.iter().all(|d| matches!(d, Draw::Mesh { mesh, .. } if (2..10).contains(&mesh.0))),
                 "{}",
                 pass.name
             );
+            assert!(pass.depth.is_some_and(|d| d.clear.is_some()), "{}", pass.name);
         }
+        // The RGBA8 map's corner: its digits loaded, and cleared by the draw.
+        let packed = crate::settings::Shadows { format: ShadowFormat::Rgba8, ..shadows };
+        let packed = shadow_plan(packed, &view, &sun, &Kept::default());
+        let car_pass = packed.passes.iter().find(|p| p.name == CAR_SHADOW_PASS).unwrap();
+        assert_eq!(car_pass.draws[0], Draw::CornerClear { packed: true, extent: corner });
+        assert!(car_pass.color.is_some_and(|c| c.clear.is_none() && c.store), "{packed}");
         let kept = after(&first, Kept::default());
         let still = shadow_plan(shadows, &view, &sun, &kept);
         assert_eq!(pass_names(&still)[0], "car shadow", "the sun and the view stood still: {still}");
@@ -2158,7 +2186,8 @@ mod tests {
     }
 
     /// The Shadows panel's view: with `show_maps`, after the maps' passes, one pass per layer
-    /// draws it from the maps into its layer of a kept image; without, nothing.
+    /// draws it from the maps into its layer of a kept image, the car's corner of its layer
+    /// filling its image; without, nothing.
     #[test]
     fn the_panel_sees_each_sun_map_when_asked() {
         let sun = sun_lights(Vec3::new(0.4, 1.0, 0.6));
@@ -2175,7 +2204,10 @@ mod tests {
         assert_eq!(views.len(), 4);
         for (layer, pass) in views.iter().enumerate() {
             assert_eq!(pass.reads, [maps]);
-            assert_eq!(pass.draws, [Draw::ShadowMapView { packed: false, layer: layer as u32 }]);
+            // The car's map, the last layer, fills the view from its corner.
+            let extent = if layer == 3 { CAR_MAP_TEXELS as f32 / 2048.0 } else { 1.0 };
+            let extent = extent.to_bits();
+            assert_eq!(pass.draws, [Draw::ShadowMapView { packed: false, layer: layer as u32, extent }]);
             let target = pass.color.expect("a colour target").target;
             assert_eq!(target, Target::Layer { texture: TextureId(image as u8), layer: layer as u32, level: 0 });
         }

@@ -505,7 +505,7 @@ impl Renderer {
             PipelineId::Mirror { .. } => {
                 self.mirror.get_or_insert_with(|| MirrorPass::new(device));
             }
-            PipelineId::ShadowCaster { .. } => {
+            PipelineId::ShadowCaster { .. } | PipelineId::CornerClear { .. } => {
                 self.shadow.get_or_insert_with(|| ShadowPass::new(device));
             }
             PipelineId::VolumeDepth | PipelineId::VolumeStencil => {
@@ -694,7 +694,7 @@ impl Renderer {
             PipelineId::Mirror { .. } => {
                 self.mirror.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
             }
-            PipelineId::ShadowCaster { .. } => {
+            PipelineId::ShadowCaster { .. } | PipelineId::CornerClear { .. } => {
                 self.shadow.as_ref().expect("made before its pipelines").pipeline(device, id, &format)
             }
             PipelineId::VolumeDepth | PipelineId::VolumeStencil => {
@@ -949,9 +949,11 @@ impl Renderer {
                             exposure,
                         ))
                     }
-                    Draw::Cabin { .. } | Draw::Windshield | Draw::SkyMip { .. } | Draw::ShadowMapView { .. } => {
-                        Binding::None
-                    }
+                    Draw::Cabin { .. }
+                    | Draw::Windshield
+                    | Draw::SkyMip { .. }
+                    | Draw::ShadowMapView { .. }
+                    | Draw::CornerClear { .. } => Binding::None,
                 };
                 pass_bindings.push(binding);
             }
@@ -1195,7 +1197,8 @@ impl Renderer {
                         pass.set_bind_group(0, mirror_group.as_ref(), &[offset]);
                         MirrorPass::draw(&mut pass);
                     }
-                    (Draw::ShadowMapView { packed, layer }, _) => {
+                    (Draw::CornerClear { .. }, _) => ShadowPass::draw_corner_clear(&mut pass),
+                    (Draw::ShadowMapView { packed, layer, .. }, _) => {
                         let map = &textures[pass_plan.reads[0].0 as usize].layers[layer as usize][0];
                         let view = self.map_view.as_mut().expect("prepared");
                         pass.set_bind_group(0, view.bind_group(device, packed, layer, map), &[]);

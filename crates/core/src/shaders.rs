@@ -75,7 +75,8 @@ pub const SHADOW_TAPS_PACKED: ShaderFile = shader_file!("shadow_taps_packed.wgsl
 /// RGBA8 depth digits (book §8.3.1, base 255).
 pub const SHADOW_PACKING: ShaderFile = shader_file!("shadow_packing.wgsl", []);
 /// The shadow pass: casters from the sun's light camera.
-pub const SHADOW: ShaderFile = shader_file!("shadow.wgsl", ["vs_caster", "fs_packed"]);
+pub const SHADOW: ShaderFile =
+    shader_file!("shadow.wgsl", ["vs_caster", "fs_packed", "vs_corner_clear", "fs_corner_clear_packed"]);
 /// A lamp's or headlight's shadow, which local-shadow variants replace with `LOCAL_SHADOW_LOOKUP`.
 pub const LOCAL_SHADOW: ShaderFile = shader_file!("local_shadow.wgsl", []);
 pub const LOCAL_SHADOW_LOOKUP: ShaderFile = shader_file!("local_shadow_lookup.wgsl", []);
@@ -331,7 +332,7 @@ pub mod tests {
             (
                 &module_of(&SHADOW_LOOKUP),
                 "SunShadow",
-                rust_layout!(shadow::SunShadowBlock { light_frame, map_scale, map_offset, params, map }),
+                rust_layout!(shadow::SunShadowBlock { light_frame, map_scale, map_offset, params, map, car }),
             ),
             (&module_of(&SHADOW), "CasterView", rust_layout!(shadow::CasterViewBlock { view_proj })),
             (&module_of(&SHADOW), "Caster", rust_layout!(shadow::CasterBlock { model })),

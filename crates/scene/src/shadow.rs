@@ -22,6 +22,10 @@ pub struct LightCamera {
     pub centre: Vec2,
     /// Half the side of the square, metres.
     pub half_side: f32,
+    /// The share of its layer's side its map takes, from the top-left corner (1: the whole
+    /// layer). Map coordinates of what it sees land in 0…extent; the rest of the layer is not
+    /// its, and neither its pass nor a lookup touches it.
+    pub extent: f32,
 }
 
 /// Clip space of the shadow pass to shadow-map coordinates: s = x/2 + 1/2, t = −y/2 + 1/2, the
@@ -85,6 +89,7 @@ fn ortho(rotation: Mat4, centre: Vec2, half_side: f32, near: f32, far: f32, size
         depth_range: far - near,
         centre,
         half_side,
+        extent: 1.0,
     }
 }
 
@@ -211,15 +216,14 @@ pub fn fit_around(towards_sun: Vec3, object: &Aabb, size: u32, pad_texels: f32) 
 }
 
 /// `fit_around` into the top-left `used`² texels of a `size`² layer: the object's map takes
-/// only the texels it needs (the car: a centimetre each at 512²), and rendering it rasterises
-/// only those. Map coordinates land in 0…used/size; the rest of the layer is the cleared depth,
-/// where no part of the object is.
+/// only the texels it needs (the car: a centimetre each at 512²), and rendering and clearing it
+/// touch only those. Map coordinates land in 0…`extent`, `used`/`size`.
 pub fn fit_around_in_corner(towards_sun: Vec3, object: &Aabb, size: u32, used: u32, pad_texels: f32) -> LightCamera {
     let used = used.clamp(1, size.max(1));
     let camera = fit_around(towards_sun, object, used, pad_texels);
     let k = used as f32 / size.max(1) as f32;
     let corner = Mat4::from_translation(Vec3::new(k - 1.0, 1.0 - k, 0.0)) * Mat4::from_scale(Vec3::new(k, k, 1.0));
-    LightCamera { view_proj: corner * camera.view_proj, ..camera }
+    LightCamera { view_proj: corner * camera.view_proj, extent: k, ..camera }
 }
 
 /// Where a local light's perspective shadow maps start and end: 5 cm from the lamp (nothing
@@ -500,6 +504,7 @@ mod tests {
         // In the corner of a larger layer: the same texels, a quarter of the coordinates.
         let corner = fit_around_in_corner(Vec3::new(0.4, 1.0, 0.6), &car, 2048, 512, 4.0);
         assert_eq!(corner.texel, camera.texel);
+        assert_eq!((camera.extent, corner.extent), (1.0, 0.25));
         for c in car.corners() {
             let (m, n) = (map(&camera, c), map(&corner, c));
             assert!((n.truncate() - m.truncate() * 0.25).abs().max_element() < 1e-5 && (n.z - m.z).abs() < 1e-6);

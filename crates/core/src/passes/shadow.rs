@@ -23,6 +23,7 @@ pub struct SunShadowBlock {
     pub map_offset: [[f32; 4]; MAX_LAYERS],
     pub params: [f32; 4],
     pub map: [f32; 4],
+    pub car: [f32; 4],
 }
 
 /// The sun's disc, 0.53° across: a blocker d metres above a receiver casts a penumbra
@@ -47,6 +48,8 @@ impl SunShadowBlock {
         let car = if plan.car { cascades } else { -1.0 };
         block.params = [cascades, car, s.bias.constant, s.bias.normal];
         block.map = [s.size as f32, MAX_PENUMBRA_TEXELS, SUN_DISC_PENUMBRA_PER_METRE, s.filter.reach_texels()];
+        let car_extent = plan.layers.last().filter(|_| plan.car).map_or(1.0, |camera| camera.extent);
+        block.car = [car_extent, 0.0, 0.0, 0.0];
         block
     }
 }
@@ -221,53 +224,90 @@ pub fn lookup_group(
     device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("shadow lookups"), layout, entries: &entries })
 }
 
-/// The shadow pass's layout and bind group over the frame's uniform arena.
+/// The shadow pass's layouts (the casters' and the corner clear's, which binds nothing) and
+/// bind group over the frame's uniform arena.
 pub struct ShadowPass {
     group: ViewDrawGroup<CasterViewBlock, CasterBlock>,
+    corner_layout: wgpu::PipelineLayout,
 }
 
 impl ShadowPass {
     pub fn new(device: &wgpu::Device) -> ShadowPass {
-        ShadowPass { group: ViewDrawGroup::new(device, "shadow", wgpu::ShaderStages::VERTEX) }
+        let corner_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("corner clear"),
+            bind_group_layouts: &[],
+            immediate_size: 0,
+        });
+        ShadowPass { group: ViewDrawGroup::new(device, "shadow", wgpu::ShaderStages::VERTEX), corner_layout }
     }
 
-    /// A caster pipeline: both faces (meshes need not be closed), the standard depth test of
-    /// light cameras whatever the frame's convention, and the slope-scaled bias.
+    /// A caster pipeline (both faces, as meshes need not be closed, the standard depth test of
+    /// light cameras whatever the frame's convention, and the slope-scaled bias), or a corner
+    /// clear (the far depth written whatever was there).
     pub fn pipeline(&self, device: &wgpu::Device, id: PipelineId, format: &PassFormat) -> wgpu::RenderPipeline {
-        let PipelineId::ShadowCaster { packed, slope_bias } = id else { unreachable!("a shadow pipeline") };
-        let slope = f32::from_bits(slope_bias);
         let source = wgsl::compose(shaders::SHADOW.name).expect("imports only files of shaders/");
         let module = shared::shader_module(device, shaders::SHADOW.name, &source);
-        let constants = [("SLOPE_BIAS", slope as f64)];
-        // The RGBA8 map biases its colour in the shader; its depth buffer only keeps the nearest.
-        let bias = wgpu::DepthBiasState { constant: 0, slope_scale: if packed { 0.0 } else { slope }, clamp: 0.0 };
         let label = id.to_string();
+        let caster_buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: 12,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &POSITION,
+        })];
+        let (constant, layout, vertex_entry, fragment_entry, buffers, compare, bias, topology) = match id {
+            PipelineId::ShadowCaster { packed, slope_bias } => {
+                let slope = f32::from_bits(slope_bias);
+                // The RGBA8 map biases its colour in the shader; its depth buffer only keeps the
+                // nearest.
+                let bias =
+                    wgpu::DepthBiasState { constant: 0, slope_scale: if packed { 0.0 } else { slope }, clamp: 0.0 };
+                let constant = packed.then_some(("SLOPE_BIAS", slope as f64));
+                let fragment = packed.then_some("fs_packed");
+                let list = wgpu::PrimitiveTopology::TriangleList;
+                (
+                    constant,
+                    &self.group.layout,
+                    "vs_caster",
+                    fragment,
+                    &caster_buffers[..],
+                    wgpu::CompareFunction::Less,
+                    bias,
+                    list,
+                )
+            }
+            PipelineId::CornerClear { packed, extent } => (
+                Some(("CORNER_EXTENT", f32::from_bits(extent) as f64)),
+                &self.corner_layout,
+                "vs_corner_clear",
+                packed.then_some("fs_corner_clear_packed"),
+                &[][..],
+                wgpu::CompareFunction::Always,
+                wgpu::DepthBiasState::default(),
+                wgpu::PrimitiveTopology::TriangleStrip,
+            ),
+            _ => unreachable!("a shadow pipeline"),
+        };
         shared::render_pipeline(
             device,
             &PipelineSpec {
                 label: &label,
-                layout: &self.group.layout,
+                layout,
                 module: &module,
-                constants: if packed { &constants } else { &[] },
-                vertex_entry: "vs_caster",
-                fragment_entry: packed.then_some("fs_packed"),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: 12,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &POSITION,
-                })],
-                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-                depth: DepthUse {
-                    write: true,
-                    compare: wgpu::CompareFunction::Less,
-                    stencil: wgpu::StencilState::default(),
-                    bias,
-                },
+                constants: constant.as_slice(),
+                vertex_entry,
+                fragment_entry,
+                buffers,
+                primitive: wgpu::PrimitiveState { topology, cull_mode: None, ..Default::default() },
+                depth: DepthUse { write: true, compare, stencil: wgpu::StencilState::default(), bias },
                 blend: None,
                 write_mask: wgpu::ColorWrites::ALL,
             },
             format,
         )
+    }
+
+    /// A corner clear's draw: its strip's four corners.
+    pub fn draw_corner_clear(pass: &mut wgpu::RenderPass<'_>) {
+        pass.draw(0..4, 0..1);
     }
 
     pub fn push_view(arena: &mut UniformArena, view_proj: Mat4) -> u32 {

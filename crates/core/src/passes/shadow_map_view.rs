@@ -36,12 +36,13 @@ impl ShadowMapViewPass {
     }
 
     pub fn pipeline(&self, device: &wgpu::Device, id: PipelineId, format: &PassFormat) -> wgpu::RenderPipeline {
-        let PipelineId::ShadowMapView { packed } = id else { unreachable!("a shadow map view pipeline") };
+        let PipelineId::ShadowMapView { packed, extent } = id else { unreachable!("a shadow map view pipeline") };
         let source = wgsl::compose(shaders::SHADOW_MAP_VIEW.name).expect("imports only files of shaders/");
         let module = shared::shader_module(device, shaders::SHADOW_MAP_VIEW.name, &source);
         let layout = &self.layouts[packed as usize].1;
         let fragment = if packed { "fs_packed" } else { "fs_depth" };
-        shared::fullscreen_pipeline(device, &id.to_string(), layout, &module, &[], fragment, format)
+        let constants = [("MAP_EXTENT", f32::from_bits(extent) as f64)];
+        shared::fullscreen_pipeline(device, &id.to_string(), layout, &module, &constants, fragment, format)
     }
 
     /// The group that reads one layer's `map` (a 2D view of it), kept per layer.
