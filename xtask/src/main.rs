@@ -389,7 +389,7 @@ fn bench(filter: Option<&str>) -> Result<(), String> {
             ("shadows-4096", Shadows { size: 4096, ..maps }),
             ("shadows-1-cascade", Shadows { cascades: 1, ..maps }),
             ("shadows-4-cascades", Shadows { cascades: 4, ..maps }),
-            ("shadows-hw2x2", Shadows { filter: ShadowFilter::Hw2x2, ..maps }),
+            ("shadows-pcf3", Shadows { filter: ShadowFilter::Pcf3, ..maps }),
             ("shadows-pcf5", Shadows { filter: ShadowFilter::Pcf5, ..maps }),
             ("shadows-poisson", Shadows { filter: ShadowFilter::Poisson, ..maps }),
             ("shadows-pcss", Shadows { filter: ShadowFilter::Pcss, ..maps }),

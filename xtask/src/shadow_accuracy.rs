@@ -129,12 +129,13 @@ fn knobs() -> Vec<(String, Shadows)> {
         ("normal 1 only", bias(0.0, 0.0, 1.0)),
         ("2× default", bias(0.0004, 3.0, 2.0)),
     ] {
-        knobs.push((format!("maps: 2048², pcf3, {name}"), Shadows { bias: b, ..maps }));
+        knobs.push((format!("maps: 2048², {}, {name}", maps.filter.name()), Shadows { bias: b, ..maps }));
     }
     for cascades in [1, 2, 4] {
-        knobs.push((format!("maps: {cascades} cascade(s), pcf3"), Shadows { cascades, ..maps }));
+        knobs.push((format!("maps: {cascades} cascade(s), {}", maps.filter.name()), Shadows { cascades, ..maps }));
     }
-    knobs.push(("maps: 2048², pcf3, rgba8".to_owned(), Shadows { format: ShadowFormat::Rgba8, ..maps }));
+    knobs
+        .push((format!("maps: 2048², {}, rgba8", maps.filter.name()), Shadows { format: ShadowFormat::Rgba8, ..maps }));
     knobs.push(("volumes (the reference)".to_owned(), Shadows::of(ShadowMode::Volumes)));
     knobs
 }

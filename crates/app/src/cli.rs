@@ -350,7 +350,7 @@ struct LightingFlags {
     /// 0.0002,1.5,1 for maps, 0.007,0,0 for the book's]
     #[arg(long, value_name = "C,S,N", value_parser = parse_shadow_bias)]
     shadow_bias: Option<ShadowBias>,
-    /// How shadow maps are filtered [default: pcf3 for maps, single for the book's]
+    /// How shadow maps are filtered [default: hw2x2 for maps, single for the book's]
     #[arg(long, value_enum)]
     shadow_filter: Option<ShadowFilterArg>,
     /// How shadow depths are stored: a float depth texture, or the book's RGBA8 digits [default: depth32]

@@ -197,7 +197,7 @@ fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
     // the layers of one kept texture before the lit pass, which reads it; the car's map clears
     // only its corner of its layer.
     for needle in [
-        "shadows: maps, 3 cascade(s) and the car's map, 2048² depth32, filter pcf3",
+        "shadows: maps, 3 cascade(s) and the car's map, 2048² depth32, filter hw2x2",
         "\"sun shadow\": 2048x2048 Depth32Float, kept across frames, 1 mip(s), 4 layer(s)",
         "pass \"sun cascade 0\" (view 1 \"sun cascade 0\")",
         "writes depth layer 0 level 0 of texture 0 \"sun shadow\" (clear, store)",
@@ -208,7 +208,7 @@ fn explain_prints_the_frame_plan_with_the_cockpit_only_for_the_driver() {
         "CarBody body_paint (Car space",
         "CarBody glass (Car space",
         "reads texture 0 \"sun shadow\"",
-        "sun shadow pcf3",
+        "sun shadow hw2x2",
     ] {
         assert!(fused.contains(needle), "missing {needle:?} in: {fused}");
     }

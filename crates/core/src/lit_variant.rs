@@ -489,8 +489,11 @@ impl LitVariant {
                 let volumes = sun_variant.with_shadow(ShadowLookup::Stencil { sun_blocked });
                 variants.extend([volumes, volumes.with_shadow_view(ShadowView::Visibility)]);
             }
-            let pcf = sun_variant.with_shadow(ShadowLookup::Depth { filter: ShadowFilter::Pcf3, book: false });
-            variants.extend([ShadowView::Visibility, ShadowView::Cascades].map(|view| pcf.with_shadow_view(view)));
+            // The default maps' lookup, which the other permutations take.
+            let maps = ShadowLookup::Depth { filter: crate::settings::Shadows::maps().filter, book: false };
+            let default_maps = sun_variant.with_shadow(maps);
+            variants
+                .extend([ShadowView::Visibility, ShadowView::Cascades].map(|view| default_maps.with_shadow_view(view)));
             // Lamps' and headlights' maps, alone, with the sun's, and looped.
             let local = LitVariant::new(
                 model,
@@ -502,11 +505,7 @@ impl LitVariant {
             .with_local_shadows(1, 2);
             let crowd_local =
                 LitVariant::new(model, crowd, AreaMode::Book, false, LitOutput::Hdr).with_local_shadows(2, 2);
-            variants.extend([
-                local,
-                local.with_shadow(ShadowLookup::Depth { filter: ShadowFilter::Pcf3, book: false }),
-                crowd_local,
-            ]);
+            variants.extend([local, local.with_shadow(maps), crowd_local]);
             if LitVariant::can_texture(model) {
                 let sun = LightCounts { sun: true, spots: 2, ..Default::default() };
                 for texture in [
@@ -518,8 +517,7 @@ impl LitVariant {
                 ] {
                     for output in [LitOutput::Hdr, LitOutput::Display(ToneMapper::Aces)] {
                         let variant = LitVariant::new(model, sun, AreaMode::Book, false, output).with_texture(texture);
-                        let shadowed =
-                            variant.with_shadow(ShadowLookup::Depth { filter: ShadowFilter::Pcf3, book: false });
+                        let shadowed = variant.with_shadow(maps);
                         variants.extend([
                             variant,
                             variant.with_sky_ambient(true),

@@ -477,7 +477,9 @@ impl Shadows {
             size: 2048,
             cascades: 3,
             bias: ShadowBias { constant: 0.0002, slope: 1.5, normal: 1.0 },
-            filter: ShadowFilter::Pcf3,
+            // One bilinear comparison: at 2048² it misclassifies as few pixels as the 3 × 3's four
+            // taps (README, speed against accuracy), a little less soft, for 0.06× of the frame.
+            filter: ShadowFilter::Hw2x2,
             format: ShadowFormat::Depth32,
             view: ShadowView::Shaded,
             lamps: 0,
