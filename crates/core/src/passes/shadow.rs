@@ -68,6 +68,11 @@ pub struct CasterBlock {
 }
 
 const POSITION: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float32x3];
+const CASTER_BUFFERS: [Option<wgpu::VertexBufferLayout<'static>>; 1] = [Some(wgpu::VertexBufferLayout {
+    array_stride: 12,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &POSITION,
+})];
 
 /// Layers of the local lights' shadow texture at most: two headlights and `MAX_LAMP_SHADOWS`
 /// cubes of six (local_shadow_lookup.wgsl's `LocalShadow`).
@@ -248,61 +253,61 @@ impl ShadowPass {
         let source = wgsl::compose(shaders::SHADOW.name).expect("imports only files of shaders/");
         let module = shared::shader_module(device, shaders::SHADOW.name, &source);
         let label = id.to_string();
-        let caster_buffers = [Some(wgpu::VertexBufferLayout {
-            array_stride: 12,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &POSITION,
-        })];
-        let (constant, layout, vertex_entry, fragment_entry, buffers, compare, bias, topology) = match id {
+        let constants;
+        let spec = match id {
             PipelineId::ShadowCaster { packed, slope_bias } => {
                 let slope = f32::from_bits(slope_bias);
+                constants = [("SLOPE_BIAS", slope as f64)];
                 // The RGBA8 map biases its colour in the shader; its depth buffer only keeps the
                 // nearest.
                 let bias =
                     wgpu::DepthBiasState { constant: 0, slope_scale: if packed { 0.0 } else { slope }, clamp: 0.0 };
-                let constant = packed.then_some(("SLOPE_BIAS", slope as f64));
-                let fragment = packed.then_some("fs_packed");
-                let list = wgpu::PrimitiveTopology::TriangleList;
-                (
-                    constant,
-                    &self.group.layout,
-                    "vs_caster",
-                    fragment,
-                    &caster_buffers[..],
-                    wgpu::CompareFunction::Less,
-                    bias,
-                    list,
-                )
+                PipelineSpec {
+                    label: &label,
+                    layout: &self.group.layout,
+                    module: &module,
+                    constants: if packed { &constants } else { &[] },
+                    vertex_entry: "vs_caster",
+                    fragment_entry: packed.then_some("fs_packed"),
+                    buffers: &CASTER_BUFFERS,
+                    primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                    depth: DepthUse {
+                        write: true,
+                        compare: wgpu::CompareFunction::Less,
+                        stencil: wgpu::StencilState::default(),
+                        bias,
+                    },
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                }
             }
-            PipelineId::CornerClear { packed, extent } => (
-                Some(("CORNER_EXTENT", f32::from_bits(extent) as f64)),
-                &self.corner_layout,
-                "vs_corner_clear",
-                packed.then_some("fs_corner_clear_packed"),
-                &[][..],
-                wgpu::CompareFunction::Always,
-                wgpu::DepthBiasState::default(),
-                wgpu::PrimitiveTopology::TriangleStrip,
-            ),
+            PipelineId::CornerClear { packed, extent } => {
+                constants = [("CORNER_EXTENT", f32::from_bits(extent) as f64)];
+                PipelineSpec {
+                    label: &label,
+                    layout: &self.corner_layout,
+                    module: &module,
+                    constants: &constants,
+                    vertex_entry: "vs_corner_clear",
+                    fragment_entry: packed.then_some("fs_corner_clear_packed"),
+                    buffers: &[],
+                    primitive: wgpu::PrimitiveState {
+                        topology: wgpu::PrimitiveTopology::TriangleStrip,
+                        ..Default::default()
+                    },
+                    depth: DepthUse {
+                        write: true,
+                        compare: wgpu::CompareFunction::Always,
+                        stencil: wgpu::StencilState::default(),
+                        bias: wgpu::DepthBiasState::default(),
+                    },
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                }
+            }
             _ => unreachable!("a shadow pipeline"),
         };
-        shared::render_pipeline(
-            device,
-            &PipelineSpec {
-                label: &label,
-                layout,
-                module: &module,
-                constants: constant.as_slice(),
-                vertex_entry,
-                fragment_entry,
-                buffers,
-                primitive: wgpu::PrimitiveState { topology, cull_mode: None, ..Default::default() },
-                depth: DepthUse { write: true, compare, stencil: wgpu::StencilState::default(), bias },
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            },
-            format,
-        )
+        shared::render_pipeline(device, &spec, format)
     }
 
     /// A corner clear's draw: its strip's four corners.
