@@ -200,8 +200,8 @@ fn sun_visibility(p: vec3<f32>, n: vec3<f32>) -> f32 {
         scale = select(scale, vec2<f32>(sun_shadow.map_scale[k].w, sun_shadow.map_offset[k].w), here);
     }
     let cascade = select(1.0, filtered(m.xy, max(layer, 0), m.z, scale), layer >= 0);
-    // The car's map spends its texels on the car alone (a centimetre each): one bilinear tap is
-    // as soft as the cascades' filters, at a quarter of the 3 × 3's cost.
+    // The car's map spends its texels on the car alone (a centimetre each): one bilinear tap,
+    // the cascades' default filter (`hw2x2`) too, whatever filter they take.
     let car = i32(sun_shadow.params.y);
     let on_car = slot_point(light, normal, CAR_SLOT, sun_shadow.car.x);
     let shadows_car = car >= 0 && on_car.holds;

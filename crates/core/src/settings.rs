@@ -470,7 +470,8 @@ impl Shadows {
         }
     }
 
-    /// Ours: three 2048² cascades, a small constant bias with slope and normal offsets, 3 × 3 PCF.
+    /// Ours: three 2048² cascades, a small constant bias with slope and normal offsets, the
+    /// comparison sampler's 2 × 2.
     pub fn maps() -> Shadows {
         Shadows {
             mode: ShadowMode::Maps,
