@@ -820,7 +820,7 @@ fn the_cars_map_shadows_what_lies_under_the_car() {
 /// The car's pass clears its corner of the layer alone, every frame: with the car turned by
 /// 45°, its map fitted around a square the turned plate does not fill, the plane in that
 /// square beside the plate's shadow is lit, drawn first or after the square car (which filled
-/// the corner); and the two frames are the same.
+/// the corner); and the two frames are the same, with either map format.
 #[test]
 fn the_cars_corner_is_cleared_every_frame() {
     let gpu = Gpu::headless().expect("a GPU");
@@ -829,17 +829,25 @@ fn the_cars_corner_is_cleared_every_frame() {
     // The turned plate's shadow: |x + 2| + |z| within 1.41 m; its box's, 1.41 m each way.
     let shadow = [Vec3::new(-2.0, 0.0, 0.0), Vec3::new(-2.5, 0.0, 0.3)];
     let in_the_box = [Vec3::new(-1.0, 0.0, 1.0), Vec3::new(-3.0, 0.0, -1.0)];
-    let mut renderer = Renderer::new(&gpu, &plane_only, &raised_car());
-    let (open, _) = raised_car_frame(&gpu, &mut renderer, Shadows::of(ShadowMode::Off), turned);
-    let mut fresh = Renderer::new(&gpu, &plane_only, &raised_car());
-    let (first, _) = raised_car_frame(&gpu, &mut fresh, Shadows::maps(), turned);
-    raised_car_frame(&gpu, &mut renderer, Shadows::maps(), Mat4::IDENTITY);
-    let (again, _) = raised_car_frame(&gpu, &mut renderer, Shadows::maps(), turned);
-    for (name, image) in [("first", &first), ("after the square car", &again)] {
-        let (dark, lit) = dark_and_lit(image, &open, &shadow, &in_the_box);
-        assert!(dark && lit, "drawn {name}: shadow dark {dark}, the rest of its box lit {lit}");
+    let (open, _) = raised_car_frame(
+        &gpu,
+        &mut Renderer::new(&gpu, &plane_only, &raised_car()),
+        Shadows::of(ShadowMode::Off),
+        turned,
+    );
+    for format in [ShadowFormat::Depth32, ShadowFormat::Rgba8] {
+        let shadows = Shadows { format, ..Shadows::maps() };
+        let mut fresh = Renderer::new(&gpu, &plane_only, &raised_car());
+        let (first, _) = raised_car_frame(&gpu, &mut fresh, shadows, turned);
+        let mut renderer = Renderer::new(&gpu, &plane_only, &raised_car());
+        raised_car_frame(&gpu, &mut renderer, shadows, Mat4::IDENTITY);
+        let (again, _) = raised_car_frame(&gpu, &mut renderer, shadows, turned);
+        for (name, image) in [("first", &first), ("after the square car", &again)] {
+            let (dark, lit) = dark_and_lit(image, &open, &shadow, &in_the_box);
+            assert!(dark && lit, "{} drawn {name}: shadow dark {dark}, the rest of its box lit {lit}", format.name());
+        }
+        let differ = first.rgba.chunks(4).zip(again.rgba.chunks(4)).filter(|(a, b)| a != b).count();
+        assert_eq!(differ, 0, "{}: pixels that differ from the frame drawn first", format.name());
     }
-    let differ = first.rgba.chunks(4).zip(again.rgba.chunks(4)).filter(|(a, b)| a != b).count();
-    assert_eq!(differ, 0, "pixels that differ from the frame drawn first");
     gpu.check_errors().expect("no validation error");
 }
